@@ -1,0 +1,36 @@
+# Thin wrapper around CMake. `make` builds, `make test` installs what is missing, builds and runs
+# every test, `make demo` installs, builds and runs the press cell. Executables land in build/bin/.
+BUILD ?= build
+JOBS  ?= $(shell nproc 2>/dev/null || echo 2)
+WERROR := $(if $(CI),ON,OFF)
+
+.PHONY: all build deps configure test demo bench fuzz format clean
+
+all: build
+
+deps:
+	@./.ci/install-deps
+
+configure:
+	@cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPRESS_WERROR=$(WERROR) >/dev/null
+
+build: configure
+	@cmake --build $(BUILD) -j $(JOBS)
+
+test: deps build
+	@cd $(BUILD) && ctest --output-on-failure -j $(JOBS) $(CTEST_ARGS)
+
+demo: deps build
+	@./$(BUILD)/bin/press-demo
+
+bench: deps build
+	@./$(BUILD)/bin/press-bench
+
+fuzz: deps build
+	@cmake --build $(BUILD) --target fuzz-long
+
+format:
+	@clang-format -i $$(git ls-files '*.c' '*.h')
+
+clean:
+	@rm -rf $(BUILD)

@@ -1,0 +1,204 @@
+#include "press_dds.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#ifndef PRESS_SOURCE_DIR
+#define PRESS_SOURCE_DIR "."
+#endif
+
+static const struct {
+    const char *name;
+    const dds_topic_descriptor_t *desc;
+} topics[PDDS_TOPIC_COUNT] = {
+    [PDDS_DRIVE_OUTPUTS] = {"press_DriveOutputs", &press_DriveOutputs_desc},
+    [PDDS_DRIVE_INPUTS] = {"press_DriveInputs", &press_DriveInputs_desc},
+    [PDDS_PLANT_TRUTH] = {"press_PlantTruth", &press_PlantTruth_desc},
+    [PDDS_PRESS_STATE] = {"press_PressState", &press_PressState_desc},
+    [PDDS_RUNTIME_STATUS] = {"press_RuntimeStatus", &press_RuntimeStatus_desc},
+    [PDDS_ALARM] = {"press_Alarm", &press_Alarm_desc},
+    [PDDS_PRESS_COMMAND] = {"press_PressCommand", &press_PressCommand_desc},
+    [PDDS_COMMAND_RESULT] = {"press_CommandResult", &press_CommandResult_desc},
+    [PDDS_PROFILE_UPLOAD] = {"press_ProfileUpload", &press_ProfileUpload_desc},
+    [PDDS_PROFILE_STATUS] = {"press_ProfileStatus", &press_ProfileStatus_desc},
+};
+
+int pdds_domain_from_env(int cli_domain)
+{
+    if (cli_domain >= 0)
+        return cli_domain;
+    const char *e = getenv("PRESS_DOMAIN");
+    if (e != NULL && *e != '\0') {
+        char *end = NULL;
+        long v = strtol(e, &end, 10);
+        if (end != e && *end == '\0' && v >= 0 && v <= 230)
+            return (int)v;
+        fprintf(stderr, "PRESS_DOMAIN=%s is not a domain id in [0, 230]; using 0\n", e);
+    }
+    return 0;
+}
+
+dds_entity_t pdds_participant(int domain_id)
+{
+    if (getenv("CYCLONEDDS_URI") == NULL) {
+        char uri[4096];
+        const char *cfg = getenv("PRESS_DDS_CONFIG");
+        if (cfg != NULL)
+            snprintf(uri, sizeof uri, "file://%s", cfg);
+        else
+            snprintf(uri, sizeof uri, "file://%s/config/cyclonedds-local.xml", PRESS_SOURCE_DIR);
+        setenv("CYCLONEDDS_URI", uri, 1);
+    }
+    return dds_create_participant((dds_domainid_t)domain_id, NULL, NULL);
+}
+
+const char *pdds_topic_name(pdds_topic_t t)
+{
+    return topics[t].name;
+}
+
+const dds_topic_descriptor_t *pdds_descriptor(pdds_topic_t t)
+{
+    return topics[t].desc;
+}
+
+dds_qos_t *pdds_qos(pdds_topic_t t)
+{
+    dds_qos_t *q = dds_create_qos();
+    switch (t) {
+    case PDDS_DRIVE_OUTPUTS:
+    case PDDS_DRIVE_INPUTS:
+    case PDDS_PLANT_TRUTH:
+    case PDDS_PRESS_STATE:
+        /* Cyclic data: the newest value is all that matters; a write never blocks. */
+        dds_qset_reliability(q, DDS_RELIABILITY_BEST_EFFORT, 0);
+        dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 1);
+        dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
+        break;
+    case PDDS_RUNTIME_STATUS:
+    case PDDS_PROFILE_STATUS:
+        /* Last value per instance for late joiners. */
+        dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
+        dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 1);
+        dds_qset_durability(q, DDS_DURABILITY_TRANSIENT_LOCAL);
+        break;
+    case PDDS_ALARM:
+        dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
+        dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 64);
+        dds_qset_durability(q, DDS_DURABILITY_TRANSIENT_LOCAL);
+        break;
+    case PDDS_PRESS_COMMAND:
+    case PDDS_COMMAND_RESULT:
+        dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
+        dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 16);
+        dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
+        break;
+    case PDDS_PROFILE_UPLOAD:
+        dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
+        dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 1);
+        dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
+        break;
+    case PDDS_TOPIC_COUNT:
+        break;
+    }
+    return q;
+}
+
+dds_entity_t pdds_topic(dds_entity_t pp, pdds_topic_t t)
+{
+    dds_qos_t *q = pdds_qos(t);
+    dds_entity_t tp = dds_create_topic(pp, topics[t].desc, topics[t].name, q, NULL);
+    dds_delete_qos(q);
+    return tp;
+}
+
+dds_entity_t pdds_reader(dds_entity_t pp, pdds_topic_t t)
+{
+    dds_entity_t tp = pdds_topic(pp, t);
+    if (tp < 0)
+        return tp;
+    dds_qos_t *q = pdds_qos(t);
+    dds_entity_t rd = dds_create_reader(pp, tp, q, NULL);
+    dds_delete_qos(q);
+    return rd;
+}
+
+dds_entity_t pdds_writer(dds_entity_t pp, pdds_topic_t t)
+{
+    dds_entity_t tp = pdds_topic(pp, t);
+    if (tp < 0)
+        return tp;
+    dds_qos_t *q = pdds_qos(t);
+    dds_entity_t wr = dds_create_writer(pp, tp, q, NULL);
+    dds_delete_qos(q);
+    return wr;
+}
+
+int pdds_domain_reserve(int first, int last, int *lock_fd)
+{
+    int span = last - first + 1;
+    if (span <= 0)
+        return -1;
+    int start = (int)(getpid() % span);
+    for (int i = 0; i < span; i++) {
+        int id = first + (start + i) % span;
+        char path[64];
+        snprintf(path, sizeof path, "/tmp/press-dds-domain-%d.lock", id);
+        int fd = open(path, O_RDWR | O_CREAT | O_CLOEXEC, 0666);
+        if (fd < 0)
+            continue;
+        if (flock(fd, LOCK_EX | LOCK_NB) == 0) {
+            if (lock_fd)
+                *lock_fd = fd;
+            return id;
+        }
+        close(fd);
+    }
+    return -1;
+}
+
+void pdds_strlcpy(char *dst, const char *src, size_t n)
+{
+    if (n == 0)
+        return;
+    size_t i = 0;
+    if (src != NULL)
+        for (; i + 1 < n && src[i] != '\0'; i++)
+            dst[i] = src[i];
+    dst[i] = '\0';
+}
+
+static void sleep_ms(int ms)
+{
+    struct timespec ts = {ms / 1000, (long)(ms % 1000) * 1000000L};
+    nanosleep(&ts, NULL);
+}
+
+dds_return_t pdds_wait_matched_writer(dds_entity_t writer, uint32_t min_readers, int timeout_ms)
+{
+    for (int waited = 0; waited <= timeout_ms; waited += 5) {
+        dds_publication_matched_status_t st;
+        if (dds_get_publication_matched_status(writer, &st) == DDS_RETCODE_OK &&
+            st.current_count >= min_readers)
+            return DDS_RETCODE_OK;
+        sleep_ms(5);
+    }
+    return DDS_RETCODE_TIMEOUT;
+}
+
+dds_return_t pdds_wait_matched_reader(dds_entity_t reader, uint32_t min_writers, int timeout_ms)
+{
+    for (int waited = 0; waited <= timeout_ms; waited += 5) {
+        dds_subscription_matched_status_t st;
+        if (dds_get_subscription_matched_status(reader, &st) == DDS_RETCODE_OK &&
+            st.current_count >= min_writers)
+            return DDS_RETCODE_OK;
+        sleep_ms(5);
+    }
+    return DDS_RETCODE_TIMEOUT;
+}

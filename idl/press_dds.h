@@ -1,0 +1,57 @@
+/* press_dds: opens the press cell's DDS contract (press.idl) with the QoS of each topic in one
+ * place, on the loopback-only configuration in config/. Set-up only: none of these functions may
+ * be called from the realtime cycle (they allocate and talk to the network stack). */
+#ifndef PRESS_DDS_H
+#define PRESS_DDS_H
+
+#include <dds/dds.h>
+#include "press.h"
+
+typedef enum pdds_topic {
+    PDDS_DRIVE_OUTPUTS,
+    PDDS_DRIVE_INPUTS,
+    PDDS_PLANT_TRUTH,
+    PDDS_PRESS_STATE,
+    PDDS_RUNTIME_STATUS,
+    PDDS_ALARM,
+    PDDS_PRESS_COMMAND,
+    PDDS_COMMAND_RESULT,
+    PDDS_PROFILE_UPLOAD,
+    PDDS_PROFILE_STATUS,
+    PDDS_TOPIC_COUNT
+} pdds_topic_t;
+
+/* The domain id to use: `--domain N` when given (>= 0), else $PRESS_DOMAIN, else 0. */
+int pdds_domain_from_env(int cli_domain);
+
+/* Makes sure CYCLONEDDS_URI names the loopback configuration (config/cyclonedds-local.xml of the
+ * source tree, or $PRESS_DDS_CONFIG) unless the caller set it already, then creates a participant
+ * on `domain_id`. Returns the participant or a negative dds_return_t. */
+dds_entity_t pdds_participant(int domain_id);
+
+/* The topic's name and descriptor, and a new QoS object for it (caller deletes it). */
+const char *pdds_topic_name(pdds_topic_t t);
+const dds_topic_descriptor_t *pdds_descriptor(pdds_topic_t t);
+dds_qos_t *pdds_qos(pdds_topic_t t);
+
+/* Creates (or finds) the topic on `pp` and a reader or writer with the topic's QoS. */
+dds_entity_t pdds_topic(dds_entity_t pp, pdds_topic_t t);
+dds_entity_t pdds_reader(dds_entity_t pp, pdds_topic_t t);
+dds_entity_t pdds_writer(dds_entity_t pp, pdds_topic_t t);
+
+/* Reserves a DDS domain id in [first, last] that no other process on this machine holds, by
+ * taking an exclusive flock on /tmp/press-dds-domain-<id>.lock (released when the process exits
+ * or the fd is closed). The search starts at a pid-dependent id so that parallel runs spread out.
+ * Returns the id (and the lock's fd in *lock_fd) or -1 when all are taken. This is how press-cell
+ * and the integration tests give every run its own domain. */
+int pdds_domain_reserve(int first, int last, int *lock_fd);
+
+/* Copies a C string into a bounded IDL string field (char[n]), always terminated. */
+void pdds_strlcpy(char *dst, const char *src, size_t n);
+
+/* Waits up to timeout_ms for `writer` to match at least `min_readers` readers (or `reader` to
+ * match `min_writers` writers). Returns 0 when matched, DDS_RETCODE_TIMEOUT otherwise. */
+dds_return_t pdds_wait_matched_writer(dds_entity_t writer, uint32_t min_readers, int timeout_ms);
+dds_return_t pdds_wait_matched_reader(dds_entity_t reader, uint32_t min_writers, int timeout_ms);
+
+#endif

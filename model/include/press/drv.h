@@ -1,0 +1,76 @@
+/* drv: the drive train between the servo motor and the crank: reducer stages with their ratios,
+ * efficiencies and inertias, and the motor's catalogue data. The paper's Eq. (12)-(15), (18)-(21).
+ *
+ * Stage 0 is at the motor, the last stage drives the crank. Each stage's inertia is given at its
+ * input shaft (a reducer's catalogue "inertia reflected to its input"; for the pinion:crank stage,
+ * the pinion shaft). Efficiency applies in the direction of power flow: when the motor drives the
+ * load (motoring) a stage's input torque is tau_out / (n eta); when the load drives the motor
+ * (generating) it is tau_out eta / n.
+ *
+ * realtime-safe: no allocation, no locks, no I/O. */
+#ifndef PRESS_DRV_H
+#define PRESS_DRV_H
+
+#define DRV_MAX_STAGES 4
+#define DRV_NAME_LEN 64
+#define DRV_RPM_PER_RAD_S (60.0 / (2.0 * 3.14159265358979323846))
+
+typedef struct drv_stage {
+    char name[DRV_NAME_LEN];
+    double ratio;        /* input speed / output speed, > 0 */
+    double efficiency;   /* (0, 1] */
+    double inertia_kgm2; /* at the stage's input shaft */
+} drv_stage_t;
+
+typedef struct drv_motor {
+    char name[DRV_NAME_LEN];
+    double rotor_inertia_kgm2;
+    double torque_peak_Nm;
+    double torque_rated_Nm;     /* nominal, the base of the per mille torque units */
+    double torque_stall_Nm;
+    double torque_rms_limit_Nm; /* permissible RMS for the duty used */
+    double speed_max_rpm;
+    double speed_rated_rpm;
+    double power_rated_W;
+    double torque_constant_Nm_A;
+    double viscous_Nms_rad; /* b of Eq. (13), at the motor shaft */
+} drv_motor_t;
+
+typedef struct drv_train {
+    int n_stages;
+    drv_stage_t stage[DRV_MAX_STAGES];
+    drv_motor_t motor;
+} drv_train_t;
+
+/* Product of the stage ratios (motor speed / crank speed) and of the efficiencies. */
+double drv_ratio_total(const drv_train_t *t);
+double drv_efficiency_total(const drv_train_t *t);
+/* Ratio and efficiency of stages [from, to) only. */
+double drv_ratio_range(const drv_train_t *t, int from, int to);
+double drv_efficiency_range(const drv_train_t *t, int from, int to);
+
+/* Eq. (15)/(21): an inertia J on a shaft reflected through ratio n with efficiency eta:
+ * J / (n^2 eta). */
+double drv_reflect_inertia(double J_kgm2, double n, double eta);
+
+/* Inertia of all stages reflected to the motor shaft (without the rotor, without the load),
+ * exact per stage: sum_k J_k / (prod_{i<k} n_i)^2. This is J_g of Eq. (13). */
+double drv_gear_inertia_at_motor(const drv_train_t *t);
+
+/* Motor torque for a crank motion against a crank load torque, Eq. (13) done stage by stage:
+ * the load torque tau_crank (what the mechanism needs, Eq. (7)) passes each stage with its
+ * efficiency in the direction of power flow, each stage's inertia adds its J al at its input,
+ * then the rotor's J_M al and viscous friction b w at the motor. Crank speed and acceleration
+ * in rad/s and rad/s^2; returns Nm at the motor shaft. With zero crank speed the direction of
+ * power flow is taken from the sign of tau_crank * al_crank, motoring when that is zero too. */
+double drv_motor_torque(const drv_train_t *t, double w_crank, double al_crank, double tau_crank);
+
+/* The inverse of drv_motor_torque for the plant: the torque that reaches the crank when the
+ * motor's electromagnetic torque is tau_motor and the train turns at (w, al). */
+double drv_crank_torque(const drv_train_t *t, double w_crank, double al_crank, double tau_motor);
+
+/* Motor speed (rpm) for a crank speed (rad/s) and back. */
+double drv_motor_rpm(const drv_train_t *t, double w_crank);
+double drv_crank_speed(const drv_train_t *t, double motor_rpm);
+
+#endif

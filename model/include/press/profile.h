@@ -1,0 +1,86 @@
+/* profile: the motion profile a user writes (JSON, format in profiles/README.md), its parser,
+ * its compiler into a cam table and its validation against the press model and the drive.
+ *
+ * set-up only: everything here allocates; run it off the realtime thread. */
+#ifndef PRESS_PROFILE_H
+#define PRESS_PROFILE_H
+
+#include <stddef.h>
+
+#include "press/cam.h"
+#include "press/cfg.h"
+#include "press/diag.h"
+#include "press/law.h"
+
+#define PROF_FORMAT_VERSION 1
+#define PROF_MAX_POINTS 10000                /* key points or table points */
+#define PROF_MAX_FILE_BYTES (1024 * 1024)    /* 1 MiB of JSON */
+#define PROF_MAX_CYCLE_TIME_S 60.0
+
+typedef struct prof_point {
+    double t_s;
+    double s_m;
+    /* Optional boundary conditions at the point (NAN when not given). */
+    double v_m_s;       /* ram velocity */
+    double a_m_s2;      /* ram acceleration */
+    double w_rad_s;     /* crank speed (the way to set speed at a dead centre) */
+    law_kind_t law;     /* law of the segment that starts here (unused on the last point) */
+} prof_point_t;
+
+typedef struct prof_profile {
+    char name[CAM_NAME_LEN];
+    char source[256];
+    cam_mode_t mode;
+    double cycle_time_s;
+    int is_table;       /* point table with cubic-spline interpolation instead of laws */
+    int n_points;
+    prof_point_t *points;
+    int n_force;        /* forming-force scenario, 0 = none */
+    double force_h_m[CAM_MAX_FORCE_POINTS];
+    double force_N[CAM_MAX_FORCE_POINTS];
+    double fe_window_m;      /* optional limits, 0 when absent */
+    double tonnage_limit_N;
+    double jerk_limit_rad_s3;
+} prof_profile_t;
+
+/* Key figures of a profile on a press (what `pressctl profile check` and ProfileStatus show). */
+typedef struct prof_figures {
+    double cycle_time_s;
+    double spm;
+    double crank_speed_max_rad_s;
+    double crank_accel_max_rad_s2;
+    double crank_jerk_max_rad_s3;
+    double motor_speed_max_rpm;
+    double motor_torque_peak_Nm;
+    double motor_torque_rms_Nm;
+    double force_peak_N;
+    double force_capacity_ratio; /* max over the stroke of force / capacity(height) */
+    double crank_torque_max_Nm;
+} prof_figures_t;
+
+void prof_init(prof_profile_t *p);
+void prof_fini(prof_profile_t *p);
+
+/* Parses JSON text (len bytes, need not be NUL-terminated); `source` names it in messages.
+ * Structural checks (types, ranges, counts, increasing times, heights in [0, stroke]) need the
+ * stroke, hence the config. Returns the number of problems added to diag (0 = parsed). */
+int prof_parse(const char *text, size_t len, const char *source, const cfg_press_t *cfg,
+               prof_profile_t *out, diag_t *diag);
+int prof_load(const char *path, const cfg_press_t *cfg, prof_profile_t *out, diag_t *diag);
+
+/* Compiles a parsed profile into a cam table (cam_init'ed here; caller cam_fini's). */
+int prof_compile(const prof_profile_t *p, const cfg_press_t *cfg, cam_table_t *out, diag_t *diag);
+
+/* Physics checks of a compiled profile against the press and its drive: crank speed against the
+ * motor's maximum, peak motor torque (Eq. 7 and 13, forming force included) against the peak
+ * torque, RMS torque (Eq. 16-17), force against the capacity curve, jerk limit. Fills figures
+ * (always) and returns the number of problems. */
+int prof_validate(const prof_profile_t *p, const cam_table_t *cam, const cfg_press_t *cfg,
+                  prof_figures_t *fig, diag_t *diag);
+
+/* All three in one: text -> validated cam table. Returns the number of problems; on 0, *out is
+ * a valid table. */
+int prof_build(const char *text, size_t len, const char *source, const cfg_press_t *cfg,
+               cam_table_t *out, prof_figures_t *fig, diag_t *diag);
+
+#endif
