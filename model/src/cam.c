@@ -86,10 +86,16 @@ void cam_eval(const cam_table_t *c, double t_s, cam_sample_t *out)
     out->t_s = t;
     kin_ram_from_crank(&c->kin, out->theta_rad, out->w_rad_s, out->al_rad_s2, out->jk_rad_s3,
                        &out->s_m, &out->v_m_s, &out->a_m_s2, &out->j_m_s3);
-    int seg = 0;
-    while (seg + 1 < c->n_segments && t >= c->seg_t0[seg + 1])
-        seg++;
-    out->segment = seg;
+    /* Binary search over segment start times: log2(segments) steps, no allocation. */
+    int lo = 0, hi = c->n_segments;
+    while (hi - lo > 1) {
+        int mid = (lo + hi) / 2;
+        if (t >= c->seg_t0[mid])
+            lo = mid;
+        else
+            hi = mid;
+    }
+    out->segment = lo;
 }
 
 void cam_eval_stroke(const cam_table_t *c, unsigned long k, double t_s, cam_sample_t *out)
