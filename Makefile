@@ -1,5 +1,6 @@
 # Thin wrapper around CMake. `make` builds, `make test` installs what is missing, builds and runs
 # every test, `make demo` installs, builds and runs the press cell. Executables land in build/bin/.
+SHELL := /bin/bash
 BUILD ?= build
 JOBS  ?= $(shell nproc 2>/dev/null || echo 2)
 WERROR := $(if $(CI),ON,OFF)
@@ -18,7 +19,8 @@ build: configure
 	@cmake --build $(BUILD) -j $(JOBS)
 
 test: deps build
-	@cd $(BUILD) && ctest --output-on-failure -j $(JOBS) $(CTEST_ARGS)
+	@cd $(BUILD) && { ctest --output-on-failure -j $(JOBS) $(CTEST_ARGS) 2>&1 | tee ctest-output.txt; \
+	  rc=$${PIPESTATUS[0]}; ../.ci/print-counts . ctest-output.txt; exit $$rc; }
 
 demo: deps build
 	@./$(BUILD)/bin/press-demo

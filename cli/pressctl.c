@@ -7,23 +7,25 @@
 
 static void usage(FILE *f)
 {
-    fprintf(f,
-            "usage: pressctl <command> [options]\n"
-            "\n"
-            "  size [--config FILE] [--profile FILE] [--json] [--csv FILE] [--plots DIR] [--select]\n"
-            "                          motor and reducer sizing (the paper's Section 6)\n"
-            "  profile check FILE... [--config FILE] [--json]\n"
-            "                          validate profiles against the press\n"
-            "  upload FILE             upload a profile to a running press-runtime\n"
-            "  cmd power-on|power-off|home|start [--strokes N|--continuous]|stop|halt|\n"
-            "      quick-stop|estop|reset|select NAME\n"
-            "  status [--json]         the runtime's status\n"
-            "  watch                   live terminal view at 10 Hz\n"
-            "  record --seconds S --out FILE.csv\n"
-            "\n"
-            "client commands take --press ID (default press-1) and --domain N (default\n"
-            "$PRESS_DOMAIN or 0).\n"
-            "exit codes: 0 ok, 1 checks failed / refused, 2 usage or input error, 3 no runtime answered\n");
+    fprintf(
+        f,
+        "usage: pressctl <command> [options]\n"
+        "\n"
+        "  size [--config FILE] [--profile FILE] [--json] [--csv FILE] [--plots DIR] [--select]\n"
+        "                          motor and reducer sizing (the paper's Section 6)\n"
+        "  profile check FILE... [--config FILE] [--json]\n"
+        "                          validate profiles against the press\n"
+        "  upload FILE             upload a profile to a running press-runtime\n"
+        "  cmd power-on|power-off|home|start [--strokes N|--continuous]|stop|halt|\n"
+        "      quick-stop|estop|reset|select NAME\n"
+        "  status [--json]         the runtime's status\n"
+        "  watch                   live terminal view at 10 Hz\n"
+        "  record --seconds S --out FILE.csv\n"
+        "\n"
+        "client commands take --press ID (default press-1) and --domain N (default\n"
+        "$PRESS_DOMAIN or 0).\n"
+        "exit codes: 0 ok, 1 checks failed / refused, 2 usage or input error, 3 no runtime "
+        "answered\n");
 }
 
 int main(int argc, char **argv)

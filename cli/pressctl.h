@@ -5,6 +5,7 @@
 
 int pressctl_size_main(int argc, char **argv);    /* pressctl_size.c */
 int pressctl_profile_main(int argc, char **argv); /* pressctl_profile.c */
-int pressctl_client_main(int argc, char **argv);  /* pressctl_client.c: upload cmd status watch record */
+int pressctl_client_main(int argc,
+                         char **argv); /* pressctl_client.c: upload cmd status watch record */
 
 #endif

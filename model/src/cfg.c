@@ -35,7 +35,10 @@ typedef struct key {
     rule_t rule;
 } cfg_key_t;
 
-#define K(sec, nm, field, rl) {sec, nm, offsetof(cfg_press_t, field), rl}
+#define K(sec, nm, field, rl)                                                                      \
+    {                                                                                              \
+        sec, nm, offsetof(cfg_press_t, field), rl                                                  \
+    }
 
 static const cfg_key_t keys[] = {
     K("press", "nominal_force_N", nominal_force_N, R_POS),
@@ -149,7 +152,8 @@ static int parse_list(parse_ctx_t *c, const char *sec, const char *name, const c
     }
     strcpy(buf, v);
     *n = 0;
-    for (char *save = NULL, *tok = strtok_r(buf, ",", &save); tok; tok = strtok_r(NULL, ",", &save)) {
+    for (char *save = NULL, *tok = strtok_r(buf, ",", &save); tok;
+         tok = strtok_r(NULL, ",", &save)) {
         while (*tok == ' ' || *tok == '\t')
             tok++;
         double x;
@@ -183,8 +187,10 @@ static int on_entry(void *user, const char *sec, const char *name, const char *v
         char *end = NULL;
         long k = strtol(sec + 6, &end, 10);
         if (end == sec + 6 || *end != '\0' || k < 1 || k > DRV_MAX_STAGES) {
-            diag_add(c->diag, "%s: [%s]: unknown section (stages are [stage.1] to [stage.%d], "
-                     "stage 1 at the motor)", c->src, sec, DRV_MAX_STAGES);
+            diag_add(c->diag,
+                     "%s: [%s]: unknown section (stages are [stage.1] to [stage.%d], "
+                     "stage 1 at the motor)",
+                     c->src, sec, DRV_MAX_STAGES);
             return 1;
         }
         int s = (int)k - 1;
@@ -266,14 +272,16 @@ static void cross_checks(parse_ctx_t *c)
     cfg_press_t *p = c->out;
     const char *s = c->src;
     if (p->mech.kin.r_m > 0 && p->mech.kin.l_m > 0 && p->mech.kin.r_m >= p->mech.kin.l_m)
-        diag_add(c->diag, "%s: [mechanism] r_m = %g: must be < l_m = %g (crank shorter than rod)", s,
-                 p->mech.kin.r_m, p->mech.kin.l_m);
+        diag_add(c->diag, "%s: [mechanism] r_m = %g: must be < l_m = %g (crank shorter than rod)",
+                 s, p->mech.kin.r_m, p->mech.kin.l_m);
     if (p->mech.l1_m > p->mech.kin.l_m && p->mech.kin.l_m > 0)
         diag_add(c->diag, "%s: [mechanism] l1_m = %g: must be <= l_m = %g (cg on the rod)", s,
                  p->mech.l1_m, p->mech.kin.l_m);
-    if (p->drive.torque_limit_Nm > p->train.motor.torque_peak_Nm && p->train.motor.torque_peak_Nm > 0)
-        diag_add(c->diag, "%s: [drive] torque_limit_Nm = %g: must be <= [motor] torque_peak_Nm = %g",
-                 s, p->drive.torque_limit_Nm, p->train.motor.torque_peak_Nm);
+    if (p->drive.torque_limit_Nm > p->train.motor.torque_peak_Nm &&
+        p->train.motor.torque_peak_Nm > 0)
+        diag_add(c->diag,
+                 "%s: [drive] torque_limit_Nm = %g: must be <= [motor] torque_peak_Nm = %g", s,
+                 p->drive.torque_limit_Nm, p->train.motor.torque_peak_Nm);
     if (p->drive.loop_rate_hz > 0 && p->drive.loop_rate_hz < 8000.0)
         diag_add(c->diag, "%s: [drive] loop_rate_hz = %g: must be >= 8000 (8 kHz cascade)", s,
                  p->drive.loop_rate_hz);
@@ -304,7 +312,8 @@ static void cross_checks(parse_ctx_t *c)
     /* Workpiece: matching lists, heights strictly decreasing within the stroke, forces >= 0. */
     cfg_workpiece_t *w = &p->workpiece;
     if (!c->wp_h_seen || !c->wp_f_seen) {
-        diag_add(c->diag, "%s: [workpiece] %s: missing", s, c->wp_h_seen ? "forces_N" : "heights_m");
+        diag_add(c->diag, "%s: [workpiece] %s: missing", s,
+                 c->wp_h_seen ? "forces_N" : "heights_m");
     } else if (c->wp_nh != c->wp_nf) {
         diag_add(c->diag, "%s: [workpiece]: %d heights but %d forces", s, c->wp_nh, c->wp_nf);
     } else {
@@ -312,11 +321,14 @@ static void cross_checks(parse_ctx_t *c)
         double stroke = 2.0 * p->mech.kin.r_m;
         for (int i = 0; i < w->n_points; i++) {
             if (w->height_m[i] < 0 || w->height_m[i] > stroke)
-                diag_add(c->diag, "%s: [workpiece] heights_m item %d = %g: outside [0, %g] (stroke)",
-                         s, i + 1, w->height_m[i], stroke);
+                diag_add(c->diag,
+                         "%s: [workpiece] heights_m item %d = %g: outside [0, %g] (stroke)", s,
+                         i + 1, w->height_m[i], stroke);
             if (i > 0 && !(w->height_m[i] < w->height_m[i - 1]))
-                diag_add(c->diag, "%s: [workpiece] heights_m item %d = %g: must be below item %d = %g "
-                         "(heights decrease)", s, i + 1, w->height_m[i], i, w->height_m[i - 1]);
+                diag_add(c->diag,
+                         "%s: [workpiece] heights_m item %d = %g: must be below item %d = %g "
+                         "(heights decrease)",
+                         s, i + 1, w->height_m[i], i, w->height_m[i - 1]);
             if (w->force_N[i] < 0)
                 diag_add(c->diag, "%s: [workpiece] forces_N item %d = %g: must be >= 0", s, i + 1,
                          w->force_N[i]);

@@ -79,7 +79,8 @@ double drv_crank_torque(const drv_train_t *t, double w_crank, double al_crank, d
         tau -= s->inertia_kgm2 * al;
         /* tau is what the stage's input shaft passes on; power flows to the load when it pushes
          * the way the shaft turns. */
-        tau = motoring(tau, w, al) ? tau * s->ratio * s->efficiency : tau * s->ratio / s->efficiency;
+        tau =
+            motoring(tau, w, al) ? tau * s->ratio * s->efficiency : tau * s->ratio / s->efficiency;
         w /= s->ratio;
         al /= s->ratio;
     }

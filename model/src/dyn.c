@@ -42,7 +42,8 @@ double dyn_inertia_deriv(const dyn_params_t *p, double theta)
     double a2 = 1.0 + k1 * g.c, a3 = 1.0 + g.c;
     double s2c = 2.0 * g.sn * g.cs; /* d(sin^2)/dtheta = -d(cos^2)/dtheta */
     return 2.0 * p->I2_kgm2 * g.c * g.dc +
-           p->m2_kg * r * r * (-k2 * k2 * s2c + s2c * a2 * a2 + g.sn * g.sn * 2.0 * a2 * k1 * g.dc) +
+           p->m2_kg * r * r *
+               (-k2 * k2 * s2c + s2c * a2 * a2 + g.sn * g.sn * 2.0 * a2 * k1 * g.dc) +
            p->m3_kg * r * r * (s2c * a3 * a3 + g.sn * g.sn * 2.0 * a3 * g.dc);
 }
 

@@ -19,21 +19,21 @@
 #include "press/kin.h"
 
 #define CAM_MAX_FORCE_POINTS 256
-#define CAM_NAME_LEN 64
+#define CAM_NAME_LEN         64
 
 typedef enum cam_mode { CAM_ROTARY, CAM_PENDULUM } cam_mode_t;
 
 typedef struct cam_sample {
-    double t_s;              /* time in the stroke, [0, cycle_time) */
-    double theta_rad;        /* crank angle of stroke 0 (rotary: -pi..pi) */
-    double w_rad_s;          /* crank speed */
-    double al_rad_s2;        /* crank acceleration */
-    double jk_rad_s3;        /* crank jerk */
-    double s_m;              /* ram height above BDC */
-    double v_m_s;            /* ram velocity (negative going down) */
+    double t_s;       /* time in the stroke, [0, cycle_time) */
+    double theta_rad; /* crank angle of stroke 0 (rotary: -pi..pi) */
+    double w_rad_s;   /* crank speed */
+    double al_rad_s2; /* crank acceleration */
+    double jk_rad_s3; /* crank jerk */
+    double s_m;       /* ram height above BDC */
+    double v_m_s;     /* ram velocity (negative going down) */
     double a_m_s2;
     double j_m_s3;
-    int segment;             /* index of the profile segment (key-point interval) */
+    int segment; /* index of the profile segment (key-point interval) */
 } cam_sample_t;
 
 typedef struct cam_table {

@@ -15,36 +15,36 @@
 #include "press/dyn.h"
 
 #define CFG_MAX_FORCE_POINTS 32
-#define CFG_MAX_FILE_BYTES (256 * 1024)
+#define CFG_MAX_FILE_BYTES   (256 * 1024)
 
 /* The servo drive's parameters (used by press-plant's simulated drive). */
 typedef struct cfg_drive {
-    double encoder_counts_per_rev;   /* motor encoder resolution */
-    double loop_rate_hz;             /* cascade rate inside each cycle, >= 8 kHz */
-    double pos_kp_1_s;               /* position loop: speed command per position error */
-    double vel_kp_Nms;               /* velocity loop P gain, Nm per rad/s at the motor */
-    double vel_ti_s;                 /* velocity loop integral time */
-    double current_bandwidth_hz;     /* torque (current) loop, first order */
-    double torque_limit_Nm;          /* <= motor peak torque */
-    double speed_limit_rpm;          /* velocity command clamp */
-    double overspeed_rpm;            /* fault threshold */
+    double encoder_counts_per_rev;     /* motor encoder resolution */
+    double loop_rate_hz;               /* cascade rate inside each cycle, >= 8 kHz */
+    double pos_kp_1_s;                 /* position loop: speed command per position error */
+    double vel_kp_Nms;                 /* velocity loop P gain, Nm per rad/s at the motor */
+    double vel_ti_s;                   /* velocity loop integral time */
+    double current_bandwidth_hz;       /* torque (current) loop, first order */
+    double torque_limit_Nm;            /* <= motor peak torque */
+    double speed_limit_rpm;            /* velocity command clamp */
+    double overspeed_rpm;              /* fault threshold */
     double following_error_window_rad; /* motor side, 0x6065 */
-    double i2t_time_constant_s;      /* thermal model of the RMS rating */
-    double pd_loss_cycles;           /* missing outputs in a row before the drive quick-stops */
-    double quick_stop_decel_rad_s2;  /* motor side */
-    double backlash_rad;             /* at the crank, 0 = none */
-    double stiffness_Nm_rad;         /* torsional, at the crank, 0 = rigid */
+    double i2t_time_constant_s;        /* thermal model of the RMS rating */
+    double pd_loss_cycles;             /* missing outputs in a row before the drive quick-stops */
+    double quick_stop_decel_rad_s2;    /* motor side */
+    double backlash_rad;               /* at the crank, 0 = none */
+    double stiffness_Nm_rad;           /* torsional, at the crank, 0 = rigid */
 } cfg_drive_t;
 
 /* The runtime's supervision and cycle settings. */
 typedef struct cfg_runtime {
-    double period_s;                 /* cycle period */
-    double watchdog_cycles;          /* missing/late feedback in a row that is a fault */
-    double fe_window_ram_m;          /* ram following error (linear encoder) */
-    double fe_window_motor_rad;      /* motor following error */
-    double tonnage_limit_ratio;      /* force above ratio * capacity(height) trips */
-    double overspeed_ratio;          /* crank speed above ratio * max speed trips */
-    double home_speed_rad_s;         /* crank speed for homing and moves to the profile start */
+    double period_s;            /* cycle period */
+    double watchdog_cycles;     /* missing/late feedback in a row that is a fault */
+    double fe_window_ram_m;     /* ram following error (linear encoder) */
+    double fe_window_motor_rad; /* motor following error */
+    double tonnage_limit_ratio; /* force above ratio * capacity(height) trips */
+    double overspeed_ratio;     /* crank speed above ratio * max speed trips */
+    double home_speed_rad_s;    /* crank speed for homing and moves to the profile start */
     double home_accel_rad_s2;
     double home_jerk_rad_s3;
 } cfg_runtime_t;
@@ -54,13 +54,13 @@ typedef struct cfg_workpiece {
     int n_points;
     double height_m[CFG_MAX_FORCE_POINTS]; /* decreasing */
     double force_N[CFG_MAX_FORCE_POINTS];
-    double contact_height_m;               /* highest height with force */
+    double contact_height_m; /* highest height with force */
 } cfg_workpiece_t;
 
 typedef struct cfg_press {
     char name[64];
-    char source[256];        /* the file it came from */
-    double nominal_force_N;  /* rated press force (50 t = 490.3 kN) */
+    char source[256];       /* the file it came from */
+    double nominal_force_N; /* rated press force (50 t = 490.3 kN) */
     dyn_params_t mech;
     drv_train_t train;
     cfg_drive_t drive;
@@ -78,8 +78,8 @@ int cfg_load(const char *path, cfg_press_t *out, diag_t *diag);
 const char *cfg_default_path(void);
 
 /* Derived figures. */
-double cfg_stroke_m(const cfg_press_t *c);                 /* 2 r */
-double cfg_crank_speed_max(const cfg_press_t *c);          /* rad/s, from the motor's max speed */
+double cfg_stroke_m(const cfg_press_t *c);        /* 2 r */
+double cfg_crank_speed_max(const cfg_press_t *c); /* rad/s, from the motor's max speed */
 /* Force the motor's peak torque can hold at ram height s on the down stroke (Fig. 6b):
  * F = tau_peak n eta / (ds/dtheta), quasi-static. Infinite at BDC. */
 double cfg_capacity_N(const cfg_press_t *c, double height_m);

@@ -7,8 +7,8 @@
 #include <stddef.h>
 
 typedef struct diag {
-    int count;     /* problems added, including those dropped past the cap */
-    int n_msgs;    /* messages kept */
+    int count;  /* problems added, including those dropped past the cap */
+    int n_msgs; /* messages kept */
     char **msgs;
     int cap;
 } diag_t;

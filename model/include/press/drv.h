@@ -11,8 +11,8 @@
 #ifndef PRESS_DRV_H
 #define PRESS_DRV_H
 
-#define DRV_MAX_STAGES 4
-#define DRV_NAME_LEN 64
+#define DRV_MAX_STAGES    4
+#define DRV_NAME_LEN      64
 #define DRV_RPM_PER_RAD_S (60.0 / (2.0 * 3.14159265358979323846))
 
 typedef struct drv_stage {
@@ -26,7 +26,7 @@ typedef struct drv_motor {
     char name[DRV_NAME_LEN];
     double rotor_inertia_kgm2;
     double torque_peak_Nm;
-    double torque_rated_Nm;     /* nominal, the base of the per mille torque units */
+    double torque_rated_Nm; /* nominal, the base of the per mille torque units */
     double torque_stall_Nm;
     double torque_rms_limit_Nm; /* permissible RMS for the duty used */
     double speed_max_rpm;

@@ -10,13 +10,13 @@
 #include "press/cfg.h"
 
 typedef struct ff_load {
-    double force_N;          /* forming force assumed (upward on the ram) */
-    double crank_torque_Nm;  /* Eq. (7) */
-    double crank_power_W;    /* Eq. (9): tau w */
-    double motor_speed_rpm;  /* Eq. (12)/(18) */
+    double force_N;         /* forming force assumed (upward on the ram) */
+    double crank_torque_Nm; /* Eq. (7) */
+    double crank_power_W;   /* Eq. (9): tau w */
+    double motor_speed_rpm; /* Eq. (12)/(18) */
     double motor_accel_rad_s2;
-    double motor_torque_Nm;  /* Eq. (13), stage by stage with efficiency in the direction of
-                                power flow (drv_motor_torque) */
+    double motor_torque_Nm; /* Eq. (13), stage by stage with efficiency in the direction of
+                               power flow (drv_motor_torque) */
 } ff_load_t;
 
 /* Load for crank motion (theta, w, al) against force F. */

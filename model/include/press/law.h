@@ -6,8 +6,8 @@
 #define PRESS_LAW_H
 
 typedef enum law_kind {
-    LAW_DWELL,             /* f = 0: hold (the segment's end position equals its start) */
-    LAW_CONST_VELOCITY,    /* f = u */
+    LAW_DWELL,          /* f = 0: hold (the segment's end position equals its start) */
+    LAW_CONST_VELOCITY, /* f = u */
     LAW_CYCLOIDAL,
     LAW_MODIFIED_SINE,
     LAW_MODIFIED_TRAPEZOID,

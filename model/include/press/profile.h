@@ -12,19 +12,19 @@
 #include "press/diag.h"
 #include "press/law.h"
 
-#define PROF_FORMAT_VERSION 1
-#define PROF_MAX_POINTS 10000                /* key points or table points */
-#define PROF_MAX_FILE_BYTES (1024 * 1024)    /* 1 MiB of JSON */
+#define PROF_FORMAT_VERSION   1
+#define PROF_MAX_POINTS       10000         /* key points or table points */
+#define PROF_MAX_FILE_BYTES   (1024 * 1024) /* 1 MiB of JSON */
 #define PROF_MAX_CYCLE_TIME_S 60.0
 
 typedef struct prof_point {
     double t_s;
     double s_m;
     /* Optional boundary conditions at the point (NAN when not given). */
-    double v_m_s;       /* ram velocity */
-    double a_m_s2;      /* ram acceleration */
-    double w_rad_s;     /* crank speed (the way to set speed at a dead centre) */
-    law_kind_t law;     /* law of the segment that starts here (unused on the last point) */
+    double v_m_s;   /* ram velocity */
+    double a_m_s2;  /* ram acceleration */
+    double w_rad_s; /* crank speed (the way to set speed at a dead centre) */
+    law_kind_t law; /* law of the segment that starts here (unused on the last point) */
 } prof_point_t;
 
 typedef struct prof_profile {
@@ -32,13 +32,13 @@ typedef struct prof_profile {
     char source[256];
     cam_mode_t mode;
     double cycle_time_s;
-    int is_table;       /* point table with cubic-spline interpolation instead of laws */
+    int is_table; /* point table with cubic-spline interpolation instead of laws */
     int n_points;
     prof_point_t *points;
-    int n_force;        /* forming-force scenario, 0 = none */
+    int n_force; /* forming-force scenario, 0 = none */
     double force_h_m[CAM_MAX_FORCE_POINTS];
     double force_N[CAM_MAX_FORCE_POINTS];
-    double fe_window_m;      /* optional limits, 0 when absent */
+    double fe_window_m; /* optional limits, 0 when absent */
     double tonnage_limit_N;
     double jerk_limit_rad_s3;
 } prof_profile_t;

@@ -1,0 +1,110 @@
+/* The DDS tool chain from end to end: press.idl compiled by idlc, a participant on the
+ * loopback-only configuration with a domain id reserved for this run, one sample written and read
+ * back on the transient-local RuntimeStatus topic and on the best-effort DriveOutputs topic. */
+#include "press_test.h"
+
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "press_dds.h"
+
+static int domain = -1;
+
+static int reserve(void **state)
+{
+    (void)state;
+    int fd;
+    domain = pdds_domain_reserve(1, 99, &fd);
+    return domain < 0 ? -1 : 0;
+}
+
+static void sleep_ms(int ms)
+{
+    struct timespec ts = {0, ms * 1000000L};
+    nanosleep(&ts, NULL);
+}
+
+static void test_dds_runtime_status_round_trip_on_loopback(void **state)
+{
+    (void)state;
+    dds_entity_t pp = pdds_participant(domain);
+    assert_true(pp > 0);
+    /* The loopback configuration is what the participant runs with. */
+    assert_non_null(strstr(getenv("CYCLONEDDS_URI"), "cyclonedds-local.xml"));
+    dds_entity_t wr = pdds_writer(pp, PDDS_RUNTIME_STATUS);
+    dds_entity_t rd = pdds_reader(pp, PDDS_RUNTIME_STATUS);
+    assert_true(wr > 0 && rd > 0);
+    assert_int_equal(pdds_wait_matched_writer(wr, 1, 5000), DDS_RETCODE_OK);
+
+    press_RuntimeStatus out;
+    memset(&out, 0, sizeof out);
+    pdds_strlcpy(out.press_id, "smoke-1", sizeof out.press_id);
+    pdds_strlcpy(out.active_profile, "soft-motion", sizeof out.active_profile);
+    out.cycle = 4242;
+    out.axis_state = press_AXIS_STANDSTILL;
+    out.stats.latency_p99_us = 12.5;
+    assert_int_equal(dds_write(wr, &out), DDS_RETCODE_OK);
+
+    press_RuntimeStatus in;
+    void *samples[1] = {&in};
+    dds_sample_info_t info;
+    int got = 0;
+    for (int i = 0; i < 500 && !got; i++) {
+        if (dds_take(rd, samples, &info, 1, 1) == 1 && info.valid_data)
+            got = 1;
+        else
+            sleep_ms(10);
+    }
+    assert_true(got);
+    assert_string_equal(in.press_id, "smoke-1");
+    assert_string_equal(in.active_profile, "soft-motion");
+    assert_int_equal(in.cycle, 4242);
+    assert_int_equal(in.axis_state, press_AXIS_STANDSTILL);
+    assert_near(in.stats.latency_p99_us, 12.5, 0);
+    dds_delete(pp);
+}
+
+static void test_dds_drive_outputs_best_effort_round_trip(void **state)
+{
+    (void)state;
+    dds_entity_t pp = pdds_participant(domain);
+    dds_entity_t wr = pdds_writer(pp, PDDS_DRIVE_OUTPUTS);
+    dds_entity_t rd = pdds_reader(pp, PDDS_DRIVE_OUTPUTS);
+    assert_int_equal(pdds_wait_matched_reader(rd, 1, 5000), DDS_RETCODE_OK);
+    press_DriveOutputs o;
+    memset(&o, 0, sizeof o);
+    pdds_strlcpy(o.press_id, "smoke-1", sizeof o.press_id);
+    o.cycle = 7;
+    o.controlword = 0x0F;
+    o.modes_of_operation = 8;
+    o.target_position = -123456;
+    o.torque_offset = -321;
+    press_DriveOutputs in;
+    void *samples[1] = {&in};
+    dds_sample_info_t info;
+    int got = 0;
+    /* Best effort: write again until one arrives (loopback loses none in practice). */
+    for (int i = 0; i < 200 && !got; i++) {
+        dds_write(wr, &o);
+        sleep_ms(5);
+        got = dds_take(rd, samples, &info, 1, 1) == 1 && info.valid_data;
+    }
+    assert_true(got);
+    assert_int_equal(in.cycle, 7);
+    assert_int_equal(in.controlword, 0x0F);
+    assert_int_equal(in.modes_of_operation, 8);
+    assert_int_equal(in.target_position, -123456);
+    assert_int_equal(in.torque_offset, -321);
+    dds_delete(pp);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_dds_runtime_status_round_trip_on_loopback),
+        cmocka_unit_test(test_dds_drive_outputs_best_effort_round_trip),
+    };
+    return cmocka_run_group_tests(tests, reserve, NULL);
+}
