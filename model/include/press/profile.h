@@ -16,6 +16,8 @@
 #define PROF_MAX_POINTS       10000         /* key points or table points */
 #define PROF_MAX_FILE_BYTES   (1024 * 1024) /* 1 MiB of JSON */
 #define PROF_MAX_CYCLE_TIME_S 60.0
+#define PROF_MIN_SEGMENT_S    0.001  /* shortest segment (one 1 kHz cycle) */
+#define PROF_MAX_STEP_S       0.0005 /* cam grid step at most this (finer for short segments) */
 
 typedef struct prof_point {
     double t_s;
