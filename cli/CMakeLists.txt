@@ -4,3 +4,12 @@ add_executable(pressctl ${PRESSCTL_SOURCES})
 target_include_directories(pressctl PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(pressctl PRIVATE pressmodel press_dds)
 target_compile_definitions(pressctl PRIVATE PRESS_SOURCE_DIR="${PRESS_SOURCE_DIR}")
+
+# The client side of the DDS contract (commands, uploads, PressState CSV), one implementation shared
+# by pressctl's client commands and press-cell.
+file(GLOB PRESS_CLIENT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/client_*.c)
+add_library(pressclient STATIC ${PRESS_CLIENT_SOURCES})
+target_include_directories(pressclient PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(pressclient PUBLIC pressmodel press_dds)
+target_link_libraries(pressctl PRIVATE pressclient)
+

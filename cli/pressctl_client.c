@@ -1,11 +1,450 @@
-#include <stdio.h>
+/* pressctl upload | cmd | status | watch | record: the client commands towards a running
+ * press-runtime. The protocol lives in client_dds.c (shared with press-cell); this file is the
+ * command line and the printing. Exit codes: 0 ok, 1 refused or rejected, 2 usage or input error,
+ * 3 no runtime answered within --timeout. */
+#include <errno.h>
+#include <math.h>
+#include <signal.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
 
+#include <cjson/cJSON.h>
+
+#include "client.h"
 #include "pressctl.h"
 
-/* Placeholder until this area lands. */
+static volatile sig_atomic_t interrupted;
+
+static void on_signal(int sig)
+{
+    (void)sig;
+    interrupted = 1;
+}
+
+static void catch_interrupts(void)
+{
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
+}
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+            "usage: pressctl upload FILE [--activate]\n"
+            "       pressctl cmd power-on|power-off|home|start [--strokes N|--continuous]|stop|\n"
+            "                    halt|quick-stop|estop|reset|select NAME\n"
+            "       pressctl status [--json]\n"
+            "       pressctl watch [--seconds S]\n"
+            "       pressctl record --seconds S --out FILE.csv\n"
+            "options for all: --press ID (default press-1), --domain N (default $PRESS_DOMAIN\n"
+            "or 0), --timeout S (how long to wait for the runtime, default 5)\n"
+            "exit codes: 0 ok, 1 refused or rejected, 2 usage or input error, 3 no runtime\n"
+            "answered within the timeout\n");
+}
+
+/* Options common to every client command and those of the sub-commands, in one pass. */
+typedef struct args {
+    client_config_t cc;
+    const char *pos[2]; /* positional words after the sub-command */
+    int n_pos;
+    bool json, activate, continuous;
+    long strokes; /* -1: not given */
+    double seconds;
+    const char *out;
+} args_t;
+
+static bool parse_double(const char *s, double *out)
+{
+    char *end = NULL;
+    errno = 0;
+    double v = strtod(s, &end);
+    if (end == s || *end != '\0' || errno != 0 || !isfinite(v))
+        return false;
+    *out = v;
+    return true;
+}
+
+static bool parse_long(const char *s, long lo, long hi, long *out)
+{
+    char *end = NULL;
+    errno = 0;
+    long v = strtol(s, &end, 10);
+    if (end == s || *end != '\0' || errno != 0 || v < lo || v > hi)
+        return false;
+    *out = v;
+    return true;
+}
+
+/* Returns 0 or 2 (usage error, message printed). */
+static int parse_args(int argc, char **argv, args_t *a)
+{
+    memset(a, 0, sizeof *a);
+    a->cc.domain = -1;
+    a->cc.timeout_s = 5.0;
+    a->strokes = -1;
+    a->seconds = -1;
+    for (int i = 1; i < argc; i++) {
+        const char *o = argv[i];
+        const char *v = i + 1 < argc ? argv[i + 1] : NULL;
+        long l;
+        if (strcmp(o, "--json") == 0) {
+            a->json = true;
+        } else if (strcmp(o, "--activate") == 0) {
+            a->activate = true;
+        } else if (strcmp(o, "--continuous") == 0) {
+            a->continuous = true;
+        } else if (o[0] == '-' && o[1] == '-' && v == NULL) {
+            fprintf(stderr, "pressctl %s: %s needs a value\n", argv[0], o);
+            return 2;
+        } else if (strcmp(o, "--press") == 0) {
+            a->cc.press_id = argv[++i];
+        } else if (strcmp(o, "--domain") == 0) {
+            if (!parse_long(v, 0, 230, &l)) {
+                fprintf(stderr, "pressctl %s: --domain %s: not a domain id in [0, 230]\n", argv[0],
+                        v);
+                return 2;
+            }
+            a->cc.domain = (int)l;
+            i++;
+        } else if (strcmp(o, "--timeout") == 0) {
+            if (!parse_double(v, &a->cc.timeout_s) || a->cc.timeout_s <= 0) {
+                fprintf(stderr, "pressctl %s: --timeout %s: not a positive number of seconds\n",
+                        argv[0], v);
+                return 2;
+            }
+            i++;
+        } else if (strcmp(o, "--strokes") == 0) {
+            if (!parse_long(v, 1, 1000000, &a->strokes)) {
+                fprintf(stderr, "pressctl %s: --strokes %s: not a count in [1, 1000000]\n", argv[0],
+                        v);
+                return 2;
+            }
+            i++;
+        } else if (strcmp(o, "--seconds") == 0) {
+            if (!parse_double(v, &a->seconds) || a->seconds <= 0) {
+                fprintf(stderr, "pressctl %s: --seconds %s: not a positive number\n", argv[0], v);
+                return 2;
+            }
+            i++;
+        } else if (strcmp(o, "--out") == 0) {
+            a->out = argv[++i];
+        } else if (o[0] == '-' && o[1] != '\0') {
+            fprintf(stderr, "pressctl %s: unknown option %s\n", argv[0], o);
+            return 2;
+        } else if (a->n_pos < 2) {
+            a->pos[a->n_pos++] = o;
+        } else {
+            fprintf(stderr, "pressctl %s: unexpected argument %s\n", argv[0], o);
+            return 2;
+        }
+    }
+    return 0;
+}
+
+static int no_runtime(const client_t *c, const args_t *a, const char *what)
+{
+    fprintf(stderr,
+            "pressctl: no press-runtime for press '%s' answered %s within %.1f s "
+            "(domain %d; is the cell running?)\n",
+            c->press_id, what, a->cc.timeout_s, pdds_domain_from_env(a->cc.domain));
+    return 3;
+}
+
+static int do_upload(client_t *c, const args_t *a)
+{
+    client_upload_result_t r;
+    client_rc_t rc = client_upload_file(c, a->pos[0], a->activate, &r);
+    switch (rc) {
+    case CLIENT_OK:
+        printf("%s: accepted as '%s' (cycle %.3f s, %.1f spm, crank speed max %.2f rad/s, motor "
+               "torque peak %.1f Nm, RMS %.1f Nm, force peak %.1f kN)\n",
+               a->pos[0], r.name, r.figures.cycle_time_s, r.figures.spm,
+               r.figures.crank_speed_max_rad_s, r.figures.motor_torque_peak_Nm,
+               r.figures.motor_torque_rms_Nm, r.figures.force_peak_N / 1e3);
+        break;
+    case CLIENT_REFUSED:
+        printf("%s: rejected as '%s':\n%s%s", a->pos[0], r.name, r.reasons,
+               r.reasons[0] && r.reasons[strlen(r.reasons) - 1] == '\n' ? "" : "\n");
+        break;
+    case CLIENT_EINPUT:
+        fprintf(stderr, "pressctl upload: %s\n", r.reasons);
+        break;
+    default:
+        return no_runtime(c, a, "the upload");
+    }
+    return client_rc_exit(rc);
+}
+
+static int do_cmd(client_t *c, const args_t *a)
+{
+    press_CommandKind kind;
+    if (a->n_pos < 1 || !client_command_parse(a->pos[0], &kind)) {
+        fprintf(stderr, "pressctl cmd: %s%s: not a command\n", a->n_pos ? "" : "(missing)",
+                a->n_pos ? a->pos[0] : "");
+        usage(stderr);
+        return 2;
+    }
+    if (kind == press_CMD_SELECT && a->n_pos != 2) {
+        fprintf(stderr, "pressctl cmd select: needs the profile NAME\n");
+        return 2;
+    }
+    if (kind != press_CMD_SELECT && a->n_pos != 1) {
+        fprintf(stderr, "pressctl cmd %s: unexpected argument %s\n", a->pos[0], a->pos[1]);
+        return 2;
+    }
+    if (kind != press_CMD_START && (a->strokes >= 0 || a->continuous)) {
+        fprintf(stderr, "pressctl cmd %s: --strokes and --continuous go with start\n", a->pos[0]);
+        return 2;
+    }
+    if (a->strokes >= 0 && a->continuous) {
+        fprintf(stderr, "pressctl cmd start: --strokes N or --continuous, not both\n");
+        return 2;
+    }
+    press_CommandResult r;
+    uint32_t count = a->strokes > 0 ? (uint32_t)a->strokes : 0;
+    client_rc_t rc = client_command(c, kind, count, a->continuous,
+                                    kind == press_CMD_SELECT ? a->pos[1] : NULL, &r);
+    if (rc == CLIENT_OK)
+        printf("%s: accepted (axis %s)\n", a->pos[0], client_axis_state_str(r.axis_state));
+    else if (rc == CLIENT_REFUSED)
+        printf("%s: refused: %s (axis %s)\n", a->pos[0], r.reason,
+               client_axis_state_str(r.axis_state));
+    else
+        return no_runtime(c, a, "the command");
+    return client_rc_exit(rc);
+}
+
+static void print_status_json(const press_RuntimeStatus *s)
+{
+    cJSON *o = cJSON_CreateObject();
+    cJSON_AddStringToObject(o, "press_id", s->press_id);
+    cJSON_AddNumberToObject(o, "cycle", (double)s->cycle);
+    cJSON_AddStringToObject(o, "axis_state", client_axis_state_str(s->axis_state));
+    cJSON_AddStringToObject(o, "drive_state", s->drive_state);
+    cJSON_AddNumberToObject(o, "statusword", s->statusword);
+    cJSON_AddNumberToObject(o, "drive_error_code", s->drive_error_code);
+    cJSON_AddBoolToObject(o, "homed", s->homed);
+    cJSON_AddStringToObject(o, "mode", s->mode);
+    cJSON_AddStringToObject(o, "active_profile", s->active_profile);
+    cJSON_AddStringToObject(o, "queued_profile", s->queued_profile);
+    cJSON_AddNumberToObject(o, "stroke_count", s->stroke_count);
+    cJSON_AddNumberToObject(o, "strokes_remaining", s->strokes_remaining);
+    cJSON_AddBoolToObject(o, "continuous", s->continuous);
+    cJSON_AddNumberToObject(o, "spm", s->spm);
+    cJSON *al = cJSON_AddArrayToObject(o, "active_alarms");
+    for (unsigned i = 0; i < s->n_alarms && i < 8; i++)
+        cJSON_AddItemToArray(al, cJSON_CreateNumber(s->active_alarms[i]));
+    cJSON_AddStringToObject(o, "stored_profiles", s->stored_profiles);
+    cJSON *st = cJSON_AddObjectToObject(o, "stats");
+    cJSON_AddNumberToObject(st, "cycles", (double)s->stats.cycles);
+    cJSON_AddNumberToObject(st, "overruns", s->stats.overruns);
+    cJSON_AddNumberToObject(st, "frames_lost", s->stats.frames_lost);
+    cJSON_AddNumberToObject(st, "latency_p50_us", s->stats.latency_p50_us);
+    cJSON_AddNumberToObject(st, "latency_p99_us", s->stats.latency_p99_us);
+    cJSON_AddNumberToObject(st, "latency_max_us", s->stats.latency_max_us);
+    cJSON_AddNumberToObject(st, "compute_p50_us", s->stats.compute_p50_us);
+    cJSON_AddNumberToObject(st, "compute_p99_us", s->stats.compute_p99_us);
+    cJSON_AddNumberToObject(st, "exchange_p50_us", s->stats.exchange_p50_us);
+    cJSON_AddNumberToObject(st, "exchange_p99_us", s->stats.exchange_p99_us);
+    char *txt = cJSON_Print(o);
+    puts(txt);
+    free(txt);
+    cJSON_Delete(o);
+}
+
+static void print_status_text(FILE *f, const press_RuntimeStatus *s, const char *eol)
+{
+    fprintf(f, "press %s  cycle %llu  mode %s%s", s->press_id, (unsigned long long)s->cycle,
+            s->mode, eol);
+    fprintf(f, "axis %s  drive %s (statusword 0x%04x, error 0x%04x)  %s%s",
+            client_axis_state_str(s->axis_state), s->drive_state, s->statusword,
+            s->drive_error_code, s->homed ? "homed" : "not homed", eol);
+    fprintf(f, "profile active '%s' queued '%s'  %.1f spm  stored: %s%s", s->active_profile,
+            s->queued_profile, s->spm, s->stored_profiles[0] ? s->stored_profiles : "(none)", eol);
+    fprintf(f, "strokes %lu  remaining %lu%s%s", (unsigned long)s->stroke_count,
+            (unsigned long)s->strokes_remaining, s->continuous ? "  continuous" : "", eol);
+    fprintf(f, "alarms %u:", s->n_alarms);
+    for (unsigned i = 0; i < s->n_alarms && i < 8; i++)
+        fprintf(f, " %lu", (unsigned long)s->active_alarms[i]);
+    fprintf(f, "%s", eol);
+    fprintf(f,
+            "cycles %llu  overruns %lu  frames lost %lu  latency p50/p99/max %.0f/%.0f/%.0f us  "
+            "compute p99 %.1f us  exchange p50/p99 %.0f/%.0f us%s",
+            (unsigned long long)s->stats.cycles, (unsigned long)s->stats.overruns,
+            (unsigned long)s->stats.frames_lost, s->stats.latency_p50_us, s->stats.latency_p99_us,
+            s->stats.latency_max_us, s->stats.compute_p99_us, s->stats.exchange_p50_us,
+            s->stats.exchange_p99_us, eol);
+}
+
+static int do_status(client_t *c, const args_t *a)
+{
+    if (client_wait_status(c) != CLIENT_OK)
+        return no_runtime(c, a, "with its status");
+    if (a->json)
+        print_status_json(&c->status);
+    else
+        print_status_text(stdout, &c->status, "\n");
+    return 0;
+}
+
+/* Keeps the newest PressState of our press; returns true when one came. */
+static bool take_state(client_t *c, press_PressState *latest)
+{
+    bool got = false;
+    press_PressState s;
+    void *buf[1] = {&s};
+    dds_sample_info_t si;
+    while (dds_take(c->rd_state, buf, &si, 1, 1) > 0) {
+        if (si.valid_data && strcmp(s.press_id, c->press_id) == 0) {
+            *latest = s;
+            got = true;
+        }
+    }
+    return got;
+}
+
+static int do_watch(client_t *c, const args_t *a)
+{
+    if (client_wait_status(c) != CLIENT_OK)
+        return no_runtime(c, a, "with its status");
+    catch_interrupts();
+    bool tty = isatty(STDOUT_FILENO);
+    press_PressState ps;
+    memset(&ps, 0, sizeof ps);
+    bool have_ps = false;
+    char alarms[5][300];
+    int n_alarms = 0;
+    double end = a->seconds > 0 ? client_now_s() + a->seconds : INFINITY;
+    while (!interrupted && client_now_s() < end) {
+        client_poll_status(c);
+        have_ps |= take_state(c, &ps);
+        press_Alarm al;
+        void *buf[1] = {&al};
+        dds_sample_info_t si;
+        while (dds_take(c->rd_alarm, buf, &si, 1, 1) > 0) {
+            if (!si.valid_data || strcmp(al.press_id, c->press_id) != 0)
+                continue;
+            memmove(alarms[1], alarms[0], sizeof alarms[0] * 4);
+            snprintf(alarms[0], sizeof alarms[0], "#%lu %s code %lu: %s", (unsigned long)al.seq,
+                     al.active ? "raised" : "cleared", (unsigned long)al.code, al.message);
+            if (n_alarms < 5)
+                n_alarms++;
+        }
+        /* A terminal gets a redrawn screen; a pipe gets one block per frame. */
+        const char *eol = tty ? "\033[K\n" : "\n";
+        if (tty)
+            fputs("\033[H\033[2J", stdout);
+        print_status_text(stdout, &c->status, eol);
+        if (have_ps)
+            printf("ram %7.2f mm (cmd %7.2f)  following error %8.4f mm  crank %6.2f rad/s  "
+                   "torque %7.1f Nm (ff %7.1f)  force %7.1f kN%s%s",
+                   ps.ram_height_act_m * 1e3, ps.ram_height_cmd_m * 1e3, ps.following_error_m * 1e3,
+                   ps.crank_speed_act_rad_s, ps.motor_torque_act_Nm, ps.motor_torque_ff_Nm,
+                   ps.force_est_N / 1e3, ps.in_touch ? "  touch" : "", eol);
+        else
+            printf("(no PressState yet)%s", eol);
+        for (int i = 0; i < n_alarms; i++)
+            printf("alarm %s%s", alarms[i], eol);
+        if (!tty)
+            puts("--");
+        fflush(stdout);
+        client_sleep_ms(100); /* 10 Hz */
+    }
+    return 0;
+}
+
+static int do_record(client_t *c, const args_t *a)
+{
+    if (a->seconds <= 0 || a->out == NULL) {
+        fprintf(stderr, "pressctl record: needs --seconds S and --out FILE.csv\n");
+        return 2;
+    }
+    FILE *f = fopen(a->out, "w");
+    if (f == NULL) {
+        fprintf(stderr, "pressctl record: %s: %s\n", a->out, strerror(errno));
+        return 2;
+    }
+    /* Line-buffered: every row reaches the file as a whole line, so a killed recorder leaves a
+     * readable CSV up to the kill (issue 10, item 6). */
+    setvbuf(f, NULL, _IOLBF, 0);
+    client_state_csv_header(f);
+    catch_interrupts();
+
+    unsigned long rows = 0, gaps = 0;
+    unsigned long long first = 0, last = 0;
+    double t0 = client_now_s();
+    double end = t0 + a->seconds;
+    while (!interrupted && client_now_s() < end) {
+        press_PressState s;
+        void *buf[1] = {&s};
+        dds_sample_info_t si;
+        while (dds_take(c->rd_state, buf, &si, 1, 1) > 0) {
+            if (!si.valid_data || strcmp(s.press_id, c->press_id) != 0)
+                continue;
+            client_state_csv_row(f, &s);
+            if (rows == 0)
+                first = s.cycle;
+            else if (s.cycle != last + 1)
+                gaps++;
+            last = s.cycle;
+            rows++;
+        }
+        if (rows == 0 && client_now_s() - t0 > a->cc.timeout_s) {
+            fclose(f);
+            return no_runtime(c, a, "with PressState samples");
+        }
+        client_sleep_ms(5); /* the reader keeps 1024 samples: 5 ms of polling never overflows it */
+    }
+    fclose(f);
+    fprintf(stderr, "pressctl record: %lu rows to %s (cycles %llu..%llu, %lu gaps)\n", rows, a->out,
+            first, last, gaps);
+    return 0;
+}
+
 int pressctl_client_main(int argc, char **argv)
 {
-    (void)argc;
-    fprintf(stderr, "pressctl %s: not built yet\n", argv[0]);
-    return 2;
+    args_t a;
+    int rc = parse_args(argc, argv, &a);
+    if (rc != 0)
+        return rc;
+    const char *sub = argv[0];
+    bool upload = strcmp(sub, "upload") == 0;
+    if (upload && a.n_pos != 1) {
+        fprintf(stderr, "pressctl upload: needs one FILE\n");
+        return 2;
+    }
+    if (!upload && strcmp(sub, "cmd") != 0 && a.n_pos != 0) {
+        fprintf(stderr, "pressctl %s: unexpected argument %s\n", sub, a.pos[0]);
+        usage(stderr);
+        return 2;
+    }
+    if (strcmp(sub, "record") == 0 && (a.seconds <= 0 || a.out == NULL)) {
+        fprintf(stderr, "pressctl record: needs --seconds S and --out FILE.csv\n");
+        return 2;
+    }
+    bool wants_state = strcmp(sub, "watch") == 0 || strcmp(sub, "record") == 0;
+    a.cc.state_depth = wants_state ? 1024 : 0;
+    client_t c;
+    if (client_init(&c, &a.cc) != CLIENT_OK) {
+        fprintf(stderr, "pressctl %s: cannot open DDS on domain %d\n", sub,
+                pdds_domain_from_env(a.cc.domain));
+        return 3;
+    }
+    if (upload)
+        rc = do_upload(&c, &a);
+    else if (strcmp(sub, "cmd") == 0)
+        rc = do_cmd(&c, &a);
+    else if (strcmp(sub, "status") == 0)
+        rc = do_status(&c, &a);
+    else if (strcmp(sub, "watch") == 0)
+        rc = do_watch(&c, &a);
+    else
+        rc = do_record(&c, &a);
+    client_fini(&c);
+    return rc;
 }
