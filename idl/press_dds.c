@@ -26,6 +26,7 @@ static const struct {
     [PDDS_COMMAND_RESULT] = {"press_CommandResult", &press_CommandResult_desc},
     [PDDS_PROFILE_UPLOAD] = {"press_ProfileUpload", &press_ProfileUpload_desc},
     [PDDS_PROFILE_STATUS] = {"press_ProfileStatus", &press_ProfileStatus_desc},
+    [PDDS_PLANT_CONTROL] = {"press_PlantControl", &press_PlantControl_desc},
 };
 
 int pdds_domain_from_env(int cli_domain)
@@ -82,6 +83,7 @@ dds_qos_t *pdds_qos(pdds_topic_t t)
         break;
     case PDDS_RUNTIME_STATUS:
     case PDDS_PROFILE_STATUS:
+    case PDDS_PLANT_CONTROL:
         /* Last value per instance for late joiners. */
         dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
         dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 1);

@@ -18,6 +18,7 @@ typedef enum pdds_topic {
     PDDS_COMMAND_RESULT,
     PDDS_PROFILE_UPLOAD,
     PDDS_PROFILE_STATUS,
+    PDDS_PLANT_CONTROL,
     PDDS_TOPIC_COUNT
 } pdds_topic_t;
 

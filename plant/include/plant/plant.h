@@ -41,7 +41,8 @@
  *   active and Fault reaction active) a brake of PLANT_BRAKE_TORQUE_FACTOR x peak torque acts on
  *   the motor shaft (Coulomb: stops and holds the shaft).
  * Compliance (off by default): [drive] stiffness_Nm_rad > 0 splits the train at the crank into
- *   motor side and mechanism, coupled by a spring with backlash_rad dead band (both at the crank).
+ *   motor side and mechanism, coupled by a spring with backlash_rad dead band (both at the crank)
+ *   and 2 % of critical damping (against the Eq. 8 inertia).
  * Workpiece: force F(s) from the scenario (config [workpiece] or a profile's), scaled by
  *   force_scale and a per-blank scatter factor, only on the down stroke below the contact height.
  *   Elastic unloading: with s_min the lowest height reached on this stroke and F_min the force
@@ -288,9 +289,11 @@ typedef struct plant {
     uint32_t frames_missed;
     uint64_t cycles; /* cycles simulated */
     uint64_t last_rx_cycle;
-    plant_rx_t rx; /* last fresh outputs */
-    int injected_pending;
-    uint16_t injected_code;
+    plant_rx_t rx;            /* last fresh outputs */
+    uint16_t fault_pending;   /* detected, not yet taken by the state machine */
+    int ramp_done;            /* quick-stop / fault-reaction ramp reached standstill */
+    int compliant;            /* stiffness > 0: two-mass train */
+    double shaft_damping_Nms; /* compliant train: 2 % of critical */
     /* Workpiece. */
     double wp_s_min, wp_F_min, wp_factor;
     int wp_in_stroke;

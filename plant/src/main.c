@@ -1,0 +1,523 @@
+/* press-plant: the simulated drive, motor, reducer, mechanism and workpiece (plantsim) as its own
+ * process on DDS. A thin shell: it loads the config, opens the process-data topics, and runs one
+ * plantsim cycle per DriveOutputs sample (lockstep) or per tick of its own 1 kHz clock
+ * (realtime), with link-level fault injection (drop, delay, freeze) that the library does not
+ * model because it happens on the bus, not in the drive.
+ *
+ *   press-plant [--config FILE] [--press ID] [--domain N] [--mode lockstep|realtime]
+ *               [--profile FILE] [--drop-pct P] [--delay-pct P --delay-cycles N]
+ *               [--freeze-after N] [--fault-at-cycle N [--fault-code X]]
+ *               [--encoder-noise-counts N] [--ram-noise-nm N] [--mismatch-pct P]
+ *               [--force-scale K] [--no-blank] [--scatter-pct P] [--seed N]
+ *               [--initial-angle RAD] [--encoder-offset COUNTS] [--max-cycles N] [--quiet]
+ *
+ * Run-time fault injection: the PlantControl topic (press.idl). SIGINT/SIGTERM exit cleanly. */
+#include <errno.h>
+#include <math.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/mman.h>
+#include <time.h>
+
+#include "plant/plant.h"
+#include "press_dds.h"
+#ifdef PLANT_HAVE_PROFILE
+#include "press/profile.h"
+#endif
+
+#define DELAY_RING 64 /* answers held back at most (delay_cycles is capped to this) */
+
+typedef struct opts {
+    const char *config, *press, *profile, *mode;
+    int domain, quiet, no_blank;
+    double drop_pct, delay_pct, encoder_noise, ram_noise, mismatch_pct, force_scale, scatter_pct;
+    double initial_angle;
+    int have_initial_angle;
+    long long encoder_offset;
+    unsigned long delay_cycles;
+    unsigned long long freeze_after, fault_at_cycle, max_cycles, seed;
+    unsigned fault_code;
+} opts_t;
+
+/* Link-level injection state of the shell (drop, delay, freeze). */
+typedef struct link {
+    double drop_pct, delay_pct;
+    unsigned long delay_cycles;
+    int freeze;
+    uint64_t rng;
+    struct {
+        press_DriveInputs di;
+        unsigned long due;
+    } ring[DELAY_RING];
+    int n_ring;
+    unsigned long ticks; /* frames handled (lockstep) or clock ticks (realtime) */
+    unsigned long dropped, delayed;
+} link_t;
+
+static volatile sig_atomic_t g_stop; /* the only global: set by the signal handler */
+
+static void on_signal(int sig)
+{
+    (void)sig;
+    g_stop = 1;
+}
+
+static void usage(FILE *f)
+{
+    fprintf(f, "usage: press-plant [--config FILE] [--press ID] [--domain N] "
+               "[--mode lockstep|realtime] [--profile FILE]\n"
+               "  [--drop-pct P] [--delay-pct P --delay-cycles N] [--freeze-after N]\n"
+               "  [--fault-at-cycle N [--fault-code X]] [--encoder-noise-counts N] "
+               "[--ram-noise-nm N]\n"
+               "  [--mismatch-pct P] [--force-scale K] [--no-blank] [--scatter-pct P] [--seed N]\n"
+               "  [--initial-angle RAD] [--encoder-offset COUNTS] [--max-cycles N] [--quiet]\n");
+}
+
+static int num(const char *opt, const char *s, double lo, double hi, double *out)
+{
+    char *end = NULL;
+    errno = 0;
+    double v = strtod(s != NULL ? s : "", &end);
+    if (s == NULL || end == s || *end != '\0' || errno != 0 || !(v >= lo && v <= hi)) {
+        fprintf(stderr, "press-plant: %s %s: expected a number in [%g, %g]\n", opt,
+                s != NULL ? s : "(missing)", lo, hi);
+        return -1;
+    }
+    *out = v;
+    return 0;
+}
+
+static int parse(int argc, char **argv, opts_t *o)
+{
+    memset(o, 0, sizeof *o);
+    o->press = "press-1";
+    o->mode = "lockstep";
+    o->domain = -1;
+    o->force_scale = 1.0;
+    o->seed = 1;
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
+        double x = 0.0;
+        int r = 0, used = 1;
+        if (!strcmp(a, "--config") && v)
+            o->config = v;
+        else if (!strcmp(a, "--press") && v)
+            o->press = v;
+        else if (!strcmp(a, "--profile") && v)
+            o->profile = v;
+        else if (!strcmp(a, "--mode") && v)
+            o->mode = v;
+        else if (!strcmp(a, "--domain"))
+            r = num(a, v, 0, 230, &x), o->domain = (int)x;
+        else if (!strcmp(a, "--drop-pct"))
+            r = num(a, v, 0, 100, &o->drop_pct);
+        else if (!strcmp(a, "--delay-pct"))
+            r = num(a, v, 0, 100, &o->delay_pct);
+        else if (!strcmp(a, "--delay-cycles"))
+            r = num(a, v, 0, DELAY_RING - 1, &x), o->delay_cycles = (unsigned long)x;
+        else if (!strcmp(a, "--freeze-after"))
+            r = num(a, v, 0, 1e15, &x), o->freeze_after = (unsigned long long)x;
+        else if (!strcmp(a, "--fault-at-cycle"))
+            r = num(a, v, 0, 1e15, &x), o->fault_at_cycle = (unsigned long long)x;
+        else if (!strcmp(a, "--fault-code") && v)
+            o->fault_code = (unsigned)strtoul(v, NULL, 0) & 0xFFFFu;
+        else if (!strcmp(a, "--encoder-noise-counts"))
+            r = num(a, v, 0, 1e6, &o->encoder_noise);
+        else if (!strcmp(a, "--ram-noise-nm"))
+            r = num(a, v, 0, 1e7, &o->ram_noise);
+        else if (!strcmp(a, "--mismatch-pct"))
+            r = num(a, v, -90, 900, &o->mismatch_pct);
+        else if (!strcmp(a, "--force-scale"))
+            r = num(a, v, 0, 100, &o->force_scale);
+        else if (!strcmp(a, "--scatter-pct"))
+            r = num(a, v, 0, 100, &o->scatter_pct);
+        else if (!strcmp(a, "--seed"))
+            r = num(a, v, 0, 1e18, &x), o->seed = (unsigned long long)x;
+        else if (!strcmp(a, "--initial-angle"))
+            r = num(a, v, -1e6, 1e6, &o->initial_angle), o->have_initial_angle = 1;
+        else if (!strcmp(a, "--encoder-offset"))
+            r = num(a, v, -2147483648.0, 2147483647.0, &x), o->encoder_offset = (long long)x;
+        else if (!strcmp(a, "--max-cycles"))
+            r = num(a, v, 0, 1e15, &x), o->max_cycles = (unsigned long long)x;
+        else if (!strcmp(a, "--no-blank"))
+            o->no_blank = 1, used = 0;
+        else if (!strcmp(a, "--quiet"))
+            o->quiet = 1, used = 0;
+        else if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
+            usage(stdout);
+            exit(0);
+        } else {
+            fprintf(stderr, "press-plant: unknown or incomplete option %s\n", a);
+            usage(stderr);
+            return -1;
+        }
+        if (r != 0)
+            return -1;
+        i += used;
+    }
+    if (strcmp(o->mode, "lockstep") != 0 && strcmp(o->mode, "realtime") != 0) {
+        fprintf(stderr, "press-plant: --mode %s: expected lockstep or realtime\n", o->mode);
+        return -1;
+    }
+    return 0;
+}
+
+/* Loads the config (and the profile's force scenario) into a plant configuration. */
+static int setup_plant(const opts_t *o, cfg_press_t *cfg, plant_config_t *pc)
+{
+    const char *path = o->config != NULL ? o->config : cfg_default_path();
+    diag_t d;
+    diag_init(&d);
+    int n = cfg_load(path, cfg, &d);
+    for (int i = 0; i < d.n_msgs; i++)
+        fprintf(stderr, "press-plant: %s\n", d.msgs[i]);
+    diag_fini(&d);
+    if (n != 0)
+        return -1;
+    plant_err_t e = plant_config_from_cfg(pc, cfg);
+    if (e != PLANT_OK) {
+        fprintf(stderr, "press-plant: %s: %s\n", path, plant_strerror(e));
+        return -1;
+    }
+    if (o->profile != NULL) {
+#ifdef PLANT_HAVE_PROFILE
+        prof_profile_t prof;
+        prof_init(&prof);
+        diag_init(&d);
+        n = prof_load(o->profile, cfg, &prof, &d);
+        for (int i = 0; i < d.n_msgs; i++)
+            fprintf(stderr, "press-plant: %s\n", d.msgs[i]);
+        diag_fini(&d);
+        if (n == 0 && prof.n_force > 0 &&
+            plant_config_set_force(pc, prof.n_force, prof.force_h_m, prof.force_N) != PLANT_OK) {
+            fprintf(stderr, "press-plant: %s: force scenario: %d points, heights must decrease\n",
+                    o->profile, prof.n_force);
+            n = 1;
+        }
+        prof_fini(&prof);
+        if (n != 0)
+            return -1;
+#else
+        fprintf(stderr, "press-plant: --profile needs the profile support of the model library\n");
+        return -1;
+#endif
+    }
+    if (o->have_initial_angle)
+        pc->initial_crank_angle_rad = o->initial_angle;
+    pc->encoder_offset_counts = (int32_t)o->encoder_offset;
+    plant_faults_t *f = &pc->faults;
+    f->mismatch_pct = o->mismatch_pct;
+    f->encoder_noise_counts = o->encoder_noise;
+    f->ram_noise_nm = o->ram_noise;
+    f->force_scale = o->force_scale;
+    f->no_blank = o->no_blank;
+    f->scatter_pct = o->scatter_pct;
+    f->seed = o->seed;
+    f->fault_at_cycle = o->fault_at_cycle;
+    f->fault_code = (uint16_t)o->fault_code;
+    return 0;
+}
+
+/* splitmix64 for the link faults (the plant has its own stream). */
+static double link_u01(link_t *l)
+{
+    uint64_t z = (l->rng += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    z ^= z >> 31;
+    return (double)(z >> 11) / 9007199254740992.0;
+}
+
+typedef struct shell {
+    const opts_t *o;
+    plant_t *plant;
+    link_t link;
+    dds_entity_t pp, rd_out, rd_ctl, wr_in, wr_truth;
+    uint32_t last_ctl_seq;
+    int have_ctl;
+} shell_t;
+
+static void to_rx(const press_DriveOutputs *s, plant_rx_t *rx)
+{
+    rx->cycle = s->cycle;
+    rx->controlword = s->controlword;
+    rx->modes_of_operation = s->modes_of_operation;
+    rx->target_position = s->target_position;
+    rx->target_velocity = s->target_velocity;
+    rx->target_torque = s->target_torque;
+    rx->velocity_offset = s->velocity_offset;
+    rx->torque_offset = s->torque_offset;
+}
+
+static void publish(shell_t *sh, const plant_tx_t *tx, const plant_truth_t *tr)
+{
+    press_DriveInputs di;
+    memset(&di, 0, sizeof di);
+    pdds_strlcpy(di.press_id, sh->o->press, sizeof di.press_id);
+    di.cycle_echo = tx->cycle_echo;
+    di.statusword = tx->statusword;
+    di.modes_display = tx->modes_display;
+    di.error_code = tx->error_code;
+    di.position_actual = tx->position_actual;
+    di.velocity_actual = tx->velocity_actual;
+    di.torque_actual = tx->torque_actual;
+    di.following_error_actual = tx->following_error_actual;
+    di.ram_encoder_nm = tx->ram_encoder_nm;
+    di.drive_time_ns = tx->drive_time_ns;
+    di.frames_missed = tx->frames_missed;
+    link_t *l = &sh->link;
+    /* Delayed answers go to the ring and leave delay_cycles frames later. */
+    if (l->delay_pct > 0.0 && l->delay_cycles > 0 && link_u01(l) * 100.0 < l->delay_pct &&
+        l->n_ring < DELAY_RING) {
+        l->ring[l->n_ring].di = di;
+        l->ring[l->n_ring].due = l->ticks + l->delay_cycles;
+        l->n_ring++;
+        l->delayed++;
+    } else {
+        dds_write(sh->wr_in, &di);
+    }
+    press_PlantTruth pt;
+    memset(&pt, 0, sizeof pt);
+    pdds_strlcpy(pt.press_id, sh->o->press, sizeof pt.press_id);
+    pt.cycle = tr->cycle;
+    pt.sim_time_s = tr->sim_time_s;
+    pt.ram_height_m = tr->ram_height_m;
+    pt.crank_angle_rad = tr->crank_angle_rad;
+    pt.crank_speed_rad_s = tr->crank_speed_rad_s;
+    pt.forming_force_N = tr->forming_force_N;
+    pt.motor_torque_Nm = tr->motor_torque_Nm;
+    pt.motor_current_A = tr->motor_current_A;
+    pt.motor_speed_rpm = tr->motor_speed_rpm;
+    pt.i2t_ratio = tr->i2t_ratio;
+    dds_write(sh->wr_truth, &pt);
+}
+
+/* Sends the delayed answers that are due (in the order they were held). */
+static void flush_delayed(shell_t *sh)
+{
+    link_t *l = &sh->link;
+    int k = 0;
+    for (int i = 0; i < l->n_ring; i++) {
+        if (l->ring[i].due <= l->ticks)
+            dds_write(sh->wr_in, &l->ring[i].di);
+        else
+            l->ring[k++] = l->ring[i];
+    }
+    l->n_ring = k;
+}
+
+/* Applies new PlantControl samples for this press (non-blocking). */
+static void poll_control(shell_t *sh)
+{
+    press_PlantControl c;
+    void *ptr = &c;
+    dds_sample_info_t si;
+    while (dds_take(sh->rd_ctl, &ptr, &si, 1, 1) > 0) {
+        if (!si.valid_data || strcmp(c.press_id, sh->o->press) != 0)
+            continue;
+        if (sh->have_ctl && c.seq == sh->last_ctl_seq)
+            continue;
+        sh->have_ctl = 1;
+        sh->last_ctl_seq = c.seq;
+        link_t *l = &sh->link;
+        l->drop_pct = c.drop_pct;
+        l->delay_pct = c.delay_pct;
+        l->delay_cycles = c.delay_cycles < DELAY_RING ? c.delay_cycles : DELAY_RING - 1;
+        l->freeze = c.freeze;
+        plant_faults_t f = sh->plant->cfg.faults;
+        f.encoder_noise_counts = c.encoder_noise_counts;
+        f.ram_noise_nm = c.ram_noise_nm;
+        f.mismatch_pct = c.mismatch_pct;
+        f.force_scale = c.force_scale;
+        f.no_blank = c.no_blank;
+        f.scatter_pct = c.scatter_pct;
+        plant_set_faults(sh->plant, &f);
+        if (c.raise_fault != 0)
+            plant_raise_fault(sh->plant, c.raise_fault);
+        if (!sh->o->quiet)
+            fprintf(stderr, "press-plant: PlantControl seq %u applied\n", (unsigned)c.seq);
+    }
+}
+
+static int frozen(const shell_t *sh)
+{
+    return sh->link.freeze ||
+           (sh->o->freeze_after != 0 && sh->plant->cycles >= sh->o->freeze_after);
+}
+
+/* One exchange: a simulated cycle with fresh outputs (or none), answered unless dropped. */
+static void exchange(shell_t *sh, const plant_rx_t *rx)
+{
+    plant_tx_t tx;
+    plant_truth_t tr;
+    link_t *l = &sh->link;
+    l->ticks++;
+    if (frozen(sh))
+        return;
+    if (l->drop_pct > 0.0 && link_u01(l) * 100.0 < l->drop_pct) {
+        plant_missing_frame(sh->plant, &tx, &tr); /* lost on the bus both ways */
+        l->dropped++;
+    } else {
+        plant_step(sh->plant, rx, &tx, &tr);
+        publish(sh, &tx, &tr);
+    }
+    flush_delayed(sh);
+}
+
+/* Takes the newest DriveOutputs of this press; returns 1 when one was taken. */
+static int take_outputs(shell_t *sh, press_DriveOutputs *out)
+{
+    press_DriveOutputs s;
+    void *ptr = &s;
+    dds_sample_info_t si;
+    int got = 0;
+    while (dds_take(sh->rd_out, &ptr, &si, 1, 1) > 0) {
+        if (si.valid_data && strcmp(s.press_id, sh->o->press) == 0) {
+            *out = s;
+            got = 1;
+        }
+    }
+    return got;
+}
+
+static int done(const shell_t *sh)
+{
+    return g_stop || (sh->o->max_cycles != 0 && sh->plant->cycles >= sh->o->max_cycles);
+}
+
+/* Lockstep: one simulated cycle per DriveOutputs sample, answered at once. Waits on a waitset
+ * (100 ms timeout only to notice signals). */
+static void run_lockstep(shell_t *sh)
+{
+    dds_entity_t ws = dds_create_waitset(sh->pp);
+    dds_entity_t rc = dds_create_readcondition(sh->rd_out, DDS_ANY_STATE);
+    dds_waitset_attach(ws, rc, sh->rd_out);
+    while (!done(sh)) {
+        dds_waitset_wait(ws, NULL, 0, DDS_MSECS(100));
+        poll_control(sh);
+        press_DriveOutputs s;
+        void *ptr = &s;
+        dds_sample_info_t si;
+        while (!done(sh) && dds_take(sh->rd_out, &ptr, &si, 1, 1) > 0) {
+            if (!si.valid_data || strcmp(s.press_id, sh->o->press) != 0)
+                continue;
+            plant_rx_t rx;
+            to_rx(&s, &rx);
+            exchange(sh, &rx);
+        }
+    }
+    dds_delete(rc);
+    dds_delete(ws);
+}
+
+static void ts_add_ns(struct timespec *t, long ns)
+{
+    t->tv_nsec += ns;
+    while (t->tv_nsec >= 1000000000L) {
+        t->tv_nsec -= 1000000000L;
+        t->tv_sec++;
+    }
+}
+
+/* Realtime: its own clock at the master period (absolute deadlines); each tick uses the newest
+ * outputs, and a tick without a new master cycle counts as a missed frame in the drive. */
+static void run_realtime(shell_t *sh)
+{
+    long period_ns = lround(sh->plant->cfg.period_s * 1e9);
+    struct timespec next;
+    clock_gettime(CLOCK_MONOTONIC, &next);
+    uint64_t last_cycle = 0;
+    int have = 0;
+    while (!done(sh)) {
+        ts_add_ns(&next, period_ns);
+        while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, NULL) == EINTR && !g_stop)
+            ;
+        poll_control(sh);
+        press_DriveOutputs s;
+        plant_rx_t rx;
+        int fresh = take_outputs(sh, &s) && (!have || s.cycle != last_cycle);
+        if (fresh) {
+            to_rx(&s, &rx);
+            last_cycle = s.cycle;
+            have = 1;
+        }
+        exchange(sh, fresh ? &rx : NULL);
+        /* After an overrun, skip to the next period boundary instead of bursting. */
+        struct timespec now;
+        clock_gettime(CLOCK_MONOTONIC, &now);
+        if (now.tv_sec > next.tv_sec + 1)
+            next = now;
+    }
+}
+
+int main(int argc, char **argv)
+{
+    opts_t o;
+    if (parse(argc, argv, &o) != 0)
+        return 2;
+    static cfg_press_t cfg;
+    static plant_config_t pc;
+    static plant_t plant;
+    if (setup_plant(&o, &cfg, &pc) != 0)
+        return 1;
+    if (plant_init(&plant, &pc) != PLANT_OK) {
+        fprintf(stderr, "press-plant: plant configuration rejected\n");
+        return 1;
+    }
+    int rt = strcmp(o.mode, "realtime") == 0;
+    if (rt)
+        (void)mlockall(MCL_CURRENT | MCL_FUTURE); /* best effort: needs privileges */
+
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
+
+    static shell_t sh;
+    sh.o = &o;
+    sh.plant = &plant;
+    sh.link.drop_pct = o.drop_pct;
+    sh.link.delay_pct = o.delay_pct;
+    sh.link.delay_cycles = o.delay_cycles;
+    sh.link.rng = o.seed ^ 0xA5A5A5A5u;
+    int domain = pdds_domain_from_env(o.domain);
+    int rc = 1;
+    sh.pp = pdds_participant(domain);
+    if (sh.pp < 0) {
+        fprintf(stderr, "press-plant: participant on domain %d: %s\n", domain,
+                dds_strretcode(sh.pp));
+        goto err_pp;
+    }
+    sh.rd_out = pdds_reader(sh.pp, PDDS_DRIVE_OUTPUTS);
+    sh.rd_ctl = pdds_reader(sh.pp, PDDS_PLANT_CONTROL);
+    sh.wr_in = pdds_writer(sh.pp, PDDS_DRIVE_INPUTS);
+    sh.wr_truth = pdds_writer(sh.pp, PDDS_PLANT_TRUTH);
+    if (sh.rd_out < 0 || sh.rd_ctl < 0 || sh.wr_in < 0 || sh.wr_truth < 0) {
+        fprintf(stderr, "press-plant: readers/writers: %s\n",
+                dds_strretcode(sh.rd_out < 0 ? sh.rd_out : sh.wr_in));
+        goto err_entities;
+    }
+    if (!o.quiet)
+        fprintf(stderr, "press-plant: %s on domain %d, %s mode, %d sub-steps per %.3f ms\n",
+                o.press, domain, o.mode, pc.substeps, pc.period_s * 1e3);
+    if (rt)
+        run_realtime(&sh);
+    else
+        run_lockstep(&sh);
+    if (!o.quiet)
+        fprintf(stderr,
+                "press-plant: %s: %llu cycles, %u frames missed, %lu dropped, %lu delayed, "
+                "state %s, error 0x%04X\n",
+                o.press, (unsigned long long)plant.cycles, (unsigned)plant.frames_missed,
+                sh.link.dropped, sh.link.delayed, plant_cia402_state_name(plant.state),
+                (unsigned)plant.error_code);
+    rc = 0;
+err_entities:
+    dds_delete(sh.pp);
+err_pp:
+    plant_fini(&plant);
+    return rc;
+}
