@@ -23,7 +23,7 @@ test: deps build
 	  rc=$${PIPESTATUS[0]}; ../.ci/print-counts . ctest-output.txt; exit $$rc; }
 
 demo: deps build
-	@./$(BUILD)/bin/press-demo
+	@./$(BUILD)/bin/press-cell --demo
 
 bench: deps build
 	@./$(BUILD)/bin/press-bench

@@ -13,3 +13,10 @@ target_include_directories(pressclient PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(pressclient PUBLIC pressmodel press_dds)
 target_link_libraries(pressctl PRIVATE pressclient)
 
+
+# press-cell: the cell launcher (press_cell.c and its cell_*.c modules).
+file(GLOB PRESS_CELL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/press_cell.c
+     ${CMAKE_CURRENT_SOURCE_DIR}/cell_*.c)
+add_executable(press-cell ${PRESS_CELL_SOURCES})
+target_link_libraries(press-cell PRIVATE pressclient)
+target_compile_definitions(press-cell PRIVATE PRESS_SOURCE_DIR="${PRESS_SOURCE_DIR}")

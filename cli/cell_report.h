@@ -1,0 +1,64 @@
+/* cell_report: the evidence of a press-cell run, computed after the run from cycles.csv (every
+ * PressState the runtime recorded): summary.json, the PNG plots and the demo's table beside the
+ * paper's figures.
+ *
+ * Figures of the motion are taken over the production strokes only, i.e. the rows whose axis
+ * state is SynchronizedMotion (the cam running): power-on, homing and the rest at TDC are not
+ * part of the press's duty. set-up only (reads files, allocates). */
+#ifndef PRESS_CELL_REPORT_H
+#define PRESS_CELL_REPORT_H
+
+#include <stdbool.h>
+#include <stdio.h>
+
+#include "press/cfg.h"
+
+/* Everything summary.json holds (its keys are these names exactly), plus a few figures for the
+ * demo's table that are not part of summary.json. */
+typedef struct report {
+    /* summary.json */
+    unsigned long strokes_completed;
+    char mode[16];
+    char profile[65];
+    double cycle_time_s;
+    double spm;
+    double following_error_max_m;       /* max |ram command - ram encoder| over the strokes */
+    double following_error_touch_max_m; /* the same, only where in_touch (below contact height) */
+    double motor_torque_peak_Nm;        /* max |actual| */
+    double motor_torque_rms_Nm;         /* Eq. (16) over whole strokes */
+    double torque_ff_error_rms_ratio;   /* RMS(actual - feedforward) / RMS(actual) */
+    double ram_force_peak_N;            /* peak forming force (force_est_N, see below) */
+    unsigned long long cycles;
+    unsigned long overruns;
+    unsigned long frames_lost;
+    double sim_speed_factor; /* simulated s per wall s */
+    char final_state[32];
+    /* not in summary.json */
+    double crank_speed_max_rad_s;
+    unsigned long rows;        /* rows in cycles.csv */
+    unsigned long rows_motion; /* rows of the production strokes */
+    unsigned long rows_touch;
+    unsigned long cycle_gaps; /* rows whose cycle is not the previous + 1 */
+} report_t;
+
+/* Reads cycles.csv (columns named as PressState's fields, in any order; see
+ * client_state_csv_header) and fills the figures computed from it: following error, torque,
+ * force, crank speed, row counts, and strokes_completed (stroke_count at the end of the strokes
+ * minus at their start) when the CSV shows strokes. Returns 0, or -1 with the reason in err. */
+int report_from_csv(const char *csv_path, report_t *r, char *err, size_t errlen);
+
+/* Writes summary.json with exactly the keys of the issue. Returns 0 or -1 (errno). */
+int report_write_json(const char *path, const report_t *r);
+
+/* Draws the plots of the run into out_dir from cycles.csv: ram height command and actual,
+ * following error, motor torque feedforward and actual, forming force against ram height over
+ * the capacity curve (cfg_capacity_N). Names written are added to names[] (up to max) as paths.
+ * Returns the number of plots written, or -1 with the reason in err. */
+int report_plots(const char *csv_path, const char *out_dir, const cfg_press_t *cfg,
+                 char names[][512], int max, char *err, size_t errlen);
+
+/* The summary as a table for people; with `paper` set, a column with the paper's figure beside
+ * each of ours (the demo). */
+void report_print(FILE *f, const report_t *r, bool paper);
+
+#endif

@@ -1,0 +1,756 @@
+/* press-cell: one command that runs the whole press cell. It starts press-plant, press-runtime
+ * and (with --hmi) press-hmi-bridge as children on a fresh DDS domain, waits for discovery,
+ * uploads the profile, powers on, homes, runs the strokes, stops at TDC, shuts the children down
+ * in order and writes the evidence (cycles.csv, summary.json, plots) to the output folder.
+ *
+ * The sequence is a fixed list of steps (main), each waiting on the runtime's RuntimeStatus while
+ * supervising the children; any failure ends in the same shutdown path with an exit code that
+ * says what failed (see usage()). */
+#include <errno.h>
+#include <math.h>
+#include <signal.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "cell_proc.h"
+#include "cell_report.h"
+#include "client.h"
+#include "press/cfg.h"
+#include "press/fileio.h"
+#include "press/profile.h"
+
+#ifndef PRESS_SOURCE_DIR
+#define PRESS_SOURCE_DIR "."
+#endif
+
+/* Exit codes, as documented in usage(). */
+enum {
+    CELL_OK = 0,
+    CELL_EOUTPUT = 1,  /* the output folder or a report file could not be written */
+    CELL_EUSAGE = 2,   /* bad option, unreadable config or profile file */
+    CELL_ESTART = 3,   /* a child failed to start (or exited before the cell was up) */
+    CELL_ECHILD = 4,   /* a child died while the cell was running */
+    CELL_ETIMEOUT = 5, /* no runtime status, no answer, or no progress within the timeout */
+    CELL_EFAULT = 6,   /* the press faulted (ErrorStop) or refused a command */
+    CELL_EPROFILE = 7, /* the runtime rejected the profile */
+    CELL_EINTR = 8,    /* interrupted before the strokes were done (--strokes) */
+};
+
+enum { CHILD_PLANT, CHILD_RUNTIME, CHILD_HMI, CHILD_COUNT };
+
+typedef struct cell_opts {
+    const char *config;
+    const char *profile;
+    const char *press_id;
+    const char *mode;
+    const char *out;
+    const char *listen;
+    unsigned long strokes;
+    bool live, hmi, demo;
+    int domain;
+    double timeout_s;
+    const char *plant_args[16]; /* extra arguments for press-plant (fault injection, ...) */
+    int n_plant_args;
+    const char *runtime_args[16];
+    int n_runtime_args;
+} cell_opts_t;
+
+typedef struct cell {
+    cell_opts_t o;
+    cfg_press_t cfg;
+    char out_dir[512];
+    char csv_path[600];
+    char profile_name[65];
+    int domain, domain_fd;
+    proc_t child[CHILD_COUNT];
+    bool up; /* discovery done: a child ending now is a crash (4), not a start failure */
+    client_t cl;
+    bool cl_open;
+    char last_alarm[300];
+    /* The production run, for the summary. */
+    double cycle_time_s;
+    unsigned long stroke0;
+    uint64_t cycle0, cycle1;
+    double wall0, wall1;
+    bool progress_tty;
+    bool progress_shown;
+} cell_t;
+
+static volatile sig_atomic_t interrupts;
+
+static void on_signal(int sig)
+{
+    (void)sig;
+    interrupts++;
+}
+
+static void usage(FILE *f)
+{
+    fprintf(
+        f,
+        "usage: press-cell [--config FILE] [--profile FILE] [--strokes N | --live]\n"
+        "                  [--mode lockstep|realtime] [--out DIR] [--hmi [--listen ADDR]]\n"
+        "                  [--domain N] [--press ID] [--timeout S] [--demo]\n"
+        "                  [--plant-arg ARG]... [--runtime-arg ARG]...\n"
+        "\n"
+        "Runs the press cell: press-plant, press-runtime and with --hmi press-hmi-bridge (from\n"
+        "this program's folder) on a fresh DDS domain; uploads the profile, powers on, homes,\n"
+        "runs N strokes (default 3) or until Ctrl-C (--live), stops at TDC and shuts down.\n"
+        "\n"
+        "  --config FILE    the press (default: %s)\n"
+        "  --profile FILE   the motion (default: %s/profiles/soft-motion.json)\n"
+        "  --mode M         lockstep (deterministic, faster than real time; default) or\n"
+        "                   realtime (1 kHz clock)\n"
+        "  --out DIR        output folder (default: out/cell-<date>-<time>): cycles.csv (every\n"
+        "                   PressState), summary.json, *.png plots, the children's logs\n"
+        "  --hmi            also start press-hmi-bridge on --listen (default 127.0.0.1:8080)\n"
+        "  --domain N       DDS domain (default: a free one, reserved for this run)\n"
+        "  --timeout S      discovery, answer and progress timeout (default 20 s)\n"
+        "  --demo           3 soft-motion strokes in lockstep and a table beside the paper\n"
+        "  --plant-arg ARG, --runtime-arg ARG  pass ARG on to that child (repeatable)\n"
+        "\n"
+        "exit codes:\n"
+        "  0 ok\n"
+        "  1 the output folder or a report could not be written\n"
+        "  2 usage error, or the config or profile file cannot be read\n"
+        "  3 a child failed to start (or ended before the cell was up)\n"
+        "  4 a child died while the cell was running (the others are stopped)\n"
+        "  5 timeout: no runtime status, no answer to a command, or no progress\n"
+        "  6 the press faulted (ErrorStop) or refused a command\n"
+        "  7 the runtime rejected the profile\n"
+        "  8 interrupted before the strokes were done\n",
+        cfg_default_path(), PRESS_SOURCE_DIR);
+}
+
+static int parse_opts(int argc, char **argv, cell_opts_t *o)
+{
+    memset(o, 0, sizeof *o);
+    o->config = cfg_default_path();
+    o->profile = PRESS_SOURCE_DIR "/profiles/soft-motion.json";
+    o->press_id = "press-1";
+    o->mode = "lockstep";
+    o->listen = "127.0.0.1:8080";
+    o->strokes = 3;
+    o->domain = -1;
+    o->timeout_s = 20;
+    bool strokes_given = false;
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        const char *v = i + 1 < argc ? argv[i + 1] : NULL;
+        bool takes = strcmp(a, "--config") == 0 || strcmp(a, "--profile") == 0 ||
+                     strcmp(a, "--press") == 0 || strcmp(a, "--mode") == 0 ||
+                     strcmp(a, "--out") == 0 || strcmp(a, "--listen") == 0 ||
+                     strcmp(a, "--strokes") == 0 || strcmp(a, "--domain") == 0 ||
+                     strcmp(a, "--timeout") == 0 || strcmp(a, "--plant-arg") == 0 ||
+                     strcmp(a, "--runtime-arg") == 0;
+        if (takes && v == NULL) {
+            fprintf(stderr, "press-cell: %s needs a value\n", a);
+            return CELL_EUSAGE;
+        }
+        char *end = NULL;
+        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
+            usage(stdout);
+            exit(0);
+        } else if (strcmp(a, "--config") == 0) {
+            o->config = argv[++i];
+        } else if (strcmp(a, "--profile") == 0) {
+            o->profile = argv[++i];
+        } else if (strcmp(a, "--press") == 0) {
+            o->press_id = argv[++i];
+        } else if (strcmp(a, "--out") == 0) {
+            o->out = argv[++i];
+        } else if (strcmp(a, "--listen") == 0) {
+            o->listen = argv[++i];
+        } else if (strcmp(a, "--mode") == 0) {
+            o->mode = argv[++i];
+            if (strcmp(o->mode, "lockstep") != 0 && strcmp(o->mode, "realtime") != 0) {
+                fprintf(stderr, "press-cell: --mode %s: lockstep or realtime\n", o->mode);
+                return CELL_EUSAGE;
+            }
+        } else if (strcmp(a, "--strokes") == 0) {
+            errno = 0;
+            long n = strtol(argv[++i], &end, 10);
+            if (*end != '\0' || errno || n < 1 || n > 1000000) {
+                fprintf(stderr, "press-cell: --strokes %s: a count in [1, 1000000]\n", argv[i]);
+                return CELL_EUSAGE;
+            }
+            o->strokes = (unsigned long)n;
+            strokes_given = true;
+        } else if (strcmp(a, "--domain") == 0) {
+            errno = 0;
+            long n = strtol(argv[++i], &end, 10);
+            if (*end != '\0' || errno || n < 0 || n > 230) {
+                fprintf(stderr, "press-cell: --domain %s: a domain id in [0, 230]\n", argv[i]);
+                return CELL_EUSAGE;
+            }
+            o->domain = (int)n;
+        } else if (strcmp(a, "--timeout") == 0) {
+            o->timeout_s = strtod(argv[++i], &end);
+            if (*end != '\0' || !(o->timeout_s > 0) || o->timeout_s > 3600) {
+                fprintf(stderr, "press-cell: --timeout %s: seconds in (0, 3600]\n", argv[i]);
+                return CELL_EUSAGE;
+            }
+        } else if (strcmp(a, "--plant-arg") == 0 || strcmp(a, "--runtime-arg") == 0) {
+            bool plant = a[2] == 'p';
+            int *n = plant ? &o->n_plant_args : &o->n_runtime_args;
+            if (*n >= 16) {
+                fprintf(stderr, "press-cell: too many %s (at most 16)\n", a);
+                return CELL_EUSAGE;
+            }
+            (plant ? o->plant_args : o->runtime_args)[(*n)++] = argv[++i];
+        } else if (strcmp(a, "--live") == 0) {
+            o->live = true;
+        } else if (strcmp(a, "--hmi") == 0) {
+            o->hmi = true;
+        } else if (strcmp(a, "--demo") == 0) {
+            o->demo = true;
+        } else {
+            fprintf(stderr, "press-cell: unknown option %s (see --help)\n", a);
+            return CELL_EUSAGE;
+        }
+    }
+    if (o->live && strokes_given) {
+        fprintf(stderr, "press-cell: --strokes N or --live, not both\n");
+        return CELL_EUSAGE;
+    }
+    if (o->demo && (o->live || strcmp(o->mode, "lockstep") != 0)) {
+        fprintf(stderr, "press-cell: --demo runs 3 strokes in lockstep; drop --live/--mode\n");
+        return CELL_EUSAGE;
+    }
+    return CELL_OK;
+}
+
+/* mkdir -p */
+static int make_dirs(const char *path)
+{
+    char buf[512];
+    snprintf(buf, sizeof buf, "%s", path);
+    for (char *p = buf + 1; *p; p++) {
+        if (*p != '/')
+            continue;
+        *p = '\0';
+        if (mkdir(buf, 0755) != 0 && errno != EEXIST)
+            return -1;
+        *p = '/';
+    }
+    if (mkdir(buf, 0755) != 0 && errno != EEXIST)
+        return -1;
+    return 0;
+}
+
+/* ---- children --------------------------------------------------------------------------- */
+
+static int spawn_child(cell_t *c, int which, const char *prog, const char *const extra[],
+                       int n_extra)
+{
+    char dir[512], path[600], log[700], dom[16];
+    if (proc_self_dir(dir, sizeof dir) != 0) {
+        fprintf(stderr, "press-cell: cannot find my own folder (/proc/self/exe)\n");
+        return CELL_ESTART;
+    }
+    snprintf(path, sizeof path, "%s/%s", dir, prog);
+    snprintf(log, sizeof log, "%s/%s.log", c->out_dir, prog);
+    snprintf(dom, sizeof dom, "%d", c->domain);
+    const char *argv[48];
+    int n = 0;
+    argv[n++] = path;
+    argv[n++] = "--config";
+    argv[n++] = c->o.config;
+    argv[n++] = "--press";
+    argv[n++] = c->o.press_id;
+    argv[n++] = "--domain";
+    argv[n++] = dom;
+    if (which != CHILD_HMI) {
+        argv[n++] = "--mode";
+        argv[n++] = c->o.mode;
+    }
+    for (int i = 0; i < n_extra; i++)
+        argv[n++] = extra[i];
+    argv[n] = NULL;
+    char err[700];
+    if (proc_spawn(&c->child[which], prog, (char *const *)argv, log, err, sizeof err) != 0) {
+        fprintf(stderr, "press-cell: %s\n", err);
+        return CELL_ESTART;
+    }
+    return CELL_OK;
+}
+
+static int start_children(cell_t *c)
+{
+    char state_dir[600];
+    snprintf(state_dir, sizeof state_dir, "%s/state", c->out_dir);
+    const char *plant[20] = {"--profile", c->o.profile};
+    int np = 2;
+    for (int i = 0; i < c->o.n_plant_args; i++)
+        plant[np++] = c->o.plant_args[i];
+    const char *rt[22] = {"--record", c->csv_path, "--state-dir", state_dir};
+    int nr = 4;
+    for (int i = 0; i < c->o.n_runtime_args; i++)
+        rt[nr++] = c->o.runtime_args[i];
+    const char *hmi[2] = {"--listen", c->o.listen};
+    int rc = spawn_child(c, CHILD_PLANT, "press-plant", plant, np);
+    if (rc == CELL_OK)
+        rc = spawn_child(c, CHILD_RUNTIME, "press-runtime", rt, nr);
+    if (rc == CELL_OK && c->o.hmi)
+        rc = spawn_child(c, CHILD_HMI, "press-hmi-bridge", hmi, 2);
+    return rc;
+}
+
+/* Stops the children in an order that keeps the evidence: the bridge, then the runtime (which
+ * flushes cycles.csv on SIGTERM), then the plant. */
+static void stop_children(cell_t *c)
+{
+    static const int order[CHILD_COUNT] = {CHILD_HMI, CHILD_RUNTIME, CHILD_PLANT};
+    for (int i = 0; i < CHILD_COUNT; i++) {
+        proc_t *p = &c->child[order[i]];
+        if (p->pid <= 0)
+            continue;
+        bool was_running = !proc_poll(p);
+        if (proc_stop(p, 5.0))
+            fprintf(stderr, "press-cell: %s (pid %ld) ignored SIGTERM for 5 s; killed\n", p->name,
+                    (long)p->pid);
+        else if (was_running && WIFEXITED(p->status) && WEXITSTATUS(p->status) != 0)
+            fprintf(stderr, "press-cell: %s exited with status %d at shutdown\n", p->name,
+                    WEXITSTATUS(p->status));
+    }
+}
+
+/* ---- supervision ------------------------------------------------------------------------ */
+
+static void end_progress(cell_t *c)
+{
+    if (c->progress_shown && c->progress_tty)
+        fputc('\n', stderr);
+    c->progress_shown = false;
+}
+
+/* Checks the children; a child that ended is a start failure before discovery and a crash after.
+ * Also prints alarms as they come. Returns CELL_OK or the exit code. */
+static int supervise(cell_t *c)
+{
+    for (int i = 0; i < CHILD_COUNT; i++) {
+        proc_t *p = &c->child[i];
+        if (p->pid > 0 && p->running && proc_poll(p)) {
+            char d[200];
+            proc_describe(p, d, sizeof d);
+            end_progress(c);
+            fprintf(stderr, "press-cell: %s%s\n", d,
+                    c->up ? " while the cell was running" : " during start-up");
+            proc_tail_log(p, 8);
+            return c->up ? CELL_ECHILD : CELL_ESTART;
+        }
+    }
+    if (c->cl_open) {
+        press_Alarm al;
+        void *buf[1] = {&al};
+        dds_sample_info_t si;
+        while (dds_take(c->cl.rd_alarm, buf, &si, 1, 1) > 0) {
+            if (!si.valid_data || strcmp(al.press_id, c->cl.press_id) != 0)
+                continue;
+            end_progress(c);
+            fprintf(stderr, "press-cell: alarm %lu %s: %s\n", (unsigned long)al.code,
+                    al.active ? "raised" : "cleared", al.message);
+            if (al.active)
+                snprintf(c->last_alarm, sizeof c->last_alarm, "%s", al.message);
+        }
+    }
+    return CELL_OK;
+}
+
+typedef bool (*cell_cond_t)(const cell_t *c, const void *arg);
+
+/* Waits until cond holds on the newest RuntimeStatus, supervising the children. An ErrorStop is
+ * a fault unless `allow_error` is set. Returns CELL_OK or the exit code. */
+static int wait_for(cell_t *c, cell_cond_t cond, const void *arg, double timeout_s,
+                    const char *what)
+{
+    double end = client_now_s() + timeout_s;
+    for (;;) {
+        int rc = supervise(c);
+        if (rc != CELL_OK)
+            return rc;
+        if (c->cl_open) {
+            client_poll_status(&c->cl);
+            if (c->cl.n_status > 0 && c->cl.status.axis_state == press_AXIS_ERROR_STOP) {
+                fprintf(stderr, "press-cell: the press went to ErrorStop while %s%s%s\n", what,
+                        c->last_alarm[0] ? ": " : "", c->last_alarm);
+                return CELL_EFAULT;
+            }
+        }
+        if (cond(c, arg))
+            return CELL_OK;
+        if (interrupts > 0) {
+            fprintf(stderr, "press-cell: interrupted while %s\n", what);
+            return CELL_EINTR;
+        }
+        if (client_now_s() > end) {
+            fprintf(stderr, "press-cell: timeout after %.1f s while %s\n", timeout_s, what);
+            return CELL_ETIMEOUT;
+        }
+        client_sleep_ms(20);
+    }
+}
+
+static bool have_status(const cell_t *c, const void *arg)
+{
+    (void)arg;
+    return c->cl.n_status > 0;
+}
+
+static bool in_axis_state(const cell_t *c, const void *arg)
+{
+    return c->cl.n_status > 0 && c->cl.status.axis_state == *(const press_AxisState *)arg;
+}
+
+static bool homed_at_standstill(const cell_t *c, const void *arg)
+{
+    (void)arg;
+    return c->cl.n_status > 0 && c->cl.status.homed &&
+           c->cl.status.axis_state == press_AXIS_STANDSTILL;
+}
+
+static bool profile_active(const cell_t *c, const void *arg)
+{
+    (void)arg;
+    return c->cl.n_status > 0 && strcmp(c->cl.status.active_profile, c->profile_name) == 0;
+}
+
+/* Sends a command; a refusal is a fault (exit 6), no answer a timeout (exit 5). */
+static int command(cell_t *c, press_CommandKind kind, uint32_t count, bool continuous)
+{
+    press_CommandResult r;
+    client_rc_t rc = client_command(&c->cl, kind, count, continuous, NULL, &r);
+    if (rc == CLIENT_OK)
+        return CELL_OK;
+    end_progress(c);
+    if (rc == CLIENT_REFUSED) {
+        fprintf(stderr, "press-cell: the runtime refused %s: %s\n", client_command_str(kind),
+                r.reason);
+        return CELL_EFAULT;
+    }
+    fprintf(stderr, "press-cell: %s: %s\n", client_command_str(kind), client_rc_str(rc));
+    return CELL_ETIMEOUT;
+}
+
+static void progress(cell_t *c, bool force)
+{
+    static double last;
+    double t = client_now_s();
+    if (!force && t - last < (c->progress_tty ? 0.2 : 2.0))
+        return;
+    last = t;
+    const press_RuntimeStatus *s = &c->cl.status;
+    double period = c->cfg.runtime.period_s;
+    double sim = (double)(s->cycle - c->cycle0) * period;
+    double speed = t > c->wall0 ? sim / (t - c->wall0) : 0;
+    unsigned long done = s->stroke_count - c->stroke0;
+    if (c->o.live)
+        fprintf(stderr,
+                "%sstroke %lu (live, Ctrl-C stops at TDC)  cycles %llu  sim %.1f s  "
+                "x%.2f real time  %s%s",
+                c->progress_tty ? "\r" : "", done + 1, (unsigned long long)s->cycle, sim, speed,
+                client_axis_state_str(s->axis_state), c->progress_tty ? "\033[K" : "\n");
+    else
+        fprintf(stderr, "%sstroke %lu/%lu  cycles %llu  sim %.1f s  x%.2f real time  %s%s",
+                c->progress_tty ? "\r" : "", done < c->o.strokes ? done + 1 : c->o.strokes,
+                c->o.strokes, (unsigned long long)s->cycle, sim, speed,
+                client_axis_state_str(s->axis_state), c->progress_tty ? "\033[K" : "\n");
+    c->progress_shown = true;
+}
+
+/* Runs the strokes (or until interrupted with --live) and waits for the stop at TDC. */
+static int run_strokes(cell_t *c)
+{
+    c->stroke0 = c->cl.status.stroke_count;
+    int rc = command(c, press_CMD_START, c->o.live ? 0 : (uint32_t)c->o.strokes, c->o.live);
+    if (rc != CELL_OK)
+        return rc;
+    c->wall0 = client_now_s();
+    c->cycle0 = c->cl.status.cycle;
+    uint64_t cycle_accepted = c->cycle0;
+    double period = c->cfg.runtime.period_s;
+    /* The strokes must be done within their simulated time plus a margin for the start and the
+     * stop at TDC; more means the runtime is not running the profile. */
+    double sim_limit = ((double)c->o.strokes + 2.0) * c->cycle_time_s + c->o.timeout_s;
+    bool moving_seen = false, stop_sent = false;
+    unsigned long n_seen = c->cl.n_status;
+    double last_status_wall = client_now_s();
+    int handled_interrupts = 0;
+    for (;;) {
+        rc = supervise(c);
+        if (rc != CELL_OK)
+            return rc;
+        if (client_poll_status(&c->cl)) {
+            last_status_wall = client_now_s();
+        }
+        const press_RuntimeStatus *s = &c->cl.status;
+        bool fresh = c->cl.n_status > n_seen && s->cycle > cycle_accepted;
+        if (s->axis_state == press_AXIS_ERROR_STOP) {
+            end_progress(c);
+            fprintf(stderr, "press-cell: the press went to ErrorStop in stroke %lu%s%s\n",
+                    s->stroke_count - c->stroke0 + 1, c->last_alarm[0] ? ": " : "", c->last_alarm);
+            c->cycle1 = s->cycle;
+            c->wall1 = client_now_s();
+            return CELL_EFAULT;
+        }
+        if (fresh && s->axis_state != press_AXIS_STANDSTILL)
+            moving_seen = true;
+        bool counted_done =
+            !c->o.live && s->stroke_count - c->stroke0 >= c->o.strokes && s->strokes_remaining == 0;
+        if (fresh && s->axis_state == press_AXIS_STANDSTILL &&
+            (counted_done || (stop_sent && moving_seen) || (stop_sent && c->o.live))) {
+            c->cycle1 = s->cycle;
+            c->wall1 = client_now_s();
+            progress(c, true);
+            end_progress(c);
+            return stop_sent && !c->o.live && !counted_done ? CELL_EINTR : CELL_OK;
+        }
+        if (interrupts > handled_interrupts) {
+            handled_interrupts = interrupts;
+            if (stop_sent) {
+                end_progress(c);
+                fprintf(stderr, "press-cell: interrupted again; shutting down now\n");
+                return CELL_EINTR;
+            }
+            end_progress(c);
+            fprintf(stderr, "press-cell: stopping at TDC (Ctrl-C again to shut down at once)\n");
+            rc = command(c, press_CMD_STOP, 0, false);
+            if (rc != CELL_OK)
+                return rc;
+            stop_sent = true;
+        }
+        if (client_now_s() - last_status_wall > c->o.timeout_s) {
+            end_progress(c);
+            fprintf(stderr, "press-cell: no RuntimeStatus for %.1f s; the runtime is stuck\n",
+                    c->o.timeout_s);
+            return CELL_ETIMEOUT;
+        }
+        if (!c->o.live && !stop_sent && (double)(s->cycle - c->cycle0) * period > sim_limit) {
+            end_progress(c);
+            fprintf(stderr,
+                    "press-cell: %lu of %lu strokes after %.1f simulated s (expected %.1f s); "
+                    "giving up\n",
+                    s->stroke_count - c->stroke0, c->o.strokes,
+                    (double)(s->cycle - c->cycle0) * period,
+                    (double)c->o.strokes * c->cycle_time_s);
+            return CELL_ETIMEOUT;
+        }
+        progress(c, false);
+        client_sleep_ms(20);
+    }
+}
+
+/* ---- the sequence ------------------------------------------------------------------------ */
+
+static int bring_up(cell_t *c)
+{
+    int rc = start_children(c);
+    if (rc != CELL_OK)
+        return rc;
+    client_config_t cc = {.press_id = c->o.press_id,
+                          .domain = c->domain,
+                          .timeout_s = c->o.timeout_s,
+                          .client_id = NULL};
+    char id[33];
+    snprintf(id, sizeof id, "press-cell-%ld", (long)getpid());
+    cc.client_id = id;
+    if (client_init(&c->cl, &cc) != CLIENT_OK) {
+        fprintf(stderr, "press-cell: cannot open DDS on domain %d\n", c->domain);
+        return CELL_ESTART;
+    }
+    c->cl_open = true;
+    rc = wait_for(c, have_status, NULL, c->o.timeout_s, "waiting for press-runtime's status");
+    if (rc == CELL_OK)
+        c->up = true;
+    return rc;
+}
+
+static int upload_profile(cell_t *c)
+{
+    client_upload_result_t r;
+    client_rc_t rc = client_upload_file(&c->cl, c->o.profile, true, &r);
+    snprintf(c->profile_name, sizeof c->profile_name, "%s", r.name);
+    if (rc == CLIENT_REFUSED) {
+        fprintf(stderr, "press-cell: the runtime rejected %s:\n%s\n", c->o.profile, r.reasons);
+        return CELL_EPROFILE;
+    }
+    if (rc == CLIENT_EINPUT) {
+        fprintf(stderr, "press-cell: %s\n", r.reasons);
+        return CELL_EUSAGE;
+    }
+    if (rc != CLIENT_OK) {
+        fprintf(stderr, "press-cell: upload of %s: %s\n", c->o.profile, client_rc_str(rc));
+        return CELL_ETIMEOUT;
+    }
+    c->cycle_time_s = r.figures.cycle_time_s;
+    printf("press-cell: profile '%s' accepted: cycle %.3f s, %.1f spm, crank speed max %.2f "
+           "rad/s, motor RMS %.1f Nm\n",
+           r.name, r.figures.cycle_time_s, r.figures.spm, r.figures.crank_speed_max_rad_s,
+           r.figures.motor_torque_rms_Nm);
+    return wait_for(c, profile_active, NULL, c->o.timeout_s,
+                    "waiting for the profile to be active");
+}
+
+static int power_on_and_home(cell_t *c)
+{
+    press_AxisState standstill = press_AXIS_STANDSTILL;
+    int rc = command(c, press_CMD_POWER_ON, 0, false);
+    if (rc == CELL_OK)
+        rc = wait_for(c, in_axis_state, &standstill, c->o.timeout_s, "powering on");
+    if (rc == CELL_OK)
+        rc = command(c, press_CMD_HOME, 0, false);
+    if (rc == CELL_OK) {
+        /* The status may still show the standstill from before the command: give homing a
+         * moment to be seen before waiting for its end. */
+        unsigned long n = c->cl.n_status;
+        for (int i = 0; i < 50 && c->cl.n_status < n + 2; i++) {
+            client_poll_status(&c->cl);
+            client_sleep_ms(20);
+        }
+        rc = wait_for(c, homed_at_standstill, NULL, c->o.timeout_s + 30, "homing");
+    }
+    return rc;
+}
+
+static void default_out_dir(char *buf, size_t n)
+{
+    time_t t = time(NULL);
+    struct tm tm;
+    localtime_r(&t, &tm);
+    char stamp[32];
+    strftime(stamp, sizeof stamp, "%Y%m%d-%H%M%S", &tm);
+    snprintf(buf, n, "out/cell-%s", stamp);
+}
+
+/* The evidence: summary.json and the plots from cycles.csv. */
+static int write_report(cell_t *c, report_t *r)
+{
+    memset(r, 0, sizeof *r);
+    char err[600];
+    if (report_from_csv(c->csv_path, r, err, sizeof err) != 0) {
+        fprintf(stderr, "press-cell: %s\n", err);
+        return CELL_EOUTPUT;
+    }
+    const press_RuntimeStatus *s = &c->cl.status;
+    snprintf(r->mode, sizeof r->mode, "%s", c->o.mode);
+    snprintf(r->profile, sizeof r->profile, "%s", c->profile_name);
+    r->cycle_time_s = c->cycle_time_s;
+    r->spm = c->cycle_time_s > 0 ? 60.0 / c->cycle_time_s : 0;
+    r->cycles = s->stats.cycles;
+    r->overruns = s->stats.overruns;
+    r->frames_lost = s->stats.frames_lost;
+    double wall = c->wall1 - c->wall0;
+    r->sim_speed_factor =
+        wall > 0 ? (double)(c->cycle1 - c->cycle0) * c->cfg.runtime.period_s / wall : 0;
+    snprintf(r->final_state, sizeof r->final_state, "%s", client_axis_state_str(s->axis_state));
+    char path[700];
+    snprintf(path, sizeof path, "%s/summary.json", c->out_dir);
+    if (report_write_json(path, r) != 0) {
+        fprintf(stderr, "press-cell: %s: %s\n", path, strerror(errno));
+        return CELL_EOUTPUT;
+    }
+    return CELL_OK;
+}
+
+int main(int argc, char **argv)
+{
+    cell_t c;
+    memset(&c, 0, sizeof c);
+    c.domain_fd = -1;
+    int rc = parse_opts(argc, argv, &c.o);
+    if (rc != CELL_OK)
+        return rc;
+    diag_t d;
+    diag_init(&d);
+    if (cfg_load(c.o.config, &c.cfg, &d) != 0) {
+        for (int i = 0; i < d.n_msgs; i++)
+            fprintf(stderr, "press-cell: %s\n", d.msgs[i]);
+        diag_fini(&d);
+        return CELL_EUSAGE;
+    }
+    diag_fini(&d);
+    if (access(c.o.profile, R_OK) != 0) {
+        fprintf(stderr, "press-cell: %s: %s\n", c.o.profile, strerror(errno));
+        return CELL_EUSAGE;
+    }
+    if (c.o.out)
+        snprintf(c.out_dir, sizeof c.out_dir, "%s", c.o.out);
+    else if (c.o.demo)
+        snprintf(c.out_dir, sizeof c.out_dir, "out/demo");
+    else
+        default_out_dir(c.out_dir, sizeof c.out_dir);
+    if (make_dirs(c.out_dir) != 0) {
+        fprintf(stderr, "press-cell: cannot create %s: %s\n", c.out_dir, strerror(errno));
+        return CELL_EOUTPUT;
+    }
+    snprintf(c.csv_path, sizeof c.csv_path, "%s/cycles.csv", c.out_dir);
+    unlink(c.csv_path); /* a previous run's recording must not pass for this one's */
+    c.domain = c.o.domain >= 0 ? c.o.domain : pdds_domain_reserve(1, 99, &c.domain_fd);
+    if (c.domain < 0) {
+        fprintf(stderr, "press-cell: no free DDS domain id in [1, 99]\n");
+        return CELL_ESTART;
+    }
+    c.progress_tty = isatty(STDERR_FILENO);
+
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
+    sigaction(SIGHUP, &sa, NULL);
+    signal(SIGPIPE, SIG_IGN);
+
+    printf("press-cell: %s, %s, %s on DDS domain %d, output in %s\n", c.o.profile, c.o.mode,
+           c.o.live ? "live" : "counted strokes", c.domain, c.out_dir);
+    if (c.o.hmi)
+        printf("press-cell: web HMI at http://%s/\n", c.o.listen);
+    fflush(stdout);
+
+    /* The fixed sequence; the first failure skips to the shutdown. */
+    rc = bring_up(&c);
+    if (rc == CELL_OK)
+        rc = upload_profile(&c);
+    if (rc == CELL_OK)
+        rc = power_on_and_home(&c);
+    if (rc == CELL_OK)
+        rc = run_strokes(&c);
+    bool ran = c.wall1 > c.wall0;
+    if (c.cl_open)
+        client_poll_status(&c.cl);
+    end_progress(&c);
+    stop_children(&c);
+    if (c.cl_open)
+        client_fini(&c.cl);
+
+    report_t r;
+    if (ran && access(c.csv_path, R_OK) == 0) {
+        int rrc = write_report(&c, &r);
+        if (rrc == CELL_OK) {
+            char plots[8][512];
+            char err[600];
+            int np = report_plots(c.csv_path, c.out_dir, &c.cfg, plots, 8, err, sizeof err);
+            if (np < 0) {
+                fprintf(stderr, "press-cell: plots: %s\n", err);
+                rrc = CELL_EOUTPUT;
+            }
+            printf("\n");
+            report_print(stdout, &r, c.o.demo);
+            printf("\nwrote %s/summary.json, %s\n", c.out_dir, c.csv_path);
+            for (int i = 0; i < np; i++)
+                printf("wrote %s\n", plots[i]);
+        }
+        if (rc == CELL_OK)
+            rc = rrc;
+    }
+    if (c.o.demo && rc == CELL_OK)
+        printf("\nRun the cell live with the web HMI (Ctrl-C stops at TDC):\n"
+               "  build/bin/press-cell --live --hmi --mode realtime\n"
+               "and open http://%s/ in a browser.\n",
+               c.o.listen);
+    if (c.domain_fd >= 0)
+        close(c.domain_fd);
+    return rc;
+}
