@@ -195,31 +195,60 @@ static double workpiece_force(plant_t *p, double s)
 
 /* ---- Mechanics ----------------------------------------------------------------------------- */
 
-void plant_mech_step(const dyn_params_t *m, double *theta, double *w, double tau_Nm, double force_N,
-                     double dt_s)
+/* The model's terms at one crank angle: one evaluation per sub-step. */
+typedef struct mech_terms {
+    double M, dM, G, Fs; /* M(theta), M'(theta), G(theta), F ds/dtheta (Eq. 7, 26-27) */
+} mech_terms_t;
+
+static void mech_terms(const dyn_params_t *m, double th, double F, mech_terms_t *t)
 {
-    double al = dyn_forward(m, *theta, *w, tau_Nm, force_N);
-    *w += al * dt_s;
-    *theta += *w * dt_s;
+    t->M = dyn_inertia(m, th);
+    t->dM = dyn_inertia_deriv(m, th);
+    t->G = dyn_gravity(m, th);
+    t->Fs = dyn_force_torque(m, th, F);
 }
 
-/* Crank acceleration of the rigid train: M(theta) al + h = drv_crank_torque(w, al, tau_m) + F s'.
- * drv_crank_torque is affine in al within a power-flow branch, so Newton with a unit-step slope
- * is exact once the branch is right; it starts from the last sub-step's acceleration. */
-static double accel_rigid(const plant_t *p, double th, double w, double tau_m, double F, double al)
+/* Symplectic Euler in the generalised momentum p = (M + B) w (plant.h):
+ * p+ = p + dt (p+^2 M' / (2 (M + B)^2) - G + Q + F s'), the root of a p+^2 - p+ + b = 0 that
+ * tends to b as a -> 0, written 2b / (1 + sqrt(1 - 4ab)) (no cancellation); then
+ * theta+ = theta + dt p+ / (M + B). Returns the speed p+ / (M + B) the angle moved with. */
+static double symplectic_step(const mech_terms_t *t, double B, double Q, double dt, double *theta,
+                              double *p)
 {
-    double a0 = dyn_forward(&p->mech_true, th, w, 0.0, F); /* acceleration without drive torque */
-    double M = dyn_inertia(&p->mech_true, th);
+    double Mt = t->M + B;
+    double a = dt * t->dM / (2.0 * Mt * Mt), b = *p + dt * (Q + t->Fs - t->G);
+    double disc = 1.0 - 4.0 * a * b;
+    double p1 = disc > 0.0 ? 2.0 * b / (1.0 + sqrt(disc)) : b;
+    double w = p1 / Mt;
+    *p = p1;
+    *theta += dt * w;
+    return w;
+}
+
+void plant_mech_step(const dyn_params_t *m, double *theta, double *p, double tau_Nm, double force_N,
+                     double dt_s)
+{
+    mech_terms_t t;
+    mech_terms(m, *theta, force_N, &t);
+    (void)symplectic_step(&t, 0.0, tau_Nm, dt_s, theta, p);
+}
+
+/* The rigid train's crank torque in its power-flow branch: drv_crank_torque(w, al, tau_m) =
+ * A - B al. Newton on M al + M' w^2 / 2 + G - F s' = A - B al (from the last sub-step's al). */
+static void train_branch(const plant_t *p, const mech_terms_t *t, double w, double tau_m, double *A,
+                         double *B)
+{
+    double h = 0.5 * t->dM * w * w + t->G - t->Fs, al = p->al_c;
     for (int it = 0; it < 3; it++) {
         double t0 = drv_crank_torque(&p->cfg.train, w, al, tau_m);
-        double slope = drv_crank_torque(&p->cfg.train, w, al + 1.0, tau_m) - t0;
-        double next = (a0 + (t0 - slope * al) / M) / (1.0 - slope / M);
+        *B = t0 - drv_crank_torque(&p->cfg.train, w, al + 1.0, tau_m);
+        *A = t0 + *B * al;
+        double next = (*A - h) / (t->M + *B);
         double d = next - al;
         al = next;
         if (fabs(d) <= 1e-9 * (1.0 + fabs(al)))
             break;
     }
-    return al;
 }
 
 /* Motor-side acceleration (in crank units) of the compliant train: the motor, rotor and stages
@@ -246,16 +275,22 @@ static void mech_substep(plant_t *p, double tau_em, int brake)
     double s = kin_s(&p->mech_true.kin, p->theta_c);
     p->force_N = workpiece_force(p, s);
     double tau_b = brake ? -sgn(p->w_m) * p->brake_torque_Nm : 0.0;
+    mech_terms_t t;
+    mech_terms(&p->mech_true, p->theta_c, p->force_N, &t);
     if (!p->compliant) {
-        double al = accel_rigid(p, p->theta_c, p->w_c, tau_em + tau_b, p->force_N, p->al_c);
-        double w_new = p->w_c + al * dt;
-        if (brake && (p->w_c == 0.0 || p->w_c * w_new <= 0.0)) {
-            w_new = 0.0; /* the brake holds (its torque exceeds any load on this press) */
-            al = 0.0;
+        double A = 0.0, B = 0.0, w_old = p->w_c, th_old = p->theta_c;
+        train_branch(p, &t, w_old, tau_em + tau_b, &A, &B);
+        /* A branch change changes the momentum's inertia: keep the speed continuous. */
+        p->p_c *= (t.M + B) / (t.M + p->B_c);
+        p->B_c = B;
+        double w = symplectic_step(&t, B, A, dt, &p->theta_c, &p->p_c);
+        if (brake && (w_old == 0.0 || w_old * w <= 0.0)) {
+            w = 0.0; /* the brake holds (its torque exceeds any load on this press) */
+            p->p_c = 0.0;
+            p->theta_c = th_old;
         }
-        p->al_c = al;
-        p->w_c = w_new;
-        p->theta_c += w_new * dt;
+        p->al_c = (w - w_old) / dt;
+        p->w_c = w;
         p->w_m = n * p->w_c;
         p->phi_m = n * p->theta_c;
         return;
@@ -266,7 +301,7 @@ static void mech_substep(plant_t *p, double tau_em, int brake)
     double tau_s = p->cfg.drive.stiffness_Nm_rad * zd;
     if (zd != 0.0)
         tau_s += p->shaft_damping_Nms * (p->w_m / n - p->w_c);
-    double al_c = dyn_forward(&p->mech_true, p->theta_c, p->w_c, tau_s, p->force_N);
+    p->w_c = symplectic_step(&t, 0.0, tau_s, dt, &p->theta_c, &p->p_c);
     double al_m = n * accel_motor_side(p, p->w_m / n, tau_em + tau_b, tau_s, p->al_c);
     double wm_new = p->w_m + al_m * dt;
     if (brake && (p->w_m == 0.0 || p->w_m * wm_new <= 0.0))
@@ -274,8 +309,6 @@ static void mech_substep(plant_t *p, double tau_em, int brake)
     p->al_c = al_m / n; /* Newton start for the motor side next time */
     p->w_m = wm_new;
     p->phi_m += wm_new * dt;
-    p->w_c += al_c * dt;
-    p->theta_c += p->w_c * dt;
 }
 
 /* ---- Drive --------------------------------------------------------------------------------- */
@@ -446,8 +479,6 @@ static double cascade(plant_t *p, double phi_fb)
          * the position loop and the master's feedforward are off. */
         double dv = d->quick_stop_decel_rad_s2 * p->dt_s;
         p->ramp_w = fabs(p->ramp_w) <= dv ? 0.0 : p->ramp_w - sgn(p->ramp_w) * dv;
-        if (p->ramp_w == 0.0 && fabs(p->w_m) < STOP_SPEED_RAD_S)
-            p->ramp_done = 1;
         return velocity_pi(p, p->ramp_w, 0.0, tmax_pos, tmax_neg);
     }
     double w_ref;
@@ -586,6 +617,11 @@ void plant_step(plant_t *p, const plant_rx_t *rx, plant_tx_t *tx, plant_truth_t 
         if (p->i2t >= 1.0)
             raise(p, PLANT_ERR_I2T);
     }
+
+    /* The ramp is done when its reference is at zero and the motor has come to rest (judged at
+     * the cycle's end, after the velocity loop's undershoot). */
+    if (p->ramp_active && p->ramp_w == 0.0 && fabs(p->w_m) < STOP_SPEED_RAD_S)
+        p->ramp_done = 1;
 
     /* check_for_faults (end of cycle): following error against the window (CSP). */
     p->p_ref = p->p_ref_end;

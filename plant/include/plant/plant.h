@@ -25,13 +25,18 @@
  * using the ram's linear encoder); nothing here assumes it.
  *
  * ---- Physics (what is simulated, and how) --------------------------------------------------
- * Mechanism: dyn_forward() of the press model (Eq. 7) with the TRUE parameters (the config's,
- *   optionally mismatched by +- % for fault injection), crank torque from drv_crank_torque() with
- *   each stage's efficiency in the direction of power flow. The coupled motor + train + mechanism
- *   acceleration is solved each sub-step (Newton on the piecewise-linear efficiency model, 2
- *   iterations, exact within a power-flow branch). Integration: semi-implicit (symplectic) Euler
- *   at the sub-rate, w += al dt; theta += w dt. Energy drift of the free mechanism is bounded and
- *   tested (tests/test_plant.c).
+ * Mechanism: the Lagrangian dynamics of the press model (dyn.h, Eq. 7: M(theta), M', G, F s')
+ *   with the TRUE parameters (the config's, optionally mismatched by +- % for fault injection),
+ *   crank torque from drv_crank_torque() with each stage's efficiency in the direction of power
+ *   flow. drv_crank_torque() is affine in the acceleration within a power-flow branch,
+ *   tau_c = A - B al (B: the train's inertia reflected to the crank, n^2 eta or n^2 / eta per
+ *   stage); the branch, A and B are found each sub-step by Newton (at most 3 iterations, exact
+ *   once the branch is right).
+ *   Integration: symplectic Euler in the generalised momentum p = (M(theta) + B) w at the
+ *   sub-rate (16 kHz): p+ = p + dt (p+^2 M' / (2 (M + B)^2) - G + A + F s') (a quadratic in p+,
+ *   solved in closed form), theta+ = theta + dt p+ / (M + B), all at theta. Symplectic for the
+ *   conservative part, so the energy error of the free mechanism stays bounded instead of
+ *   drifting (tested: tests/test_plant.c); one evaluation of the model per sub-step.
  * Motor: electromagnetic torque tau_em; current = tau_em / Kt; viscous friction b w at the motor;
  *   rotor and stage inertias from drv.h. Torque-speed envelope (motoring quadrant only):
  *   |tau| <= torque_limit_Nm up to speed_rated_rpm, then constant power,
@@ -266,6 +271,7 @@ typedef struct plant {
     double theta_c, w_c; /* crank, rad and rad/s */
     double phi_m, w_m;   /* motor, rad and rad/s (= ratio x crank when rigid) */
     double al_c;         /* last crank acceleration (Newton start) */
+    double p_c, B_c;     /* crank momentum (M + B) w and the B it was formed with */
     double tau_em;       /* electromagnetic torque */
     double tau_ref;      /* torque command into the current loop */
     /* Drive state. */
@@ -331,9 +337,10 @@ double plant_crank_from_counts(const plant_t *p, int32_t counts, double theta_ne
 
 /* ---- Pieces exposed for tests ---------------------------------------------------------------- */
 
-/* One semi-implicit Euler step of the bare mechanism (no drive train) under crank torque tau and
- * ram force F: al = dyn_forward(theta, w); w += al dt; theta += w dt. */
-void plant_mech_step(const dyn_params_t *m, double *theta, double *w, double tau_Nm, double force_N,
+/* One step of the integrator above on the bare mechanism (no drive train, B = 0) under crank
+ * torque tau and ram force F. The state is (theta, p) with p = M(theta) w the generalised
+ * momentum; the speed is p / dyn_inertia(theta). */
+void plant_mech_step(const dyn_params_t *m, double *theta, double *p, double tau_Nm, double force_N,
                      double dt_s);
 
 /* Peak motoring torque available at motor speed w (rad/s) from the envelope above. */

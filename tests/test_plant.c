@@ -1,0 +1,715 @@
+/* plantsim in-process (no DDS): the drive's cascade (step responses), the integrator (energy
+ * drift of the free mechanism), tracking of the paper's soft motion with the runtime's kind of
+ * feedforward, every fault and its reaction, the workpiece model and encoder wrap-around. */
+#include "press_test.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+#include "plant/plant.h"
+#include "press/ff.h"
+#include "press/profile.h"
+
+static cfg_press_t ref;
+static plant_config_t pc0;
+static plant_t plant; /* large: not on the stack */
+
+static int setup(void **state)
+{
+    (void)state;
+    diag_t d;
+    diag_init(&d);
+    int n = cfg_load(PRESS_SOURCE_DIR "/config/press-50t.ini", &ref, &d);
+    diag_fini(&d);
+    if (n != 0 || plant_config_from_cfg(&pc0, &ref) != PLANT_OK)
+        return -1;
+    return 0;
+}
+
+#define SW_STATE(sw, mask) ((sw) & (mask))
+
+static double cps(const plant_t *p) /* counts per rad at the motor */
+{
+    return p->counts_per_rad;
+}
+
+/* Brings the drive to Operation enabled in `mode` holding the actual position. */
+static void enable(plant_t *p, plant_rx_t *rx, uint8_t mode, plant_tx_t *tx, plant_truth_t *tr)
+{
+    memset(rx, 0, sizeof *rx);
+    rx->modes_of_operation = mode;
+    for (int k = 0; k < 10; k++) {
+        rx->cycle++;
+        rx->controlword = k < 3 ? 0x06 : 0x0F;
+        rx->target_position = plant_counts_from_crank(p, plant_crank_angle(p));
+        plant_step(p, rx, tx, tr);
+    }
+    assert_int_equal(plant_state(p), PLANT_ST_OPERATION_ENABLED);
+    assert_int_equal(SW_STATE(tx->statusword, 0x6F), 0x27);
+}
+
+static void step(plant_t *p, plant_rx_t *rx, plant_tx_t *tx, plant_truth_t *tr)
+{
+    rx->cycle++;
+    plant_step(p, rx, tx, tr);
+}
+
+/* A press without gravity and workpiece at mid-stroke: the cascade alone. */
+static void init_bare(plant_t *p)
+{
+    plant_config_t c = pc0;
+    c.mech.g_m_s2 = 0.0;
+    c.n_force = 0;
+    c.initial_crank_angle_rad = -M_PI / 2;
+    assert_int_equal(plant_init(p, &c), PLANT_OK);
+}
+
+/* ---- Enable sequence ------------------------------------------------------------------------ */
+
+static void test_plant_enables_through_the_cia402_sequence(void **state)
+{
+    (void)state;
+    plant_rx_t rx = {0};
+    plant_tx_t tx;
+    assert_int_equal(plant_init(&plant, &pc0), PLANT_OK);
+    rx.modes_of_operation = PLANT_MODE_CSP;
+    rx.target_position = plant_counts_from_crank(&plant, plant_crank_angle(&plant));
+    plant_step(&plant, &rx, &tx, NULL); /* controlword 0: Not ready -> Switch on disabled */
+    assert_int_equal(SW_STATE(tx.statusword, 0x4F), 0x40);
+    rx.controlword = 0x06;
+    step(&plant, &rx, &tx, NULL);
+    assert_int_equal(SW_STATE(tx.statusword, 0x6F), 0x21);
+    rx.controlword = 0x07;
+    step(&plant, &rx, &tx, NULL);
+    assert_int_equal(SW_STATE(tx.statusword, 0x6F), 0x23);
+    rx.controlword = 0x0F;
+    step(&plant, &rx, &tx, NULL);
+    assert_int_equal(SW_STATE(tx.statusword, 0x6F), 0x27);
+    assert_int_equal(tx.modes_display, PLANT_MODE_CSP);
+    assert_int_equal(tx.error_code, 0);
+    assert_true(tx.statusword & PLANT_SW_REMOTE);
+    assert_true(tx.statusword & PLANT_SW_VOLTAGE_ENABLED);
+    assert_int_equal(tx.cycle_echo, rx.cycle);
+}
+
+/* ---- Cascade step responses ----------------------------------------------------------------- */
+
+/* CSV step of 10 rad/s at the motor (no gravity, no load, far below every limit). The velocity
+ * loop is a PI with crossover Kv / J = 27 / 0.029 = 930 rad/s and its zero at 1/Ti = 167 rad/s
+ * behind a 1.5 kHz current loop: phase margin about 70 deg, so some 10 % overshoot (the PI zero
+ * overshoots even with ample margin), 90 % rise in 2-3 ms (1.8/crossover plus the current loop)
+ * and settling to 2 % within about 15 ms (the integral's 1/Ti = 6 ms tail). Bounds: 1.5x those,
+ * at 1 ms resolution. */
+static void test_plant_velocity_step_settles_with_bounded_overshoot(void **state)
+{
+    (void)state;
+    plant_rx_t rx;
+    plant_tx_t tx;
+    plant_truth_t tr;
+    init_bare(&plant);
+    enable(&plant, &rx, PLANT_MODE_CSV, &tx, &tr);
+    const double w_step = 10.0;
+    rx.target_velocity = (int32_t)lround(w_step * cps(&plant));
+    double peak = 0.0;
+    int t90 = -1, settle = 0;
+    for (int k = 1; k <= 100; k++) {
+        step(&plant, &rx, &tx, &tr);
+        double w = tr.motor_speed_rpm / DRV_RPM_PER_RAD_S;
+        peak = fmax(peak, w);
+        if (t90 < 0 && w >= 0.9 * w_step)
+            t90 = k;
+        if (fabs(w - w_step) > 0.02 * w_step)
+            settle = k;
+    }
+    print_message("velocity step: overshoot %.1f %%, rise 90 %% %d ms, settle 2 %% %d ms\n",
+                  (peak - w_step) / w_step * 100, t90, settle);
+    assert_true(peak <= 1.18 * w_step);
+    assert_true(t90 >= 1 && t90 <= 4);
+    assert_true(settle <= 22);
+    /* The velocity actual reported is the cycle's mean, in counts/s. */
+    assert_near(tx.velocity_actual / cps(&plant), w_step, 0.02 * w_step);
+}
+
+/* CSP step of 0.05 rad at the motor (8345 counts; small enough that neither the torque nor the
+ * speed limit is reached). With the velocity loop about 4.6x faster than Kp = 200 1/s, the
+ * position loop is close to first order with tau = 1/Kp = 5 ms: 90 % at 11.5 ms, 2 % at 19.6 ms,
+ * no overshoot. Bounds: overshoot below 5 %, 90 % within 8-14 ms, 2 % within 26 ms. */
+static void test_plant_position_step_is_first_order_without_overshoot(void **state)
+{
+    (void)state;
+    plant_rx_t rx;
+    plant_tx_t tx;
+    plant_truth_t tr;
+    init_bare(&plant);
+    enable(&plant, &rx, PLANT_MODE_CSP, &tx, &tr);
+    const double x_step = 0.05;
+    double x0 = tr.motor_angle_rad;
+    rx.target_position = tx.position_actual + (int32_t)lround(x_step * cps(&plant));
+    double peak = 0.0;
+    int t90 = -1, settle = 0;
+    for (int k = 1; k <= 200; k++) {
+        step(&plant, &rx, &tx, &tr);
+        double x = tr.motor_angle_rad - x0;
+        peak = fmax(peak, x);
+        if (t90 < 0 && x >= 0.9 * x_step)
+            t90 = k;
+        if (fabs(x - x_step) > 0.02 * x_step)
+            settle = k;
+    }
+    print_message("position step: overshoot %.2f %%, rise 90 %% %d ms, settle 2 %% %d ms\n",
+                  (peak - x_step) / x_step * 100, t90, settle);
+    assert_true(peak <= 1.05 * x_step);
+    assert_true(t90 >= 8 && t90 <= 14);
+    assert_true(settle <= 26);
+    /* At rest on target the following error is within a few counts and target reached is set. */
+    assert_true(abs(tx.following_error_actual) <= 5);
+    assert_true(tx.statusword & PLANT_SW_TARGET_REACHED);
+}
+
+/* ---- Integrator ----------------------------------------------------------------------------- */
+
+/* The free mechanism (no drive torque, no force, no friction, gravity on) is conservative: the
+ * semi-implicit Euler integrator at the drive's 16 kHz must keep T + V. Started at BDC with
+ * 15 rad/s (enough to go over TDC) it revolves about 17 times in 10 s. Semi-implicit Euler's
+ * energy error is O(dt) and oscillates within each revolution without growing: the conserved
+ * modified energy differs from T + V by about dt w M'/M ~ 6e-5 x 15 x 0.6 = 5e-4 of it (measured
+ * 1.4e-4 peak). Bounds: peak deviation below 5e-4 of the kinetic energy at the start, and the net
+ * change after whole revolutions (same phase, BDC) below 1e-6 of it (measured 6e-8; the
+ * semi-implicit Euler in (theta, w) this replaced drifted by 2e-3 over the same run). */
+static double energy_of(const dyn_params_t *m, double th, double p)
+{
+    return dyn_energy(m, th, p / dyn_inertia(m, th));
+}
+
+static void test_plant_free_mechanism_conserves_energy(void **state)
+{
+    (void)state;
+    const dyn_params_t *m = &pc0.mech;
+    const double dt = pc0.period_s / pc0.substeps;
+    double th = 0.0, w0 = 15.0, p = dyn_inertia(m, 0.0) * w0;
+    const double E0 = energy_of(m, th, p), T0 = 0.5 * dyn_inertia(m, 0.0) * w0 * w0;
+    double worst = 0.0;
+    long n = lround(10.0 / dt);
+    for (long i = 0; i < n; i++) {
+        plant_mech_step(m, &th, &p, 0.0, 0.0, dt);
+        worst = fmax(worst, fabs(energy_of(m, th, p) - E0));
+    }
+    /* Continue to the next BDC and interpolate the momentum there. */
+    double target = 2.0 * M_PI * ceil(th / (2.0 * M_PI));
+    double th_prev = th, p_prev = p;
+    while (th < target) {
+        th_prev = th, p_prev = p;
+        plant_mech_step(m, &th, &p, 0.0, 0.0, dt);
+    }
+    double u = (target - th_prev) / (th - th_prev);
+    double E_end = energy_of(m, target, p_prev + u * (p - p_prev));
+    print_message("free mechanism: peak |dE|/T0 %.2e, net change %.2e after %.0f revolutions\n",
+                  worst / T0, fabs(E_end - E0) / T0, target / (2 * M_PI));
+    assert_true(target / (2 * M_PI) > 15);
+    assert_true(worst / T0 < 5e-4);
+    assert_true(fabs(E_end - E0) / T0 < 1e-6);
+}
+
+/* ---- Tracking of the soft motion ------------------------------------------------------------ */
+
+typedef struct track_result {
+    double ram_err_max_m, ram_err_rms_m; /* forming zone, down stroke */
+    double torque_rel_rms;               /* RMS(ff - actual) / RMS(actual) over a stroke */
+    double force_max_N;
+    int state;
+} track_result_t;
+
+/* Runs the paper's soft motion (profiles/soft-motion.json) for two strokes the way the runtime
+ * does: target(k) = cam((k+1) T), velocity and torque offsets at mid-cycle from the nominal
+ * model (ff_at: Eq. 7 and 13 with the expected force). Figures are taken on the second stroke
+ * (the first starts with the cam's 2.5 rad/s at TDC from rest). */
+static void run_soft_motion(const plant_config_t *c, int torque_ff, track_result_t *res)
+{
+    diag_t d;
+    diag_init(&d);
+    prof_profile_t prof;
+    prof_init(&prof);
+    cam_table_t cam;
+    memset(&cam, 0, sizeof cam);
+    int n = prof_load(PRESS_SOURCE_DIR "/profiles/soft-motion.json", &ref, &prof, &d);
+    if (n == 0)
+        n = prof_compile(&prof, &ref, &cam, &d);
+    for (int i = 0; i < d.n_msgs; i++)
+        print_message("%s\n", d.msgs[i]);
+    diag_fini(&d);
+    assert_int_equal(n, 0);
+
+    plant_config_t pc = *c;
+    pc.initial_crank_angle_rad = cam.theta_start_rad;
+    assert_int_equal(plant_init(&plant, &pc), PLANT_OK);
+    plant_rx_t rx;
+    plant_tx_t tx;
+    plant_truth_t tr;
+    enable(&plant, &rx, PLANT_MODE_CSP, &tx, &tr);
+    const double T = pc.period_s, tpm = ref.train.motor.torque_rated_Nm / 1000.0;
+    const double n_tot = drv_ratio_total(&ref.train);
+    long per_stroke = lround(cam.cycle_time_s / T);
+    double e2 = 0.0, dq2 = 0.0, a2 = 0.0;
+    long ne = 0;
+    memset(res, 0, sizeof *res);
+    for (long k = 0; k < 2 * per_stroke; k++) {
+        unsigned long stroke = (unsigned long)(k / per_stroke);
+        double t_end = (double)(k % per_stroke + 1) * T, t_mid = t_end - 0.5 * T;
+        cam_sample_t cs_end, cs_mid;
+        ff_load_t load;
+        cam_eval_stroke(&cam, stroke, t_end, &cs_end);
+        ff_at(&ref, &cam, stroke, t_mid, &cs_mid, &load);
+        rx.target_position = plant_counts_from_crank(&plant, cs_end.theta_rad);
+        rx.velocity_offset = (int32_t)lround(cs_mid.w_rad_s * n_tot * cps(&plant));
+        rx.torque_offset = torque_ff ? (int16_t)lround(load.motor_torque_Nm / tpm) : 0;
+        step(&plant, &rx, &tx, &tr);
+        if (stroke != 1)
+            continue;
+        double e = cs_end.s_m - tr.ram_height_m;
+        if (cs_end.v_m_s < 0.0 && cs_end.s_m < cam.contact_height_m) {
+            res->ram_err_max_m = fmax(res->ram_err_max_m, fabs(e));
+            e2 += e * e;
+            ne++;
+        }
+        double act = tx.torque_actual * tpm;
+        dq2 += (load.motor_torque_Nm - act) * (load.motor_torque_Nm - act);
+        a2 += act * act;
+        res->force_max_N = fmax(res->force_max_N, tr.forming_force_N);
+    }
+    res->ram_err_rms_m = ne > 0 ? sqrt(e2 / (double)ne) : 0.0;
+    res->torque_rel_rms = sqrt(dq2 / a2);
+    res->state = plant_state(&plant);
+    cam_fini(&cam);
+    prof_fini(&prof);
+}
+
+/* With the nominal model's feedforward and true parameters equal to it, the ram follows the cam
+ * within 0.005 mm while forming (the product target; the paper's prototype: 0.025 mm) and the
+ * torque feedforward is within 5 % RMS of the drive's torque actual (the runtime's acceptance). */
+static void test_plant_tracks_soft_motion_with_feedforward(void **state)
+{
+    (void)state;
+    track_result_t r;
+    run_soft_motion(&pc0, 1, &r);
+    print_message("soft motion, ff: ram error max %.4f mm rms %.4f mm, torque ff vs actual "
+                  "%.2f %% rms, peak force %.0f kN\n",
+                  r.ram_err_max_m * 1e3, r.ram_err_rms_m * 1e3, r.torque_rel_rms * 100,
+                  r.force_max_N / 1e3);
+    assert_int_equal(r.state, PLANT_ST_OPERATION_ENABLED);
+    assert_true(r.ram_err_max_m < 0.005e-3);
+    assert_true(r.torque_rel_rms < 0.05);
+    assert_near(r.force_max_N, 265e3, 1e3); /* the scenario's peak was met */
+}
+
+/* Parameter mismatch (+10 % masses and inertias) and +-10 % material scatter: the feedforward is
+ * now wrong by up to 10 % of the load torque. The loops must still hold the paper's 0.025 mm;
+ * the torque feedforward error becomes visible (measured 7.6 % RMS): above 1 % (so the
+ * mismatch did act) and below 10 % (the mismatch itself). */
+static void test_plant_tracks_soft_motion_despite_mismatch_and_scatter(void **state)
+{
+    (void)state;
+    plant_config_t c = pc0;
+    c.faults.mismatch_pct = 10.0;
+    c.faults.scatter_pct = 10.0;
+    c.faults.seed = 42;
+    track_result_t r;
+    run_soft_motion(&c, 1, &r);
+    print_message("soft motion, +10 %% mismatch, 10 %% scatter: ram error max %.4f mm, torque ff "
+                  "vs actual %.2f %% rms\n",
+                  r.ram_err_max_m * 1e3, r.torque_rel_rms * 100);
+    assert_int_equal(r.state, PLANT_ST_OPERATION_ENABLED);
+    assert_true(r.ram_err_max_m < 0.025e-3);
+    assert_true(r.torque_rel_rms > 0.01 && r.torque_rel_rms < 0.10);
+}
+
+/* ---- Faults --------------------------------------------------------------------------------- */
+
+/* Runs until the drive reaches `until` or n cycles pass; returns the cycles taken (-1: never). */
+static int run_until(plant_t *p, plant_rx_t *rx, int fresh, int until, int n, plant_tx_t *tx,
+                     plant_truth_t *tr)
+{
+    for (int k = 1; k <= n; k++) {
+        if (fresh)
+            step(p, rx, tx, tr);
+        else
+            plant_missing_frame(p, tx, tr);
+        if ((int)plant_state(p) == until)
+            return k;
+    }
+    return -1;
+}
+
+/* A CSP target two motor revolutions away exceeds the 6.283 rad window at once: fault 0x8611,
+ * statusword bit 13, Fault reaction (the quick-stop ramp), then Fault with the power off. */
+static void test_plant_following_error_window_faults(void **state)
+{
+    (void)state;
+    plant_rx_t rx;
+    plant_tx_t tx;
+    plant_truth_t tr;
+    init_bare(&plant);
+    enable(&plant, &rx, PLANT_MODE_CSP, &tx, &tr);
+    rx.target_position += (int32_t)lround(4.0 * M_PI * cps(&plant));
+    step(&plant, &rx, &tx, &tr);
+    assert_int_equal(SW_STATE(tx.statusword, 0x4F), 0x0F);
+    assert_int_equal(tx.error_code, PLANT_ERR_FOLLOWING);
+    assert_true(tx.statusword & PLANT_SW_FOLLOWING_ERROR);
+    assert_true(run_until(&plant, &rx, 1, PLANT_ST_FAULT, 500, &tx, &tr) > 0);
+    assert_int_equal(SW_STATE(tx.statusword, 0x4F), 0x08);
+    assert_int_equal(tx.error_code, PLANT_ERR_FOLLOWING);
+    /* Power off: the brake holds the motor. */
+    for (int k = 0; k < 20; k++)
+        step(&plant, &rx, &tx, &tr);
+    assert_near(tr.motor_speed_rpm, 0.0, 1e-9);
+    assert_near(tr.motor_torque_Nm, 0.0, 1e-12);
+}
+
+/* CST at 400 Nm on the free press accelerates past 3900 rpm within about 40 ms: fault 0x8400,
+ * quick-stop ramp back to rest, Fault. The reset is accepted once the speed is below the
+ * threshold, i.e. right away after the ramp. */
+static void test_plant_overspeed_faults_and_ramps_down(void **state)
+{
+    (void)state;
+    plant_rx_t rx;
+    plant_tx_t tx;
+    plant_truth_t tr;
+    init_bare(&plant);
+    enable(&plant, &rx, PLANT_MODE_CST, &tx, &tr);
+    rx.target_torque = (int16_t)lround(400.0 / (ref.train.motor.torque_rated_Nm / 1000.0));
+    int k = run_until(&plant, &rx, 1, PLANT_ST_FAULT_REACTION, 200, &tx, &tr);
+    assert_true(k > 0);
+    assert_int_equal(tx.error_code, PLANT_ERR_OVERSPEED);
+    assert_true(tr.motor_speed_rpm > ref.drive.overspeed_rpm);
+    /* 3900 rpm = 408 rad/s at 2000 rad/s^2: about 0.2 s of ramp. */
+    int kr = run_until(&plant, &rx, 1, PLANT_ST_FAULT, 400, &tx, &tr);
+    assert_true(kr > 180 && kr < 260);
+    print_message("overspeed: ramp %d ms, speed at Fault %.3f rpm\n", kr, tr.motor_speed_rpm);
+    assert_true(fabs(tr.motor_speed_rpm) < 1.5); /* ramp done below 1 rpm */
+    rx.controlword = 0x80;
+    step(&plant, &rx, &tx, &tr);
+    assert_int_equal(SW_STATE(tx.statusword, 0x4F), 0x40);
+    assert_int_equal(tx.error_code, 0);
+}
+
+/* Holding the crank at mid-stroke against gravity needs about 8 Nm at the motor; with an RMS
+ * rating of 4 Nm and a 0.2 s thermal time constant the i2t model x' = (q^2 - x)/tau with
+ * q = tau/T_rms trips (x = 1) at t = tau ln(q^2 / (q^2 - 1)). The measured trip time matches that
+ * within 10 % (q itself is measured from the drive's torque). The reset is refused while the
+ * model is above 0.9 and accepted once it has cooled. */
+static void test_plant_i2t_overload_faults_at_the_thermal_time(void **state)
+{
+    (void)state;
+    plant_config_t c = pc0;
+    c.n_force = 0;
+    c.initial_crank_angle_rad = -M_PI / 2;
+    c.train.motor.torque_rms_limit_Nm = 4.0;
+    c.drive.i2t_time_constant_s = 0.2;
+    assert_int_equal(plant_init(&plant, &c), PLANT_OK);
+    plant_rx_t rx;
+    plant_tx_t tx;
+    plant_truth_t tr;
+    enable(&plant, &rx, PLANT_MODE_CSP, &tx, &tr);
+    for (int k = 0; k < 30; k++) /* settle on the holding torque */
+        step(&plant, &rx, &tx, &tr);
+    double q = fabs(tr.motor_torque_Nm) / 4.0;
+    double x = tr.i2t_ratio, tau = 0.2;
+    assert_true(q > 1.5);
+    double expect_s = tau * log((q * q - x) / (q * q - 1.0));
+    int k = run_until(&plant, &rx, 1, PLANT_ST_FAULT_REACTION, 2000, &tx, &tr);
+    assert_true(k > 0);
+    assert_int_equal(tx.error_code, PLANT_ERR_I2T);
+    assert_rel(k * 1e-3, expect_s, 0.10);
+    assert_true(run_until(&plant, &rx, 1, PLANT_ST_FAULT, 100, &tx, &tr) > 0);
+    /* Hot: the rising edge is refused. */
+    rx.controlword = 0x80;
+    step(&plant, &rx, &tx, &tr);
+    assert_int_equal(plant_state(&plant), PLANT_ST_FAULT);
+    /* Cool down (power off: x decays with tau), then a new rising edge resets. */
+    rx.controlword = 0x00;
+    for (int i = 0; i < 300; i++)
+        step(&plant, &rx, &tx, &tr);
+    assert_true(tr.i2t_ratio < PLANT_I2T_WARNING);
+    rx.controlword = 0x80;
+    step(&plant, &rx, &tx, &tr);
+    assert_int_equal(plant_state(&plant), PLANT_ST_SWITCH_ON_DISABLED);
+}
+
+/* Moving at 200 rad/s (1910 rpm) in CSV, the outputs stop arriving: after pd_loss_cycles (5)
+ * missing frames the drive quick-stops on the ramp and then faults with 0x8130. The stopping
+ * distance from the ramp's start matches w0^2 / (2 a) within 3 % (the velocity loop lags the
+ * ramp by a few ms). Fault reset needs a rising edge of bit 7: holding 0x80 does nothing. */
+static void test_plant_process_data_loss_quick_stops_then_faults(void **state)
+{
+    (void)state;
+    plant_rx_t rx;
+    plant_tx_t tx;
+    plant_truth_t tr;
+    init_bare(&plant);
+    enable(&plant, &rx, PLANT_MODE_CSV, &tx, &tr);
+    const double w0 = 200.0, a = ref.drive.quick_stop_decel_rad_s2;
+    rx.target_velocity = (int32_t)lround(w0 * cps(&plant));
+    for (int k = 0; k < 100; k++)
+        step(&plant, &rx, &tx, &tr);
+    int missed = 0;
+    while (plant_state(&plant) == PLANT_ST_OPERATION_ENABLED && missed < 20) {
+        plant_missing_frame(&plant, &tx, &tr);
+        missed++;
+    }
+    assert_int_equal(missed, (int)ref.drive.pd_loss_cycles);
+    assert_int_equal(plant_state(&plant), PLANT_ST_FAULT_REACTION);
+    assert_int_equal(tx.error_code, PLANT_ERR_PD_LOSS);
+    assert_int_equal(tx.frames_missed, (uint32_t)missed);
+    /* The last cycle ran one (1 ms) in the ramp already; measure from the speed it left. */
+    double x0 = tr.motor_angle_rad, w1 = tr.motor_speed_rpm / DRV_RPM_PER_RAD_S;
+    assert_true(run_until(&plant, &rx, 0, PLANT_ST_FAULT, 500, &tx, &tr) > 0);
+    double dist = tr.motor_angle_rad - x0;
+    print_message("pd loss: stopping distance %.2f rad, ramp %.2f rad\n", dist, w1 * w1 / (2 * a));
+    assert_rel(dist, w1 * w1 / (2 * a), 0.03);
+    assert_true(w1 < w0 && w1 > w0 - 3.0); /* one ms of ramp: 2 rad/s less, plus loop lag */
+    assert_int_equal(tx.error_code, PLANT_ERR_PD_LOSS);
+    /* Frames again: bit 7 held high before and after is no edge. */
+    rx.controlword = 0x80;
+    step(&plant, &rx, &tx, &tr); /* rising edge: reset */
+    assert_int_equal(plant_state(&plant), PLANT_ST_SWITCH_ON_DISABLED);
+}
+
+static void test_plant_fault_reset_needs_a_rising_edge(void **state)
+{
+    (void)state;
+    plant_rx_t rx;
+    plant_tx_t tx;
+    plant_truth_t tr;
+    init_bare(&plant);
+    enable(&plant, &rx, PLANT_MODE_CSP, &tx, &tr);
+    rx.controlword = 0x8F; /* bit 7 high while enabled: ignored outside Fault */
+    step(&plant, &rx, &tx, &tr);
+    assert_int_equal(plant_state(&plant), PLANT_ST_OPERATION_ENABLED);
+    plant_raise_fault(&plant, 0);
+    assert_true(run_until(&plant, &rx, 1, PLANT_ST_FAULT, 50, &tx, &tr) > 0);
+    assert_int_equal(tx.error_code, PLANT_ERR_INJECTED);
+    for (int k = 0; k < 5; k++) /* bit 7 still high: no edge */
+        step(&plant, &rx, &tx, &tr);
+    assert_int_equal(plant_state(&plant), PLANT_ST_FAULT);
+    rx.controlword = 0x00;
+    step(&plant, &rx, &tx, &tr);
+    assert_int_equal(plant_state(&plant), PLANT_ST_FAULT);
+    rx.controlword = 0x80;
+    step(&plant, &rx, &tx, &tr);
+    assert_int_equal(plant_state(&plant), PLANT_ST_SWITCH_ON_DISABLED);
+    assert_int_equal(tx.error_code, 0);
+}
+
+/* Quick stop (0x02) from Operation enabled at 300 rad/s: Quick stop active (0x07), the ramp
+ * stops the motor in w0^2 / (2 a) (within 3 %), then Switch on disabled (option code 2). */
+static void test_plant_quick_stop_ramps_to_switch_on_disabled(void **state)
+{
+    (void)state;
+    plant_rx_t rx;
+    plant_tx_t tx;
+    plant_truth_t tr;
+    init_bare(&plant);
+    enable(&plant, &rx, PLANT_MODE_CSV, &tx, &tr);
+    const double a = ref.drive.quick_stop_decel_rad_s2;
+    rx.target_velocity = (int32_t)lround(300.0 * cps(&plant));
+    for (int k = 0; k < 200; k++)
+        step(&plant, &rx, &tx, &tr);
+    double x0 = tr.motor_angle_rad, w0 = tr.motor_speed_rpm / DRV_RPM_PER_RAD_S;
+    rx.controlword = 0x02;
+    step(&plant, &rx, &tx, &tr);
+    assert_int_equal(SW_STATE(tx.statusword, 0x6F), 0x07);
+    assert_true(run_until(&plant, &rx, 1, PLANT_ST_SWITCH_ON_DISABLED, 400, &tx, &tr) > 0);
+    assert_rel(tr.motor_angle_rad - x0, w0 * w0 / (2 * a), 0.03);
+    assert_int_equal(tx.error_code, 0);
+}
+
+/* --fault-at-cycle N raises the injected fault exactly at the plant's N-th cycle. */
+static void test_plant_injected_fault_at_cycle(void **state)
+{
+    (void)state;
+    plant_config_t c = pc0;
+    c.faults.fault_at_cycle = 25;
+    c.faults.fault_code = 0xFF07;
+    assert_int_equal(plant_init(&plant, &c), PLANT_OK);
+    plant_rx_t rx;
+    plant_tx_t tx;
+    plant_truth_t tr;
+    enable(&plant, &rx, PLANT_MODE_CSP, &tx, &tr); /* 10 cycles */
+    for (int k = 11; k < 25; k++) {
+        step(&plant, &rx, &tx, &tr);
+        assert_int_equal(tx.error_code, 0);
+    }
+    step(&plant, &rx, &tx, &tr);
+    assert_int_equal(tx.error_code, 0xFF07);
+}
+
+/* ---- Workpiece and encoders ----------------------------------------------------------------- */
+
+/* The force follows the scenario on the way down (and is zero above the contact height), the up
+ * stroke unloads elastically to zero, a seeded scatter gives the same force for the same seed,
+ * and no blank means no force. Driven in CSV at a slow crank speed through BDC. */
+static double peak_force(const plant_config_t *c, double *at_20mm)
+{
+    plant_config_t pc = *c;
+    pc.initial_crank_angle_rad = -1.2; /* 64 mm above BDC on the down stroke */
+    assert_int_equal(plant_init(&plant, &pc), PLANT_OK);
+    plant_rx_t rx;
+    plant_tx_t tx;
+    plant_truth_t tr;
+    enable(&plant, &rx, PLANT_MODE_CSV, &tx, &tr);
+    rx.target_velocity = (int32_t)lround(0.5 * plant.ratio * cps(&plant)); /* 0.5 rad/s crank */
+    double peak = 0.0, prev_s = 1.0;
+    *at_20mm = -1.0;
+    for (int k = 0; k < 4000 && plant_crank_angle(&plant) < 0.8; k++) {
+        step(&plant, &rx, &tx, &tr);
+        peak = fmax(peak, tr.forming_force_N);
+        if (tr.crank_angle_rad < 0.0 && prev_s > 0.020 && tr.ram_height_m <= 0.020)
+            *at_20mm = tr.forming_force_N;
+        if (tr.crank_angle_rad > 0.0)
+            assert_true(tr.forming_force_N <= 1e-9); /* up stroke: unloaded */
+        if (tr.ram_height_m > 0.0401)
+            assert_true(tr.forming_force_N == 0.0);
+        prev_s = tr.ram_height_m;
+    }
+    assert_int_equal(plant_state(&plant), PLANT_ST_OPERATION_ENABLED);
+    return peak;
+}
+
+static void test_plant_workpiece_force_scatter_and_no_blank(void **state)
+{
+    (void)state;
+    double f20, f20b;
+    double peak = peak_force(&pc0, &f20);
+    /* 188 kN at 20 mm (Fig. 2); within 1 kN: one cycle moves the ram 0.03 mm there (0.3 kN). */
+    assert_near(f20, 188e3, 1e3);
+    assert_near(peak, 265e3, 1e3);
+    plant_config_t c = pc0;
+    c.faults.scatter_pct = 10.0;
+    c.faults.seed = 7;
+    double p1 = peak_force(&c, &f20), p2 = peak_force(&c, &f20b);
+    assert_near(p1, p2, 1e-6); /* deterministic for a seed */
+    assert_true(fabs(p1 - 265e3) <= 0.1 * 265e3 + 1e3 && fabs(p1 - 265e3) > 1.0);
+    c.faults.no_blank = 1;
+    assert_near(peak_force(&c, &f20), 0.0, 0.0);
+}
+
+/* Elastic unloading: reversing 0.1 mm after reaching 20 mm drops the force by k_wp x 0.1 mm =
+ * 50 kN (5e8 N/m), and going down again reloads along the same line back onto the curve. */
+static void test_plant_workpiece_unloads_elastically(void **state)
+{
+    (void)state;
+    plant_config_t pc = pc0;
+    double th20;
+    assert_int_equal(kin_theta_from_s(&pc.mech.kin, 0.020, -1, &th20), KIN_OK);
+    pc.initial_crank_angle_rad = -1.2;
+    assert_int_equal(plant_init(&plant, &pc), PLANT_OK);
+    plant_rx_t rx;
+    plant_tx_t tx;
+    plant_truth_t tr;
+    enable(&plant, &rx, PLANT_MODE_CSP, &tx, &tr);
+    /* Move to 20 mm in CSP along a slow ramp, hold, then back up 0.1 mm. */
+    double th = -1.2;
+    while (th < th20) {
+        th = fmin(th + 0.5e-3, th20);
+        rx.target_position = plant_counts_from_crank(&plant, th);
+        step(&plant, &rx, &tx, &tr);
+    }
+    for (int k = 0; k < 100; k++)
+        step(&plant, &rx, &tx, &tr);
+    double F_hold = tr.forming_force_N, s_hold = tr.ram_height_m;
+    assert_near(F_hold, 188e3, 1e3);
+    double th_up;
+    assert_int_equal(kin_theta_from_s(&pc.mech.kin, s_hold + 1e-4, -1, &th_up), KIN_OK);
+    rx.target_position = plant_counts_from_crank(&plant, th_up);
+    for (int k = 0; k < 100; k++)
+        step(&plant, &rx, &tx, &tr);
+    double ds = tr.ram_height_m - s_hold;
+    assert_near(ds, 1e-4, 2e-6);
+    assert_near(tr.forming_force_N, F_hold - 5e8 * ds, 1e3);
+    rx.target_position = plant_counts_from_crank(&plant, th20);
+    for (int k = 0; k < 100; k++)
+        step(&plant, &rx, &tx, &tr);
+    assert_near(tr.forming_force_N, F_hold, 2e3);
+}
+
+/* Positions wrap modulo 2^32: with an encoder offset just below INT32_MAX the drive runs
+ * through the wrap in CSP without a following-error fault, and counts convert back to the crank
+ * angle (nearest turn) to within one count. */
+static void test_plant_encoder_counts_wrap_modulo_2_32(void **state)
+{
+    (void)state;
+    plant_config_t c = pc0;
+    c.n_force = 0;
+    c.initial_crank_angle_rad = 0.0;
+    c.encoder_offset_counts = INT32_MAX - 2000000;
+    assert_int_equal(plant_init(&plant, &c), PLANT_OK);
+    plant_rx_t rx;
+    plant_tx_t tx;
+    plant_truth_t tr;
+    enable(&plant, &rx, PLANT_MODE_CSP, &tx, &tr);
+    double th = 0.0, w = 1.0; /* crank rad/s: 1.5 M counts per 0.03 rad... */
+    int wrapped = 0;
+    int32_t prev = tx.position_actual;
+    for (int k = 0; k < 300; k++) {
+        th += w * 1e-3;
+        rx.target_position = plant_counts_from_crank(&plant, th);
+        rx.velocity_offset = (int32_t)lround(w * plant.ratio * cps(&plant));
+        step(&plant, &rx, &tx, &tr);
+        if (tx.position_actual < prev)
+            wrapped = 1;
+        prev = tx.position_actual;
+        assert_int_equal(plant_state(&plant), PLANT_ST_OPERATION_ENABLED);
+    }
+    assert_true(wrapped);
+    double back = plant_crank_from_counts(&plant, tx.position_actual, th);
+    assert_near(back, tr.crank_angle_rad, 1.5 / (plant.ratio * cps(&plant)));
+    assert_true(abs(tx.following_error_actual) < 2000);
+}
+
+/* Encoder noise enters the reported position (and the loop) but stays within its amplitude. */
+static void test_plant_encoder_noise_stays_within_amplitude(void **state)
+{
+    (void)state;
+    plant_config_t c = pc0;
+    c.n_force = 0;
+    c.faults.encoder_noise_counts = 50;
+    assert_int_equal(plant_init(&plant, &c), PLANT_OK);
+    plant_rx_t rx;
+    plant_tx_t tx;
+    plant_truth_t tr;
+    enable(&plant, &rx, PLANT_MODE_CSP, &tx, &tr);
+    int32_t target = rx.target_position;
+    int differ = 0;
+    for (int k = 0; k < 200; k++) {
+        step(&plant, &rx, &tx, &tr);
+        int32_t true_c = plant_counts_from_crank(&plant, tr.crank_angle_rad);
+        int32_t d = (int32_t)((uint32_t)tx.position_actual - (uint32_t)true_c);
+        assert_true(abs(d) <= 51);
+        differ += d != 0;
+        assert_true(abs((int32_t)((uint32_t)tx.position_actual - (uint32_t)target)) < 400);
+    }
+    assert_true(differ > 100);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_plant_enables_through_the_cia402_sequence),
+        cmocka_unit_test(test_plant_velocity_step_settles_with_bounded_overshoot),
+        cmocka_unit_test(test_plant_position_step_is_first_order_without_overshoot),
+        cmocka_unit_test(test_plant_free_mechanism_conserves_energy),
+        cmocka_unit_test(test_plant_tracks_soft_motion_with_feedforward),
+        cmocka_unit_test(test_plant_tracks_soft_motion_despite_mismatch_and_scatter),
+        cmocka_unit_test(test_plant_following_error_window_faults),
+        cmocka_unit_test(test_plant_overspeed_faults_and_ramps_down),
+        cmocka_unit_test(test_plant_i2t_overload_faults_at_the_thermal_time),
+        cmocka_unit_test(test_plant_process_data_loss_quick_stops_then_faults),
+        cmocka_unit_test(test_plant_fault_reset_needs_a_rising_edge),
+        cmocka_unit_test(test_plant_quick_stop_ramps_to_switch_on_disabled),
+        cmocka_unit_test(test_plant_injected_fault_at_cycle),
+        cmocka_unit_test(test_plant_workpiece_force_scatter_and_no_blank),
+        cmocka_unit_test(test_plant_workpiece_unloads_elastically),
+        cmocka_unit_test(test_plant_encoder_counts_wrap_modulo_2_32),
+        cmocka_unit_test(test_plant_encoder_noise_stays_within_amplitude),
+    };
+    return cmocka_run_group_tests(tests, setup, NULL);
+}
