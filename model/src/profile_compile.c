@@ -104,8 +104,11 @@ static void point_angles(const prof_profile_t *p, const kin_params_t *kin, doubl
         if (p->points[i].s_m < p->points[m].s_m)
             m = i;
     for (int i = 0; i < p->n_points; i++) {
-        double th = 0.0;
-        if (kin_theta_from_s(kin, p->points[i].s_m, i <= m ? -1 : 1, &th) != KIN_OK)
+        double th = 0.0, s = p->points[i].s_m;
+        /* The dead centres exactly: acos() near 1 turns the last bit of rounding into 1e-8 rad. */
+        if (s >= 2.0 * kin->r_m)
+            th = i <= m ? -M_PI : M_PI;
+        else if (s > 0.0 && kin_theta_from_s(kin, s, i <= m ? -1 : 1, &th) != KIN_OK)
             th = 0.0;
         theta[i] = th;
     }
