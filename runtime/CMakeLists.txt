@@ -1,1 +1,8 @@
-# see README.md
+# press-runtime: the 1 kHz master. `pressrt` is the pure core (CiA 402 master, PLCopen axis,
+# supervision, the cycle, SPSC rings, histograms): no DDS, no threads, no clocks, so tests run it
+# in-process against the plant library. The process (src/main.c and src/shell_*.c) wraps it with
+# a realtime thread, DDS and the profile store.
+add_library(pressrt STATIC
+  src/spsc.c src/cia402.c src/plc.c src/sup.c src/hist.c src/rt.c)
+target_include_directories(pressrt PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(pressrt PUBLIC pressmodel m)

@@ -1,0 +1,110 @@
+/* sup: supervision of the press in every cycle, and the alarm codes of the runtime.
+ *
+ * sup_check() compares one cycle's measurements with the limits: following error on the ram's
+ * linear encoder and on the motor, torque saturation, the tonnage envelope against ram height
+ * (the force estimated from the drive's torque, Eq. 7 solved for F), overspeed, and counts missing
+ * feedback for the watchdog. It returns the first trip with its value and limit; the cycle turns
+ * a trip into ErrorStop in the same cycle. Messages are formatted off the cycle (sup_format).
+ *
+ * sup_init() is set-up only; sup_check(), sup_force_estimate(), sup_tonnage_limit() are
+ * realtime-safe: no allocation, no locks, no I/O. sup_format() uses snprintf: not for the cycle. */
+#ifndef RUNTIME_SUP_H
+#define RUNTIME_SUP_H
+
+#include <stddef.h>
+
+#include "press/cfg.h"
+
+/* X-macro: code, severity (0 info, 1 warning, 2 error), short name. Codes are stable (they go to
+ * clients in Alarm.code and RuntimeStatus.active_alarms). */
+#define SUP_ALARMS(X)                                                                              \
+    X(SUP_NONE, 0, 0, "none")                                                                      \
+    X(SUP_FE_RAM, 1, 2, "ram following error")                                                     \
+    X(SUP_FE_MOTOR, 2, 2, "motor following error")                                                 \
+    X(SUP_TORQUE_SAT, 3, 2, "motor torque saturated")                                              \
+    X(SUP_TONNAGE, 4, 2, "tonnage envelope exceeded")                                              \
+    X(SUP_OVERSPEED, 5, 2, "crank overspeed")                                                      \
+    X(SUP_WATCHDOG, 6, 2, "drive feedback missing (watchdog)")                                     \
+    X(SUP_DRIVE_FAULT, 7, 2, "drive fault")                                                        \
+    X(SUP_ESTOP, 8, 2, "emergency stop")                                                           \
+    X(SUP_NO_DRIVE, 9, 2, "no process data from the drive")                                        \
+    X(SUP_FRAME_LOST, 10, 1, "drive feedback late or missing")                                     \
+    X(SUP_HOMING_FAILED, 11, 2, "homing failed")                                                   \
+    X(SUP_DRIVE_LOST_POWER, 12, 2, "drive left Operation enabled")
+
+#define SUP_ALARM_ENUM(code, num, sev, name) code = num,
+typedef enum sup_alarm { SUP_ALARMS(SUP_ALARM_ENUM) SUP_ALARM_COUNT } sup_alarm_t;
+#undef SUP_ALARM_ENUM
+
+const char *sup_alarm_name(sup_alarm_t a);
+int sup_alarm_severity(sup_alarm_t a); /* 0 info, 1 warning, 2 error */
+
+/* Cycles in a row with the torque at its limit before it is a trip. */
+#define SUP_TORQUE_SAT_CYCLES 5
+/* Fraction of the drive's torque limit that counts as saturated. */
+#define SUP_TORQUE_SAT_RATIO 0.98
+/* Below this |ds/dtheta| (m/rad, about 0.6 deg from BDC) the force estimate keeps its last value:
+ * F = Q / (ds/dtheta) loses all precision at the dead centre. */
+#define SUP_FORCE_DS_MIN 1e-3
+
+typedef struct sup_limits {
+    double fe_ram_m;        /* ram following error window */
+    double fe_motor_rad;    /* motor following error window */
+    double torque_limit_Nm; /* drive's torque limit */
+    double overspeed_rad_s; /* crank speed */
+    double tonnage_ratio;   /* envelope = min(ratio x capacity(h), nominal force) */
+    double tonnage_flat_N;  /* 0, or a profile's flat limit (taken when lower) */
+    unsigned watchdog_cycles;
+} sup_limits_t;
+
+/* One cycle's measurements. */
+typedef struct sup_input {
+    int motion;               /* the master commands the motion (following errors apply) */
+    double fe_ram_m;          /* ram command minus linear encoder */
+    double fe_motor_rad;      /* drive's following error actual */
+    double torque_Nm;         /* drive's torque actual */
+    int internal_limit;       /* statusword bit 11 */
+    double crank_speed_rad_s; /* actual */
+    double height_m;          /* ram linear encoder */
+    double force_N;           /* force estimate (sup_force_estimate) */
+    int force_valid;
+} sup_input_t;
+
+typedef struct sup_trip {
+    sup_alarm_t alarm;
+    double value, limit, height_m;
+} sup_trip_t;
+
+typedef struct sup {
+    const cfg_press_t *cfg;
+    sup_limits_t lim;
+    unsigned missed_in_row;
+    unsigned sat_in_row;
+    double force_last_N;
+} sup_t;
+
+/* Limits from the press config ([runtime], [drive]). */
+void sup_init(sup_t *s, const cfg_press_t *cfg);
+
+/* The tonnage envelope at ram height h: min(ratio x cfg_capacity_N(h), nominal force, flat). */
+double sup_tonnage_limit(const sup_t *s, double height_m);
+
+/* Ram force from the drive's torque: the crank torque the motor delivers (drv_crank_torque)
+ * minus what the motion needs without force (Eq. 7 with F = 0), over ds/dtheta. theta is the
+ * actual crank angle, w and al the commanded crank speed and acceleration (smooth). Returns 0 and
+ * the last estimate in *F when |ds/dtheta| < SUP_FORCE_DS_MIN, else 1. */
+int sup_force_estimate(sup_t *s, double theta, double w, double al, double motor_torque_Nm,
+                       double *force_N);
+
+/* Working counter and watchdog: counts cycles without fresh feedback in a row. Returns 1 with
+ * SUP_WATCHDOG in *trip when watchdog_cycles are reached, else 0 (a single miss is tolerated). */
+int sup_watchdog(sup_t *s, int fresh, double height_m, sup_trip_t *trip);
+
+/* Checks one cycle's fresh feedback. Returns 1 and fills *trip on a trip (the first found in the
+ * order: overspeed, tonnage, torque saturation, ram and motor following error), else 0. */
+int sup_check(sup_t *s, const sup_input_t *in, sup_trip_t *trip);
+
+/* "ram following error 0.612 mm exceeds the window 0.500 mm at ram height 12.300 mm". */
+size_t sup_format(char *buf, size_t n, sup_alarm_t a, double value, double limit, double height_m);
+
+#endif

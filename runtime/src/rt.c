@@ -1,0 +1,949 @@
+#include "runtime/rt.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "press/drv.h"
+#include "press/ff.h"
+#include "press/kin.h"
+
+/* Halt ramps decelerate this many times harder than homing moves (config [runtime] home_*):
+ * 16 rad/s^2 at the crank is about 4 Nm at the motor, a small part of the peak torque. */
+#define RT_HALT_FACTOR 4.0
+
+const char *rt_strerror(rt_err_t e)
+{
+    switch (e) {
+    case RT_OK:
+        return "ok";
+    case RT_E_NOMEM:
+        return "out of memory";
+    case RT_E_CONFIG:
+        return "configuration not usable by the runtime";
+    }
+    return "unknown rt error";
+}
+
+rt_err_t rt_init(rt_t *rt, const cfg_press_t *cfg, double period_s)
+{
+    memset(rt, 0, sizeof *rt);
+    rt->cfg = *cfg;
+    rt->period_s = period_s > 0 ? period_s : cfg->runtime.period_s;
+    double ratio = drv_ratio_total(&cfg->train);
+    double cpr = cfg->drive.encoder_counts_per_rev;
+    if (!(rt->period_s > 0) || !(ratio > 0) || !(cpr > 0) ||
+        !(cfg->train.motor.torque_rated_Nm > 0))
+        return RT_E_CONFIG;
+    rt->counts_per_rad = cpr * ratio / (2.0 * M_PI);
+    rt->motor_rad_per_count = 2.0 * M_PI / cpr;
+    rt->per_mille_Nm = cfg->train.motor.torque_rated_Nm / 1000.0;
+    rt->home_lim.v_max = cfg->runtime.home_speed_rad_s;
+    rt->home_lim.a_max = cfg->runtime.home_accel_rad_s2;
+    rt->home_lim.j_max = cfg->runtime.home_jerk_rad_s3;
+    cia402_init(&rt->drive);
+    sup_init(&rt->sup, &rt->cfg);
+    if (spsc_init(&rt->cmds, sizeof(rt_command_t), RT_COMMAND_RING) != 0 ||
+        spsc_init(&rt->events, sizeof(rt_event_t), RT_EVENT_RING) != 0 ||
+        spsc_init(&rt->records, sizeof(rt_record_t), RT_RECORD_RING) != 0 ||
+        spsc_init(&rt->prof_in, sizeof(rt_profile_t *), RT_PROFILE_RING) != 0 ||
+        spsc_init(&rt->prof_out, sizeof(rt_profile_t *), 2 * RT_PROFILE_RING + 2) != 0) {
+        rt_fini(rt);
+        return RT_E_NOMEM;
+    }
+    rt->state = PLC_DISABLED;
+    rt->motion = RT_M_NONE;
+    rt->rate = 1.0;
+    return RT_OK;
+}
+
+void rt_fini(rt_t *rt)
+{
+    rt_profile_t *p;
+    if (rt->prof_in.buf)
+        while (spsc_pop(&rt->prof_in, &p) == 0)
+            rt_profile_free(p);
+    if (rt->prof_out.buf)
+        while (spsc_pop(&rt->prof_out, &p) == 0)
+            rt_profile_free(p);
+    rt_profile_free(rt->active);
+    rt_profile_free(rt->queued);
+    rt->active = rt->queued = NULL;
+    spsc_fini(&rt->cmds);
+    spsc_fini(&rt->events);
+    spsc_fini(&rt->records);
+    spsc_fini(&rt->prof_in);
+    spsc_fini(&rt->prof_out);
+}
+
+rt_profile_t *rt_profile_new(cam_table_t *cam)
+{
+    rt_profile_t *p = calloc(1, sizeof *p);
+    if (p == NULL)
+        return NULL;
+    p->cam = *cam;
+    memset(cam, 0, sizeof *cam);
+    for (size_t i = 0; i < p->cam.n; i++)
+        if (fabs(p->cam.w[i]) > p->w_max_rad_s)
+            p->w_max_rad_s = fabs(p->cam.w[i]);
+    p->spm = p->cam.cycle_time_s > 0 ? 60.0 / p->cam.cycle_time_s : 0.0;
+    return p;
+}
+
+void rt_profile_free(rt_profile_t *p)
+{
+    if (p == NULL)
+        return;
+    cam_fini(&p->cam);
+    free(p);
+}
+
+int rt_post_command(rt_t *rt, const rt_command_t *c)
+{
+    return spsc_push(&rt->cmds, c);
+}
+
+int rt_post_profile(rt_t *rt, rt_profile_t *p)
+{
+    return spsc_push(&rt->prof_in, &p);
+}
+
+int rt_pop_record(rt_t *rt, rt_record_t *r)
+{
+    return spsc_pop(&rt->records, r);
+}
+
+int rt_pop_event(rt_t *rt, rt_event_t *e)
+{
+    return spsc_pop(&rt->events, e);
+}
+
+rt_profile_t *rt_pop_retired(rt_t *rt)
+{
+    rt_profile_t *p = NULL;
+    return spsc_pop(&rt->prof_out, &p) == 0 ? p : NULL;
+}
+
+/* ---- helpers used by the phases ------------------------------------------------------------ */
+
+static void push_event(rt_t *rt, rt_event_t *e)
+{
+    e->cycle = rt->cycle;
+    (void)spsc_push(&rt->events, e);
+}
+
+static void retire(rt_t *rt, rt_profile_t *p)
+{
+    /* The ring is sized for every profile that can be in flight; should it ever be full the
+     * profile is leaked rather than freed here (no free() in the cycle). */
+    if (p != NULL)
+        (void)spsc_push(&rt->prof_out, &p);
+}
+
+static void profile_event(rt_t *rt, rt_event_kind_t kind, const rt_profile_t *p)
+{
+    rt_event_t e;
+    memset(&e, 0, sizeof e);
+    e.kind = kind;
+    memcpy(e.name, p->cam.name, CAM_NAME_LEN);
+    e.name[CAM_NAME_LEN - 1] = '\0';
+    push_event(rt, &e);
+}
+
+static void alarm_event(rt_t *rt, sup_alarm_t a, int active, double value, double limit, double h)
+{
+    rt_event_t e;
+    memset(&e, 0, sizeof e);
+    e.kind = RT_EV_ALARM;
+    e.alarm = a;
+    e.active = active;
+    e.value = value;
+    e.limit = limit;
+    e.height_m = h;
+    push_event(rt, &e);
+}
+
+static plc_view_t view(const rt_t *rt)
+{
+    plc_view_t v = {.state = rt->state, .homed = rt->homed, .have_profile = rt->active != NULL};
+    return v;
+}
+
+static void cancel_run(rt_t *rt)
+{
+    rt->strokes_left = 0;
+    rt->continuous = 0;
+    rt->stop_at_end = 0;
+    rt->start_after_move = 0;
+    rt->move = RT_MV_NONE;
+    rt->settle = 0;
+    rt->after_stop = 0;
+    rt->need_runup = 0;
+}
+
+static void hold(rt_t *rt, double th)
+{
+    rt->motion = RT_M_HOLD;
+    rt->sp_end.th = th;
+    rt->sp_end.w = rt->sp_end.al = 0.0;
+}
+
+/* A trip, an emergency stop or a drive fault: ErrorStop now; the drive quick-stops in this same
+ * cycle (write outputs asks for it while the power stage is on). Each alarm is reported once
+ * while it is latched. */
+static void error_stop(rt_t *rt, const sup_trip_t *t)
+{
+    uint32_t bit = 1u << (unsigned)t->alarm;
+    if (!(rt->alarms & bit)) {
+        rt->alarms |= bit;
+        alarm_event(rt, t->alarm, 1, t->value, t->limit, t->height_m);
+    }
+    if (rt->state != PLC_ERROR_STOP) {
+        rt->state = PLC_ERROR_STOP;
+        rt->motion = RT_M_NONE;
+        cancel_run(rt);
+    }
+}
+
+static void trip(rt_t *rt, sup_alarm_t a, double value, double limit)
+{
+    sup_trip_t t = {.alarm = a, .value = value, .limit = limit, .height_m = rt->s_act};
+    error_stop(rt, &t);
+}
+
+/* Moves every stored crank angle by d (a new homing offset): the motion does not jump. */
+static void shift_angles(rt_t *rt, double d)
+{
+    rt->off_rad += d;
+    rt->th_act += d;
+    rt->sp_prev.th += d;
+    rt->sp_end.th += d;
+    rt->sp_mid.th += d;
+    rt->sp_mid_prev.th += d;
+}
+
+static int plan_move(rt_t *rt, double to, rt_move_t mv, plc_state_t done_state)
+{
+    if (traj_plan_move(&rt->traj, rt->sp_end.th, to, &rt->home_lim) != TRAJ_OK)
+        return -1;
+    rt->traj_t = 0.0;
+    rt->traj_rev = 0;
+    rt->motion = RT_M_TRAJ;
+    rt->move = mv;
+    rt->move_done_state = done_state;
+    return 0;
+}
+
+static traj_limits_t halt_limits(const rt_t *rt)
+{
+    traj_limits_t l = rt->home_lim;
+    l.a_max *= RT_HALT_FACTOR;
+    l.j_max *= RT_HALT_FACTOR;
+    l.v_max = 1e9; /* a stop only slows down: no speed limit applies */
+    return l;
+}
+
+/* A stop ramp from the current setpoint state (a move being stopped or halted, or the end of a
+ * run of a moving cam). */
+static void plan_stop(rt_t *rt, rt_move_t mv, plc_state_t during)
+{
+    traj_limits_t l = halt_limits(rt);
+    if (traj_plan_stop(&rt->traj, rt->sp_end.th, rt->sp_end.w, rt->sp_end.al, &l) != TRAJ_OK) {
+        hold(rt, rt->sp_end.th);
+        rt->state = PLC_STANDSTILL;
+        return;
+    }
+    rt->traj_t = 0.0;
+    rt->traj_rev = 0;
+    rt->motion = RT_M_TRAJ;
+    rt->move = mv;
+    rt->state = during;
+    rt->move_done_state = PLC_STANDSTILL;
+}
+
+/* Nearest angle th0 + 2 pi m to th. */
+static double nearest_turn(double th0, double th)
+{
+    return th0 + 2.0 * M_PI * round((th - th0) / (2.0 * M_PI));
+}
+
+/* The cam at cam time tau (may run past the stroke end into the next stroke) of the run. */
+static void cam_sp(const rt_t *rt, double tau, rt_sp_t *sp, cam_sample_t *cs)
+{
+    const cam_table_t *c = &rt->active->cam;
+    unsigned long k = rt->k_run;
+    while (tau >= c->cycle_time_s && c->cycle_time_s > 0) {
+        tau -= c->cycle_time_s;
+        k++;
+    }
+    cam_eval_stroke(c, k, tau, cs);
+    sp->th = cs->theta_rad + rt->base_rad;
+    sp->w = cs->w_rad_s;
+    sp->al = cs->al_rad_s2;
+}
+
+/* The move's setpoint at time t into it (run backwards for a run-up). */
+static void traj_sp(const rt_t *rt, double t, rt_sp_t *sp)
+{
+    traj_point_t q;
+    if (rt->traj_rev) {
+        traj_eval(&rt->traj, rt->traj.duration_s - t, &q);
+        sp->th = rt->rev_anchor - q.p;
+        sp->w = q.v;
+        sp->al = -q.a;
+        return;
+    }
+    traj_eval(&rt->traj, t, &q);
+    sp->th = q.p;
+    sp->w = q.v;
+    sp->al = q.a;
+}
+
+/* Engages the cam at its start (the crank is there, at rest). */
+static void begin_cam(rt_t *rt)
+{
+    const cam_table_t *c = &rt->active->cam;
+    rt->base_rad = nearest_turn(c->theta_start_rad, rt->sp_end.th) - c->theta_start_rad;
+    rt->k_run = 0;
+    rt->tau = 0.0;
+    rt->cam_ticks = 0;
+    rt->rate = 1.0;
+    rt->rate_dot = 0.0;
+    rt->motion = RT_M_CAM;
+    rt->state = PLC_SYNCHRONIZED_MOTION;
+    rt->start_after_move = 0;
+}
+
+/* The run-up into a cam that starts with crank speed w0 and acceleration al0: the time reverse
+ * of a stop ramp from (w0, -al0). It starts at rest L before the cam's start and ends exactly in
+ * the cam's start state, on a cycle boundary (its clock starts at D - ceil(D/T) T <= 0, where the
+ * plan still holds its rest state). */
+static void start_runup(rt_t *rt)
+{
+    double D = rt->runup.duration_s, T = rt->period_s;
+    rt->traj = rt->runup;
+    rt->traj_rev = 1;
+    rt->traj_t = D - ceil(D / T - 1e-9) * T;
+    rt->motion = RT_M_TRAJ;
+    rt->move = RT_MV_RUNUP;
+    rt->state = PLC_DISCRETE_MOTION;
+}
+
+/* Start: engage the cam if the crank is at the profile's start, else move there first; a cam
+ * that starts moving is entered through a run-up. */
+static void begin_run(rt_t *rt)
+{
+    const cam_table_t *c = &rt->active->cam;
+    double start = nearest_turn(c->theta_start_rad, rt->sp_end.th);
+    cam_sample_t cs;
+    cam_eval_stroke(c, 0, 0.0, &cs);
+    rt->need_runup = 0;
+    rt->start_after_move = 1;
+    rt->state = PLC_DISCRETE_MOTION;
+    if (fabs(cs.w_rad_s) >= RT_STANDSTILL_RAD_S) {
+        traj_limits_t l = halt_limits(rt);
+        if (traj_plan_stop(&rt->runup, 0.0, cs.w_rad_s, -cs.al_rad_s2, &l) != TRAJ_OK) {
+            trip(rt, SUP_HOMING_FAILED, 0, 0);
+            return;
+        }
+        rt->need_runup = 1;
+        rt->rev_anchor = start;
+        double from = start - traj_end(&rt->runup);
+        if (fabs(from - rt->sp_end.th) < RT_AT_START_RAD) {
+            start_runup(rt);
+            return;
+        }
+        if (plan_move(rt, from, RT_MV_TO_START, PLC_SYNCHRONIZED_MOTION) != 0)
+            trip(rt, SUP_HOMING_FAILED, 0, 0);
+        return;
+    }
+    if (fabs(start - rt->sp_end.th) < RT_AT_START_RAD) {
+        begin_cam(rt);
+        return;
+    }
+    if (plan_move(rt, start, RT_MV_TO_START, PLC_SYNCHRONIZED_MOTION) != 0)
+        trip(rt, SUP_HOMING_FAILED, 0, 0);
+}
+
+static int cam_engaged(const rt_t *rt)
+{
+    return rt->motion == RT_M_CAM || rt->motion == RT_M_CAM_HALT || rt->start_after_move;
+}
+
+/* ---- phase helpers ------------------------------------------------------------------------- */
+
+static void apply_command(rt_t *rt, const rt_command_t *c)
+{
+    switch (c->cmd) {
+    case PLC_CMD_POWER_ON:
+        rt->power_req = 1;
+        rt->no_drive_cycles = 0;
+        break;
+    case PLC_CMD_POWER_OFF:
+        rt->power_req = 0;
+        if (rt->state == PLC_STANDSTILL) {
+            rt->state = PLC_DISABLED;
+            rt->motion = RT_M_NONE;
+        }
+        break;
+    case PLC_CMD_HOME:
+        rt->state = PLC_HOMING;
+        rt->homed = 0;
+        rt->home_phi0 = rt->th_act - rt->off_rad;
+        rt->home_s0 = rt->s_act;
+        if (plan_move(rt, rt->sp_end.th + RT_HOME_PROBE_RAD, RT_MV_HOME_PROBE, PLC_HOMING) != 0)
+            trip(rt, SUP_HOMING_FAILED, 0, 0);
+        break;
+    case PLC_CMD_JOG:
+        rt->state = PLC_DISCRETE_MOTION;
+        if (plan_move(rt, rt->sp_end.th + c->jog_rad, RT_MV_JOG, PLC_STANDSTILL) != 0)
+            hold(rt, rt->sp_end.th);
+        break;
+    case PLC_CMD_START:
+        rt->continuous = c->continuous != 0;
+        rt->strokes_left = rt->continuous ? 0 : (c->count == 0 ? 1 : c->count);
+        rt->stop_at_end = 0;
+        begin_run(rt);
+        break;
+    case PLC_CMD_STOP:
+        if (rt->motion == RT_M_CAM) {
+            rt->stop_at_end = 1;
+        } else if (rt->motion == RT_M_TRAJ && rt->move != RT_MV_STOP) {
+            cancel_run(rt);
+            plan_stop(rt, RT_MV_STOP, PLC_STOPPING);
+        }
+        break;
+    case PLC_CMD_HALT:
+        if (rt->motion == RT_M_CAM) {
+            /* Decelerate the cam's time scale: the ram stays on the profile's path. */
+            traj_limits_t l = halt_limits(rt);
+            double w = rt->active->w_max_rad_s > 0.1 ? rt->active->w_max_rad_s : 0.1;
+            l.a_max /= w;
+            l.j_max /= w;
+            if (traj_plan_stop(&rt->traj, rt->tau, 1.0, 0.0, &l) == TRAJ_OK) {
+                rt->traj_t = 0.0;
+                rt->motion = RT_M_CAM_HALT;
+                rt->state = PLC_DISCRETE_MOTION;
+                rt->strokes_left = 0;
+                rt->continuous = 0;
+                rt->stop_at_end = 0;
+            }
+        } else if (rt->motion == RT_M_TRAJ && rt->move != RT_MV_STOP && rt->move != RT_MV_HALT) {
+            cancel_run(rt);
+            plan_stop(rt, RT_MV_HALT, PLC_DISCRETE_MOTION);
+        }
+        break;
+    case PLC_CMD_QUICK_STOP:
+        if (rt->state != PLC_DISABLED && rt->state != PLC_ERROR_STOP) {
+            /* The drive's own quick-stop ramp, requested in this cycle's outputs. */
+            cancel_run(rt);
+            rt->state = PLC_STOPPING;
+            rt->motion = RT_M_NONE;
+            rt->qs_phase = 1;
+        }
+        break;
+    case PLC_CMD_ESTOP:
+        rt->power_req = 0;
+        rt->estop = 1;
+        trip(rt, SUP_ESTOP, 0, 0);
+        break;
+    case PLC_CMD_RESET: {
+        /* MC_Reset: clear the latched alarms and the drive's fault; the axis re-enters through
+         * Disabled (and powers up again if power is still requested). */
+        for (unsigned a = 1; a < SUP_ALARM_COUNT; a++)
+            if (rt->alarms & (1u << a))
+                alarm_event(rt, (sup_alarm_t)a, 0, 0, 0, rt->s_act);
+        rt->alarms = 0;
+        rt->estop = 0;
+        rt->no_drive_cycles = 0;
+        rt->reset_cycles = 0;
+        cia402_fault_reset(&rt->drive);
+        rt->state = PLC_DISABLED;
+        rt->motion = RT_M_NONE;
+        break;
+    }
+    case PLC_CMD_SELECT:
+    case PLC_CMD_COUNT:
+        break;
+    }
+}
+
+/* Homing, after the probe: the crank angle from the ram's linear encoder at two points. Each
+ * height has two candidate angles (down and up stroke); the probe's known crank increment tells
+ * which one is right. The angle is then taken at whichever point has the larger ds/dtheta (the
+ * better-conditioned inverse). Returns the new offset, or -1 with the residual. */
+static int home_resolve(rt_t *rt, double *off, double *resid)
+{
+    const kin_params_t *k = &rt->cfg.mech.kin;
+    double stroke = 2.0 * k->r_m;
+    double s0 = fmin(fmax(rt->home_s0, 0.0), stroke);
+    double s1 = fmin(fmax(rt->s_act, 0.0), stroke);
+    double phi1 = rt->th_act - rt->off_rad, d = phi1 - rt->home_phi0;
+    double best = INFINITY, th0 = 0.0;
+    for (int br = -1; br <= 1; br += 2) {
+        double c;
+        if (kin_theta_from_s(k, s0, br, &c) != KIN_OK)
+            continue;
+        double e = fabs(kin_s(k, c + d) - s1);
+        if (e < best) {
+            best = e;
+            th0 = c;
+        }
+    }
+    *resid = best;
+    if (!(best <= RT_HOME_TOL_M))
+        return -1;
+    double th1 = th0 + d;
+    if (fabs(kin_ds(k, th1)) > fabs(kin_ds(k, th0))) {
+        double c;
+        if (kin_theta_from_s(k, s1, sin(th1) >= 0 ? 1 : -1, &c) == KIN_OK)
+            th1 = nearest_turn(c, th1);
+        *off = th1 - phi1;
+    } else {
+        *off = th0 - rt->home_phi0;
+    }
+    return 0;
+}
+
+static void move_done(rt_t *rt)
+{
+    double end = traj_end(&rt->traj);
+    switch (rt->move) {
+    case RT_MV_HOME_PROBE: {
+        double off, resid;
+        if (home_resolve(rt, &off, &resid) != 0) {
+            trip(rt, SUP_HOMING_FAILED, resid, RT_HOME_TOL_M);
+            return;
+        }
+        hold(rt, end);
+        shift_angles(rt, off - rt->off_rad);
+        rt->angle_known = 1;
+        /* TDC nearest to where the probe ended: an odd multiple of pi. */
+        double tdc = nearest_turn(M_PI, rt->sp_end.th);
+        if (plan_move(rt, tdc, RT_MV_HOME_TDC, PLC_STANDSTILL) != 0)
+            trip(rt, SUP_HOMING_FAILED, 0, 0);
+        return;
+    }
+    case RT_MV_HOME_TDC:
+        /* Rebase: this TDC is -pi, the start of stroke 0 of a rotary profile. */
+        hold(rt, end);
+        shift_angles(rt, -M_PI - end);
+        rt->homed = 1;
+        rt->state = PLC_STANDSTILL;
+        rt->move = RT_MV_NONE;
+        return;
+    case RT_MV_TO_START:
+        hold(rt, end);
+        rt->move = RT_MV_NONE;
+        if (rt->start_after_move && rt->active != NULL && rt->need_runup)
+            start_runup(rt);
+        else if (rt->start_after_move && rt->active != NULL)
+            begin_cam(rt);
+        else
+            rt->state = PLC_STANDSTILL;
+        return;
+    case RT_MV_RUNUP:
+        /* The last cycle ended in the cam's start state: engage it. */
+        rt->traj_rev = 0;
+        rt->move = RT_MV_NONE;
+        rt->sp_end.th = rt->rev_anchor;
+        begin_cam(rt);
+        return;
+    case RT_MV_STOP:
+        hold(rt, end);
+        rt->move = RT_MV_NONE;
+        if (rt->after_stop == 2 && rt->active != NULL) {
+            rt->after_stop = 0;
+            begin_run(rt);
+            return;
+        }
+        if (rt->after_stop == 1 && rt->active != NULL) {
+            rt->after_stop = 0;
+            double start = nearest_turn(rt->active->cam.theta_start_rad, end);
+            rt->state = PLC_DISCRETE_MOTION;
+            if (plan_move(rt, start, RT_MV_TO_TDC, PLC_STANDSTILL) != 0)
+                rt->state = PLC_STANDSTILL;
+            return;
+        }
+        rt->after_stop = 0;
+        rt->state = PLC_STANDSTILL;
+        return;
+    default:
+        hold(rt, end);
+        rt->move = RT_MV_NONE;
+        rt->state = PLC_STANDSTILL;
+        return;
+    }
+}
+
+/* The stroke ended at t = k T (the cam time reached the cycle time): count it, swap in a queued
+ * profile (this is the TDC, on a cycle boundary), and continue, stop or move on. */
+static void stroke_end(rt_t *rt)
+{
+    rt->stroke_count++;
+    if (!rt->continuous && rt->strokes_left > 0)
+        rt->strokes_left--;
+    int more = !rt->stop_at_end && (rt->continuous || rt->strokes_left > 0);
+    rt_sp_t endp = rt->sp_end; /* = the cam at the stroke end (sp_end of the last cycle) */
+    int seamless = 1;
+    if (rt->queued != NULL) {
+        retire(rt, rt->active);
+        rt->active = rt->queued;
+        rt->queued = NULL;
+        profile_event(rt, RT_EV_PROFILE_ACTIVE, rt->active);
+        const cam_table_t *c = &rt->active->cam;
+        double start = nearest_turn(c->theta_start_rad, endp.th);
+        cam_sample_t cs;
+        cam_eval(c, 0.0, &cs);
+        seamless = fabs(start - endp.th) < RT_AT_START_RAD && fabs(cs.w_rad_s - endp.w) < 1e-3;
+        rt->k_run = 0;
+        rt->base_rad = start - c->theta_start_rad;
+    } else {
+        rt->k_run++;
+    }
+    rt->tau = 0.0;
+    rt->cam_ticks = 0;
+    if (more && seamless)
+        return;
+    if (fabs(endp.w) < RT_STANDSTILL_RAD_S) {
+        hold(rt, endp.th);
+        if (more) {
+            begin_run(rt);
+            return;
+        }
+        cancel_run(rt);
+        rt->state = PLC_STANDSTILL;
+        return;
+    }
+    /* The cam ends moving (it turns through TDC): a stop ramp, then back to the TDC, or on to
+     * the new profile's start when strokes remain. */
+    unsigned long left = rt->strokes_left;
+    int cont = rt->continuous;
+    cancel_run(rt);
+    plan_stop(rt, RT_MV_STOP, PLC_DISCRETE_MOTION);
+    rt->after_stop = more ? 2 : 1;
+    if (more) {
+        rt->strokes_left = left;
+        rt->continuous = cont;
+    }
+}
+
+static cia402_request_t drive_request(const rt_t *rt)
+{
+    cia402_state_t ds = rt->drive.state;
+    switch (rt->state) {
+    case PLC_ERROR_STOP:
+        return cia402_powered(ds) ? CIA402_REQ_QUICK_STOP : CIA402_REQ_DISABLE;
+    case PLC_DISABLED:
+        return rt->power_req ? CIA402_REQ_ENABLE : CIA402_REQ_DISABLE;
+    case PLC_STOPPING:
+        /* Quick stop: until the drive has finished it, then power up again. */
+        if (rt->motion == RT_M_NONE && rt->qs_phase == 1)
+            return CIA402_REQ_QUICK_STOP;
+        return CIA402_REQ_ENABLE;
+    default:
+        return CIA402_REQ_ENABLE;
+    }
+}
+
+/* ---- the cycle ----------------------------------------------------------------------------- */
+
+void rt_cycle(rt_t *rt, const rt_drive_in_t *in, rt_drive_out_t *out)
+{
+    const double T = rt->period_s;
+    sup_trip_t tr;
+
+    /* 1. Read inputs: the newest feedback; the motor position is unwrapped (int32 counts wrap)
+     *    and everything converted to SI (crank rad, m, Nm) for the instant t = k T. */
+    rt->fresh = in != NULL && in->cycle_echo + 1 == rt->cycle;
+    if (in != NULL) {
+        if (!rt->link_up && rt->fresh)
+            rt->pos_counts = in->position_actual;
+        else
+            rt->pos_counts += (int32_t)((uint32_t)in->position_actual - (uint32_t)rt->pos_raw);
+        rt->pos_raw = in->position_actual;
+        rt->in = *in;
+    }
+    rt->th_act = (double)rt->pos_counts / rt->counts_per_rad + rt->off_rad;
+    rt->w_act = (double)rt->in.velocity_actual / rt->counts_per_rad;
+    rt->s_act = (double)rt->in.ram_encoder_nm * 1e-9;
+    rt->tau_act = (double)rt->in.torque_actual * rt->per_mille_Nm;
+    rt->fe_motor_rad = (double)rt->in.following_error_actual * rt->motor_rad_per_count;
+
+    /* 2. Working counter and watchdog: feedback that does not answer the last cycle is a lost
+     *    frame; watchdog_cycles in a row is a fault and the link (and homing) are lost. */
+    if (rt->link_up) {
+        if (!rt->fresh)
+            rt->frames_lost++;
+        if (sup_watchdog(&rt->sup, rt->fresh, rt->s_act, &tr)) {
+            error_stop(rt, &tr);
+            rt->link_up = 0;
+            rt->homed = 0;
+            rt->angle_known = 0;
+        }
+    } else if (rt->fresh) {
+        rt->link_up = 1;
+        rt->no_drive_cycles = 0;
+        (void)sup_watchdog(&rt->sup, 1, rt->s_act, &tr);
+    } else if (rt->power_req && ++rt->no_drive_cycles >= RT_NO_DRIVE_CYCLES) {
+        rt->power_req = 0;
+        trip(rt, SUP_NO_DRIVE, (double)rt->no_drive_cycles, RT_NO_DRIVE_CYCLES);
+    }
+
+    /* 3. CiA 402 master: decode the drive's state; a drive fault, or a drive that leaves
+     *    Operation enabled under a powered axis, is ErrorStop (the controlword is chosen last). */
+    cia402_state_t ds = rt->link_up ? cia402_decode(rt->in.statusword) : CIA402_UNKNOWN;
+    rt->drive.state = ds;
+    if (rt->link_up && cia402_faulted(ds) && !rt->drive.reset_requested &&
+        !(rt->alarms & (1u << SUP_DRIVE_FAULT)))
+        trip(rt, SUP_DRIVE_FAULT, (double)rt->in.error_code, 0);
+    if (rt->link_up && ds != CIA402_OPERATION_ENABLED && !cia402_faulted(ds) &&
+        (rt->state == PLC_STANDSTILL || rt->state == PLC_HOMING ||
+         rt->state == PLC_DISCRETE_MOTION || rt->state == PLC_SYNCHRONIZED_MOTION ||
+         (rt->state == PLC_STOPPING && rt->motion != RT_M_NONE)))
+        trip(rt, SUP_DRIVE_LOST_POWER, (double)rt->in.statusword, 0);
+
+    /* 4. Axis state machine: profiles handed over (active now, or queued for the next TDC while
+     *    the cam runs), commands checked and applied, transitions the drive completes. */
+    rt_profile_t *np;
+    while (spsc_pop(&rt->prof_in, &np) == 0) {
+        if (cam_engaged(rt)) {
+            retire(rt, rt->queued);
+            rt->queued = np;
+            profile_event(rt, RT_EV_PROFILE_QUEUED, np);
+        } else {
+            retire(rt, rt->active);
+            rt->active = np;
+            profile_event(rt, RT_EV_PROFILE_ACTIVE, np);
+        }
+    }
+    if (rt->queued != NULL && !cam_engaged(rt)) {
+        retire(rt, rt->active);
+        rt->active = rt->queued;
+        rt->queued = NULL;
+        profile_event(rt, RT_EV_PROFILE_ACTIVE, rt->active);
+    }
+    rt_command_t cmd;
+    for (int i = 0; i < RT_CMDS_PER_CYCLE && spsc_pop(&rt->cmds, &cmd) == 0; i++) {
+        rt_event_t e;
+        memset(&e, 0, sizeof e);
+        e.kind = RT_EV_COMMAND;
+        e.command = cmd;
+        e.view = view(rt);
+        e.reason = plc_check(&e.view, cmd.cmd);
+        if (e.reason == PLC_ACCEPTED)
+            apply_command(rt, &cmd);
+        push_event(rt, &e);
+    }
+    if (rt->state == PLC_DISABLED && rt->power_req && ds == CIA402_OPERATION_ENABLED) {
+        rt->state = PLC_STANDSTILL;
+        hold(rt, rt->th_act);
+    }
+    if (rt->state == PLC_STOPPING && rt->motion == RT_M_NONE) {
+        if (rt->qs_phase == 1 && ds != CIA402_OPERATION_ENABLED && ds != CIA402_QUICK_STOP_ACTIVE)
+            rt->qs_phase = 2;
+        if (rt->qs_phase == 2 && ds == CIA402_OPERATION_ENABLED) {
+            rt->qs_phase = 0;
+            rt->state = PLC_STANDSTILL;
+            hold(rt, rt->th_act);
+        }
+    }
+    if (rt->drive.reset_requested && ds == CIA402_FAULT &&
+        ++rt->reset_cycles > 3 * CIA402_RESET_HOLD_CYCLES) {
+        /* The drive refused the reset: its cause is still there. */
+        rt->drive.reset_requested = 0;
+        trip(rt, SUP_DRIVE_FAULT, (double)rt->in.error_code, 0);
+    }
+
+    /* 5. Setpoints: for t = (k+1) T (the target) and (k + 1/2) T (for the offsets), from the cam
+     *    at the cycle's time, a jerk-limited move, a hold, or the actual position. */
+    if (rt->motion == RT_M_CAM && rt->tau >= rt->active->cam.cycle_time_s - 0.5 * T)
+        stroke_end(rt);
+    if (rt->motion == RT_M_TRAJ && rt->traj_t >= rt->traj.duration_s - 1e-9) {
+        if (rt->move == RT_MV_HOME_PROBE && rt->settle == 0)
+            rt->settle = RT_SETTLE_CYCLES;
+        if (rt->settle > 1)
+            rt->settle--;
+        else {
+            rt->settle = 0;
+            move_done(rt);
+        }
+    }
+    if (rt->motion == RT_M_CAM_HALT && rt->traj_t >= rt->traj.duration_s - 1e-9) {
+        hold(rt, rt->sp_end.th);
+        rt->state = PLC_STANDSTILL;
+    }
+    cam_sample_t cs;
+    traj_point_t q;
+    switch (rt->motion) {
+    case RT_M_NONE:
+        rt->sp_end.th = rt->sp_mid.th = rt->th_act;
+        rt->sp_end.w = rt->sp_end.al = rt->sp_mid.w = rt->sp_mid.al = 0.0;
+        break;
+    case RT_M_HOLD:
+        rt->sp_mid = rt->sp_end;
+        break;
+    case RT_M_TRAJ:
+        traj_sp(rt, rt->traj_t + 0.5 * T, &rt->sp_mid);
+        traj_sp(rt, rt->traj_t + T, &rt->sp_end);
+        break;
+    case RT_M_CAM:
+        cam_sp(rt, rt->tau + 0.5 * T, &rt->sp_mid, &cs);
+        cam_sp(rt, rt->tau + T, &rt->sp_end, &cs);
+        break;
+    case RT_M_CAM_HALT:
+        /* theta(tau(t)): w = theta' tau', al = theta'' tau'^2 + theta' tau''. */
+        traj_eval(&rt->traj, rt->traj_t + 0.5 * T, &q);
+        cam_sp(rt, q.p, &rt->sp_mid, &cs);
+        rt->sp_mid.al = rt->sp_mid.al * q.v * q.v + rt->sp_mid.w * q.a;
+        rt->sp_mid.w *= q.v;
+        traj_eval(&rt->traj, rt->traj_t + T, &q);
+        cam_sp(rt, q.p, &rt->sp_end, &cs);
+        rt->sp_end.al = rt->sp_end.al * q.v * q.v + rt->sp_end.w * q.a;
+        rt->sp_end.w *= q.v;
+        break;
+    }
+
+    /* 6. Feedforward: velocity offset = the setpoint's crank speed at mid-cycle; torque offset =
+     *    Eq. (7) + Eq. (13) (ff_eval) at mid-cycle with the expected forming force (cam_force). */
+    double s_mid, v_mid;
+    kin_ram_from_crank(&rt->cfg.mech.kin, rt->sp_mid.th, rt->sp_mid.w, rt->sp_mid.al, 0.0, &s_mid,
+                       &v_mid, NULL, NULL);
+    rt->force_ff = rt->active != NULL && rt->motion != RT_M_NONE
+                       ? cam_force(&rt->active->cam, s_mid, v_mid)
+                       : 0.0;
+    if (rt->motion != RT_M_NONE) {
+        ff_load_t ld;
+        ff_eval(&rt->cfg, rt->sp_mid.th, rt->sp_mid.w, rt->sp_mid.al, rt->force_ff, &ld);
+        rt->tau_ff = ld.motor_torque_Nm;
+    } else {
+        rt->tau_ff = 0.0;
+    }
+
+    /* 7. Supervision: following errors (ram encoder, motor), torque saturation, tonnage envelope
+     *    against ram height, overspeed. A trip is ErrorStop with a quick stop in this cycle. */
+    int controlled =
+        rt->motion != RT_M_NONE && rt->prev_controlled && ds == CIA402_OPERATION_ENABLED;
+    rt->force_valid = 0;
+    if (controlled && rt->fresh && rt->angle_known)
+        rt->force_valid = sup_force_estimate(&rt->sup, rt->sp_mid_prev.th, rt->sp_mid_prev.w,
+                                             rt->sp_mid_prev.al, rt->tau_act, &rt->force_meas);
+    /* Until homing has related the encoder to the crank, the ram command is unknown: the ram
+     * following error is not checked (the motor's is). */
+    double s_cmd = rt->angle_known ? kin_s(&rt->cfg.mech.kin, rt->sp_prev.th) : rt->s_act;
+    if (rt->fresh && rt->link_up && rt->state != PLC_ERROR_STOP) {
+        sup_input_t si = {
+            .motion = controlled,
+            .fe_ram_m = s_cmd - rt->s_act,
+            .fe_motor_rad = rt->fe_motor_rad,
+            .torque_Nm = rt->tau_act,
+            .internal_limit = (rt->in.statusword & CIA402_SW_INTERNAL_LIMIT) != 0,
+            .crank_speed_rad_s = rt->w_act,
+            .height_m = rt->s_act,
+            .force_N = rt->force_meas,
+            .force_valid = rt->force_valid,
+        };
+        rt->sup.lim.fe_ram_m = rt->active != NULL && rt->active->cam.fe_window_m > 0
+                                   ? rt->active->cam.fe_window_m
+                                   : rt->cfg.runtime.fe_window_ram_m;
+        rt->sup.lim.tonnage_flat_N = rt->active != NULL ? rt->active->cam.tonnage_limit_N : 0.0;
+        if (sup_check(&rt->sup, &si, &tr))
+            error_stop(rt, &tr);
+    }
+    if (rt->state == PLC_ERROR_STOP) {
+        rt->motion = RT_M_NONE;
+        rt->sp_end.th = rt->sp_mid.th = rt->th_act;
+        rt->sp_end.w = rt->sp_end.al = rt->sp_mid.w = rt->sp_mid.al = 0.0;
+        rt->tau_ff = 0.0;
+    }
+
+    /* 8. Write outputs: the controlword that walks the drive to what the axis needs, the target
+     *    position in counts (wrapping like the drive's), the offsets in drive units. */
+    uint16_t cw = cia402_step(&rt->drive, rt->link_up ? rt->in.statusword : 0, drive_request(rt));
+    rt->drive.state = ds;
+    double tgt = round((rt->sp_end.th - rt->off_rad) * rt->counts_per_rad);
+    double vo = rt->motion != RT_M_NONE ? round(rt->sp_mid.w * rt->counts_per_rad) : 0.0;
+    double to = round(rt->tau_ff / rt->per_mille_Nm);
+    out->cycle = rt->cycle;
+    out->controlword = cw;
+    out->modes_of_operation = CIA402_MODE_CSP;
+    out->target_position = (int32_t)(uint32_t)(uint64_t)(int64_t)tgt;
+    out->target_velocity = 0;
+    out->target_torque = 0;
+    out->velocity_offset = (int32_t)fmax(fmin(vo, 2147483647.0), -2147483648.0);
+    out->torque_offset = (int16_t)fmax(fmin(to, 32767.0), -32768.0);
+    out->master_time_ns = (uint64_t)llround((double)rt->cycle * T * 1e9);
+
+    /* 9. State record for the non-realtime thread (SPSC ring; dropped and counted when full):
+     *    the snapshot at t = k T, then the cycle's setpoints become the next cycle's "previous". */
+    rt_record_t r;
+    double v_cmd;
+    kin_ram_from_crank(&rt->cfg.mech.kin, rt->sp_prev.th, rt->sp_prev.w, rt->sp_prev.al, 0.0, NULL,
+                       &v_cmd, NULL, NULL);
+    r.cycle = rt->cycle;
+    r.time_s = (double)rt->cycle * T;
+    r.ram_height_cmd_m = s_cmd;
+    r.ram_height_act_m = rt->s_act;
+    r.ram_speed_m_s = v_cmd;
+    r.crank_angle_cmd_rad = rt->sp_prev.th;
+    r.crank_angle_act_rad = rt->th_act;
+    r.crank_speed_cmd_rad_s = rt->sp_prev.w;
+    r.crank_speed_act_rad_s = rt->w_act;
+    r.motor_torque_ff_Nm = rt->tau_ff_prev;
+    r.motor_torque_act_Nm = rt->tau_act;
+    r.force_est_N = rt->force_ff_prev;
+    r.following_error_m = s_cmd - rt->s_act;
+    r.following_error_motor_rad = rt->fe_motor_rad;
+    r.axis_state = rt->state;
+    r.stroke_count = rt->stroke_count;
+    r.stroke_phase =
+        rt->active != NULL && rt->prev_cam ? rt->tau_prev / rt->active->cam.cycle_time_s : 0.0;
+    r.statusword = rt->in.statusword;
+    r.in_touch =
+        rt->prev_cam && rt->active != NULL && v_cmd < 0 && s_cmd < rt->active->cam.contact_height_m;
+    r.drive_state = ds;
+    r.drive_error_code = rt->in.error_code;
+    r.homed = rt->homed;
+    r.continuous = rt->continuous;
+    r.strokes_remaining = rt->strokes_left;
+    r.alarms = rt->alarms;
+    r.fresh = rt->fresh;
+    r.force_meas_N = rt->force_valid ? rt->force_meas : 0.0;
+    (void)spsc_push(&rt->records, &r);
+
+    rt->prev_controlled = rt->motion != RT_M_NONE && ds == CIA402_OPERATION_ENABLED;
+    rt->prev_cam = rt->motion == RT_M_CAM || rt->motion == RT_M_CAM_HALT;
+    rt->tau_prev = rt->tau;
+    rt->sp_prev = rt->sp_end;
+    rt->sp_mid_prev = rt->sp_mid;
+    rt->tau_ff_prev = rt->tau_ff;
+    rt->force_ff_prev = rt->force_ff;
+    if (rt->motion == RT_M_TRAJ || rt->motion == RT_M_CAM_HALT)
+        rt->traj_t += T;
+    if (rt->motion == RT_M_CAM) {
+        rt->cam_ticks++;
+        rt->tau = (double)rt->cam_ticks * T;
+    } else if (rt->motion == RT_M_CAM_HALT) {
+        traj_eval(&rt->traj, rt->traj_t, &q);
+        rt->tau = q.p;
+    }
+    rt->cycle++;
+}
+
+int rt_quiescent(rt_t *rt)
+{
+    if (spsc_count(&rt->cmds) != 0 || spsc_count(&rt->prof_in) != 0 || rt->queued != NULL)
+        return 0;
+    cia402_state_t ds = rt->drive.state;
+    int off = !rt->link_up || ds == CIA402_SWITCH_ON_DISABLED || ds == CIA402_FAULT;
+    switch (rt->state) {
+    case PLC_DISABLED:
+        return !rt->power_req && off && !rt->drive.reset_requested;
+    case PLC_STANDSTILL:
+        return rt->motion == RT_M_HOLD && ds == CIA402_OPERATION_ENABLED;
+    case PLC_ERROR_STOP:
+        return off && !rt->drive.reset_requested;
+    default:
+        return 0;
+    }
+}
