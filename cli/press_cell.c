@@ -412,10 +412,12 @@ static bool homed_at_standstill(const cell_t *c, const void *arg)
            c->cl.status.axis_state == press_AXIS_STANDSTILL;
 }
 
-static bool profile_active(const cell_t *c, const void *arg)
+/* The uploaded profile is active, or queued to become active at the next TDC. */
+static bool profile_selected(const cell_t *c, const void *arg)
 {
     (void)arg;
-    return c->cl.n_status > 0 && strcmp(c->cl.status.active_profile, c->profile_name) == 0;
+    return c->cl.n_status > 0 && (strcmp(c->cl.status.active_profile, c->profile_name) == 0 ||
+                                  strcmp(c->cl.status.queued_profile, c->profile_name) == 0);
 }
 
 /* Sends a command; a refusal is a fault (exit 6), no answer a timeout (exit 5). */
@@ -590,7 +592,17 @@ static int upload_profile(cell_t *c)
            "rad/s, motor RMS %.1f Nm\n",
            r.name, r.figures.cycle_time_s, r.figures.spm, r.figures.crank_speed_max_rad_s,
            r.figures.motor_torque_rms_Nm);
-    return wait_for(c, profile_active, NULL, c->o.timeout_s,
+    /* Uploaded with `activate`; a runtime that stores it without selecting it gets a select. */
+    if (wait_for(c, profile_selected, NULL, 2.0, "waiting for the profile to be active") == CELL_OK)
+        return CELL_OK;
+    press_CommandResult cr;
+    client_rc_t crc = client_command(&c->cl, press_CMD_SELECT, 0, false, c->profile_name, &cr);
+    if (crc == CLIENT_REFUSED) {
+        fprintf(stderr, "press-cell: the runtime refused to select '%s': %s\n", c->profile_name,
+                cr.reason);
+        return CELL_EFAULT;
+    }
+    return wait_for(c, profile_selected, NULL, c->o.timeout_s,
                     "waiting for the profile to be active");
 }
 
@@ -726,7 +738,11 @@ int main(int argc, char **argv)
         client_fini(&c.cl);
 
     report_t r;
-    if (ran && access(c.csv_path, R_OK) == 0) {
+    if (ran && access(c.csv_path, R_OK) != 0) {
+        fprintf(stderr, "press-cell: press-runtime left no recording %s: no summary\n", c.csv_path);
+        if (rc == CELL_OK)
+            rc = CELL_EOUTPUT;
+    } else if (ran) {
         int rrc = write_report(&c, &r);
         if (rrc == CELL_OK) {
             char plots[8][512];
