@@ -504,6 +504,24 @@ static void test_all_problems_are_reported(void **state)
     assert_non_null(strstr(msgs, "segment 2 (0.400-0.800 s): crank speed"));
 }
 
+/* The runtime's tonnage monitor trips at ratio x capacity: with a config ratio of 0.5 the soft
+ * motion's 265 kN at 4 mm (63 % of the capacity there) is refused; with 1.0 it is not. */
+static void test_force_against_the_configured_tonnage_trip_ratio(void **state)
+{
+    (void)state;
+    char path[512], msgs[4096];
+    cam_table_t cam;
+    prof_figures_t f;
+    lib_path(path, sizeof path, "soft-motion");
+    cfg_press_t saved = cfg;
+    cfg.runtime.tonnage_limit_ratio = 0.5;
+    int bad = build_file(path, &cam, &f, msgs, sizeof msgs);
+    cfg = saved;
+    assert_int_equal(bad, 1);
+    assert_non_null(strstr(msgs, "exceeds the tonnage monitor's trip level"));
+    assert_non_null(strstr(msgs, "(0.50 x capacity)"));
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -519,6 +537,7 @@ int main(void)
         cmocka_unit_test(test_ram_velocity_at_a_key_point_is_met),
         cmocka_unit_test(test_invalid_files_are_rejected_with_their_reason),
         cmocka_unit_test(test_all_problems_are_reported),
+        cmocka_unit_test(test_force_against_the_configured_tonnage_trip_ratio),
     };
     return cmocka_run_group_tests(tests, setup, NULL);
 }

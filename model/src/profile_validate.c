@@ -40,8 +40,8 @@ static const char *seg_word(const prof_profile_t *p)
 
 /* Forming force of the scenario against the press's capacity curve, its rating and the profile's
  * tonnage limit, at every scenario point and every 0.1 mm between them. */
-static int check_force(const prof_profile_t *p, const cam_table_t *cam, const cfg_press_t *cfg,
-                       const char *src, prof_figures_t *fig, diag_t *diag)
+static int check_force(const cam_table_t *cam, const cfg_press_t *cfg, const char *src,
+                       prof_figures_t *fig, diag_t *diag)
 {
     int bad = 0;
     if (cam->n_force < 2)
@@ -92,7 +92,18 @@ static int check_force(const prof_profile_t *p, const cam_table_t *cam, const cf
                  worst_F * 1e-3, worst_F_h * 1e3, cam->tonnage_limit_N * 1e-3);
         bad++;
     }
-    (void)p;
+    /* Without a flat limit the runtime's tonnage monitor trips at ratio x capacity(height); a
+     * ratio below 1 makes that stricter than the capacity itself. */
+    double trip = cfg->runtime.tonnage_limit_ratio;
+    if (cam->tonnage_limit_N <= 0.0 && trip > 0.0 && trip < 1.0 &&
+        worst_cap > trip * (1.0 + PROF_LIMIT_TOL)) {
+        diag_add(diag,
+                 "%s: force: %.1f kN at %.2f mm exceeds the tonnage monitor's trip level %.1f kN "
+                 "(%.2f x capacity)",
+                 src, worst_cap_F * 1e-3, worst_cap_h * 1e3,
+                 trip * cfg_capacity_N(cfg, worst_cap_h) * 1e-3, trip);
+        bad++;
+    }
     return bad;
 }
 
@@ -191,7 +202,7 @@ int prof_validate(const prof_profile_t *p, const cam_table_t *cam, const cfg_pre
                  src, th_abs_max, th_abs_t);
         bad++;
     }
-    bad += check_force(p, cam, cfg, src, fig, diag);
+    bad += check_force(cam, cfg, src, fig, diag);
     return bad;
 }
 
