@@ -65,6 +65,22 @@ void csv_close(csv_reader_t *r)
     r->n_cols = 0;
 }
 
+int csv_open_columns(csv_reader_t *r, const char *path, const char *const names[], int n,
+                     int cols[], char *err, size_t errlen)
+{
+    if (csv_open(r, path, err, errlen) != 0)
+        return -1;
+    for (int i = 0; i < n; i++) {
+        cols[i] = csv_column(r, names[i]);
+        if (cols[i] < 0) {
+            snprintf(err, errlen, "%s: no column '%s' in the header", path, names[i]);
+            csv_close(r);
+            return -1;
+        }
+    }
+    return 0;
+}
+
 int csv_column(const csv_reader_t *r, const char *name)
 {
     for (int i = 0; i < r->n_cols; i++)

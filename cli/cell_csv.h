@@ -25,6 +25,10 @@ typedef struct csv_reader {
 /* Opens the file and reads its header. Returns 0, or -1 with the reason in err. */
 int csv_open(csv_reader_t *r, const char *path, char *err, size_t errlen);
 void csv_close(csv_reader_t *r);
+/* csv_open, then finds the n named columns (cols[i] for names[i]); a missing one is an error
+ * naming it (the file is closed then). Returns 0 or -1. */
+int csv_open_columns(csv_reader_t *r, const char *path, const char *const names[], int n,
+                     int cols[], char *err, size_t errlen);
 /* The index of a column by name, or -1. */
 int csv_column(const csv_reader_t *r, const char *name);
 /* Reads the next row: 1 row, 0 end of file. A line with fewer fields than the header (a torn last

@@ -14,8 +14,6 @@
 int report_from_csv(const char *csv_path, report_t *r, char *err, size_t errlen)
 {
     csv_reader_t rd;
-    if (csv_open(&rd, csv_path, err, errlen) != 0)
-        return -1;
     enum { C_CYCLE, C_CMD, C_ACT, C_FE, C_FF, C_TQ, C_FORCE, C_AXIS, C_STROKE, C_TOUCH, C_W, C_N };
     static const char *const names[C_N] = {"cycle",
                                            "ram_height_cmd_m",
@@ -29,14 +27,8 @@ int report_from_csv(const char *csv_path, report_t *r, char *err, size_t errlen)
                                            "in_touch",
                                            "crank_speed_act_rad_s"};
     int col[C_N];
-    for (int i = 0; i < C_N; i++) {
-        col[i] = csv_column(&rd, names[i]);
-        if (col[i] < 0) {
-            snprintf(err, errlen, "%s: no column '%s' in the header", csv_path, names[i]);
-            csv_close(&rd);
-            return -1;
-        }
-    }
+    if (csv_open_columns(&rd, csv_path, names, C_N, col, err, errlen) != 0)
+        return -1;
     /* The plant's true forming force, when the recording carries it, is the better figure. */
     int c_truth_force = csv_column(&rd, "forming_force_N");
 

@@ -53,6 +53,7 @@ typedef struct client {
     /* Newest RuntimeStatus of our press seen by client_poll_status(). */
     press_RuntimeStatus status;
     unsigned long n_status; /* samples seen so far; 0 = none yet */
+    int64_t status_src_ns;  /* the runtime's wall clock when it wrote c->status */
 } client_t;
 
 /* The result of an upload: the runtime's ProfileStatus, with the reasons copied. */

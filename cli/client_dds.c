@@ -122,6 +122,7 @@ bool client_poll_status(client_t *c)
             break;
         if (si.valid_data && strcmp(st.press_id, c->press_id) == 0) {
             c->status = st;
+            c->status_src_ns = si.source_timestamp;
             c->n_status++;
             got = true;
         }

@@ -75,6 +75,11 @@ typedef struct cell {
     unsigned long stroke0;
     uint64_t cycle0, cycle1;
     double wall0, wall1;
+    /* Simulation speed: the first and the last status whose cycle moved, stamped with the
+     * runtime's clock (so the 10 Hz delivery of the status does not enter the figure). */
+    uint64_t speed_cycle[2];
+    int64_t speed_ns[2];
+    bool speed_started;
     bool progress_tty;
     bool progress_shown;
 } cell_t;
@@ -437,6 +442,35 @@ static int command(cell_t *c, press_CommandKind kind, uint32_t count, bool conti
     return CELL_ETIMEOUT;
 }
 
+/* Notes the first and the newest status whose cycle moved past the start (see cell_t). */
+static void track_speed(cell_t *c)
+{
+    uint64_t cyc = c->cl.status.cycle;
+    if (cyc <= c->cycle0)
+        return;
+    int i = c->speed_started ? 1 : 0;
+    if (i == 1 && cyc == c->speed_cycle[1])
+        return;
+    c->speed_cycle[i] = cyc;
+    c->speed_ns[i] = c->cl.status_src_ns;
+    if (!c->speed_started) {
+        c->speed_cycle[1] = cyc;
+        c->speed_ns[1] = c->cl.status_src_ns;
+        c->speed_started = true;
+    }
+}
+
+/* Simulated seconds per wall-clock second over the run. */
+static double sim_speed(const cell_t *c)
+{
+    double period = c->cfg.runtime.period_s;
+    double dt = 1e-9 * (double)(c->speed_ns[1] - c->speed_ns[0]);
+    if (c->speed_started && c->speed_cycle[1] > c->speed_cycle[0] && dt > 0)
+        return (double)(c->speed_cycle[1] - c->speed_cycle[0]) * period / dt;
+    double wall = c->wall1 - c->wall0; /* fewer than two statuses: the cell's own clock */
+    return wall > 0 ? (double)(c->cycle1 - c->cycle0) * period / wall : 0;
+}
+
 static void progress(cell_t *c, bool force)
 {
     static double last;
@@ -445,9 +479,8 @@ static void progress(cell_t *c, bool force)
         return;
     last = t;
     const press_RuntimeStatus *s = &c->cl.status;
-    double period = c->cfg.runtime.period_s;
-    double sim = (double)(s->cycle - c->cycle0) * period;
-    double speed = t > c->wall0 ? sim / (t - c->wall0) : 0;
+    double sim = (double)(s->cycle - c->cycle0) * c->cfg.runtime.period_s;
+    double speed = sim_speed(c);
     unsigned long done = s->stroke_count - c->stroke0;
     if (c->o.live)
         fprintf(stderr,
@@ -485,10 +518,11 @@ static int run_strokes(cell_t *c)
         rc = supervise(c);
         if (rc != CELL_OK)
             return rc;
+        const press_RuntimeStatus *s = &c->cl.status;
         if (client_poll_status(&c->cl)) {
             last_status_wall = client_now_s();
+            track_speed(c);
         }
-        const press_RuntimeStatus *s = &c->cl.status;
         bool fresh = c->cl.n_status > n_seen && s->cycle > cycle_accepted;
         if (s->axis_state == press_AXIS_ERROR_STOP) {
             end_progress(c);
@@ -654,9 +688,7 @@ static int write_report(cell_t *c, report_t *r)
     r->cycles = s->stats.cycles;
     r->overruns = s->stats.overruns;
     r->frames_lost = s->stats.frames_lost;
-    double wall = c->wall1 - c->wall0;
-    r->sim_speed_factor =
-        wall > 0 ? (double)(c->cycle1 - c->cycle0) * c->cfg.runtime.period_s / wall : 0;
+    r->sim_speed_factor = sim_speed(c);
     snprintf(r->final_state, sizeof r->final_state, "%s", client_axis_state_str(s->axis_state));
     char path[700];
     snprintf(path, sizeof path, "%s/summary.json", c->out_dir);
