@@ -304,6 +304,15 @@ static void parse_limits(pctx_t *c, const cJSON *l, prof_profile_t *p)
     }
 }
 
+/* 1-based line number of byte off. */
+static int line_of(const char *text, size_t off)
+{
+    int line = 1;
+    for (size_t i = 0; i < off; i++)
+        line += text[i] == '\n';
+    return line;
+}
+
 int prof_parse(const char *text, size_t len, const char *source, const cfg_press_t *cfg,
                prof_profile_t *out, diag_t *diag)
 {
@@ -324,13 +333,22 @@ int prof_parse(const char *text, size_t len, const char *source, const cfg_press
     }
     const char *end = NULL;
     cJSON *root = cJSON_ParseWithLengthOpts(text, len, &end, 0);
+    size_t off = (end != NULL && end >= text && end <= text + len) ? (size_t)(end - text) : 0;
     if (root == NULL) {
-        size_t off = (end != NULL && end >= text && end <= text + len) ? (size_t)(end - text) : 0;
-        int line = 1;
-        for (size_t i = 0; i < off; i++)
-            line += text[i] == '\n';
         PROBLEM(&c, "%s: line %d (byte %zu): not valid JSON (syntax error or truncated file)",
-                c.src, line, off);
+                c.src, line_of(text, off), off);
+        return c.problems;
+    }
+    /* cJSON stops after the first value; anything but white space after it is refused, so that
+     * two profiles pasted into one file, or a stray NUL byte, are not half read. */
+    size_t rest = off;
+    while (rest < len &&
+           (text[rest] == ' ' || text[rest] == '\t' || text[rest] == '\n' || text[rest] == '\r'))
+        rest++;
+    if (rest < len) {
+        PROBLEM(&c, "%s: line %d (byte %zu): unexpected content after the JSON object", c.src,
+                line_of(text, rest), rest);
+        cJSON_Delete(root);
         return c.problems;
     }
     if (!cJSON_IsObject(root)) {
