@@ -480,8 +480,10 @@ static void print_report(const char *cfg_path, const char *prof_path, const cfg_
     row("max strokes/min, no load", "about 71 spm", 71.0, b, r->spm_max_unloaded);
     row("following error in touch near BDC", "< 0.025 mm (measured)", NAN, "-", NAN);
     printf("  %-40s %s\n", "", "(a closed-loop figure: measured by press-cell, not by sizing)");
-    printf("  The rated-point difference is that of the height; the paper's 'about' figures are\n"
-           "  compared with the number given.\n\n");
+    printf(
+        "  The rated-point difference is that of the height; the paper's 'about' figures are\n"
+        "  compared with the number given. The paper's 15 kW is 1.5 x 10.42 kW = 15.6 kW rounded\n"
+        "  (its step 8 divides 15.63 kW by 0.96 for the 16.28 kW).\n\n");
 
     printf("Motor (Eq. 12, 13 stage by stage with efficiency in the direction of power flow)\n");
     printf("  max speed %.0f rpm, peak torque %.1f Nm, RMS torque %.1f Nm, peak power %.2f kW\n\n",
