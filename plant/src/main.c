@@ -437,6 +437,8 @@ static void run_realtime(shell_t *sh)
         poll_control(sh);
         press_DriveOutputs s;
         plant_rx_t rx;
+        memset(&s, 0, sizeof s);
+        memset(&rx, 0, sizeof rx);
         int fresh = take_outputs(sh, &s) && (!have || s.cycle != last_cycle);
         if (fresh) {
             to_rx(&s, &rx);
