@@ -23,7 +23,15 @@ typedef struct peak {
 
 typedef struct seg_peaks {
     peak_t w, tq, jk;
+    peak_t over;       /* crank angle beyond the segment's end angles (rad) */
+    peak_t dip;        /* ram below both end heights (m) */
+    double th_a, th_b; /* the segment's end angles */
+    double s_a, s_b;   /* and heights */
 } seg_peaks_t;
+
+/* Overshoot tolerances: interpolation noise of the cam, far below anything mechanical. */
+#define PROF_OVERSHOOT_RAD 1e-6
+#define PROF_OVERSHOOT_M   1e-6
 
 static void keep(peak_t *p, double v, double t)
 {
@@ -136,6 +144,19 @@ int prof_validate(const prof_profile_t *p, const cam_table_t *cam, const cfg_pre
     if (steps < 1)
         steps = 1;
     double h = cam->cycle_time_s / (double)steps, sum_sq = 0.0, th_abs_max = 0.0, th_abs_t = 0.0;
+    /* The segments' end angles. */
+    for (int i = 0; i <= ns; i++) {
+        cam_sample_t cs;
+        cam_eval(cam, cam->seg_t0[i], &cs);
+        if (i < ns) {
+            sp[i].th_a = cs.theta_rad;
+            sp[i].s_a = cs.s_m;
+        }
+        if (i > 0) {
+            sp[i - 1].th_b = cs.theta_rad;
+            sp[i - 1].s_b = cs.s_m;
+        }
+    }
     /* The cycle is periodic: t = 0 and t = T are the same instant, so steps samples (rectangle
      * rule = trapezoid rule) give the RMS integral of Eq. (16). The last instant is also visited
      * for the peaks. */
@@ -148,6 +169,9 @@ int prof_validate(const prof_profile_t *p, const cam_table_t *cam, const cfg_pre
         keep(&sp[sg].w, cs.w_rad_s, t);
         keep(&sp[sg].tq, ld.motor_torque_Nm, t);
         keep(&sp[sg].jk, cs.jk_rad_s3, t);
+        double lo = fmin(sp[sg].th_a, sp[sg].th_b), hi = fmax(sp[sg].th_a, sp[sg].th_b);
+        keep(&sp[sg].over, fmax(0.0, fmax(cs.theta_rad - hi, lo - cs.theta_rad)), t);
+        keep(&sp[sg].dip, fmax(0.0, fmin(sp[sg].s_a, sp[sg].s_b) - cs.s_m), t);
         if (k < steps)
             sum_sq += ld.motor_torque_Nm * ld.motor_torque_Nm;
         fig->crank_speed_max_rad_s = fmax(fig->crank_speed_max_rad_s, fabs(cs.w_rad_s));
@@ -185,6 +209,30 @@ int prof_validate(const prof_profile_t *p, const cam_table_t *cam, const cfg_pre
                      "%s: %s %d (%.3f-%.3f s): crank jerk %.1f rad/s^3 at %.3f s exceeds the "
                      "jerk limit %.1f rad/s^3",
                      src, seg_word(p), i + 1, t0, t1, fabs(sp[i].jk.v), sp[i].jk.t, jk_max);
+            bad++;
+        }
+    }
+    /* A key-point segment moves the crank from one end angle to the other without passing
+     * either; otherwise the ram overshoots a key height (into the die on the way down) and comes
+     * back: the boundary speeds are too high for the law and duration. A table's spline may
+     * swing a little past its points, but never below both ends of an interval (towards the
+     * die); one that crosses BDC goes down to 0 on purpose. */
+    for (int i = 0; i < ns; i++) {
+        double t0 = cam->seg_t0[i], t1 = cam->seg_t0[i + 1];
+        int table = p != NULL && p->is_table;
+        if (!table && sp[i].over.v > PROF_OVERSHOOT_RAD) {
+            diag_add(diag,
+                     "%s: segment %d (%.3f-%.3f s): crank overshoots its end angles (%.4f to "
+                     "%.4f rad) by %.4f rad at %.3f s (boundary speeds too high for the law and "
+                     "duration)",
+                     src, i + 1, t0, t1, sp[i].th_a, sp[i].th_b, sp[i].over.v, sp[i].over.t);
+            bad++;
+        } else if (table && sp[i].th_a * sp[i].th_b >= 0.0 && sp[i].dip.v > PROF_OVERSHOOT_M) {
+            diag_add(diag,
+                     "%s: table segment %d (%.3f-%.3f s): the spline takes the ram %.3f mm below "
+                     "its points (%.3f and %.3f mm) at %.3f s: add points or use key points",
+                     src, i + 1, t0, t1, sp[i].dip.v * 1e3, sp[i].s_a * 1e3, sp[i].s_b * 1e3,
+                     sp[i].dip.t);
             bad++;
         }
     }
