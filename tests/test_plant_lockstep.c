@@ -158,11 +158,8 @@ static void enable_drive(master_t *m)
  * position actual ends within 20 counts of the target (the loops settle on a 2^20-count encoder
  * well inside that), PlantTruth's crank angle moved 0.5 rad (within 1e-4 rad), drive time is
  * cycle x 1 ms, and every cycle was answered with its own echo. */
-static void test_plant_lockstep_enables_and_moves_over_dds(void **state)
+static void enable_and_move(master_t *m)
 {
-    (void)state;
-    master_t *m = &M;
-    master_open(m, NULL, NULL);
     enable_drive(m);
     double th0 = m->truth.crank_angle_rad;
     int32_t p0 = m->in.position_actual;
@@ -192,6 +189,14 @@ static void test_plant_lockstep_enables_and_moves_over_dds(void **state)
     assert_true(m->in.drive_time_ns + 5 * 1000000ull >= m->cycle * 1000000ull);
     assert_int_equal(m->in.error_code, 0);
     assert_int_equal(m->in.frames_missed, 0); /* lockstep: no cycle without fresh outputs */
+}
+
+static void test_plant_lockstep_enables_and_moves_over_dds(void **state)
+{
+    (void)state;
+    master_t *m = &M;
+    master_open(m, NULL, NULL);
+    enable_and_move(m);
 
     /* Run-time fault injection: PlantControl raises a drive fault; the drive reacts and the
      * master resets it with a rising edge of bit 7. */
@@ -214,6 +219,17 @@ static void test_plant_lockstep_enables_and_moves_over_dds(void **state)
     exchange_ok(m);
     assert_int_equal(m->in.statusword & 0x4F, 0x40);
     assert_int_equal(m->in.error_code, 0);
+    master_close(m);
+}
+
+/* The same exchange with --wait listener (the plant answers inside Cyclone's data-available
+ * callback instead of waking a waitset): same protocol, same motion. */
+static void test_plant_lockstep_listener_mode_moves_the_same(void **state)
+{
+    (void)state;
+    master_t *m = &M;
+    master_open(m, "--wait", "listener");
+    enable_and_move(m);
     master_close(m);
 }
 
@@ -260,6 +276,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_teardown(test_plant_lockstep_enables_and_moves_over_dds, teardown),
+        cmocka_unit_test_teardown(test_plant_lockstep_listener_mode_moves_the_same, teardown),
         cmocka_unit_test_teardown(test_plant_lockstep_drops_frames_by_option, teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -10,11 +10,19 @@
  *               [--encoder-noise-counts N] [--ram-noise-nm N] [--mismatch-pct P]
  *               [--force-scale K] [--no-blank] [--scatter-pct P] [--seed N]
  *               [--initial-angle RAD] [--encoder-offset COUNTS] [--max-cycles N] [--quiet]
+ *               [--wait waitset|listener]
+ *
+ * Lockstep waits for DriveOutputs on a waitset by default. --wait listener answers inside the
+ * reader's data-available listener instead (on Cyclone's receive thread), which saves one thread
+ * wake-up per exchange: measured 16x instead of 11-12x real time on the 2-vCPU test machine under
+ * load. Everything the exchange touches then runs on that one thread; the main thread only waits
+ * for a signal.
  *
  * Run-time fault injection: the PlantControl topic (press.idl). SIGINT/SIGTERM exit cleanly. */
 #include <errno.h>
 #include <math.h>
 #include <signal.h>
+#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -30,7 +38,7 @@
 #define DELAY_RING 64 /* answers held back at most (delay_cycles is capped to this) */
 
 typedef struct opts {
-    const char *config, *press, *profile, *mode;
+    const char *config, *press, *profile, *mode, *wait;
     int domain, quiet, no_blank;
     double drop_pct, delay_pct, encoder_noise, ram_noise, mismatch_pct, force_scale, scatter_pct;
     double initial_angle;
@@ -72,7 +80,9 @@ static void usage(FILE *f)
                "  [--fault-at-cycle N [--fault-code X]] [--encoder-noise-counts N] "
                "[--ram-noise-nm N]\n"
                "  [--mismatch-pct P] [--force-scale K] [--no-blank] [--scatter-pct P] [--seed N]\n"
-               "  [--initial-angle RAD] [--encoder-offset COUNTS] [--max-cycles N] [--quiet]\n");
+               "  [--initial-angle RAD] [--encoder-offset COUNTS] [--max-cycles N] [--quiet]\n"
+               "  [--wait waitset|listener]   lockstep: wake on a waitset (default) or answer\n"
+               "                              inside Cyclone's data-available listener\n");
 }
 
 static int num(const char *opt, const char *s, double lo, double hi, double *out)
@@ -94,6 +104,7 @@ static int parse(int argc, char **argv, opts_t *o)
     memset(o, 0, sizeof *o);
     o->press = "press-1";
     o->mode = "lockstep";
+    o->wait = "waitset";
     o->domain = -1;
     o->force_scale = 1.0;
     o->seed = 1;
@@ -109,6 +120,8 @@ static int parse(int argc, char **argv, opts_t *o)
             o->profile = v;
         else if (!strcmp(a, "--mode") && v)
             o->mode = v;
+        else if (!strcmp(a, "--wait") && v)
+            o->wait = v;
         else if (!strcmp(a, "--domain"))
             r = num(a, v, 0, 230, &x), o->domain = (int)x;
         else if (!strcmp(a, "--drop-pct"))
@@ -156,6 +169,10 @@ static int parse(int argc, char **argv, opts_t *o)
         if (r != 0)
             return -1;
         i += used;
+    }
+    if (strcmp(o->wait, "waitset") != 0 && strcmp(o->wait, "listener") != 0) {
+        fprintf(stderr, "press-plant: --wait %s: expected waitset or listener\n", o->wait);
+        return -1;
     }
     if (strcmp(o->mode, "lockstep") != 0 && strcmp(o->mode, "realtime") != 0) {
         fprintf(stderr, "press-plant: --mode %s: expected lockstep or realtime\n", o->mode);
@@ -237,6 +254,7 @@ typedef struct shell {
     dds_entity_t pp, rd_out, rd_ctl, wr_in, wr_truth;
     uint32_t last_ctl_seq;
     int have_ctl;
+    atomic_int finished; /* listener mode: max cycles reached */
 } shell_t;
 
 static void to_rx(const press_DriveOutputs *s, plant_rx_t *rx)
@@ -387,6 +405,21 @@ static int done(const shell_t *sh)
     return g_stop || (sh->o->max_cycles != 0 && sh->plant->cycles >= sh->o->max_cycles);
 }
 
+/* Handles every DriveOutputs sample waiting in the reader: one exchange each. */
+static void handle_outputs(shell_t *sh)
+{
+    press_DriveOutputs s;
+    void *ptr = &s;
+    dds_sample_info_t si;
+    while (!done(sh) && dds_take(sh->rd_out, &ptr, &si, 1, 1) > 0) {
+        if (!si.valid_data || strcmp(s.press_id, sh->o->press) != 0)
+            continue;
+        plant_rx_t rx;
+        to_rx(&s, &rx);
+        exchange(sh, &rx);
+    }
+}
+
 /* Lockstep: one simulated cycle per DriveOutputs sample, answered at once. Waits on a waitset
  * (100 ms timeout only to notice signals). */
 static void run_lockstep(shell_t *sh)
@@ -397,19 +430,29 @@ static void run_lockstep(shell_t *sh)
     while (!done(sh)) {
         dds_waitset_wait(ws, NULL, 0, DDS_MSECS(100));
         poll_control(sh);
-        press_DriveOutputs s;
-        void *ptr = &s;
-        dds_sample_info_t si;
-        while (!done(sh) && dds_take(sh->rd_out, &ptr, &si, 1, 1) > 0) {
-            if (!si.valid_data || strcmp(s.press_id, sh->o->press) != 0)
-                continue;
-            plant_rx_t rx;
-            to_rx(&s, &rx);
-            exchange(sh, &rx);
-        }
+        handle_outputs(sh);
     }
     dds_delete(rc);
     dds_delete(ws);
+}
+
+/* Lockstep with --wait listener: the exchange runs in the data-available callback. */
+static void on_outputs(dds_entity_t rd, void *arg)
+{
+    shell_t *sh = arg;
+    (void)rd;
+    if (atomic_load(&sh->finished))
+        return;
+    poll_control(sh);
+    handle_outputs(sh);
+    if (done(sh))
+        atomic_store(&sh->finished, 1);
+}
+
+static void wait_for_stop(shell_t *sh)
+{
+    while (!g_stop && !atomic_load(&sh->finished))
+        dds_sleepfor(DDS_MSECS(50)); /* not in the data path: only notices the end */
 }
 
 static void ts_add_ns(struct timespec *t, long ns)
@@ -493,21 +536,38 @@ int main(int argc, char **argv)
                 dds_strretcode(sh.pp));
         goto err_pp;
     }
-    sh.rd_out = pdds_reader(sh.pp, PDDS_DRIVE_OUTPUTS);
+    int listen = !rt && strcmp(o.wait, "listener") == 0;
     sh.rd_ctl = pdds_reader(sh.pp, PDDS_PLANT_CONTROL);
     sh.wr_in = pdds_writer(sh.pp, PDDS_DRIVE_INPUTS);
     sh.wr_truth = pdds_writer(sh.pp, PDDS_PLANT_TRUTH);
+    if (listen) {
+        /* The listener goes on at reader creation (Cyclone 0.10.2 misses data that arrived
+         * before a listener set later), after the writers it uses exist. */
+        dds_listener_t *l = dds_create_listener(&sh);
+        dds_lset_data_available(l, on_outputs);
+        dds_qos_t *q = pdds_qos(PDDS_DRIVE_OUTPUTS);
+        dds_entity_t tp = pdds_topic(sh.pp, PDDS_DRIVE_OUTPUTS);
+        sh.rd_out = tp < 0 ? tp : dds_create_reader(sh.pp, tp, q, l);
+        dds_delete_qos(q);
+        dds_delete_listener(l);
+    } else {
+        sh.rd_out = pdds_reader(sh.pp, PDDS_DRIVE_OUTPUTS);
+    }
     if (sh.rd_out < 0 || sh.rd_ctl < 0 || sh.wr_in < 0 || sh.wr_truth < 0) {
         fprintf(stderr, "press-plant: readers/writers: %s\n",
                 dds_strretcode(sh.rd_out < 0 ? sh.rd_out : sh.wr_in));
         goto err_entities;
     }
     if (!o.quiet)
-        fprintf(stderr, "press-plant: %s on domain %d, %s mode, %d sub-steps per %.3f ms\n",
-                o.press, domain, o.mode, pc.substeps, pc.period_s * 1e3);
+        fprintf(stderr, "press-plant: %s on domain %d, %s mode%s, %d sub-steps per %.3f ms\n",
+                o.press, domain, o.mode, listen ? " (listener)" : "", pc.substeps,
+                pc.period_s * 1e3);
     if (rt)
         run_realtime(&sh);
-    else
+    else if (listen) {
+        wait_for_stop(&sh);
+        dds_delete(sh.rd_out); /* returns once a running callback has finished */
+    } else
         run_lockstep(&sh);
     if (!o.quiet)
         fprintf(stderr,
