@@ -70,7 +70,8 @@ int prof_parse(const char *text, size_t len, const char *source, const cfg_press
                prof_profile_t *out, diag_t *diag);
 int prof_load(const char *path, const cfg_press_t *cfg, prof_profile_t *out, diag_t *diag);
 
-/* Compiles a parsed profile into a cam table (cam_init'ed here; caller cam_fini's). */
+/* Compiles a parsed profile into a cam table (cam_init'ed here; caller cam_fini's). On problems
+ * nothing is left allocated in *out. Messages number points and segments from 1. */
 int prof_compile(const prof_profile_t *p, const cfg_press_t *cfg, cam_table_t *out, diag_t *diag);
 
 /* Physics checks of a compiled profile against the press and its drive: crank speed against the
@@ -81,7 +82,8 @@ int prof_validate(const prof_profile_t *p, const cam_table_t *cam, const cfg_pre
                   prof_figures_t *fig, diag_t *diag);
 
 /* All three in one: text -> validated cam table. Returns the number of problems; on 0, *out is
- * a valid table. */
+ * a valid table, otherwise nothing is left allocated in it. *fig is filled whenever the profile
+ * compiled, valid or not. */
 int prof_build(const char *text, size_t len, const char *source, const cfg_press_t *cfg,
                cam_table_t *out, prof_figures_t *fig, diag_t *diag);
 
