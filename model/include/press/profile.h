@@ -65,7 +65,8 @@ void prof_fini(prof_profile_t *p);
 
 /* Parses JSON text (len bytes, need not be NUL-terminated); `source` names it in messages.
  * Structural checks (types, ranges, counts, increasing times, heights in [0, stroke]) need the
- * stroke, hence the config. Returns the number of problems added to diag (0 = parsed). */
+ * stroke, hence the config. Returns the number of problems added to diag (0 = parsed). *out is
+ * prof_fini'able whatever the result. */
 int prof_parse(const char *text, size_t len, const char *source, const cfg_press_t *cfg,
                prof_profile_t *out, diag_t *diag);
 int prof_load(const char *path, const cfg_press_t *cfg, prof_profile_t *out, diag_t *diag);
