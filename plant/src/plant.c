@@ -375,12 +375,6 @@ void plant_set_faults(plant_t *p, const plant_faults_t *f)
     apply_mismatch(p);
 }
 
-void plant_raise_fault(plant_t *p, uint16_t code)
-{
-    if (p->fault_pending == 0)
-        p->fault_pending = code != 0 ? code : PLANT_ERR_INJECTED;
-}
-
 plant_cia402_state_t plant_state(const plant_t *p)
 {
     return p->state;
@@ -391,10 +385,17 @@ double plant_crank_angle(const plant_t *p)
     return p->theta_c;
 }
 
-static void raise(plant_t *p, uint16_t code)
+/* A fault detected by the drive: taken by the state machine at its next evaluation (the first
+ * one detected wins; none while a fault is already being handled). */
+static void detect(plant_t *p, uint16_t code)
 {
     if (p->fault_pending == 0 && p->state != PLANT_ST_FAULT && p->state != PLANT_ST_FAULT_REACTION)
         p->fault_pending = code;
+}
+
+void plant_raise_fault(plant_t *p, uint16_t code)
+{
+    detect(p, code != 0 ? code : PLANT_ERR_INJECTED);
 }
 
 /* Whether the cause of the latched fault has gone (fault reset may be accepted). */
@@ -580,9 +581,9 @@ void plant_step(plant_t *p, const plant_rx_t *rx, plant_tx_t *tx, plant_truth_t 
 
     /* check_for_faults (cycle level): process-data loss while enabled, injected faults. */
     if (!fresh && p->state == PLANT_ST_OPERATION_ENABLED && p->missed_in_row >= d->pd_loss_cycles)
-        raise(p, PLANT_ERR_PD_LOSS);
+        detect(p, PLANT_ERR_PD_LOSS);
     if (c->faults.fault_at_cycle != 0 && p->cycles == c->faults.fault_at_cycle)
-        raise(p, c->faults.fault_code != 0 ? c->faults.fault_code : PLANT_ERR_INJECTED);
+        detect(p, c->faults.fault_code != 0 ? c->faults.fault_code : PLANT_ERR_INJECTED);
 
     /* state machine: controlword and events (CiA 402 transitions in plant.h). */
     plant_cia402_events_t ev = {p->fault_pending != 0, p->ramp_done, p->ramp_done,
@@ -611,11 +612,11 @@ void plant_step(plant_t *p, const plant_rx_t *rx, plant_tx_t *tx, plant_truth_t 
         mech_substep(p, p->tau_em, !on);
         tau_sum += p->tau_em;
         if (fabs(p->w_m) > w_over)
-            raise(p, PLANT_ERR_OVERSPEED);
+            detect(p, PLANT_ERR_OVERSPEED);
         double q = p->tau_em / Trms;
         p->i2t += p->dt_s / d->i2t_time_constant_s * (q * q - p->i2t);
         if (p->i2t >= 1.0)
-            raise(p, PLANT_ERR_I2T);
+            detect(p, PLANT_ERR_I2T);
     }
 
     /* The ramp is done when its reference is at zero and the motor has come to rest (judged at
@@ -628,8 +629,10 @@ void plant_step(plant_t *p, const plant_rx_t *rx, plant_tx_t *tx, plant_truth_t 
     phi_fb = p->phi_m + (noise_rad > 0.0 ? noise_rad * rng_sym(&p->rng) : 0.0);
     int csp = p->state == PLANT_ST_OPERATION_ENABLED && p->mode == PLANT_MODE_CSP;
     double fe = csp ? p->p_ref - phi_fb : 0.0;
+    if (!csp) /* the reference follows the actual position: a switch to CSP is bumpless */
+        p->p_ref_prev = p->p_ref_end = p->p_ref = p->phi_m;
     if (csp && fabs(fe) > d->following_error_window_rad) {
-        raise(p, PLANT_ERR_FOLLOWING);
+        detect(p, PLANT_ERR_FOLLOWING);
         p->fe_flag = 1;
     }
     ev.fault = p->fault_pending != 0;
