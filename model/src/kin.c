@@ -93,16 +93,24 @@ kin_err_t kin_theta_from_s(const kin_params_t *p, double s_m, int branch, double
 void kin_ram_from_crank(const kin_params_t *p, double theta, double w, double al, double jk,
                         double *s, double *v, double *a, double *j)
 {
-    double d1 = kin_ds(p, theta);
-    double d2 = kin_d2s(p, theta);
+    /* One sin/cos pair and one square root for all four (the cycle calls this every 1 ms). */
+    double sn = sin(theta), cs = cos(theta);
+    double r = p->r_m, r2 = r * r;
+    double q = rod_q(p, sn), q2 = q * q;
+    double sn2 = 2.0 * sn * cs, cs2 = cs * cs - sn * sn; /* sin(2 theta), cos(2 theta) */
+    double u = r2 * sn * cs, u1 = r2 * cs2, u2 = -2.0 * r2 * sn2;
+    double d1 = r * sn + u / q;
+    double d2 = r * cs + u1 / q + u * u / (q2 * q);
     if (s)
-        *s = kin_s(p, theta);
+        *s = p->l_m + r - r * cs - q;
     if (v)
         *v = d1 * w;
     if (a)
         *a = d2 * w * w + d1 * al;
-    if (j)
-        *j = kin_d3s(p, theta) * w * w * w + 3.0 * d2 * w * al + d1 * jk;
+    if (j) {
+        double d3 = -r * sn + u2 / q + 3.0 * u * u1 / (q2 * q) + 3.0 * u * u * u / (q2 * q2 * q);
+        *j = d3 * w * w * w + 3.0 * d2 * w * al + d1 * jk;
+    }
 }
 
 kin_err_t kin_crank_from_ram(const kin_params_t *p, double theta, double v, double a, double *w,
