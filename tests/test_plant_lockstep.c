@@ -1,4 +1,5 @@
-/* press-plant over DDS with a minimal master: starts the real press-plant process (lockstep mode)
+/* press-plant over DDS with a minimal master: starts the real press-plant process (lockstep mode,
+ * and once in realtime mode)
  * on a domain reserved with pdds_domain_reserve(), brings the drive to Operation enabled through
  * the CiA 402 sequence, moves the crank in CSP, checks the echo protocol and the plant's truth,
  * raises a drive fault at run time through PlantControl and resets it, and finally checks that
@@ -41,17 +42,21 @@ static double now_s(void)
     return (double)t.tv_sec + (double)t.tv_nsec * 1e-9;
 }
 
-static pid_t start_plant(int domain, const char *extra1, const char *extra2)
+/* Starts press-plant in lockstep on `domain` with up to 6 extra arguments (NULL-terminated). */
+static pid_t start_plant(int domain, const char *const *extra)
 {
     char dom[16];
     snprintf(dom, sizeof dom, "%d", domain);
+    const char *argv[24] = {PLANT_BIN, "--config", PRESS_SOURCE_DIR "/config/press-50t.ini",
+                            "--press", PRESS_ID,   "--domain",
+                            dom,       "--mode",   "lockstep",
+                            "--quiet"};
+    int n = 10;
+    for (int i = 0; extra != NULL && extra[i] != NULL && n < 22; i++)
+        argv[n++] = extra[i];
+    argv[n] = NULL;
     pid_t pid = fork();
     if (pid == 0) {
-        const char *argv[16] = {PLANT_BIN, "--config", PRESS_SOURCE_DIR "/config/press-50t.ini",
-                                "--press", PRESS_ID,   "--domain",
-                                dom,       "--mode",   "lockstep",
-                                "--quiet", extra1,     extra2,
-                                NULL};
         execv(PLANT_BIN, (char *const *)argv);
         _exit(127);
     }
@@ -67,7 +72,7 @@ static int stop_plant(pid_t pid)
 }
 
 /* Opens the master's side and starts the plant; waits until both directions are matched. */
-static void master_open(master_t *m, const char *extra1, const char *extra2)
+static void master_open(master_t *m, const char *const *extra)
 {
     memset(m, 0, sizeof *m);
     m->domain = pdds_domain_reserve(1, 99, &m->lock_fd);
@@ -82,7 +87,7 @@ static void master_open(master_t *m, const char *extra1, const char *extra2)
     m->ws = dds_create_waitset(m->pp);
     dds_entity_t rc = dds_create_readcondition(m->rd, DDS_ANY_STATE);
     assert_int_equal(dds_waitset_attach(m->ws, rc, m->rd), 0);
-    m->plant = start_plant(m->domain, extra1, extra2);
+    m->plant = start_plant(m->domain, extra);
     assert_true(m->plant > 0);
     assert_int_equal(pdds_wait_matched_writer(m->wr, 1, 15000), 0);
     assert_int_equal(pdds_wait_matched_reader(m->rd, 1, 15000), 0);
@@ -195,7 +200,7 @@ static void test_plant_lockstep_enables_and_moves_over_dds(void **state)
 {
     (void)state;
     master_t *m = &M;
-    master_open(m, NULL, NULL);
+    master_open(m, NULL);
     enable_and_move(m);
 
     /* Run-time fault injection: PlantControl raises a drive fault; the drive reacts and the
@@ -228,7 +233,7 @@ static void test_plant_lockstep_listener_mode_moves_the_same(void **state)
 {
     (void)state;
     master_t *m = &M;
-    master_open(m, "--wait", "listener");
+    master_open(m, (const char *const[]){"--wait", "listener", NULL});
     enable_and_move(m);
     master_close(m);
 }
@@ -240,7 +245,7 @@ static void test_plant_lockstep_drops_frames_by_option(void **state)
 {
     (void)state;
     master_t *m = &M;
-    master_open(m, "--drop-pct", "30");
+    master_open(m, (const char *const[]){"--drop-pct", "30", NULL});
     unsigned unanswered = 0;
     m->out.controlword = 0x00;
     for (int k = 0; k < 300; k++)
@@ -257,6 +262,115 @@ static void test_plant_lockstep_drops_frames_by_option(void **state)
      * allow 3 of those. */
     assert_true(m->in.frames_missed <= unanswered + extra);
     assert_true(m->in.frames_missed + 3 >= unanswered + extra);
+    master_close(m);
+}
+
+/* --freeze-after 20: the drive answers 20 cycles, then stops simulating and answering. */
+static void test_plant_lockstep_freezes_after_n_cycles(void **state)
+{
+    (void)state;
+    master_t *m = &M;
+    master_open(m, (const char *const[]){"--freeze-after", "20", NULL});
+    for (int k = 0; k < 20; k++)
+        exchange_ok(m);
+    assert_int_equal(m->in.drive_time_ns, 20 * 1000000ull);
+    for (int k = 0; k < 5; k++)
+        assert_false(exchange(m, 50));
+    master_close(m);
+}
+
+/* Writes the next cycle and collects every DriveInputs arriving within timeout_ms; returns the
+ * newest echo seen (0 when none). */
+static uint64_t send_collect(master_t *m, int timeout_ms)
+{
+    m->out.cycle = ++m->cycle;
+    assert_int_equal(dds_write(m->wr, &m->out), 0);
+    uint64_t echo = 0;
+    double deadline = now_s() + timeout_ms * 1e-3;
+    while (now_s() < deadline) {
+        press_DriveInputs s;
+        void *ptr = &s;
+        dds_sample_info_t si;
+        while (dds_take(m->rd, &ptr, &si, 1, 1) > 0)
+            if (si.valid_data && s.cycle_echo > echo)
+                echo = s.cycle_echo;
+        dds_waitset_wait(m->ws, NULL, 0, DDS_MSECS(5));
+    }
+    return echo;
+}
+
+/* --delay-pct 100 --delay-cycles 2: every answer leaves two exchanges late, so after writing
+ * cycle k the master sees the echo of cycle k - 2 (and never its own). */
+static void test_plant_lockstep_delays_answers(void **state)
+{
+    (void)state;
+    master_t *m = &M;
+    master_open(m, (const char *const[]){"--delay-pct", "100", "--delay-cycles", "2", NULL});
+    int lag2 = 0;
+    for (int k = 0; k < 20; k++) {
+        uint64_t echo = send_collect(m, 20);
+        assert_true(echo != m->cycle);
+        lag2 += m->cycle > 2 && echo == m->cycle - 2;
+    }
+    /* A best-effort sample may be lost now and then: 16 of 18 is plenty to show the lag. */
+    assert_true(lag2 >= 16);
+    master_close(m);
+}
+
+/* Realtime mode: the plant runs on its own 1 kHz clock. A master paced at 1 kHz enables the
+ * drive, then falls silent for 200 ms: the drive counts the ticks without fresh outputs in
+ * frames_missed (at least 100 of the 200; the plant's own clock may slip under load) and, being
+ * enabled, quick-stops and faults with process-data loss 0x8130 after pd_loss_cycles. */
+static void test_plant_realtime_counts_missed_frames_and_faults_on_loss(void **state)
+{
+    (void)state;
+    master_t *m = &M;
+    master_open(m, (const char *const[]){"--mode", "realtime", NULL});
+    struct timespec next;
+    clock_gettime(CLOCK_MONOTONIC, &next);
+    int seen_enabled = 0;
+    press_DriveInputs last;
+    memset(&last, 0, sizeof last);
+    for (int k = 0; k < 400 && !(seen_enabled && k > 300); k++) {
+        m->out.cycle = ++m->cycle;
+        m->out.controlword = k < 100 ? 0x00 : (k < 200 ? 0x06 : 0x0F);
+        m->out.target_position = last.position_actual;
+        dds_write(m->wr, &m->out);
+        next.tv_nsec += 1000000;
+        if (next.tv_nsec >= 1000000000) {
+            next.tv_nsec -= 1000000000;
+            next.tv_sec++;
+        }
+        clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, NULL);
+        press_DriveInputs s;
+        void *ptr = &s;
+        dds_sample_info_t si;
+        while (dds_take(m->rd, &ptr, &si, 1, 1) > 0)
+            if (si.valid_data && strcmp(s.press_id, PRESS_ID) == 0)
+                last = s;
+        seen_enabled |= (last.statusword & 0x6F) == 0x27;
+    }
+    assert_true(seen_enabled);
+    assert_true(last.cycle_echo + 20 >= m->cycle); /* answers follow the master's cycles */
+    uint32_t missed0 = last.frames_missed;
+    struct timespec pause = {0, 200000000};
+    nanosleep(&pause, NULL);
+    press_DriveInputs s;
+    void *ptr = &s;
+    dds_sample_info_t si;
+    for (int tries = 0; tries < 100; tries++) {
+        while (dds_take(m->rd, &ptr, &si, 1, 1) > 0)
+            if (si.valid_data && strcmp(s.press_id, PRESS_ID) == 0)
+                last = s;
+        if (last.frames_missed >= missed0 + 100)
+            break;
+        dds_waitset_wait(m->ws, NULL, 0, DDS_MSECS(10));
+    }
+    print_message("realtime: %u frames missed during a 200 ms silence, error 0x%04X\n",
+                  (unsigned)(last.frames_missed - missed0), (unsigned)last.error_code);
+    assert_true(last.frames_missed >= missed0 + 100);
+    assert_int_equal(last.error_code, 0x8130);
+    assert_int_equal(last.statusword & 0x4F, 0x08); /* Fault, after the quick stop */
     master_close(m);
 }
 
@@ -278,6 +392,10 @@ int main(void)
         cmocka_unit_test_teardown(test_plant_lockstep_enables_and_moves_over_dds, teardown),
         cmocka_unit_test_teardown(test_plant_lockstep_listener_mode_moves_the_same, teardown),
         cmocka_unit_test_teardown(test_plant_lockstep_drops_frames_by_option, teardown),
+        cmocka_unit_test_teardown(test_plant_lockstep_freezes_after_n_cycles, teardown),
+        cmocka_unit_test_teardown(test_plant_lockstep_delays_answers, teardown),
+        cmocka_unit_test_teardown(test_plant_realtime_counts_missed_frames_and_faults_on_loss,
+                                  teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
