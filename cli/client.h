@@ -102,8 +102,9 @@ bool client_command_parse(const char *word, press_CommandKind *out);
 double client_now_s(void);
 void client_sleep_ms(int ms);
 
-/* PressState as CSV: one header line and one row per sample, columns named as the IDL fields
- * (axis_state as its number, in_touch as 0/1). Numbers with %.17g so that a row is exact. */
+/* PressState as CSV, the format of press-runtime's --record: one header line and one row per
+ * sample, columns named as the IDL fields in their order (axis_state as its number, in_touch as
+ * 0/1). Numbers with %.17g so that a row is exact. */
 void client_state_csv_header(FILE *f);
 void client_state_csv_row(FILE *f, const press_PressState *s);
 

@@ -329,20 +329,21 @@ bool client_command_parse(const char *word, press_CommandKind *out)
 
 void client_state_csv_header(FILE *f)
 {
-    fputs("cycle,time_s,ram_height_cmd_m,ram_height_act_m,ram_speed_m_s,crank_angle_cmd_rad,"
-          "crank_angle_act_rad,crank_speed_cmd_rad_s,crank_speed_act_rad_s,motor_torque_ff_Nm,"
-          "motor_torque_act_Nm,force_est_N,following_error_m,following_error_motor_rad,"
-          "axis_state,stroke_count,stroke_phase,statusword,in_touch\n",
-          f);
+    fputs(
+        "press_id,cycle,time_s,ram_height_cmd_m,ram_height_act_m,ram_speed_m_s,crank_angle_cmd_rad,"
+        "crank_angle_act_rad,crank_speed_cmd_rad_s,crank_speed_act_rad_s,motor_torque_ff_Nm,"
+        "motor_torque_act_Nm,force_est_N,following_error_m,following_error_motor_rad,"
+        "axis_state,stroke_count,stroke_phase,statusword,in_touch\n",
+        f);
 }
 
 void client_state_csv_row(FILE *f, const press_PressState *s)
 {
     fprintf(f,
-            "%llu,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,"
+            "%s,%llu,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,"
             "%d,%lu,%.17g,%u,%d\n",
-            (unsigned long long)s->cycle, s->time_s, s->ram_height_cmd_m, s->ram_height_act_m,
-            s->ram_speed_m_s, s->crank_angle_cmd_rad, s->crank_angle_act_rad,
+            s->press_id, (unsigned long long)s->cycle, s->time_s, s->ram_height_cmd_m,
+            s->ram_height_act_m, s->ram_speed_m_s, s->crank_angle_cmd_rad, s->crank_angle_act_rad,
             s->crank_speed_cmd_rad_s, s->crank_speed_act_rad_s, s->motor_torque_ff_Nm,
             s->motor_torque_act_Nm, s->force_est_N, s->following_error_m,
             s->following_error_motor_rad, (int)s->axis_state, (unsigned long)s->stroke_count,

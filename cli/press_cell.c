@@ -368,7 +368,8 @@ static int supervise(cell_t *c)
 typedef bool (*cell_cond_t)(const cell_t *c, const void *arg);
 
 /* Waits until cond holds on the newest RuntimeStatus, supervising the children. An ErrorStop is
- * a fault unless `allow_error` is set. Returns CELL_OK or the exit code. */
+ * a fault. `what` names the wait in messages; NULL makes a timeout silent (the caller has a
+ * fallback). Returns CELL_OK or the exit code. */
 static int wait_for(cell_t *c, cell_cond_t cond, const void *arg, double timeout_s,
                     const char *what)
 {
@@ -380,8 +381,8 @@ static int wait_for(cell_t *c, cell_cond_t cond, const void *arg, double timeout
         if (c->cl_open) {
             client_poll_status(&c->cl);
             if (c->cl.n_status > 0 && c->cl.status.axis_state == press_AXIS_ERROR_STOP) {
-                fprintf(stderr, "press-cell: the press went to ErrorStop while %s%s%s\n", what,
-                        c->last_alarm[0] ? ": " : "", c->last_alarm);
+                fprintf(stderr, "press-cell: the press went to ErrorStop while %s%s%s\n",
+                        what ? what : "starting", c->last_alarm[0] ? ": " : "", c->last_alarm);
                 return CELL_EFAULT;
             }
         }
@@ -392,7 +393,8 @@ static int wait_for(cell_t *c, cell_cond_t cond, const void *arg, double timeout
             return CELL_EINTR;
         }
         if (client_now_s() > end) {
-            fprintf(stderr, "press-cell: timeout after %.1f s while %s\n", timeout_s, what);
+            if (what != NULL)
+                fprintf(stderr, "press-cell: timeout after %.1f s while %s\n", timeout_s, what);
             return CELL_ETIMEOUT;
         }
         client_sleep_ms(20);
@@ -627,8 +629,9 @@ static int upload_profile(cell_t *c)
            r.name, r.figures.cycle_time_s, r.figures.spm, r.figures.crank_speed_max_rad_s,
            r.figures.motor_torque_rms_Nm);
     /* Uploaded with `activate`; a runtime that stores it without selecting it gets a select. */
-    if (wait_for(c, profile_selected, NULL, 2.0, "waiting for the profile to be active") == CELL_OK)
-        return CELL_OK;
+    int wrc = wait_for(c, profile_selected, NULL, 2.0, NULL);
+    if (wrc != CELL_ETIMEOUT)
+        return wrc;
     press_CommandResult cr;
     client_rc_t crc = client_command(&c->cl, press_CMD_SELECT, 0, false, c->profile_name, &cr);
     if (crc == CLIENT_REFUSED) {

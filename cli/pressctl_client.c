@@ -211,6 +211,8 @@ static int do_cmd(client_t *c, const args_t *a)
                                     kind == press_CMD_SELECT ? a->pos[1] : NULL, &r);
     if (rc == CLIENT_OK)
         printf("%s: accepted (axis %s)\n", a->pos[0], client_axis_state_str(r.axis_state));
+    else if (rc == CLIENT_REFUSED && strstr(r.reason, "refused") != NULL)
+        printf("%s\n", r.reason); /* the runtime's text names the command already */
     else if (rc == CLIENT_REFUSED)
         printf("%s: refused: %s (axis %s)\n", a->pos[0], r.reason,
                client_axis_state_str(r.axis_state));
