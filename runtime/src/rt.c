@@ -145,6 +145,7 @@ static void profile_event(rt_t *rt, rt_event_kind_t kind, const rt_profile_t *p)
     rt_event_t e;
     memset(&e, 0, sizeof e);
     e.kind = kind;
+    e.value = p->spm;
     memcpy(e.name, p->cam.name, CAM_NAME_LEN);
     e.name[CAM_NAME_LEN - 1] = '\0';
     push_event(rt, &e);
@@ -909,6 +910,8 @@ void rt_cycle(rt_t *rt, const rt_drive_in_t *in, rt_drive_out_t *out)
     r.alarms = rt->alarms;
     r.fresh = rt->fresh;
     r.force_meas_N = rt->force_valid ? rt->force_meas : 0.0;
+    r.frames_lost = rt->frames_lost;
+    r.records_dropped = spsc_dropped(&rt->records);
     (void)spsc_push(&rt->records, &r);
 
     rt->prev_controlled = rt->motion != RT_M_NONE && ds == CIA402_OPERATION_ENABLED;

@@ -107,7 +107,7 @@ typedef struct rt_event {
     sup_alarm_t alarm;
     int active;
     double value, limit, height_m;
-    /* RT_EV_PROFILE_* */
+    /* RT_EV_PROFILE_*: the name; value is its strokes per minute */
     char name[CAM_NAME_LEN];
 } rt_event_t;
 
@@ -141,6 +141,8 @@ typedef struct rt_record {
     uint32_t alarms;     /* bit n: alarm code n active */
     int fresh;           /* this cycle's feedback arrived */
     double force_meas_N; /* force estimated from the drive's torque (supervision) */
+    unsigned long frames_lost;
+    unsigned long records_dropped; /* records the ring could not take so far */
 } rt_record_t;
 
 typedef enum rt_motion {

@@ -1,0 +1,253 @@
+/* press-runtime: the press master. A thin shell around the core (runtime/include/runtime/rt.h):
+ * a realtime thread runs the cycle (shell_rt.c), the main thread serves the clients over DDS,
+ * compiles and stores profiles and records (shell_nrt.c).
+ *
+ *   press-runtime [--config FILE] [--press ID] [--domain N] [--mode lockstep|realtime]
+ *                 [--state-dir DIR] [--record FILE.csv] [--profile FILE] [--period-us N]
+ *                 [--cpu N] [--prio P] [--lockstep-timeout-ms N] [--max-cycles N] [--quiet]
+ *
+ * --state-dir: where accepted profiles are stored (DIR/profiles/NAME.json, written atomically)
+ *   and the active one is named (DIR/active); both are reloaded at start. Default:
+ *   $PRESS_STATE_DIR, else /tmp/press-runtime/<press id>.
+ * --mode lockstep (default): each cycle waits for the plant's answer (cycle_echo = cycle, at most
+ *   --lockstep-timeout-ms, 100 ms, else a lost frame); time = cycle x period; no cycle runs while
+ *   the axis rests and nothing is asked of it, so a recording depends only on the commands.
+ * --mode realtime: clock_nanosleep(TIMER_ABSTIME) at the period (default [runtime] period_s, or
+ *   --period-us), SCHED_FIFO at --prio (default 49) where permitted, mlockall, --cpu affinity.
+ * SIGINT/SIGTERM stop it cleanly. Exit codes: 0 ok, 1 start-up failed, 2 bad options. */
+#include <errno.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/mman.h>
+#include <sys/resource.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "shell__internal.h"
+
+static volatile sig_atomic_t g_signal; /* the only global: set by the signal handler */
+
+static void on_signal(int sig)
+{
+    g_signal = sig;
+}
+
+static void usage(FILE *f)
+{
+    fprintf(f, "usage: press-runtime [--config FILE] [--press ID] [--domain N] "
+               "[--mode lockstep|realtime]\n"
+               "  [--state-dir DIR] [--record FILE.csv] [--profile FILE] [--period-us N] "
+               "[--cpu N]\n"
+               "  [--prio P] [--lockstep-timeout-ms N] [--max-cycles N] [--quiet]\n");
+}
+
+static int num(const char *opt, const char *s, double lo, double hi, double *out)
+{
+    char *end = NULL;
+    errno = 0;
+    double v = strtod(s != NULL ? s : "", &end);
+    if (s == NULL || end == s || *end != '\0' || errno != 0 || !(v >= lo && v <= hi)) {
+        fprintf(stderr, "press-runtime: %s %s: expected a number in [%g, %g]\n", opt,
+                s != NULL ? s : "(missing)", lo, hi);
+        return -1;
+    }
+    *out = v;
+    return 0;
+}
+
+static int parse(int argc, char **argv, shell_opts_t *o)
+{
+    memset(o, 0, sizeof *o);
+    o->press = "press-1";
+    o->mode = "lockstep";
+    o->domain = -1;
+    o->cpu = -1;
+    o->prio = 49;
+    o->lockstep_timeout_ms = SHELL_LOCKSTEP_TIMEOUT_MS;
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
+        double x = 0.0;
+        int r = 0, used = 1;
+        if (!strcmp(a, "--config") && v)
+            o->config = v;
+        else if (!strcmp(a, "--press") && v)
+            o->press = v;
+        else if (!strcmp(a, "--mode") && v)
+            o->mode = v;
+        else if (!strcmp(a, "--state-dir") && v)
+            o->state_dir = v;
+        else if (!strcmp(a, "--record") && v)
+            o->record = v;
+        else if (!strcmp(a, "--profile") && v)
+            o->profile = v;
+        else if (!strcmp(a, "--domain"))
+            r = num(a, v, 0, 230, &x), o->domain = (int)x;
+        else if (!strcmp(a, "--period-us"))
+            r = num(a, v, 100, 10000, &x), o->period_us = (long)x;
+        else if (!strcmp(a, "--cpu"))
+            r = num(a, v, 0, 1023, &x), o->cpu = (int)x;
+        else if (!strcmp(a, "--prio"))
+            r = num(a, v, 1, 98, &x), o->prio = (int)x;
+        else if (!strcmp(a, "--lockstep-timeout-ms"))
+            r = num(a, v, 1, 10000, &x), o->lockstep_timeout_ms = (long)x;
+        else if (!strcmp(a, "--max-cycles"))
+            r = num(a, v, 0, 1e15, &x), o->max_cycles = (unsigned long long)x;
+        else if (!strcmp(a, "--quiet"))
+            o->quiet = 1, used = 0;
+        else if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
+            usage(stdout);
+            exit(0);
+        } else {
+            fprintf(stderr, "press-runtime: unknown or incomplete option %s\n", a);
+            usage(stderr);
+            return -1;
+        }
+        if (r != 0)
+            return -1;
+        i += used;
+    }
+    if (strcmp(o->mode, "lockstep") != 0 && strcmp(o->mode, "realtime") != 0) {
+        fprintf(stderr, "press-runtime: --mode %s: expected lockstep or realtime\n", o->mode);
+        return -1;
+    }
+    if (strlen(o->press) == 0 || strlen(o->press) > 32) {
+        fprintf(stderr, "press-runtime: --press %s: 1 to 32 characters\n", o->press);
+        return -1;
+    }
+    return 0;
+}
+
+/* mlockall only where it cannot starve later allocations: as root or with an unlimited (or
+ * large) RLIMIT_MEMLOCK; otherwise a warning. */
+static void lock_memory(int quiet)
+{
+    struct rlimit rl;
+    int ok = geteuid() == 0 || (getrlimit(RLIMIT_MEMLOCK, &rl) == 0 &&
+                                (rl.rlim_cur == RLIM_INFINITY || rl.rlim_cur >= (rlim_t)1 << 30));
+    if (!ok || mlockall(MCL_CURRENT | MCL_FUTURE) != 0)
+        fprintf(stderr, "press-runtime: warning: memory not locked (mlockall%s)\n",
+                ok ? " failed" : " needs root or RLIMIT_MEMLOCK >= 1 GiB");
+    else if (!quiet)
+        fprintf(stderr, "press-runtime: memory locked\n");
+}
+
+static int open_dds(shell_t *sh)
+{
+    int domain = pdds_domain_from_env(sh->o.domain);
+    sh->pp = pdds_participant(domain);
+    if (sh->pp < 0) {
+        fprintf(stderr, "press-runtime: participant on domain %d: %s\n", domain,
+                dds_strretcode(sh->pp));
+        return -1;
+    }
+    sh->rd_in = pdds_reader(sh->pp, PDDS_DRIVE_INPUTS);
+    sh->wr_out = pdds_writer(sh->pp, PDDS_DRIVE_OUTPUTS);
+    sh->wr_state = pdds_writer(sh->pp, PDDS_PRESS_STATE);
+    sh->wr_status = pdds_writer(sh->pp, PDDS_RUNTIME_STATUS);
+    sh->wr_alarm = pdds_writer(sh->pp, PDDS_ALARM);
+    sh->wr_result = pdds_writer(sh->pp, PDDS_COMMAND_RESULT);
+    sh->wr_pstatus = pdds_writer(sh->pp, PDDS_PROFILE_STATUS);
+    sh->rd_cmd = pdds_reader(sh->pp, PDDS_PRESS_COMMAND);
+    sh->rd_upload = pdds_reader(sh->pp, PDDS_PROFILE_UPLOAD);
+    dds_entity_t all[] = {sh->rd_in,     sh->wr_out,     sh->wr_state, sh->wr_status, sh->wr_alarm,
+                          sh->wr_result, sh->wr_pstatus, sh->rd_cmd,   sh->rd_upload};
+    for (size_t i = 0; i < sizeof all / sizeof all[0]; i++)
+        if (all[i] < 0) {
+            fprintf(stderr, "press-runtime: DDS reader/writer: %s\n", dds_strretcode(all[i]));
+            return -1;
+        }
+    if (!sh->o.quiet)
+        fprintf(stderr, "press-runtime: %s on domain %d, %s mode, period %.3f ms\n", sh->o.press,
+                domain, sh->o.mode, sh->rt.period_s * 1e3);
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    static shell_t sh; /* large (histograms live apart); static keeps it off the stack */
+    if (parse(argc, argv, &sh.o) != 0)
+        return 2;
+    int rc = 1;
+    const char *cfg_path = sh.o.config != NULL ? sh.o.config : cfg_default_path();
+    diag_t d;
+    diag_init(&d);
+    int n = cfg_load(cfg_path, &sh.cfg, &d);
+    for (int i = 0; i < d.n_msgs; i++)
+        fprintf(stderr, "press-runtime: %s\n", d.msgs[i]);
+    diag_fini(&d);
+    if (n != 0)
+        return 1;
+    sh.lockstep = strcmp(sh.o.mode, "lockstep") == 0;
+    rt_err_t e = rt_init(&sh.rt, &sh.cfg, (double)sh.o.period_us * 1e-6);
+    if (e != RT_OK) {
+        fprintf(stderr, "press-runtime: %s: %s\n", cfg_path, rt_strerror(e));
+        goto err_rt;
+    }
+    sh.stats = calloc(1, sizeof *sh.stats);
+    if (sh.stats == NULL)
+        goto err_stats;
+    hist_init(&sh.stats->latency);
+    hist_init(&sh.stats->compute);
+    hist_init(&sh.stats->exchange);
+    if (open_dds(&sh) != 0)
+        goto err_dds;
+    if (shell_store_open(&sh) != 0)
+        goto err_dds;
+    if (sh.o.profile != NULL && shell_preload(&sh, sh.o.profile) != 0)
+        goto err_dds;
+    if (shell_record_open(&sh) != 0)
+        goto err_dds;
+    lock_memory(sh.o.quiet);
+
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
+
+    if (shell_rt_start(&sh) != 0)
+        goto err_thread;
+    struct timespec next;
+    clock_gettime(CLOCK_MONOTONIC, &next);
+    while (!atomic_load(&sh.stop)) {
+        if (g_signal)
+            atomic_store(&sh.stop, 1);
+        shell_nrt_poll(&sh);
+        struct timespec now;
+        clock_gettime(CLOCK_MONOTONIC, &now);
+        if (now.tv_sec > next.tv_sec ||
+            (now.tv_sec == next.tv_sec && now.tv_nsec >= next.tv_nsec)) {
+            shell_nrt_status(&sh);
+            next.tv_nsec += 100000000L; /* RuntimeStatus at 10 Hz */
+            if (next.tv_nsec >= 1000000000L) {
+                next.tv_nsec -= 1000000000L;
+                next.tv_sec++;
+            }
+        }
+        struct timespec p = {0, 2000000L};
+        nanosleep(&p, NULL);
+    }
+    shell_rt_join(&sh);
+    shell_nrt_poll(&sh);
+    shell_nrt_status(&sh);
+    if (!sh.o.quiet)
+        fprintf(stderr,
+                "press-runtime: %s: %llu cycles, %lu frames lost, %lu overruns, %lu records "
+                "written, final state %s\n",
+                sh.o.press, (unsigned long long)atomic_load(&sh.stats->cycles), sh.last.frames_lost,
+                (unsigned long)atomic_load(&sh.stats->overruns), sh.records_written,
+                plc_state_name(sh.last.axis_state));
+    rc = 0;
+err_thread:
+    shell_nrt_fini(&sh);
+err_dds:
+    if (sh.pp > 0)
+        dds_delete(sh.pp);
+    free(sh.stats);
+err_stats:
+    rt_fini(&sh.rt);
+err_rt:
+    return rc;
+}

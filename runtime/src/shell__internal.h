@@ -1,0 +1,85 @@
+/* press-runtime's process shell (internal): options, the realtime thread (shell_rt.c), the
+ * non-realtime side (shell_nrt.c: DDS clients, profile store, recording). The core (rt.h) is the
+ * only thing both threads touch, through its SPSC rings, plus the statistics below (relaxed
+ * atomics and histograms written by the realtime thread only). */
+#ifndef RUNTIME_SHELL__INTERNAL_H
+#define RUNTIME_SHELL__INTERNAL_H
+
+#include <pthread.h>
+#include <stdatomic.h>
+#include <stdio.h>
+
+#include "press_dds.h"
+#include "runtime/hist.h"
+#include "runtime/rt.h"
+
+#define SHELL_MAX_PROFILES        64
+#define SHELL_LOCKSTEP_TIMEOUT_MS 100
+
+typedef struct shell_opts {
+    const char *config, *press, *mode, *state_dir, *record, *profile;
+    int domain;
+    long period_us; /* 0: the config's */
+    int cpu;        /* -1: no affinity */
+    int prio;       /* SCHED_FIFO priority */
+    long lockstep_timeout_ms;
+    unsigned long long max_cycles; /* 0: unlimited (tests) */
+    int quiet;
+} shell_opts_t;
+
+/* Statistics of the realtime thread. */
+typedef struct shell_stats {
+    hist_t latency;  /* wake-up latency (realtime mode) */
+    hist_t compute;  /* rt_cycle() */
+    hist_t exchange; /* outputs written -> matching inputs read */
+    _Atomic unsigned long overruns;
+    _Atomic unsigned long long cycles;
+    _Atomic int rt_sched; /* 1: SCHED_FIFO */
+} shell_stats_t;
+
+typedef struct shell_profile {
+    char name[CAM_NAME_LEN];
+    char path[1024];
+} shell_profile_t;
+
+typedef struct shell {
+    shell_opts_t o;
+    cfg_press_t cfg;
+    rt_t rt;
+    shell_stats_t *stats;
+    int lockstep;
+    atomic_int stop;
+    pthread_t rt_thread;
+
+    dds_entity_t pp;
+    dds_entity_t rd_in, wr_out; /* realtime thread */
+    dds_entity_t wr_state, wr_status, wr_alarm, wr_result, wr_pstatus, rd_cmd, rd_upload;
+
+    /* Non-realtime state. */
+    char state_dir[1024];
+    shell_profile_t profiles[SHELL_MAX_PROFILES];
+    int n_profiles;
+    char active[CAM_NAME_LEN], queued[CAM_NAME_LEN];
+    double active_spm, queued_spm;
+    uint32_t alarm_seq;
+    uint32_t active_alarms; /* bit n: code n */
+    rt_record_t last;
+    int have_last;
+    FILE *record;
+    unsigned long records_written;
+} shell_t;
+
+/* shell_rt.c: starts the realtime thread (SCHED_FIFO when permitted, else normal priority with a
+ * warning; affinity; prefaulted stack) and joins it. */
+int shell_rt_start(shell_t *sh);
+void shell_rt_join(shell_t *sh);
+
+/* shell_nrt.c */
+int shell_store_open(shell_t *sh); /* state dir, reload profiles and the active one */
+int shell_preload(shell_t *sh, const char *path); /* --profile FILE */
+int shell_record_open(shell_t *sh);
+void shell_nrt_poll(shell_t *sh);   /* one pass: records, events, commands, uploads */
+void shell_nrt_status(shell_t *sh); /* RuntimeStatus (10 Hz) and the record flush */
+void shell_nrt_fini(shell_t *sh);
+
+#endif

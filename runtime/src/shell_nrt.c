@@ -1,0 +1,600 @@
+/* press-runtime's non-realtime side: drains the core's rings (state records, events, retired
+ * profiles), publishes PressState, RuntimeStatus, Alarm and CommandResult, takes PressCommand and
+ * ProfileUpload, compiles and stores profiles (prof_build, fio_write_atomic) and writes the
+ * --record CSV. Everything here may allocate and block; none of it runs on the realtime thread. */
+#include <dirent.h>
+#include <errno.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include "press/fileio.h"
+#include "press/profile.h"
+#include "shell__internal.h"
+
+#define REASONS_MAX     16384
+#define START_COUNT_MAX 1000000u
+
+/* ---- profile store ------------------------------------------------------------------------- */
+
+/* Profile names become file names: 1-63 of [A-Za-z0-9._-], not starting with a dot. */
+static int name_ok(const char *n, char *why, size_t wn)
+{
+    size_t len = strnlen(n, CAM_NAME_LEN);
+    if (len == 0 || len >= CAM_NAME_LEN) {
+        snprintf(why, wn, "profile name must have 1 to %d characters", CAM_NAME_LEN - 1);
+        return 0;
+    }
+    if (n[0] == '.') {
+        snprintf(why, wn, "profile name '%s' must not start with '.'", n);
+        return 0;
+    }
+    for (size_t i = 0; i < len; i++) {
+        char c = n[i];
+        if (!((c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+              c == '.' || c == '_' || c == '-')) {
+            snprintf(why, wn, "profile name '%s': character %zu is not one of A-Z a-z 0-9 . _ -", n,
+                     i + 1);
+            return 0;
+        }
+    }
+    return 1;
+}
+
+static int mkdir_p(const char *path)
+{
+    char tmp[1024];
+    snprintf(tmp, sizeof tmp, "%s", path);
+    for (char *p = tmp + 1; *p; p++) {
+        if (*p != '/')
+            continue;
+        *p = '\0';
+        if (mkdir(tmp, 0755) != 0 && errno != EEXIST)
+            return -1;
+        *p = '/';
+    }
+    return mkdir(tmp, 0755) != 0 && errno != EEXIST ? -1 : 0;
+}
+
+static void profile_path(const shell_t *sh, const char *name, char *out, size_t n)
+{
+    snprintf(out, n, "%s/profiles/%s.json", sh->state_dir, name);
+}
+
+static shell_profile_t *find_profile(shell_t *sh, const char *name)
+{
+    for (int i = 0; i < sh->n_profiles; i++)
+        if (strcmp(sh->profiles[i].name, name) == 0)
+            return &sh->profiles[i];
+    return NULL;
+}
+
+static int add_profile(shell_t *sh, const char *name)
+{
+    if (find_profile(sh, name) != NULL)
+        return 0;
+    if (sh->n_profiles == SHELL_MAX_PROFILES)
+        return -1;
+    shell_profile_t *p = &sh->profiles[sh->n_profiles++];
+    pdds_strlcpy(p->name, name, sizeof p->name);
+    profile_path(sh, name, p->path, sizeof p->path);
+    return 0;
+}
+
+/* Compiles text into a table named `name`. Returns the number of problems (in diag). */
+static int build(shell_t *sh, const char *text, size_t len, const char *source, const char *name,
+                 cam_table_t *cam, prof_figures_t *fig, diag_t *d)
+{
+    int n = prof_build(text, len, source, &sh->cfg, cam, fig, d);
+    if (n == 0)
+        pdds_strlcpy(cam->name, name, sizeof cam->name);
+    return n;
+}
+
+/* Reads and compiles a stored profile; on success hands it to the core. */
+static int post_stored(shell_t *sh, const shell_profile_t *sp, char *why, size_t wn)
+{
+    char *text = NULL, err[512];
+    size_t len = 0;
+    if (fio_read_file(sp->path, PROF_MAX_FILE_BYTES, &text, &len, err, sizeof err) != 0) {
+        snprintf(why, wn, "%s", err);
+        return -1;
+    }
+    cam_table_t cam;
+    prof_figures_t fig;
+    diag_t d;
+    diag_init(&d);
+    int n = build(sh, text, len, sp->path, sp->name, &cam, &fig, &d);
+    free(text);
+    if (n != 0) {
+        diag_join(&d, why, wn);
+        diag_fini(&d);
+        return -1;
+    }
+    diag_fini(&d);
+    rt_profile_t *p = rt_profile_new(&cam);
+    if (p == NULL || rt_post_profile(&sh->rt, p) != 0) {
+        rt_profile_free(p);
+        cam_fini(&cam);
+        snprintf(why, wn, "profile hand-over queue full, try again");
+        return -1;
+    }
+    return 0;
+}
+
+static void write_active(shell_t *sh, const char *name)
+{
+    char path[1100];
+    snprintf(path, sizeof path, "%s/active", sh->state_dir);
+    if (fio_write_atomic(path, name, strlen(name)) != 0)
+        fprintf(stderr, "press-runtime: %s: %s\n", path, strerror(errno));
+}
+
+static int json_only(const struct dirent *e)
+{
+    size_t n = strlen(e->d_name);
+    return n > 5 && e->d_name[0] != '.' && strcmp(e->d_name + n - 5, ".json") == 0;
+}
+
+int shell_store_open(shell_t *sh)
+{
+    const char *dir = sh->o.state_dir;
+    if (dir == NULL)
+        dir = getenv("PRESS_STATE_DIR");
+    if (dir != NULL)
+        snprintf(sh->state_dir, sizeof sh->state_dir, "%s", dir);
+    else
+        snprintf(sh->state_dir, sizeof sh->state_dir, "/tmp/press-runtime/%s", sh->o.press);
+    char sub[1100];
+    snprintf(sub, sizeof sub, "%s/profiles", sh->state_dir);
+    if (mkdir_p(sub) != 0) {
+        fprintf(stderr, "press-runtime: --state-dir %s: %s\n", sub, strerror(errno));
+        return -1;
+    }
+    /* Reload every stored profile that still compiles (the config may have changed). */
+    struct dirent **list = NULL;
+    int n = scandir(sub, &list, json_only, alphasort);
+    for (int i = 0; i < n; i++) {
+        char name[CAM_NAME_LEN], why[256];
+        size_t len = strlen(list[i]->d_name) - 5;
+        if (len < sizeof name) {
+            memcpy(name, list[i]->d_name, len);
+            name[len] = '\0';
+            if (name_ok(name, why, sizeof why) && add_profile(sh, name) != 0)
+                fprintf(stderr, "press-runtime: more than %d stored profiles; %s ignored\n",
+                        SHELL_MAX_PROFILES, name);
+        }
+        free(list[i]);
+    }
+    free(list);
+    char path[1100], *text = NULL, err[512];
+    size_t len = 0;
+    snprintf(path, sizeof path, "%s/active", sh->state_dir);
+    if (fio_read_file(path, CAM_NAME_LEN, &text, &len, err, sizeof err) == 0) {
+        char name[CAM_NAME_LEN];
+        pdds_strlcpy(name, text, sizeof name);
+        name[strcspn(name, "\r\n")] = '\0';
+        free(text);
+        shell_profile_t *sp = find_profile(sh, name);
+        char why[REASONS_MAX];
+        if (sp == NULL)
+            fprintf(stderr, "press-runtime: active profile '%s' is not stored; none active\n",
+                    name);
+        else if (post_stored(sh, sp, why, sizeof why) != 0)
+            fprintf(stderr, "press-runtime: active profile '%s' no longer valid:\n%s\n", name, why);
+        else if (!sh->o.quiet)
+            fprintf(stderr, "press-runtime: reloaded %d stored profiles, active '%s'\n",
+                    sh->n_profiles, name);
+    }
+    return 0;
+}
+
+/* Compiles `text`, stores it atomically under `name` and, when asked, hands it to the core.
+ * Returns the number of problems (reasons in diag); nothing changes on a rejection. */
+static int accept_profile(shell_t *sh, const char *name, const char *text, size_t len,
+                          const char *source, int activate, prof_figures_t *fig, diag_t *d)
+{
+    cam_table_t cam;
+    memset(fig, 0, sizeof *fig);
+    int n = build(sh, text, len, source, name, &cam, fig, d);
+    if (n != 0)
+        return n;
+    char path[1100];
+    profile_path(sh, name, path, sizeof path);
+    if (find_profile(sh, name) == NULL && sh->n_profiles == SHELL_MAX_PROFILES) {
+        diag_add(d, "%s: the store holds %d profiles already (the limit)", source,
+                 SHELL_MAX_PROFILES);
+        cam_fini(&cam);
+        return 1;
+    }
+    if (fio_write_atomic(path, text, len) != 0) {
+        diag_add(d, "%s: storing %s: %s", source, path, strerror(errno));
+        cam_fini(&cam);
+        return 1;
+    }
+    add_profile(sh, name);
+    if (!activate) {
+        cam_fini(&cam);
+        return 0;
+    }
+    rt_profile_t *p = rt_profile_new(&cam);
+    if (p == NULL || rt_post_profile(&sh->rt, p) != 0) {
+        rt_profile_free(p);
+        cam_fini(&cam);
+        diag_add(d, "%s: stored, but the hand-over queue is full: select it again", source);
+        return 1;
+    }
+    return 0;
+}
+
+int shell_preload(shell_t *sh, const char *path)
+{
+    char *text = NULL, err[512];
+    size_t len = 0;
+    if (fio_read_file(path, PROF_MAX_FILE_BYTES, &text, &len, err, sizeof err) != 0) {
+        fprintf(stderr, "press-runtime: --profile: %s\n", err);
+        return -1;
+    }
+    /* The name: the file's base name without .json. */
+    const char *b = strrchr(path, '/');
+    b = b ? b + 1 : path;
+    char name[CAM_NAME_LEN], why[256];
+    pdds_strlcpy(name, b, sizeof name);
+    char *dot = strstr(name, ".json");
+    if (dot != NULL)
+        *dot = '\0';
+    if (!name_ok(name, why, sizeof why)) {
+        fprintf(stderr, "press-runtime: --profile %s: %s\n", path, why);
+        free(text);
+        return -1;
+    }
+    prof_figures_t fig;
+    diag_t d;
+    diag_init(&d);
+    int n = accept_profile(sh, name, text, len, path, 1, &fig, &d);
+    free(text);
+    for (int i = 0; i < d.n_msgs; i++)
+        fprintf(stderr, "press-runtime: %s\n", d.msgs[i]);
+    diag_fini(&d);
+    return n == 0 ? 0 : -1;
+}
+
+/* ---- recording ----------------------------------------------------------------------------- */
+
+static const char *csv_header =
+    "press_id,cycle,time_s,ram_height_cmd_m,ram_height_act_m,ram_speed_m_s,crank_angle_cmd_rad,"
+    "crank_angle_act_rad,crank_speed_cmd_rad_s,crank_speed_act_rad_s,motor_torque_ff_Nm,"
+    "motor_torque_act_Nm,force_est_N,following_error_m,following_error_motor_rad,axis_state,"
+    "stroke_count,stroke_phase,statusword,in_touch\n";
+
+int shell_record_open(shell_t *sh)
+{
+    if (sh->o.record == NULL)
+        return 0;
+    sh->record = fopen(sh->o.record, "w");
+    if (sh->record == NULL) {
+        fprintf(stderr, "press-runtime: --record %s: %s\n", sh->o.record, strerror(errno));
+        return -1;
+    }
+    fputs(csv_header, sh->record);
+    fflush(sh->record);
+    return 0;
+}
+
+/* One row per record; no wall-clock values, so two lockstep runs give identical files. */
+static void record_row(shell_t *sh, const rt_record_t *r)
+{
+    fprintf(sh->record,
+            "%s,%llu,%.3f,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%d,%lu,%.9g,"
+            "%u,%d\n",
+            sh->o.press, (unsigned long long)r->cycle, r->time_s, r->ram_height_cmd_m,
+            r->ram_height_act_m, r->ram_speed_m_s, r->crank_angle_cmd_rad, r->crank_angle_act_rad,
+            r->crank_speed_cmd_rad_s, r->crank_speed_act_rad_s, r->motor_torque_ff_Nm,
+            r->motor_torque_act_Nm, r->force_est_N, r->following_error_m,
+            r->following_error_motor_rad, (int)r->axis_state, r->stroke_count, r->stroke_phase,
+            (unsigned)r->statusword, r->in_touch);
+    sh->records_written++;
+}
+
+/* ---- publishing ---------------------------------------------------------------------------- */
+
+static void publish_state(shell_t *sh, const rt_record_t *r)
+{
+    press_PressState s;
+    memset(&s, 0, sizeof s);
+    pdds_strlcpy(s.press_id, sh->o.press, sizeof s.press_id);
+    s.cycle = r->cycle;
+    s.time_s = r->time_s;
+    s.ram_height_cmd_m = r->ram_height_cmd_m;
+    s.ram_height_act_m = r->ram_height_act_m;
+    s.ram_speed_m_s = r->ram_speed_m_s;
+    s.crank_angle_cmd_rad = r->crank_angle_cmd_rad;
+    s.crank_angle_act_rad = r->crank_angle_act_rad;
+    s.crank_speed_cmd_rad_s = r->crank_speed_cmd_rad_s;
+    s.crank_speed_act_rad_s = r->crank_speed_act_rad_s;
+    s.motor_torque_ff_Nm = r->motor_torque_ff_Nm;
+    s.motor_torque_act_Nm = r->motor_torque_act_Nm;
+    s.force_est_N = r->force_est_N;
+    s.following_error_m = r->following_error_m;
+    s.following_error_motor_rad = r->following_error_motor_rad;
+    s.axis_state = (press_AxisState)r->axis_state;
+    s.stroke_count = (uint32_t)r->stroke_count;
+    s.stroke_phase = r->stroke_phase;
+    s.statusword = r->statusword;
+    s.in_touch = r->in_touch != 0;
+    dds_write(sh->wr_state, &s);
+}
+
+static void publish_result(shell_t *sh, const rt_command_t *c, int accepted, const char *reason,
+                           plc_state_t st)
+{
+    press_CommandResult r;
+    memset(&r, 0, sizeof r);
+    pdds_strlcpy(r.press_id, sh->o.press, sizeof r.press_id);
+    pdds_strlcpy(r.client_id, c->client_id, sizeof r.client_id);
+    r.seq = c->seq;
+    r.kind = (press_CommandKind)(c->cmd < PLC_CMD_JOG ? c->cmd : PLC_CMD_SELECT);
+    r.accepted = accepted != 0;
+    pdds_strlcpy(r.reason, reason, sizeof r.reason);
+    r.axis_state = (press_AxisState)st;
+    dds_write(sh->wr_result, &r);
+}
+
+static void publish_alarm(shell_t *sh, const rt_event_t *e)
+{
+    press_Alarm a;
+    memset(&a, 0, sizeof a);
+    pdds_strlcpy(a.press_id, sh->o.press, sizeof a.press_id);
+    a.seq = ++sh->alarm_seq;
+    a.cycle = e->cycle;
+    a.code = (uint32_t)e->alarm;
+    int sev = sup_alarm_severity(e->alarm);
+    a.severity = sev == 0 ? press_SEV_INFO : sev == 1 ? press_SEV_WARNING : press_SEV_ERROR;
+    a.active = e->active != 0;
+    if (e->active)
+        sup_format(a.message, sizeof a.message, e->alarm, e->value, e->limit, e->height_m);
+    else
+        snprintf(a.message, sizeof a.message, "%s cleared by reset", sup_alarm_name(e->alarm));
+    dds_write(sh->wr_alarm, &a);
+    if (!sh->o.quiet)
+        fprintf(stderr, "press-runtime: alarm %u %s: %s\n", (unsigned)a.code,
+                a.active ? "raised" : "cleared", a.message);
+    if (e->active)
+        sh->active_alarms |= 1u << (unsigned)e->alarm;
+    else
+        sh->active_alarms &= ~(1u << (unsigned)e->alarm);
+}
+
+static void on_event(shell_t *sh, const rt_event_t *e)
+{
+    switch (e->kind) {
+    case RT_EV_COMMAND: {
+        char reason[256];
+        if (e->reason == PLC_ACCEPTED)
+            snprintf(reason, sizeof reason, "%s accepted", plc_cmd_name(e->command.cmd));
+        else
+            plc_refusal(reason, sizeof reason, e->command.cmd, e->reason, &e->view);
+        publish_result(sh, &e->command, e->reason == PLC_ACCEPTED, reason, e->view.state);
+        break;
+    }
+    case RT_EV_ALARM:
+        publish_alarm(sh, e);
+        break;
+    case RT_EV_PROFILE_ACTIVE:
+        pdds_strlcpy(sh->active, e->name, sizeof sh->active);
+        sh->active_spm = e->value;
+        if (strcmp(sh->queued, e->name) == 0)
+            sh->queued[0] = '\0';
+        write_active(sh, e->name);
+        if (!sh->o.quiet)
+            fprintf(stderr, "press-runtime: profile '%s' active (cycle %llu)\n", e->name,
+                    (unsigned long long)e->cycle);
+        break;
+    case RT_EV_PROFILE_QUEUED:
+        pdds_strlcpy(sh->queued, e->name, sizeof sh->queued);
+        break;
+    }
+}
+
+/* ---- clients ------------------------------------------------------------------------------- */
+
+static void stored_list(const shell_t *sh, char *buf, size_t n)
+{
+    buf[0] = '\0';
+    size_t k = 0;
+    for (int i = 0; i < sh->n_profiles; i++) {
+        int w = snprintf(buf + k, n - k, "%s%s", i ? "," : "", sh->profiles[i].name);
+        if (w < 0 || (size_t)w >= n - k)
+            break;
+        k += (size_t)w;
+    }
+}
+
+static void on_command(shell_t *sh, const press_PressCommand *pc)
+{
+    rt_command_t c;
+    memset(&c, 0, sizeof c);
+    c.seq = pc->seq;
+    pdds_strlcpy(c.client_id, pc->client_id, sizeof c.client_id);
+    c.count = pc->count;
+    c.continuous = pc->continuous;
+    char reason[256];
+    plc_state_t st = sh->have_last ? sh->last.axis_state : PLC_DISABLED;
+    if ((unsigned)pc->kind > (unsigned)press_CMD_SELECT) {
+        c.cmd = PLC_CMD_SELECT;
+        snprintf(reason, sizeof reason, "unknown command kind %d (known: 0 to %d)", (int)pc->kind,
+                 (int)press_CMD_SELECT);
+        publish_result(sh, &c, 0, reason, st);
+        return;
+    }
+    c.cmd = (plc_cmd_t)pc->kind;
+    if (c.cmd == PLC_CMD_START && !pc->continuous && pc->count > START_COUNT_MAX) {
+        snprintf(reason, sizeof reason, "start refused: count %u exceeds %u strokes",
+                 (unsigned)pc->count, START_COUNT_MAX);
+        publish_result(sh, &c, 0, reason, st);
+        return;
+    }
+    if (c.cmd == PLC_CMD_SELECT) {
+        char name[CAM_NAME_LEN], why[REASONS_MAX];
+        pdds_strlcpy(name, pc->name, sizeof name);
+        shell_profile_t *sp = find_profile(sh, name);
+        if (sp == NULL) {
+            char list[200];
+            stored_list(sh, list, sizeof list);
+            snprintf(reason, sizeof reason,
+                     "select refused: no stored profile '%.63s' (stored: %.140s)", name,
+                     list[0] ? list : "none");
+            publish_result(sh, &c, 0, reason, st);
+            return;
+        }
+        if (post_stored(sh, sp, why, sizeof why) != 0) {
+            snprintf(reason, sizeof reason, "select refused: %.230s", why);
+            publish_result(sh, &c, 0, reason, st);
+            return;
+        }
+        snprintf(reason, sizeof reason,
+                 "select accepted: '%s' becomes active at the next TDC (at once when the cam is "
+                 "not running)",
+                 name);
+        publish_result(sh, &c, 1, reason, st);
+        return;
+    }
+    if (rt_post_command(&sh->rt, &c) != 0) {
+        snprintf(reason, sizeof reason, "%s refused: %s", plc_cmd_name(c.cmd),
+                 plc_reason_text(PLC_R_QUEUE_FULL));
+        publish_result(sh, &c, 0, reason, st);
+    }
+}
+
+static void on_upload(shell_t *sh, const press_ProfileUpload *u)
+{
+    press_ProfileStatus ps;
+    memset(&ps, 0, sizeof ps);
+    pdds_strlcpy(ps.press_id, sh->o.press, sizeof ps.press_id);
+    pdds_strlcpy(ps.name, u->name, sizeof ps.name);
+    pdds_strlcpy(ps.client_id, u->client_id, sizeof ps.client_id);
+    ps.seq = u->seq;
+    char *reasons = calloc(1, REASONS_MAX);
+    if (reasons == NULL)
+        return;
+    char name[CAM_NAME_LEN], why[256];
+    pdds_strlcpy(name, u->name, sizeof name);
+    size_t len = u->text != NULL ? strnlen(u->text, PROF_MAX_FILE_BYTES + 1) : 0;
+    prof_figures_t fig;
+    memset(&fig, 0, sizeof fig);
+    if (!name_ok(name, why, sizeof why)) {
+        snprintf(reasons, REASONS_MAX, "%s", why);
+    } else if (u->text == NULL || len == 0) {
+        snprintf(reasons, REASONS_MAX, "%s: empty profile text", name);
+    } else if (len > PROF_MAX_FILE_BYTES) {
+        snprintf(reasons, REASONS_MAX, "%s: profile text larger than %d bytes", name,
+                 PROF_MAX_FILE_BYTES);
+    } else {
+        diag_t d;
+        diag_init(&d);
+        char source[CAM_NAME_LEN + 16];
+        snprintf(source, sizeof source, "%s", name);
+        int n = accept_profile(sh, name, u->text, len, source, u->activate, &fig, &d);
+        if (n != 0)
+            diag_join(&d, reasons, REASONS_MAX);
+        diag_fini(&d);
+        ps.accepted = n == 0;
+    }
+    ps.reasons = reasons;
+    ps.figures.cycle_time_s = fig.cycle_time_s;
+    ps.figures.spm = fig.spm;
+    ps.figures.crank_speed_max_rad_s = fig.crank_speed_max_rad_s;
+    ps.figures.motor_speed_max_rpm = fig.motor_speed_max_rpm;
+    ps.figures.motor_torque_peak_Nm = fig.motor_torque_peak_Nm;
+    ps.figures.motor_torque_rms_Nm = fig.motor_torque_rms_Nm;
+    ps.figures.force_peak_N = fig.force_peak_N;
+    ps.figures.force_capacity_ratio = fig.force_capacity_ratio;
+    dds_write(sh->wr_pstatus, &ps);
+    if (!sh->o.quiet)
+        fprintf(stderr, "press-runtime: upload '%s' from %s: %s%s%s\n", name, ps.client_id,
+                ps.accepted ? "accepted" : "rejected", ps.accepted ? "" : ":\n", reasons);
+    free(reasons);
+}
+
+void shell_nrt_poll(shell_t *sh)
+{
+    rt_record_t r;
+    while (rt_pop_record(&sh->rt, &r) == 0) {
+        publish_state(sh, &r);
+        if (sh->record != NULL)
+            record_row(sh, &r);
+        sh->last = r;
+        sh->have_last = 1;
+    }
+    rt_event_t e;
+    while (rt_pop_event(&sh->rt, &e) == 0)
+        on_event(sh, &e);
+    rt_profile_t *p;
+    while ((p = rt_pop_retired(&sh->rt)) != NULL)
+        rt_profile_free(p);
+
+    press_PressCommand pc;
+    void *ptr = &pc;
+    dds_sample_info_t si;
+    while (dds_take(sh->rd_cmd, &ptr, &si, 1, 1) > 0)
+        if (si.valid_data && strcmp(pc.press_id, sh->o.press) == 0)
+            on_command(sh, &pc);
+
+    void *buf[1] = {NULL};
+    while (dds_take(sh->rd_upload, buf, &si, 1, 1) > 0) {
+        const press_ProfileUpload *u = buf[0];
+        if (si.valid_data && strcmp(u->press_id, sh->o.press) == 0)
+            on_upload(sh, u);
+        dds_return_loan(sh->rd_upload, buf, 1);
+        buf[0] = NULL;
+    }
+}
+
+void shell_nrt_status(shell_t *sh)
+{
+    shell_stats_t *st = sh->stats;
+    const rt_record_t *r = &sh->last;
+    press_RuntimeStatus s;
+    memset(&s, 0, sizeof s);
+    pdds_strlcpy(s.press_id, sh->o.press, sizeof s.press_id);
+    s.cycle = r->cycle;
+    s.axis_state = (press_AxisState)r->axis_state;
+    pdds_strlcpy(s.drive_state, cia402_state_name(sh->have_last ? r->drive_state : CIA402_UNKNOWN),
+                 sizeof s.drive_state);
+    s.statusword = r->statusword;
+    s.drive_error_code = r->drive_error_code;
+    s.homed = r->homed != 0;
+    pdds_strlcpy(s.mode, sh->lockstep ? "lockstep" : "realtime", sizeof s.mode);
+    pdds_strlcpy(s.active_profile, sh->active, sizeof s.active_profile);
+    pdds_strlcpy(s.queued_profile, sh->queued, sizeof s.queued_profile);
+    s.stroke_count = (uint32_t)r->stroke_count;
+    s.strokes_remaining = (uint32_t)r->strokes_remaining;
+    s.continuous = r->continuous != 0;
+    s.spm = sh->active[0] != '\0' ? sh->active_spm : 0.0;
+    for (unsigned a = 1; a < SUP_ALARM_COUNT && s.n_alarms < 8; a++)
+        if (sh->active_alarms & (1u << a))
+            s.active_alarms[s.n_alarms++] = a;
+    stored_list(sh, s.stored_profiles, sizeof s.stored_profiles);
+    s.stats.cycles = atomic_load(&st->cycles);
+    s.stats.overruns = (uint32_t)atomic_load(&st->overruns);
+    s.stats.frames_lost = (uint32_t)r->frames_lost;
+    s.stats.latency_p50_us = hist_quantile_us(&st->latency, 0.50);
+    s.stats.latency_p99_us = hist_quantile_us(&st->latency, 0.99);
+    s.stats.latency_max_us = hist_max_us(&st->latency);
+    s.stats.compute_p50_us = hist_quantile_us(&st->compute, 0.50);
+    s.stats.compute_p99_us = hist_quantile_us(&st->compute, 0.99);
+    s.stats.exchange_p50_us = hist_quantile_us(&st->exchange, 0.50);
+    s.stats.exchange_p99_us = hist_quantile_us(&st->exchange, 0.99);
+    dds_write(sh->wr_status, &s);
+    if (sh->record != NULL)
+        fflush(sh->record);
+}
+
+void shell_nrt_fini(shell_t *sh)
+{
+    if (sh->record != NULL) {
+        fclose(sh->record);
+        sh->record = NULL;
+    }
+}
