@@ -68,7 +68,7 @@ size_cli_test(inertia_ratio_check_fails 1 stdout "\\[FAIL\\] Eq. 14 inertia rati
   --make ${SIZE_TMP}/small-rotor.ini ${SIZE_INI} "s/^rotor_inertia_kgm2 = .*/rotor_inertia_kgm2 = 0.002/"
   ${SIZE_CMD} --config ${SIZE_TMP}/small-rotor.ini)
 size_cli_profile_test(power_check_fails 1 stdout "\\[FAIL\\] Eq. 10 power"
-  [=[s/"law": "modified_sine", "crank_speed_rad_s": 1.0/"law": "modified_sine", "crank_speed_rad_s": 1.6/]=])
+  [=[s/"law": "modified_sine", "crank_speed_rad_s": 0.76/"law": "modified_sine", "crank_speed_rad_s": 1.6/]=])
 # --select with no feasible combination (the catalogue without the Parker) is exit 1.
 size_cli_test(select_none_feasible 1 stdout "4 motors x 4 reducers, 0 feasible"
   --make ${SIZE_TMP}/no-parker.ini ${SIZE_CAT} "/^\\[motor.parker-m2053090\\]/,/^$/d"

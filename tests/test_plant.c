@@ -28,6 +28,11 @@ static int setup(void **state)
 
 #define SW_STATE(sw, mask) ((sw) & (mask))
 
+static double sgn_of(double x)
+{
+    return (x > 0.0) - (x < 0.0);
+}
+
 static double cps(const plant_t *p) /* counts per rad at the motor */
 {
     return p->counts_per_rad;
@@ -222,7 +227,7 @@ typedef struct track_result {
 /* Runs the paper's soft motion (profiles/soft-motion.json) for two strokes the way the runtime
  * does: target(k) = cam((k+1) T), velocity and torque offsets at mid-cycle from the nominal
  * model (ff_at: Eq. 7 and 13 with the expected force). Figures are taken on the second stroke
- * (the first starts with the cam's 2.5 rad/s at TDC from rest). */
+ * (the first starts with the cam's 2.7 rad/s at TDC from rest). */
 static void run_soft_motion(const plant_config_t *c, int torque_ff, track_result_t *res)
 {
     diag_t d;
@@ -690,6 +695,73 @@ static void test_plant_encoder_noise_stays_within_amplitude(void **state)
     assert_true(differ > 100);
 }
 
+/* Torsional stiffness k at the crank (off by default): holding the crank at mid-stroke against
+ * gravity G twists the train by G / k, plus half the backlash (gravity keeps one flank in
+ * contact). G is taken from the model at the held angle; within 3 % (the drive's small position
+ * error and the damping's transient are gone after 0.5 s). */
+static void test_plant_compliant_train_twists_by_load_over_stiffness(void **state)
+{
+    (void)state;
+    static const double backlash[] = {0.0, 1e-3};
+    for (size_t i = 0; i < 2; i++) {
+        plant_config_t c = pc0;
+        c.n_force = 0;
+        c.initial_crank_angle_rad = -M_PI / 2;
+        c.drive.stiffness_Nm_rad = 2e6;
+        c.drive.backlash_rad = backlash[i];
+        assert_int_equal(plant_init(&plant, &c), PLANT_OK);
+        plant_rx_t rx;
+        plant_tx_t tx;
+        plant_truth_t tr;
+        enable(&plant, &rx, PLANT_MODE_CSP, &tx, &tr);
+        for (int k = 0; k < 500; k++)
+            step(&plant, &rx, &tx, &tr);
+        assert_int_equal(plant_state(&plant), PLANT_ST_OPERATION_ENABLED);
+        double twist = tr.motor_angle_rad / plant.ratio - tr.crank_angle_rad;
+        double G = dyn_gravity(&c.mech, tr.crank_angle_rad);
+        double want = G / 2e6 + 0.5 * backlash[i] * sgn_of(G);
+        print_message("stiffness 2e6 Nm/rad, backlash %.0e rad: twist %.3e rad, G/k + b/2 %.3e\n",
+                      backlash[i], twist, want);
+        assert_rel(twist, want, 0.03);
+    }
+}
+
+/* Backlash without a spring to close it against is refused. */
+static void test_plant_config_rejects_backlash_without_stiffness(void **state)
+{
+    (void)state;
+    cfg_press_t c = ref;
+    c.drive.backlash_rad = 1e-3;
+    c.drive.stiffness_Nm_rad = 0.0;
+    plant_config_t pc;
+    assert_int_equal(plant_config_from_cfg(&pc, &c), PLANT_E_CONFIG);
+    c.drive.stiffness_Nm_rad = 1e6;
+    assert_int_equal(plant_config_from_cfg(&pc, &c), PLANT_OK);
+}
+
+/* Changing the mismatch at run time keeps the crank speed continuous (the momentum is rescaled),
+ * so the drive sees a load change, not a jump in speed. */
+static void test_plant_runtime_mismatch_keeps_speed_continuous(void **state)
+{
+    (void)state;
+    plant_rx_t rx;
+    plant_tx_t tx;
+    plant_truth_t tr;
+    init_bare(&plant);
+    enable(&plant, &rx, PLANT_MODE_CSV, &tx, &tr);
+    rx.target_velocity = (int32_t)lround(200.0 * cps(&plant));
+    for (int k = 0; k < 100; k++)
+        step(&plant, &rx, &tx, &tr);
+    double w0 = plant.w_c;
+    plant_faults_t f = plant.cfg.faults;
+    f.mismatch_pct = 50.0;
+    plant_set_faults(&plant, &f);
+    assert_near(plant.p_c / (dyn_inertia(&plant.mech_true, plant.theta_c) + plant.B_c), w0,
+                1e-12 * fabs(w0));
+    step(&plant, &rx, &tx, &tr);
+    assert_near(plant.w_c, w0, 0.01 * w0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -710,6 +782,9 @@ int main(void)
         cmocka_unit_test(test_plant_workpiece_unloads_elastically),
         cmocka_unit_test(test_plant_encoder_counts_wrap_modulo_2_32),
         cmocka_unit_test(test_plant_encoder_noise_stays_within_amplitude),
+        cmocka_unit_test(test_plant_compliant_train_twists_by_load_over_stiffness),
+        cmocka_unit_test(test_plant_config_rejects_backlash_without_stiffness),
+        cmocka_unit_test(test_plant_runtime_mismatch_keeps_speed_continuous),
     };
     return cmocka_run_group_tests(tests, setup, NULL);
 }

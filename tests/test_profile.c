@@ -258,13 +258,13 @@ static void test_cam_passes_through_the_key_points(void **state)
         cam_eval(&cam, soft[i].t, &cs);
         assert_near(cs.s_m, soft[i].s, 1e-9);
     }
-    /* The crank speeds given at the key points: 2.5 rad/s at TDC, 1 rad/s at 40 mm, 0 at BDC. */
+    /* The crank speeds given at the key points: 2.7 rad/s at TDC, 0.76 rad/s at 40 mm, 0 at BDC. */
     cam_sample_t cs;
     cam_eval(&cam, 0.0, &cs);
-    assert_near(cs.w_rad_s, 2.5, 1e-9);
+    assert_near(cs.w_rad_s, 2.7, 1e-9);
     assert_near(cs.theta_rad, -M_PI, 1e-12);
     cam_eval(&cam, 0.5, &cs);
-    assert_near(cs.w_rad_s, 1.0, 1e-9);
+    assert_near(cs.w_rad_s, 0.76, 1e-9);
     cam_eval(&cam, 2.1, &cs);
     assert_near(cs.w_rad_s, 0.0, 1e-9);
     assert_near(cs.theta_rad, 0.0, 1e-9);
@@ -275,7 +275,7 @@ static void test_cam_passes_through_the_key_points(void **state)
  * 0.05 ms over +-20 ms around each dead-centre passage of every library profile, |al| below
  * 100 rad/s^2 and |jk| below 2000 rad/s^3 (the largest anywhere in the library are about
  * 43 rad/s^2 and 840 rad/s^3), and the ram is at rest at the dead centre while the crank may
- * not be (soft motion passes TDC at 2.5 rad/s). */
+ * not be (soft motion passes TDC at 2.7 rad/s). */
 static void test_crank_accel_and_jerk_finite_at_both_dead_centres(void **state)
 {
     (void)state;
