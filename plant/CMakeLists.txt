@@ -4,16 +4,11 @@ add_library(plantsim STATIC src/plant.c src/cia402.c)
 target_include_directories(plantsim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(plantsim PUBLIC pressmodel m)
 
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/main.c)
-  add_executable(press-plant src/main.c)
-  target_link_libraries(press-plant PRIVATE plantsim press_dds pressmodel)
-  target_compile_definitions(press-plant PRIVATE PRESS_SOURCE_DIR="${PRESS_SOURCE_DIR}")
-  # prof_load() arrives with the profiles helper's model/src/profile.c.
-  if(EXISTS ${PRESS_SOURCE_DIR}/model/src/profile.c)
-    target_compile_definitions(press-plant PRIVATE PLANT_HAVE_PROFILE=1)
-  endif()
+add_executable(press-plant src/main.c)
+target_link_libraries(press-plant PRIVATE plantsim press_dds pressmodel)
+target_compile_definitions(press-plant PRIVATE PRESS_SOURCE_DIR="${PRESS_SOURCE_DIR}")
 
-  add_executable(bench_plant src/bench_plant.c)
-  target_link_libraries(bench_plant PRIVATE plantsim pressmodel)
-  target_compile_definitions(bench_plant PRIVATE PRESS_SOURCE_DIR="${PRESS_SOURCE_DIR}")
-endif()
+# Benchmark (not a test): one simulated 1 ms cycle in-process.
+add_executable(bench_plant src/bench_plant.c)
+target_link_libraries(bench_plant PRIVATE plantsim pressmodel)
+target_compile_definitions(bench_plant PRIVATE PRESS_SOURCE_DIR="${PRESS_SOURCE_DIR}")

@@ -374,6 +374,45 @@ static void test_plant_realtime_counts_missed_frames_and_faults_on_loss(void **s
     master_close(m);
 }
 
+/* Waits up to timeout_s for pid to exit; returns its exit status (-1 on a timeout or a signal). */
+static int wait_exit(pid_t pid, double timeout_s)
+{
+    double deadline = now_s() + timeout_s;
+    int st = 0;
+    while (now_s() < deadline) {
+        if (waitpid(pid, &st, WNOHANG) == pid)
+            return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+        struct timespec ts = {0, 10000000};
+        nanosleep(&ts, NULL);
+    }
+    kill(pid, SIGKILL);
+    waitpid(pid, NULL, 0);
+    return -1;
+}
+
+/* --profile takes the workpiece force from a profile (prof_load); the process runs 50 realtime
+ * cycles and exits 0 (--max-cycles). A missing profile or a bad option is refused at start with
+ * exit status 1 or 2, before any DDS traffic. */
+static void test_plant_profile_option_and_bad_arguments(void **state)
+{
+    (void)state;
+    int fd = -1, domain = pdds_domain_reserve(1, 99, &fd);
+    assert_true(domain >= 0);
+    const char *ok[] = {"--mode", "realtime",  "--max-cycles",
+                        "50",     "--profile", PRESS_SOURCE_DIR "/profiles/soft-motion.json",
+                        NULL};
+    M.plant = start_plant(domain, ok);
+    assert_int_equal(wait_exit(M.plant, 20.0), 0);
+    const char *missing[] = {"--profile", PRESS_SOURCE_DIR "/profiles/no-such-profile.json", NULL};
+    M.plant = start_plant(domain, missing);
+    assert_int_equal(wait_exit(M.plant, 20.0), 1);
+    const char *bad[] = {"--drop-pct", "150", NULL};
+    M.plant = start_plant(domain, bad);
+    assert_int_equal(wait_exit(M.plant, 20.0), 2);
+    M.plant = 0;
+    close(fd);
+}
+
 /* A failed assertion leaves the plant running: stop it so that nothing outlives the test. */
 static int teardown(void **state)
 {
@@ -396,6 +435,7 @@ int main(void)
         cmocka_unit_test_teardown(test_plant_lockstep_delays_answers, teardown),
         cmocka_unit_test_teardown(test_plant_realtime_counts_missed_frames_and_faults_on_loss,
                                   teardown),
+        cmocka_unit_test_teardown(test_plant_profile_option_and_bad_arguments, teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -31,9 +31,7 @@
 
 #include "plant/plant.h"
 #include "press_dds.h"
-#ifdef PLANT_HAVE_PROFILE
 #include "press/profile.h"
-#endif
 
 #define DELAY_RING 64 /* answers held back at most (delay_cycles is capped to this) */
 
@@ -199,7 +197,6 @@ static int setup_plant(const opts_t *o, cfg_press_t *cfg, plant_config_t *pc)
         return -1;
     }
     if (o->profile != NULL) {
-#ifdef PLANT_HAVE_PROFILE
         prof_profile_t prof;
         prof_init(&prof);
         diag_init(&d);
@@ -216,10 +213,6 @@ static int setup_plant(const opts_t *o, cfg_press_t *cfg, plant_config_t *pc)
         prof_fini(&prof);
         if (n != 0)
             return -1;
-#else
-        fprintf(stderr, "press-plant: --profile needs the profile support of the model library\n");
-        return -1;
-#endif
     }
     if (o->have_initial_angle)
         pc->initial_crank_angle_rad = o->initial_angle;

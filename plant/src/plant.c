@@ -373,6 +373,8 @@ void plant_set_faults(plant_t *p, const plant_faults_t *f)
 {
     p->cfg.faults = *f;
     apply_mismatch(p);
+    /* New masses change the momentum's inertia: keep the speed continuous. */
+    p->p_c = (dyn_inertia(&p->mech_true, p->theta_c) + p->B_c) * p->w_c;
 }
 
 plant_cia402_state_t plant_state(const plant_t *p)
