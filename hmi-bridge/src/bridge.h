@@ -1,0 +1,284 @@
+/* bridge: press-hmi-bridge, the web HMI's server. It subscribes to the runtime's topics
+ * (PressState, RuntimeStatus, Alarm, ProfileStatus, and the plant's PlantTruth for the measured
+ * forming force), keeps the latest value of each, and serves the web page, a WebSocket stream of
+ * JSON snapshots and a small HTTP API whose commands and uploads go out over DDS and return the
+ * runtime's answer.
+ *
+ * Threads (none of this is realtime; the bridge is a DDS client of the runtime and never blocks
+ * it: every topic it reads is written by the runtime whatever the bridge does):
+ *   - the DDS thread (bridge_dds_*) waits on a waitset, takes samples, keeps the latest view and
+ *     completes pending requests; no listeners are attached to any topic.
+ *   - the broadcast thread (bridge_stream_*) builds one JSON snapshot per tick (rate_hz) and hands
+ *     it to every WebSocket client as that client's latest frame, replacing an unsent one.
+ *   - one sender thread per WebSocket client writes its latest frame; a slow client only loses
+ *     frames (counted as dropped), it never makes memory grow.
+ *   - civetweb's worker threads run the HTTP handlers and read the WebSocket frames.
+ *
+ * Everything here is set-up or non-realtime code: it allocates, locks and does I/O. */
+#ifndef BRIDGE_H
+#define BRIDGE_H
+
+#include <pthread.h>
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include "press_dds.h"
+#include "press/cfg.h"
+#include "press/profile.h"
+
+/* Input limits. A larger request is answered with 413 (HTTP) or a close 1009 (WebSocket) and
+ * never forwarded. The profile limit is the profile format's own (PROF_MAX_FILE_BYTES, 1 MiB). */
+#define BRIDGE_CMD_BODY_MAX      4096u                         /* POST /api/command body, bytes */
+#define BRIDGE_UPLOAD_MAX        ((size_t)PROF_MAX_FILE_BYTES) /* POST /api/profile body, bytes */
+#define BRIDGE_WS_MSG_MAX        4096u    /* one client-to-bridge WebSocket message */
+#define BRIDGE_MAX_CLIENTS_LIMIT 256      /* upper bound of --max-clients */
+#define BRIDGE_MAX_STROKES       1000000u /* "strokes" of a start command */
+
+#define BRIDGE_TRACE_LEN       1024 /* PressState points kept for the plots (>= 5 s at 200 Hz) */
+#define BRIDGE_TRACE_PER_FRAME 64   /* at most this many new points in one WebSocket frame */
+#define BRIDGE_ALARMS_KEPT     16   /* recent Alarm events kept and streamed */
+#define BRIDGE_REASONS_MAX     4096 /* ProfileStatus.reasons kept per status (truncated) */
+#define BRIDGE_PENDING_MAX     16   /* commands and uploads waiting for the runtime at once */
+
+/* One error enum for the bridge, with a string for every code (bridge_strerror). */
+#define BRIDGE_ERRORS(X)                                                                           \
+    X(BRIDGE_OK, "ok")                                                                             \
+    X(BRIDGE_E_USAGE, "bad command-line option")                                                   \
+    X(BRIDGE_E_CONFIG, "press configuration could not be loaded")                                  \
+    X(BRIDGE_E_DDS, "DDS entity could not be created")                                             \
+    X(BRIDGE_E_HTTP, "HTTP server could not be started")                                           \
+    X(BRIDGE_E_NOMEM, "out of memory")                                                             \
+    X(BRIDGE_E_INPUT, "invalid request")                                                           \
+    X(BRIDGE_E_BUSY, "too many requests waiting for the runtime")                                  \
+    X(BRIDGE_E_NO_RUNTIME, "no press-runtime matched on the domain")                               \
+    X(BRIDGE_E_TIMEOUT, "the runtime did not answer in time")
+
+typedef enum bridge_err {
+#define BRIDGE_ENUM_(code, text) code,
+    BRIDGE_ERRORS(BRIDGE_ENUM_)
+#undef BRIDGE_ENUM_
+} bridge_err_t;
+
+const char *bridge_strerror(bridge_err_t e);
+
+typedef struct bridge_config {
+    char press_id[33];
+    int domain;
+    char listen[128];       /* civetweb listening_ports, e.g. "127.0.0.1:8080" (":0" = any) */
+    char web_root[1024];    /* hmi-bridge/web of the source tree unless --web-root */
+    char config_path[1024]; /* the press configuration (for /api/capacity) */
+    double rate_hz;         /* WebSocket snapshot rate, >= 20 */
+    int max_clients;        /* WebSocket clients at once */
+    int cmd_timeout_ms;     /* runtime answer to a command */
+    int upload_timeout_ms;  /* runtime answer to an upload (validation takes longer) */
+} bridge_config_t;
+
+/* ---- Latest view of the press (bridge_dds.c fills it, everyone else copies it) -------------- */
+
+typedef struct bridge_trace_point {
+    uint64_t cycle;
+    double t_s;
+    double h_cmd_m, h_act_m;
+    double tau_ff_Nm, tau_act_Nm;
+    double force_est_N;
+    double force_act_N; /* PlantTruth.forming_force_N, NAN when no PlantTruth was seen */
+} bridge_trace_point_t;
+
+typedef struct bridge_alarm_rec {
+    uint32_t seq;
+    uint64_t cycle;
+    uint32_t code;
+    int severity;
+    bool active;
+    char message[257];
+} bridge_alarm_rec_t;
+
+typedef struct bridge_profile_rec {
+    bool valid;
+    char name[65];
+    char client_id[33];
+    uint32_t seq;
+    bool accepted;
+    char reasons[BRIDGE_REASONS_MAX];
+    press_ProfileFigures figures;
+} bridge_profile_rec_t;
+
+typedef struct bridge_view {
+    uint64_t version; /* bumped on every new sample */
+    double now_s;     /* monotonic time of the copy */
+    bool have_state, have_status, have_truth;
+    double state_rx_s, status_rx_s, truth_rx_s; /* monotonic time of the last sample */
+    press_PressState state;
+    press_RuntimeStatus status;
+    press_PlantTruth truth;
+    uint32_t n_alarms; /* events seen in all; the last BRIDGE_ALARMS_KEPT are kept */
+    bridge_alarm_rec_t alarms[BRIDGE_ALARMS_KEPT]; /* ring indexed by event number */
+    bridge_profile_rec_t profile;                  /* the last ProfileStatus seen (any client's) */
+} bridge_view_t;
+
+/* ---- Requests to the runtime -------------------------------------------------------------- */
+
+typedef struct bridge_cmd {
+    press_CommandKind kind;
+    uint32_t count;
+    bool continuous;
+    char name[65];
+} bridge_cmd_t;
+
+typedef struct bridge_cmd_result {
+    uint32_t seq;
+    bool accepted;
+    char reason[257];
+    press_AxisState axis_state;
+} bridge_cmd_result_t;
+
+typedef struct bridge_pending {
+    bool in_use, done, is_upload;
+    uint32_t seq;
+    char name[65];
+    bridge_cmd_result_t cmd;
+    bridge_profile_rec_t *profile; /* the requester's record, filled by the DDS thread */
+} bridge_pending_t;
+
+typedef struct bridge_dds {
+    const bridge_config_t *cfg;
+    dds_entity_t pp, rd_state, rd_status, rd_alarm, rd_pstatus, rd_truth, rd_result;
+    dds_entity_t wr_cmd, wr_upload, waitset;
+    char client_id[33];
+    pthread_t thread;
+    bool running;
+    pthread_mutex_t lock; /* guards view, trace, pending, next_seq */
+    pthread_cond_t answered;
+    bridge_view_t view;
+    bridge_trace_point_t trace[BRIDGE_TRACE_LEN];
+    uint64_t trace_head; /* points written in all; the newest is trace[(head - 1) % LEN] */
+    bridge_pending_t pending[BRIDGE_PENDING_MAX];
+    uint32_t next_seq;
+} bridge_dds_t;
+
+/* Creates the participant, readers, writers and the waitset, and starts the DDS thread.
+ * set-up only. */
+bridge_err_t bridge_dds_init(bridge_dds_t *d, const bridge_config_t *cfg);
+void bridge_dds_fini(bridge_dds_t *d);
+
+/* Copies the latest view (and up to max_points trace points newer than *trace_from, advancing
+ * it; pass NULL points to skip the trace). Returns the number of points copied. */
+int bridge_dds_snapshot(bridge_dds_t *d, bridge_view_t *out, bridge_trace_point_t *points,
+                        int max_points, uint64_t *trace_from);
+
+/* Sends a PressCommand and waits for the CommandResult with the same client_id and seq.
+ * BRIDGE_E_NO_RUNTIME / BRIDGE_E_TIMEOUT when nothing answers within timeout_ms; BRIDGE_E_BUSY
+ * when BRIDGE_PENDING_MAX requests already wait. */
+bridge_err_t bridge_dds_command(bridge_dds_t *d, const bridge_cmd_t *cmd, int timeout_ms,
+                                bridge_cmd_result_t *out);
+
+/* Sends a ProfileUpload (the JSON text as given) and waits for the ProfileStatus with the same
+ * name, client_id and seq. */
+bridge_err_t bridge_dds_upload(bridge_dds_t *d, const char *name, const char *text, bool activate,
+                               int timeout_ms, bridge_profile_rec_t *out);
+
+/* ---- JSON (bridge_json.c: pure, no DDS calls, no I/O) -------------------------------------- */
+
+const char *bridge_command_name(press_CommandKind k);
+const char *bridge_axis_state_name(press_AxisState s);
+const char *bridge_severity_name(int severity);
+
+/* Parses a POST /api/command body: {"command": "...", "strokes": N, "continuous": bool,
+ * "name": "..."}. Unknown fields, wrong types, out-of-range values and unknown commands are
+ * refused with a message in msg. */
+bridge_err_t bridge_parse_command(const char *body, size_t len, bridge_cmd_t *out, char *msg,
+                                  size_t msg_len);
+
+/* Checks a POST /api/profile body before it is forwarded: well-formed JSON, an object, and a
+ * profile name from `query_name` (when not NULL/empty) or the body's "name" field; names are
+ * 1..64 characters of [A-Za-z0-9_.-]. The runtime does the real validation. */
+bridge_err_t bridge_check_profile(const char *body, size_t len, const char *query_name,
+                                  char name[65], char *msg, size_t msg_len);
+
+/* Checks one WebSocket text message from a client ({"op": "ping", "id": any}). Returns 1 and
+ * a reply in *reply (caller cJSON_Delete's) when valid, 0 with a message when the message must
+ * close the connection (invalid JSON, not an object, no "op"), and 1 with an error reply for an
+ * unknown op. */
+struct cJSON;
+int bridge_ws_message(const char *data, size_t len, struct cJSON **reply, char *msg,
+                      size_t msg_len);
+
+/* JSON of a view (state, status, alarms, last profile status, ages), the trace points given,
+ * and the command result / profile status of a request. */
+struct cJSON *bridge_view_json(const bridge_view_t *v, const bridge_trace_point_t *pts, int n_pts);
+struct cJSON *bridge_profile_json(const bridge_profile_rec_t *p);
+struct cJSON *bridge_cmd_result_json(const bridge_cmd_t *cmd, const bridge_cmd_result_t *r);
+
+/* The tonnage view's envelope: capacity cfg_capacity_N(h) over n heights from the top of the
+ * stroke down to near BDC, the rated force, and the config's workpiece curve. */
+struct cJSON *bridge_capacity_json(const cfg_press_t *c, const char *source, int n);
+
+/* ---- WebSocket stream (bridge_stream.c) ---------------------------------------------------- */
+
+struct mg_connection;
+struct mg_context;
+
+typedef struct bridge_frame bridge_frame_t; /* a refcounted, immutable JSON text */
+
+typedef enum bridge_slot_state {
+    BRIDGE_SLOT_FREE,
+    BRIDGE_SLOT_OPEN,
+    BRIDGE_SLOT_CLOSING
+} bridge_slot_state_t;
+
+typedef struct bridge_client {
+    int index;
+    bridge_slot_state_t state;
+    struct mg_connection *conn;
+    pthread_t sender;
+    bool sender_started, write_failed;
+    pthread_mutex_t lock; /* guards pending and state for the sender */
+    pthread_cond_t wake;
+    bridge_frame_t *pending; /* the newest unsent frame, or NULL */
+    uint64_t sent, dropped;
+    struct bridge_stream *stream;
+} bridge_client_t;
+
+typedef struct bridge_stream {
+    bridge_dds_t *dds;
+    const bridge_config_t *cfg;
+    pthread_mutex_t lock;     /* guards the slots' state and the counters below */
+    bridge_client_t *clients; /* cfg->max_clients slots */
+    int n_open;
+    uint64_t rejected, frames;
+    pthread_t thread;
+    bool running;
+    pthread_mutex_t tick_lock;
+    pthread_cond_t tick_cond;
+    double started_s;
+} bridge_stream_t;
+
+bridge_err_t bridge_stream_init(bridge_stream_t *s, bridge_dds_t *dds, const bridge_config_t *cfg);
+void bridge_stream_fini(bridge_stream_t *s);
+/* Registers /ws on the civetweb context. */
+void bridge_stream_attach(bridge_stream_t *s, struct mg_context *ctx);
+/* Counters for /api/status: open clients, rejected connections, frames built, and per-client
+ * sent/dropped sums. */
+struct cJSON *bridge_stream_json(bridge_stream_t *s);
+
+/* ---- HTTP server (bridge_http.c) ------------------------------------------------------------ */
+
+typedef struct bridge_http {
+    const bridge_config_t *cfg;
+    bridge_dds_t *dds;
+    bridge_stream_t *stream;
+    cfg_press_t press;
+    char *capacity_text; /* GET /api/capacity, built once */
+    struct mg_context *ctx;
+    int port;
+} bridge_http_t;
+
+bridge_err_t bridge_http_init(bridge_http_t *h, const bridge_config_t *cfg, bridge_dds_t *dds,
+                              bridge_stream_t *stream);
+void bridge_http_fini(bridge_http_t *h);
+
+/* Monotonic seconds (CLOCK_MONOTONIC). */
+double bridge_now_s(void);
+
+#endif

@@ -1,0 +1,385 @@
+/* bridge_http: the HTTP side on civetweb. Static files from a fixed list (the page and the uPlot
+ * files from hmi-bridge/web/node_modules), and the API:
+ *   GET  /api/status     latest view, bridge counters
+ *   GET  /api/capacity   tonnage envelope of the press in --config
+ *   POST /api/command    {"command": ..., "strokes": N, "continuous": bool, "name": ...}
+ *   POST /api/profile    a profile (JSON), ?name=...&activate=1; answers the runtime's status
+ * Every error is JSON {"error": message, "status": code}. Bad input is answered here with a 4xx
+ * and never reaches DDS. */
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include <cjson/cJSON.h>
+#include <civetweb.h>
+
+#include "bridge.h"
+
+#define CAPACITY_POINTS 121
+
+static void send_text(struct mg_connection *conn, int status, const char *mime, const char *text,
+                      size_t len)
+{
+    char clen[32];
+    snprintf(clen, sizeof clen, "%zu", len);
+    mg_response_header_start(conn, status);
+    mg_response_header_add(conn, "Content-Type", mime, -1);
+    mg_response_header_add(conn, "Cache-Control", "no-store", -1);
+    mg_response_header_add(conn, "Content-Length", clen, -1);
+    mg_response_header_send(conn);
+    mg_write(conn, text, len);
+}
+
+/* Sends o (and deletes it). Returns the status, as civetweb's handlers do. */
+static int send_json(struct mg_connection *conn, int status, cJSON *o)
+{
+    char *text = cJSON_PrintUnformatted(o);
+    cJSON_Delete(o);
+    if (text == NULL) {
+        static const char oom[] = "{\"error\":\"out of memory\",\"status\":500}";
+        send_text(conn, 500, "application/json", oom, sizeof oom - 1);
+        return 500;
+    }
+    send_text(conn, status, "application/json", text, strlen(text));
+    cJSON_free(text);
+    return status;
+}
+
+static int send_error(struct mg_connection *conn, int status, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+static int send_error(struct mg_connection *conn, int status, const char *fmt, ...)
+{
+    char msg[512];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    va_end(ap);
+    cJSON *o = cJSON_CreateObject();
+    cJSON_AddStringToObject(o, "error", msg);
+    cJSON_AddNumberToObject(o, "status", status);
+    return send_json(conn, status, o);
+}
+
+/* Same-origin rule for requests that act (see bridge_stream.c). */
+static bool origin_ok(const struct mg_connection *conn)
+{
+    const char *origin = mg_get_header(conn, "Origin");
+    const char *host = mg_get_header(conn, "Host");
+    if (origin == NULL)
+        return true;
+    const char *o = strstr(origin, "://");
+    return host != NULL && o != NULL && strcmp(o + 3, host) == 0;
+}
+
+static bool is_method(const struct mg_connection *conn, const char *m)
+{
+    return strcmp(mg_get_request_info(conn)->request_method, m) == 0;
+}
+
+/* Checks method, origin and content type of an API call. Returns 0 to go on, else the status
+ * already sent. */
+static int check_request(struct mg_connection *conn, const char *method)
+{
+    if (!is_method(conn, method)) {
+        return send_error(conn, 405, "%s %s: use %s", mg_get_request_info(conn)->request_method,
+                          mg_get_request_info(conn)->local_uri, method);
+    }
+    if (!origin_ok(conn))
+        return send_error(conn, 403, "cross-origin request refused (Origin %s)",
+                          mg_get_header(conn, "Origin"));
+    if (strcmp(method, "POST") == 0) {
+        const char *ct = mg_get_header(conn, "Content-Type");
+        if (ct == NULL || strncmp(ct, "application/json", 16) != 0)
+            return send_error(conn, 415, "Content-Type must be application/json (got %s)",
+                              ct != NULL ? ct : "none");
+    }
+    return 0;
+}
+
+/* Reads the request body into a new NUL-terminated buffer. A body over `limit` is refused with
+ * 413 (read and discarded up to 4 x limit so the client sees the answer, then the connection is
+ * closed). Returns 0 and the body, or the status already sent. */
+static int read_body(struct mg_connection *conn, size_t limit, const char *what, char **out,
+                     size_t *len)
+{
+    *out = NULL;
+    *len = 0;
+    long long declared = mg_get_request_info(conn)->content_length;
+    size_t cap = declared >= 0 && (unsigned long long)declared <= limit ? (size_t)declared : limit;
+    char *buf = malloc(cap + 1);
+    if (buf == NULL)
+        return send_error(conn, 500, "out of memory");
+    size_t n = 0;
+    bool over = declared >= 0 && (unsigned long long)declared > limit;
+    while (!over) {
+        if (n == cap) {
+            /* Full: one more byte tells whether an undeclared body is over the limit. */
+            char extra;
+            if (declared < 0 && mg_read(conn, &extra, 1) > 0)
+                over = true;
+            break;
+        }
+        int r = mg_read(conn, buf + n, cap - n);
+        if (r <= 0)
+            break;
+        n += (size_t)r;
+    }
+    if (over) {
+        free(buf);
+        char sink[8192];
+        size_t drained = 0;
+        int r;
+        while (drained < 4 * limit && (r = mg_read(conn, sink, sizeof sink)) > 0)
+            drained += (size_t)r;
+        mg_disable_connection_keep_alive(conn);
+        if (declared >= 0)
+            return send_error(conn, 413, "%s of %lld bytes exceeds the limit of %zu bytes", what,
+                              declared, limit);
+        return send_error(conn, 413, "%s exceeds the limit of %zu bytes", what, limit);
+    }
+    if (n == 0) {
+        free(buf);
+        return send_error(conn, 400, "%s: the request has no body", what);
+    }
+    buf[n] = '\0';
+    *out = buf;
+    *len = n;
+    return 0;
+}
+
+static int status_code_for(bridge_err_t e)
+{
+    switch (e) {
+    case BRIDGE_E_BUSY:
+        return 503;
+    case BRIDGE_E_NO_RUNTIME:
+    case BRIDGE_E_TIMEOUT:
+        return 504;
+    case BRIDGE_E_INPUT:
+        return 400;
+    default:
+        return 500;
+    }
+}
+
+static int h_status(struct mg_connection *conn, void *cbdata)
+{
+    bridge_http_t *h = cbdata;
+    int rc = check_request(conn, "GET");
+    if (rc != 0)
+        return rc;
+    static __thread bridge_view_t v; /* large; one per civetweb worker */
+    bridge_dds_snapshot(h->dds, &v, NULL, 0, NULL);
+    cJSON *o = bridge_view_json(&v, NULL, 0);
+    cJSON_ReplaceItemInObject(o, "type", cJSON_CreateString("status"));
+    cJSON_AddStringToObject(o, "press_id", h->cfg->press_id);
+    cJSON_AddNumberToObject(o, "domain", h->cfg->domain);
+    cJSON_AddStringToObject(o, "client_id", h->dds->client_id);
+    cJSON_AddItemToObject(o, "bridge", bridge_stream_json(h->stream));
+    return send_json(conn, 200, o);
+}
+
+static int h_capacity(struct mg_connection *conn, void *cbdata)
+{
+    bridge_http_t *h = cbdata;
+    int rc = check_request(conn, "GET");
+    if (rc != 0)
+        return rc;
+    send_text(conn, 200, "application/json", h->capacity_text, strlen(h->capacity_text));
+    return 200;
+}
+
+static int h_command(struct mg_connection *conn, void *cbdata)
+{
+    bridge_http_t *h = cbdata;
+    int rc = check_request(conn, "POST");
+    if (rc != 0)
+        return rc;
+    char *body;
+    size_t len;
+    if ((rc = read_body(conn, BRIDGE_CMD_BODY_MAX, "command", &body, &len)) != 0)
+        return rc;
+    bridge_cmd_t cmd;
+    char msg[256];
+    bridge_err_t e = bridge_parse_command(body, len, &cmd, msg, sizeof msg);
+    free(body);
+    if (e != BRIDGE_OK)
+        return send_error(conn, 400, "%s", msg);
+    bridge_cmd_result_t res;
+    e = bridge_dds_command(h->dds, &cmd, h->cfg->cmd_timeout_ms, &res);
+    if (e != BRIDGE_OK)
+        return send_error(conn, status_code_for(e), "%s: %s (press %s, domain %d, %d ms)",
+                          bridge_command_name(cmd.kind), bridge_strerror(e), h->cfg->press_id,
+                          h->cfg->domain, h->cfg->cmd_timeout_ms);
+    /* 409: the request was valid but the runtime refused it in its present state. */
+    return send_json(conn, res.accepted ? 200 : 409, bridge_cmd_result_json(&cmd, &res));
+}
+
+static int h_profile(struct mg_connection *conn, void *cbdata)
+{
+    bridge_http_t *h = cbdata;
+    int rc = check_request(conn, "POST");
+    if (rc != 0)
+        return rc;
+    const char *qs = mg_get_request_info(conn)->query_string;
+    char qname[128] = "", qact[16] = "";
+    if (qs != NULL) {
+        if (mg_get_var(qs, strlen(qs), "name", qname, sizeof qname) < -1)
+            return send_error(conn, 400, "query parameter 'name' is too long (at most 64)");
+        mg_get_var(qs, strlen(qs), "activate", qact, sizeof qact);
+    }
+    char *body;
+    size_t len;
+    if ((rc = read_body(conn, BRIDGE_UPLOAD_MAX, "profile", &body, &len)) != 0)
+        return rc;
+    char name[65], msg[256];
+    bridge_err_t e = bridge_check_profile(body, len, qname, name, msg, sizeof msg);
+    if (e != BRIDGE_OK) {
+        free(body);
+        return send_error(conn, 400, "%s", msg);
+    }
+    bool activate = strcmp(qact, "1") == 0 || strcmp(qact, "true") == 0;
+    bridge_profile_rec_t *res = malloc(sizeof *res);
+    if (res == NULL) {
+        free(body);
+        return send_error(conn, 500, "out of memory");
+    }
+    e = bridge_dds_upload(h->dds, name, body, activate, h->cfg->upload_timeout_ms, res);
+    free(body);
+    if (e != BRIDGE_OK) {
+        free(res);
+        return send_error(
+            conn, status_code_for(e), "upload of '%s': %s (press %s, domain %d, %d ms)", name,
+            bridge_strerror(e), h->cfg->press_id, h->cfg->domain, h->cfg->upload_timeout_ms);
+    }
+    /* 422: well-formed but the runtime's validation refused it; the reasons say why. */
+    int status = res->accepted ? 200 : 422;
+    cJSON *o = bridge_profile_json(res);
+    cJSON_AddBoolToObject(o, "activate", activate);
+    free(res);
+    return send_json(conn, status, o);
+}
+
+/* The files the page needs, and nothing else of the web folder. */
+static const struct {
+    const char *uri, *file, *mime;
+} static_files[] = {
+    {"/", "index.html", "text/html; charset=utf-8"},
+    {"/index.html", "index.html", "text/html; charset=utf-8"},
+    {"/app.js", "app.js", "text/javascript; charset=utf-8"},
+    {"/style.css", "style.css", "text/css; charset=utf-8"},
+    {"/vendor/uPlot.iife.min.js", "node_modules/uplot/dist/uPlot.iife.min.js",
+     "text/javascript; charset=utf-8"},
+    {"/vendor/uPlot.min.css", "node_modules/uplot/dist/uPlot.min.css", "text/css; charset=utf-8"},
+};
+
+static int h_static(struct mg_connection *conn, void *cbdata)
+{
+    bridge_http_t *h = cbdata;
+    const char *uri = mg_get_request_info(conn)->local_uri;
+    for (size_t i = 0; i < sizeof static_files / sizeof static_files[0]; i++) {
+        if (strcmp(uri, static_files[i].uri) != 0)
+            continue;
+        if (!is_method(conn, "GET") && !is_method(conn, "HEAD"))
+            return send_error(conn, 405, "%s: use GET", uri);
+        char path[1200];
+        snprintf(path, sizeof path, "%s/%s", h->cfg->web_root, static_files[i].file);
+        struct stat st;
+        if (stat(path, &st) != 0)
+            return send_error(conn, 404, "%s: %s is missing%s", uri, path,
+                              strstr(path, "node_modules") != NULL
+                                  ? " (run .ci/install-deps: npm install in hmi-bridge/web)"
+                                  : "");
+        mg_send_mime_file2(conn, path, static_files[i].mime, "Cache-Control: no-cache\r\n");
+        return 200;
+    }
+    return send_error(conn, 404, "%s: not found", uri);
+}
+
+static int log_message(const struct mg_connection *conn, const char *message)
+{
+    (void)conn;
+    fprintf(stderr, "press-hmi-bridge: civetweb: %s\n", message);
+    return 1;
+}
+
+bridge_err_t bridge_http_init(bridge_http_t *h, const bridge_config_t *cfg, bridge_dds_t *dds,
+                              bridge_stream_t *stream)
+{
+    memset(h, 0, sizeof *h);
+    h->cfg = cfg;
+    h->dds = dds;
+    h->stream = stream;
+
+    diag_t dg;
+    diag_init(&dg);
+    int problems = cfg_load(cfg->config_path, &h->press, &dg);
+    if (problems != 0) {
+        for (int i = 0; i < dg.n_msgs; i++)
+            fprintf(stderr, "press-hmi-bridge: %s\n", dg.msgs[i]);
+        diag_fini(&dg);
+        return BRIDGE_E_CONFIG;
+    }
+    diag_fini(&dg);
+    cJSON *cap = bridge_capacity_json(&h->press, cfg->config_path, CAPACITY_POINTS);
+    h->capacity_text = cJSON_PrintUnformatted(cap);
+    cJSON_Delete(cap);
+    if (h->capacity_text == NULL)
+        return BRIDGE_E_NOMEM;
+
+    char threads[16];
+    /* Each WebSocket holds a worker for its whole life; HTTP requests need some more. */
+    snprintf(threads, sizeof threads, "%d", cfg->max_clients + 16);
+    const char *options[] = {
+        "listening_ports",
+        cfg->listen,
+        "num_threads",
+        threads,
+        "request_timeout_ms",
+        "10000",
+        "enable_keep_alive",
+        "yes",
+        "websocket_timeout_ms",
+        "3600000",
+        NULL,
+        NULL,
+    };
+    struct mg_callbacks cb;
+    memset(&cb, 0, sizeof cb);
+    cb.log_message = log_message;
+    mg_init_library(0);
+    h->ctx = mg_start(&cb, h, options);
+    if (h->ctx == NULL) {
+        fprintf(stderr, "press-hmi-bridge: cannot listen on %s (address in use or invalid)\n",
+                cfg->listen);
+        cJSON_free(h->capacity_text);
+        h->capacity_text = NULL;
+        mg_exit_library();
+        return BRIDGE_E_HTTP;
+    }
+    mg_set_request_handler(h->ctx, "/api/status", h_status, h);
+    mg_set_request_handler(h->ctx, "/api/capacity", h_capacity, h);
+    mg_set_request_handler(h->ctx, "/api/command", h_command, h);
+    mg_set_request_handler(h->ctx, "/api/profile", h_profile, h);
+    bridge_stream_attach(stream, h->ctx);
+    mg_set_request_handler(h->ctx, "/", h_static, h);
+
+    struct mg_server_port ports[4];
+    memset(ports, 0, sizeof ports);
+    int n = mg_get_server_ports(h->ctx, 4, ports);
+    h->port = n > 0 ? ports[0].port : -1;
+    return BRIDGE_OK;
+}
+
+void bridge_http_fini(bridge_http_t *h)
+{
+    if (h->ctx != NULL) {
+        mg_stop(h->ctx);
+        h->ctx = NULL;
+        mg_exit_library();
+    }
+    cJSON_free(h->capacity_text);
+    h->capacity_text = NULL;
+}

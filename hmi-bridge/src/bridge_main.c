@@ -1,0 +1,160 @@
+/* press-hmi-bridge: the web HMI's server (see bridge.h for the threads and hmi-bridge/README.md
+ * for the protocol). Exit codes: 0 after SIGINT/SIGTERM, 1 when it cannot start, 2 usage. */
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "bridge.h"
+
+#ifndef PRESS_SOURCE_DIR
+#define PRESS_SOURCE_DIR "."
+#endif
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+            "usage: press-hmi-bridge [--config FILE] [--press ID] [--domain N]\n"
+            "                        [--listen ADDR:PORT] [--web-root DIR] [--rate-hz HZ]\n"
+            "                        [--max-clients N] [--cmd-timeout-ms MS]\n"
+            "                        [--upload-timeout-ms MS]\n"
+            "\n"
+            "  --config FILE       press configuration (default $PRESS_CONFIG or "
+            "config/press-50t.ini)\n"
+            "  --press ID          press id on DDS (default press-1)\n"
+            "  --domain N          DDS domain (default $PRESS_DOMAIN or 0)\n"
+            "  --listen ADDR:PORT  HTTP/WebSocket address (default 127.0.0.1:8080; port 0 = any)\n"
+            "  --web-root DIR      the page's folder (default hmi-bridge/web of the source tree)\n"
+            "  --rate-hz HZ        WebSocket snapshots per second, 20..200 (default 30)\n"
+            "  --max-clients N     WebSocket clients at once, 1..%d (default 32)\n"
+            "  --cmd-timeout-ms MS    wait for a CommandResult (default 2000)\n"
+            "  --upload-timeout-ms MS wait for a ProfileStatus (default 10000)\n",
+            BRIDGE_MAX_CLIENTS_LIMIT);
+}
+
+static bool parse_int(const char *s, long lo, long hi, int *out)
+{
+    char *end = NULL;
+    long v = strtol(s, &end, 10);
+    if (end == s || *end != '\0' || v < lo || v > hi)
+        return false;
+    *out = (int)v;
+    return true;
+}
+
+static bridge_err_t parse_args(int argc, char **argv, bridge_config_t *c)
+{
+    memset(c, 0, sizeof *c);
+    pdds_strlcpy(c->press_id, "press-1", sizeof c->press_id);
+    pdds_strlcpy(c->listen, "127.0.0.1:8080", sizeof c->listen);
+    const char *web = getenv("PRESS_HMI_WEB");
+    if (web != NULL && *web != '\0')
+        pdds_strlcpy(c->web_root, web, sizeof c->web_root);
+    else
+        snprintf(c->web_root, sizeof c->web_root, "%s/hmi-bridge/web", PRESS_SOURCE_DIR);
+    pdds_strlcpy(c->config_path, cfg_default_path(), sizeof c->config_path);
+    c->rate_hz = 30.0;
+    c->max_clients = 32;
+    c->cmd_timeout_ms = 2000;
+    c->upload_timeout_ms = 10000;
+    int domain = -1;
+
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        const char *v = i + 1 < argc ? argv[i + 1] : NULL;
+        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
+            usage(stdout);
+            exit(0);
+        }
+        if (v == NULL) {
+            fprintf(stderr, "press-hmi-bridge: %s needs a value\n", a);
+            return BRIDGE_E_USAGE;
+        }
+        bool ok = true;
+        if (strcmp(a, "--config") == 0)
+            pdds_strlcpy(c->config_path, v, sizeof c->config_path);
+        else if (strcmp(a, "--press") == 0)
+            ok = strlen(v) > 0 && strlen(v) <= 32 &&
+                 (pdds_strlcpy(c->press_id, v, sizeof c->press_id), true);
+        else if (strcmp(a, "--domain") == 0)
+            ok = parse_int(v, 0, 230, &domain);
+        else if (strcmp(a, "--listen") == 0)
+            ok = strlen(v) < sizeof c->listen && strchr(v, ':') != NULL &&
+                 (pdds_strlcpy(c->listen, v, sizeof c->listen), true);
+        else if (strcmp(a, "--web-root") == 0)
+            pdds_strlcpy(c->web_root, v, sizeof c->web_root);
+        else if (strcmp(a, "--rate-hz") == 0) {
+            int hz;
+            ok = parse_int(v, 20, 200, &hz);
+            c->rate_hz = hz;
+        } else if (strcmp(a, "--max-clients") == 0)
+            ok = parse_int(v, 1, BRIDGE_MAX_CLIENTS_LIMIT, &c->max_clients);
+        else if (strcmp(a, "--cmd-timeout-ms") == 0)
+            ok = parse_int(v, 10, 600000, &c->cmd_timeout_ms);
+        else if (strcmp(a, "--upload-timeout-ms") == 0)
+            ok = parse_int(v, 10, 600000, &c->upload_timeout_ms);
+        else {
+            fprintf(stderr, "press-hmi-bridge: unknown option '%s'\n", a);
+            usage(stderr);
+            return BRIDGE_E_USAGE;
+        }
+        if (!ok) {
+            fprintf(stderr, "press-hmi-bridge: bad value '%s' for %s\n", v, a);
+            return BRIDGE_E_USAGE;
+        }
+        i++;
+    }
+    c->domain = pdds_domain_from_env(domain);
+    return BRIDGE_OK;
+}
+
+int main(int argc, char **argv)
+{
+    bridge_config_t cfg;
+    if (parse_args(argc, argv, &cfg) != BRIDGE_OK)
+        return 2;
+
+    /* Signals are taken by sigwait below; every thread started from here on blocks them. */
+    sigset_t sigs;
+    sigemptyset(&sigs);
+    sigaddset(&sigs, SIGINT);
+    sigaddset(&sigs, SIGTERM);
+    pthread_sigmask(SIG_BLOCK, &sigs, NULL);
+    signal(SIGPIPE, SIG_IGN);
+
+    static bridge_dds_t dds;
+    static bridge_stream_t stream;
+    static bridge_http_t http;
+    bridge_err_t e;
+    if ((e = bridge_dds_init(&dds, &cfg)) != BRIDGE_OK)
+        goto err_dds;
+    if ((e = bridge_stream_init(&stream, &dds, &cfg)) != BRIDGE_OK)
+        goto err_stream;
+    if ((e = bridge_http_init(&http, &cfg, &dds, &stream)) != BRIDGE_OK)
+        goto err_http;
+
+    const char *host = cfg.listen;
+    const char *colon = strrchr(host, ':');
+    printf("press-hmi-bridge: listening on http://%.*s:%d/ (press %s, domain %d, %g Hz, "
+           "%d clients)\n",
+           (int)(colon - host), colon == host ? "127.0.0.1" : host, http.port, cfg.press_id,
+           cfg.domain, cfg.rate_hz, cfg.max_clients);
+    fflush(stdout);
+
+    int sig = 0;
+    sigwait(&sigs, &sig);
+    fprintf(stderr, "press-hmi-bridge: signal %d, stopping\n", sig);
+
+    bridge_http_fini(&http); /* closes every WebSocket: their sender threads end */
+    bridge_stream_fini(&stream);
+    bridge_dds_fini(&dds);
+    return 0;
+
+err_http:
+    bridge_stream_fini(&stream);
+err_stream:
+    bridge_dds_fini(&dds);
+err_dds:
+    fprintf(stderr, "press-hmi-bridge: %s\n", bridge_strerror(e));
+    return 1;
+}

@@ -1,0 +1,370 @@
+// The servo press HMI page. Live data comes from the bridge's WebSocket (/ws: JSON snapshots
+// with the newest PressState, RuntimeStatus, alarms, profile status and the trace points since
+// the last snapshot); commands and uploads go to /api/command and /api/profile. SI units arrive;
+// this page converts to mm, kN and s for people. It reconnects by itself when the bridge goes
+// away (backoff up to 2 s).
+'use strict';
+
+const WINDOW_S = 10;          // time plots show the last 10 s
+const BIN_MM = 1;             // tonnage monitor: force signature in 1 mm bins of ram height
+const STROKE_MM_DEFAULT = 200;
+
+const $ = (id) => document.getElementById(id);
+const fmt = (v, d = 1) => (v === null || v === undefined || !Number.isFinite(v) ? '-' : v.toFixed(d));
+
+// ---- plots ------------------------------------------------------------------------------------
+
+const series = { t: [], hCmd: [], hAct: [], tauFf: [], tauAct: [] };
+let lastCycle = -1;
+let plotHeight, plotTorque, plotTonnage;
+let capacity = null;           // /api/capacity
+let bins = [];                 // tonnage x: bin centres in mm
+let envelope = [], capCurve = [], workpiece = [];
+let forceNow = [], forcePrev = [], forceEst = [];
+let lastPhase = null;
+
+function plotWidth(el) { return Math.max(300, el.clientWidth - 10); }
+
+function makeTimePlot(el, labels, colors) {
+  return new uPlot({
+    width: plotWidth(el), height: 220,
+    scales: { x: { time: false } },
+    axes: [{ label: 's' }, {}],
+    series: [{ label: 't (s)' }, ...labels.map((l, i) => ({ label: l, stroke: colors[i], width: 1.5 }))],
+    legend: { live: false },
+  }, [[], ...labels.map(() => [])], el);
+}
+
+function initPlots() {
+  plotHeight = makeTimePlot($('plot-height'), ['command (mm)', 'actual (mm)'], ['#2563eb', '#dc2626']);
+  plotTorque = makeTimePlot($('plot-torque'), ['feedforward (Nm)', 'actual (Nm)'], ['#059669', '#d97706']);
+  setupBins(STROKE_MM_DEFAULT);
+  plotTonnage = new uPlot({
+    width: plotWidth($('plot-tonnage')), height: 260,
+    scales: { x: { time: false }, y: { range: (u, min, max) => [0, Math.max(100, max * 1.05)] } },
+    axes: [{ label: 'ram height (mm)' }, { label: 'kN' }],
+    series: [
+      { label: 'h (mm)' },
+      { label: 'envelope (kN)', stroke: '#111', width: 2, dash: [6, 4] },
+      { label: 'motor capacity (kN)', stroke: '#9ca3af', width: 1 },
+      { label: 'config workpiece (kN)', stroke: '#a78bfa', width: 1 },
+      { label: 'this stroke (kN)', stroke: '#dc2626', width: 2, spanGaps: false },
+      { label: 'last stroke (kN)', stroke: '#f59e0b', width: 1.5 },
+      { label: 'expected (kN)', stroke: '#2563eb', width: 1, dash: [2, 3] },
+    ],
+    legend: { live: false },
+  }, tonnageData(), $('plot-tonnage'));
+  window.addEventListener('resize', () => {
+    for (const [p, id] of [[plotHeight, 'plot-height'], [plotTorque, 'plot-torque'], [plotTonnage, 'plot-tonnage']])
+      p.setSize({ width: plotWidth($(id)), height: p.height });
+  });
+}
+
+function setupBins(strokeMm) {
+  bins = [];
+  for (let h = BIN_MM / 2; h < strokeMm; h += BIN_MM) bins.push(h);
+  forceNow = bins.map(() => null);
+  forcePrev = bins.map(() => null);
+  forceEst = bins.map(() => null);
+  envelope = bins.map(() => null);
+  capCurve = bins.map(() => null);
+  workpiece = bins.map(() => null);
+}
+
+// Linear interpolation in rows [[x, y], ...] sorted by x ascending.
+function interp(rows, x) {
+  if (!rows.length || x < rows[0][0] || x > rows[rows.length - 1][0]) return null;
+  for (let i = 1; i < rows.length; i++) {
+    if (x <= rows[i][0]) {
+      const [x0, y0] = rows[i - 1], [x1, y1] = rows[i];
+      if (y0 === null || y1 === null) return null;
+      return x1 === x0 ? y1 : y0 + (y1 - y0) * (x - x0) / (x1 - x0);
+    }
+  }
+  return null;
+}
+
+function applyCapacity(c) {
+  capacity = c;
+  setupBins(c.stroke_m * 1000);
+  const env = c.points.map(([h, , e]) => [h * 1000, e / 1000]).sort((a, b) => a[0] - b[0]);
+  // The torque capacity is infinite at the dead centres: clip at 3x the rated force for display.
+  const clip = 3 * c.nominal_force_N / 1000;
+  const cap = c.points.map(([h, k]) => [h * 1000, k === null ? clip : Math.min(clip, k / 1000)]).sort((a, b) => a[0] - b[0]);
+  const wp = c.workpiece.map(([h, f]) => [h * 1000, f / 1000]).sort((a, b) => a[0] - b[0]);
+  envelope = bins.map((h) => interp(env, h));
+  capCurve = bins.map((h) => interp(cap, h));
+  workpiece = bins.map((h) => interp(wp, h));
+  $('tonnage-note').textContent = `${c.press}: rated ${fmt(c.nominal_force_N / 1000, 0)} kN; ` +
+    `trip above ${fmt(c.tonnage_limit_ratio * 100, 0)} % of the envelope (${c.config})`;
+  plotTonnage.setData(tonnageData());
+}
+
+function tonnageData() {
+  return [bins, envelope, capCurve, workpiece, forceNow, forcePrev, forceEst];
+}
+
+// rows: [cycle, t_s, h_cmd_m, h_act_m, tau_ff_Nm, tau_act_Nm, force_est_N, force_act_N]
+function addTrace(rows, phase) {
+  for (const r of rows) {
+    if (r[0] <= lastCycle) {
+      if (lastCycle - r[0] > 1000) resetSeries(); // the runtime restarted
+      else continue;
+    }
+    lastCycle = r[0];
+    series.t.push(r[1]);
+    series.hCmd.push(r[2] === null ? null : r[2] * 1000);
+    series.hAct.push(r[3] === null ? null : r[3] * 1000);
+    series.tauFf.push(r[4]);
+    series.tauAct.push(r[5]);
+    if (r[3] !== null && bins.length) {
+      const i = Math.min(bins.length - 1, Math.max(0, Math.floor(r[3] * 1000 / BIN_MM)));
+      const f = r[7] !== null ? r[7] : null;
+      if (f !== null) forceNow[i] = Math.max(forceNow[i] ?? 0, f / 1000);
+      if (r[6] !== null) forceEst[i] = Math.max(forceEst[i] ?? 0, r[6] / 1000);
+    }
+  }
+  // A new stroke (phase wrapped): this stroke's signature becomes the last one.
+  if (phase !== null && lastPhase !== null && phase < lastPhase - 0.5) {
+    forcePrev = forceNow;
+    forceNow = bins.map(() => null);
+  }
+  lastPhase = phase;
+  const tEnd = series.t.length ? series.t[series.t.length - 1] : 0;
+  let cut = 0;
+  while (cut < series.t.length && series.t[cut] < tEnd - WINDOW_S) cut++;
+  if (cut > 0) for (const k of Object.keys(series)) series[k].splice(0, cut);
+}
+
+function resetSeries() {
+  for (const k of Object.keys(series)) series[k].length = 0;
+  lastCycle = -1;
+}
+
+let drawPending = false;
+function redraw() {
+  if (drawPending) return;
+  drawPending = true;
+  requestAnimationFrame(() => {
+    drawPending = false;
+    plotHeight.setData([series.t, series.hCmd, series.hAct]);
+    plotTorque.setData([series.t, series.tauFf, series.tauAct]);
+    plotTonnage.setData(tonnageData());
+  });
+}
+
+// ---- state panels ----------------------------------------------------------------------------
+
+const strokeTimes = []; // [wall ms, stroke_count] for the measured rate
+
+function showState(m) {
+  const s = m.state, st = m.status;
+  const alive = st && m.status_age_s !== null && m.status_age_s < 1.0;
+  setBadge($('runtime-state'), alive ? 'runtime live' : (st ? 'runtime silent' : 'no runtime'), alive ? 'ok' : 'bad');
+  if (s) {
+    $('ram-height').textContent = fmt(s.ram_height_act_m * 1000, 2);
+    $('following-error').textContent = fmt(s.following_error_m * 1000, 3);
+  }
+  if (st) {
+    $('axis-state').textContent = st.axis_state;
+    $('axis-state').dataset.state = st.axis_state;
+    $('drive-state').textContent = st.drive_state;
+    $('homed').textContent = st.homed ? 'yes' : 'no';
+    $('mode').textContent = st.mode || '-';
+    $('stroke-count').textContent = String(st.stroke_count);
+    $('strokes-remaining').textContent = st.continuous ? 'continuous' : String(st.strokes_remaining);
+    $('spm').textContent = fmt(st.spm, 1);
+    $('active-profile').textContent = st.active_profile || '-';
+    $('queued-profile').textContent = st.queued_profile || '-';
+    $('cycle-p99').textContent = fmt(st.stats.latency_p99_us, 0);
+    measureSpm(st.stroke_count);
+    showStored(st.stored_profiles);
+    $('alarm-count').textContent = `${st.active_alarms.length} active`;
+    setBadge($('alarm-count'), `${st.active_alarms.length} active`, st.active_alarms.length ? 'bad' : 'ok');
+  } else if (s) {
+    $('axis-state').textContent = s.axis_state;
+    $('axis-state').dataset.state = s.axis_state;
+    $('stroke-count').textContent = String(s.stroke_count);
+  }
+  showAlarms(m.alarms, st ? st.active_alarms : []);
+}
+
+function measureSpm(count) {
+  const now = Date.now();
+  const last = strokeTimes[strokeTimes.length - 1];
+  if (!last || last[1] !== count) strokeTimes.push([now, count]);
+  while (strokeTimes.length > 2 && now - strokeTimes[0][0] > 60000) strokeTimes.shift();
+  if (strokeTimes.length >= 3) {
+    const [t0, c0] = strokeTimes[1], [t1, c1] = strokeTimes[strokeTimes.length - 1];
+    $('spm-measured').textContent = c1 > c0 && t1 > t0 ? fmt((c1 - c0) * 60000 / (t1 - t0), 1) : '-';
+  }
+}
+
+let storedShown = null;
+function showStored(csv) {
+  if (csv === storedShown) return;
+  storedShown = csv;
+  const sel = $('stored-profiles');
+  const keep = sel.value;
+  sel.replaceChildren(...(csv ? csv.split(',') : []).filter(Boolean).map((n) => new Option(n, n)));
+  if (keep) sel.value = keep;
+}
+
+let alarmsShown = '';
+function showAlarms(a, activeCodes) {
+  // Re-rendered when an event arrives or the runtime's set of active codes changes.
+  const key = a ? `${a.events}/${activeCodes.join(',')}` : '';
+  if (!a || key === alarmsShown) return;
+  alarmsShown = key;
+  const ul = $('alarms');
+  ul.replaceChildren(...a.recent.slice().reverse().map((e) => {
+    const li = document.createElement('li');
+    const still = e.active && activeCodes.includes(e.code);
+    li.className = still ? 'active' : (e.active ? '' : 'cleared');
+    li.dataset.code = String(e.code);
+    li.textContent = `${e.active ? 'RAISED' : 'cleared'} ${e.severity} ${e.code}: ${e.message}`;
+    return li;
+  }));
+}
+
+function setBadge(el, text, cls) {
+  el.textContent = text;
+  el.className = `badge ${cls || ''}`;
+}
+
+// ---- WebSocket with reconnect -------------------------------------------------------------------
+
+let ws = null, backoffMs = 250, hello = null;
+
+function connect() {
+  const url = `${location.protocol === 'https:' ? 'wss' : 'ws'}://${location.host}/ws`;
+  ws = new WebSocket(url);
+  ws.onopen = () => { backoffMs = 250; setBadge($('conn-state'), 'connected', 'ok'); };
+  ws.onmessage = (ev) => {
+    const m = JSON.parse(ev.data);
+    if (m.type === 'hello') {
+      hello = m;
+      $('press-id').textContent = m.press_id;
+      if (!capacity) loadCapacity();
+    } else if (m.type === 'state') {
+      addTrace(m.trace || [], m.state ? m.state.stroke_phase : null);
+      showState(m);
+      redraw();
+    }
+  };
+  ws.onclose = (ev) => {
+    setBadge($('conn-state'), ev.reason ? `reconnecting (${ev.reason})` : 'reconnecting', 'bad');
+    setTimeout(connect, backoffMs);
+    backoffMs = Math.min(2000, backoffMs * 2);
+  };
+}
+
+async function loadCapacity() {
+  try {
+    const r = await fetch('/api/capacity');
+    if (r.ok) applyCapacity(await r.json());
+  } catch { /* retried on the next hello */ }
+}
+
+// ---- commands and uploads -----------------------------------------------------------------------
+
+async function post(url, body) {
+  try {
+    const r = await fetch(url, { method: 'POST', headers: { 'Content-Type': 'application/json' }, body });
+    let j = null;
+    try { j = await r.json(); } catch { /* not JSON */ }
+    return { status: r.status, json: j };
+  } catch (e) {
+    return { status: 0, json: { error: `bridge unreachable: ${e.message}` } };
+  }
+}
+
+async function command(name, extra = {}) {
+  const out = $('cmd-result');
+  out.textContent = `${name}: sent`;
+  out.className = 'result';
+  const r = await post('/api/command', JSON.stringify({ command: name, ...extra }));
+  const j = r.json || {};
+  if (r.status === 200) {
+    out.textContent = `${name}: accepted (${j.axis_state})`;
+    out.className = 'result ok';
+  } else if (j.accepted === false) {
+    out.textContent = `${name}: refused: ${j.reason}`;
+    out.className = 'result bad';
+  } else {
+    out.textContent = `${name}: error ${r.status}: ${j.error || 'no answer'}`;
+    out.className = 'result bad';
+  }
+  out.dataset.status = String(r.status);
+}
+
+function wireButtons() {
+  for (const b of document.querySelectorAll('button[data-command]')) {
+    b.addEventListener('click', () => {
+      const c = b.dataset.command;
+      if (c === 'start') {
+        const cont = $('continuous').checked;
+        const n = Number($('strokes').value);
+        command(c, cont ? { continuous: true } : { strokes: Number.isInteger(n) && n >= 0 ? n : 1 });
+      } else command(c);
+    });
+  }
+  $('btn-select').addEventListener('click', () => {
+    const n = $('stored-profiles').value;
+    if (n) command('select', { name: n });
+  });
+  $('profile-file').addEventListener('change', async (ev) => {
+    const f = ev.target.files[0];
+    if (!f) return;
+    $('profile-text').value = await f.text();
+    if (!$('profile-name').value) $('profile-name').placeholder = f.name.replace(/\.json$/i, '');
+  });
+  $('btn-upload').addEventListener('click', upload);
+}
+
+async function upload() {
+  const out = $('upload-result');
+  const text = $('profile-text').value;
+  const name = $('profile-name').value.trim();
+  const q = new URLSearchParams();
+  if (name) q.set('name', name);
+  if ($('profile-activate').checked) q.set('activate', '1');
+  out.className = 'result';
+  out.textContent = 'validating...';
+  delete out.dataset.accepted;
+  const r = await post(`/api/profile?${q}`, text);
+  const j = r.json || {};
+  out.replaceChildren();
+  const head = document.createElement('div');
+  head.id = 'upload-verdict';
+  head.dataset.testid = 'upload-verdict';
+  if (r.status === 200 || r.status === 422) {
+    head.textContent = `${j.name}: ${j.accepted ? 'accepted' : 'refused'}` +
+      (j.accepted && j.figures ? ` (${fmt(j.figures.spm, 1)} spm, peak torque ${fmt(j.figures.motor_torque_peak_Nm, 0)} Nm, ` +
+        `force/capacity ${fmt(j.figures.force_capacity_ratio * 100, 0)} %)` : '');
+    out.className = `result ${j.accepted ? 'ok' : 'bad'}`;
+    out.dataset.accepted = String(!!j.accepted);
+  } else {
+    head.textContent = `upload failed (${r.status}): ${j.error || 'no answer'}`;
+    out.className = 'result bad';
+    out.dataset.accepted = 'false';
+  }
+  out.appendChild(head);
+  const reasons = j.reasons || [];
+  if (reasons.length) {
+    const ul = document.createElement('ul');
+    ul.id = 'upload-reasons';
+    ul.dataset.testid = 'upload-reasons';
+    for (const x of reasons) {
+      const li = document.createElement('li');
+      li.textContent = x;
+      ul.appendChild(li);
+    }
+    out.appendChild(ul);
+  }
+  out.dataset.status = String(r.status);
+}
+
+initPlots();
+wireButtons();
+connect();

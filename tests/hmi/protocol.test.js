@@ -1,0 +1,292 @@
+// Protocol tests of press-hmi-bridge: the real bridge against tests/hmi/fake_runtime (a small
+// DDS stand-in for press-runtime that logs every command and upload it receives, so the tests
+// can tell that refused input never reached DDS). Run by ctest as `node --test`.
+'use strict';
+const { test, before, after } = require('node:test');
+const assert = require('node:assert/strict');
+const fs = require('node:fs');
+const { WsClient } = require('./wsclient');
+const { startFakeRuntime, startBridge, stop, until } = require('./procs');
+
+const BRIDGE = process.env.BRIDGE_BIN;
+const FAKE = process.env.FAKE_BIN;
+const PROF_MAX_FILE_BYTES = 1024 * 1024; // model/include/press/profile.h
+
+let fake, bridge, base;
+
+async function api(path, { method = 'GET', body, type = 'application/json', headers = {} } = {}) {
+  const h = { ...headers };
+  if (body !== undefined && type) h['Content-Type'] = type;
+  const r = await fetch(base + path, { method, body, headers: h });
+  const text = await r.text();
+  let json = null;
+  try { json = JSON.parse(text); } catch { /* not JSON */ }
+  return { status: r.status, json, text, type: r.headers.get('content-type') };
+}
+const cmd = (o) => api('/api/command', { method: 'POST', body: JSON.stringify(o) });
+const status = async () => (await api('/api/status')).json;
+// Lines the fake runtime printed for commands/uploads it received (what reached DDS).
+const received = () => fake.child.log.filter((l) => /fake_runtime: (command|upload)/.test(l)).length;
+
+before(async () => {
+  assert.ok(BRIDGE && FAKE, 'BRIDGE_BIN and FAKE_BIN come from ctest (tests/hmi.cmake)');
+  fake = await startFakeRuntime(FAKE);
+  bridge = await startBridge(BRIDGE, fake.domain, ['--rate-hz', '30', '--max-clients', '4']);
+  base = `http://127.0.0.1:${bridge.port}`;
+  // Discovery on loopback takes well under a second; 10 s covers a loaded machine.
+  await until(async () => { const s = await status(); return s.state && s.status; }, 10000, 100, 'first PressState and RuntimeStatus');
+});
+
+after(async () => {
+  await stop(bridge && bridge.child);
+  await stop(fake && fake.child);
+});
+
+test('serves the page and the uPlot files, and nothing else of the web folder', async () => {
+  const page = await api('/');
+  assert.equal(page.status, 200);
+  assert.match(page.type, /text\/html/);
+  assert.match(page.text, /<script src="\/vendor\/uPlot\.iife\.min\.js">/);
+  for (const p of ['/app.js', '/style.css', '/vendor/uPlot.iife.min.js', '/vendor/uPlot.min.css']) {
+    assert.equal((await api(p)).status, 200, p);
+  }
+  for (const p of ['/package.json', '/node_modules/uplot/package.json', '/../config/press-50t.ini', '/nope']) {
+    const r = await api(p);
+    assert.equal(r.status, 404, p);
+    assert.ok(r.json && r.json.error, `${p}: JSON error body`);
+  }
+});
+
+test('status carries the runtime state, status and the bridge counters', async () => {
+  const s = await status();
+  assert.equal(s.press_id, 'press-1');
+  assert.equal(s.domain, fake.domain);
+  assert.equal(s.status.axis_state, 'DISABLED');
+  assert.equal(s.status.active_profile, 'fake-default');
+  assert.ok(s.state.ram_height_act_m >= 0 && s.state.ram_height_act_m <= 0.2001);
+  // Ages: the fake publishes PressState at 500 Hz and RuntimeStatus at 10 Hz.
+  assert.ok(s.state_age_s < 1.0 && s.status_age_s < 1.0, `ages ${s.state_age_s} ${s.status_age_s}`);
+  assert.equal(s.bridge.max_clients, 4);
+});
+
+test('capacity gives the tonnage envelope of the configured press', async () => {
+  const r = await api('/api/capacity');
+  assert.equal(r.status, 200);
+  const c = r.json;
+  assert.equal(c.press, 'press-50t');
+  assert.ok(Math.abs(c.nominal_force_N - 490332.5) < 1e-6);
+  assert.ok(c.points.length > 50);
+  for (const [h, , env] of c.points) {
+    assert.ok(h > 0 && h <= c.stroke_m + 1e-12);
+    assert.ok(env <= c.nominal_force_N + 1e-6);
+  }
+  assert.ok(c.workpiece.length >= 2);
+});
+
+test('the stream sends hello, then state frames at the configured rate with trace rows', async () => {
+  const ws = await WsClient.connect(bridge.port);
+  const hello = await ws.next((m) => m.type === 'hello');
+  assert.equal(hello.rate_hz, 30);
+  const frames = [];
+  ws.on('message', (t) => { const m = JSON.parse(t); if (m.type === 'state') frames.push(m); });
+  await new Promise((r) => setTimeout(r, 2000));
+  ws.close();
+  // 30 Hz for 2 s is 60 frames. The HMI needs at least 20 Hz: 40 frames leave a third for a
+  // loaded 2-core machine (the broadcast thread catches up on absolute deadlines).
+  assert.ok(frames.length >= 40, `${frames.length} frames in 2 s`);
+  for (let i = 1; i < frames.length; i++) assert.ok(frames[i].seq > frames[i - 1].seq);
+  const rows = frames.flatMap((f) => f.trace);
+  // PressState at 500 Hz sampled every ~4 ms: far more rows than frames.
+  assert.ok(rows.length > frames.length, `${rows.length} trace rows`);
+  for (const r of rows) {
+    assert.equal(r.length, 8);
+    assert.ok(r[3] >= -0.001 && r[3] <= 0.2011, `ram height ${r[3]}`);
+  }
+  for (let i = 1; i < rows.length; i++) assert.ok(rows[i][0] > rows[i - 1][0], 'cycles increase');
+});
+
+test('commands go to the runtime and return its answer', async () => {
+  let r = await cmd({ command: 'start' });
+  assert.equal(r.status, 409, 'start before power-on and home is refused by the runtime');
+  assert.equal(r.json.accepted, false);
+  assert.match(r.json.reason, /STANDSTILL/);
+  r = await cmd({ command: 'power-on' });
+  assert.equal(r.status, 200);
+  assert.deepEqual([r.json.command, r.json.accepted, r.json.axis_state], ['power-on', true, 'STANDSTILL']);
+  assert.equal((await cmd({ command: 'home' })).status, 200);
+  await until(async () => (await status()).status.homed, 5000, 50, 'homed');
+  r = await cmd({ command: 'start', strokes: 2 });
+  assert.equal(r.status, 200);
+  assert.equal(r.json.axis_state, 'SYNCHRONIZED_MOTION');
+  // The fake makes one stroke per second.
+  const ws = await WsClient.connect(bridge.port);
+  const f = await ws.next((m) => m.type === 'state' && m.state && m.state.stroke_count >= 1, 5000);
+  assert.ok(f.status.strokes_remaining <= 2);
+  ws.close();
+  r = await cmd({ command: 'estop' });
+  assert.equal(r.status, 200);
+  assert.equal(r.json.axis_state, 'ERROR_STOP');
+  const s = await until(async () => { const x = await status(); return x.status.axis_state === 'ERROR_STOP' && x.alarms.recent.length ? x : null; }, 3000);
+  const a = s.alarms.recent[s.alarms.recent.length - 1];
+  assert.deepEqual([a.code, a.active, a.severity], [100, true, 'error']);
+  assert.match(a.message, /emergency stop/);
+  assert.equal((await cmd({ command: 'reset' })).status, 200);
+  assert.equal((await cmd({ command: 'select', name: 'not-stored' })).status, 409);
+});
+
+test('bad commands get a 4xx with a message and never reach DDS', async () => {
+  const before = received();
+  const cases = [
+    [{ body: '{"command": "start"' }, 400, /malformed JSON/],
+    [{ body: '{"command": "launch"}' }, 400, /unknown command 'launch'/],
+    [{ body: '{"command": "start", "strokes": -2}' }, 400, /strokes/],
+    [{ body: '{"command": "start", "speed": 9}' }, 400, /unknown field 'speed'/],
+    [{ body: '{"command": "select", "name": "../../etc"}' }, 400, /A-Za-z0-9/],
+    [{ body: '"start"' }, 400, /JSON object/],
+    [{ body: '{"command":"start"}', type: 'text/plain' }, 415, /application\/json/],
+    [{ body: '{"command":"start"}', headers: { Origin: 'http://evil.example' } }, 403, /cross-origin/],
+    [{ body: JSON.stringify({ command: 'start', pad: 'x'.repeat(5000) }) }, 413, /limit of 4096 bytes/],
+    [{ method: 'GET', body: undefined }, 405, /use POST/],
+  ];
+  for (const [o, code, re] of cases) {
+    const r = await api('/api/command', { method: 'POST', ...o });
+    assert.equal(r.status, code, `${o.body} -> ${r.status} ${r.text}`);
+    assert.match(r.json.error, re);
+  }
+  await new Promise((r) => setTimeout(r, 300)); // anything sent would have arrived by now
+  assert.equal(received(), before, 'the fake runtime received nothing');
+});
+
+test('uploads return the runtime validation result', async () => {
+  let r = await api('/api/profile?name=good-one', { method: 'POST', body: JSON.stringify({ cycle_time_s: 2.0 }) });
+  assert.equal(r.status, 200);
+  assert.equal(r.json.accepted, true);
+  assert.equal(r.json.name, 'good-one');
+  assert.equal(r.json.figures.spm, 30);
+  r = await api('/api/profile?activate=1', { method: 'POST', body: JSON.stringify({ name: 'too-fast', cycle_time_s: 0.1 }) });
+  assert.equal(r.status, 422);
+  assert.equal(r.json.accepted, false);
+  assert.equal(r.json.reasons.length, 2);
+  assert.match(r.json.reasons[0], /cycle_time_s 0\.1 s is outside/);
+  assert.equal((await cmd({ command: 'select', name: 'good-one' })).status, 200);
+  const s = await until(async () => { const x = await status(); return x.status.queued_profile === 'good-one' ? x : null; }, 3000);
+  assert.match(s.status.stored_profiles, /good-one/);
+  assert.equal(s.profile_status.name, 'too-fast');
+});
+
+test('bad uploads get a 4xx with a message and never reach DDS', async () => {
+  const before = received();
+  const big = '{"name":"big","pad":"' + 'x'.repeat(PROF_MAX_FILE_BYTES) + '"}';
+  const cases = [
+    ['/api/profile?name=a', '{"cycle_time_s": ', 400, /malformed JSON/],
+    ['/api/profile', '{"cycle_time_s": 2}', 400, /no name/],
+    ['/api/profile?name=has%20space', '{"cycle_time_s": 2}', 400, /A-Za-z0-9/],
+    ['/api/profile?name=a', '[1, 2]', 400, /JSON object/],
+    ['/api/profile?name=a', '', 400, /no body/],
+    ['/api/profile', big, 413, new RegExp(`limit of ${PROF_MAX_FILE_BYTES} bytes`)],
+  ];
+  for (const [path, body, code, re] of cases) {
+    const r = await api(path, { method: 'POST', body });
+    assert.equal(r.status, code, `${path} ${body.slice(0, 40)} -> ${r.status} ${r.text.slice(0, 200)}`);
+    assert.match(r.json.error, re);
+  }
+  await new Promise((r) => setTimeout(r, 300));
+  assert.equal(received(), before, 'the fake runtime received nothing');
+});
+
+test('WebSocket abuse closes the connection with a reason', async () => {
+  const cases = [
+    [(ws) => ws.sendFrame(2, Buffer.from([1, 2, 3])), 1003, /binary/],
+    [(ws) => ws.send('x'.repeat(5000)), 1009, /limit of 4096 bytes/],
+    [(ws) => ws.send('not json at all'), 1007, /malformed JSON/],
+    [(ws) => ws.send('[1,2,3]'), 1007, /'op'/],
+    [(ws) => ws.sendFrame(1, '{"op":', { fin: false }), 1003, /fragmented/],
+  ];
+  for (const [act, code, re] of cases) {
+    const ws = await WsClient.connect(bridge.port);
+    await ws.next((m) => m.type === 'hello');
+    act(ws);
+    const c = await ws.closedWithin(3000);
+    assert.equal(c.code, code, `${re}: ${JSON.stringify(c)}`);
+    assert.match(c.reason, re);
+  }
+  // An unknown op is answered, not fatal; ping still works afterwards.
+  const ws = await WsClient.connect(bridge.port);
+  ws.send('{"op":"subscribe"}');
+  const err = await ws.next((m) => m.type === 'error');
+  assert.match(err.message, /unknown op 'subscribe'/);
+  ws.send('{"op":"ping","id":"p1"}');
+  assert.equal((await ws.next((m) => m.type === 'pong')).id, 'p1');
+  ws.close();
+  const origin = await WsClient.connect(bridge.port, { headers: { Origin: 'http://evil.example' } }).then(() => 'open', (e) => e.message);
+  assert.notEqual(origin, 'open', 'a cross-origin WebSocket is refused');
+});
+
+test('clients above --max-clients are closed with a reason; a freed slot is reused', async () => {
+  await until(async () => (await status()).bridge.clients === 0, 3000, 50, 'no clients left');
+  const ok = [];
+  for (let i = 0; i < 4; i++) ok.push(await WsClient.connect(bridge.port));
+  const extra = await WsClient.connect(bridge.port);
+  const c = await extra.closedWithin(3000);
+  assert.equal(c.code, 1013);
+  assert.match(c.reason, /too many clients: the limit is 4/);
+  assert.ok((await status()).bridge.rejected >= 1);
+  ok[0].close();
+  await until(async () => (await status()).bridge.clients === 3, 3000, 50, 'slot freed');
+  const again = await WsClient.connect(bridge.port);
+  await again.next((m) => m.type === 'state');
+  for (const w of [...ok.slice(1), again]) w.close();
+});
+
+test('a stalled client loses frames instead of growing memory, and does not slow the others', async () => {
+  await until(async () => (await status()).bridge.clients === 0, 3000, 50, 'no clients left');
+  const rss = () => Number(fs.readFileSync(`/proc/${bridge.child.pid}/status`, 'utf8').match(/VmRSS:\s+(\d+)/)[1]);
+  const rss0 = rss();
+  const stalled = await WsClient.connect(bridge.port);
+  stalled.sock.pause(); // never reads again: its socket buffers fill, then the bridge must drop
+  const normal = await WsClient.connect(bridge.port);
+  let got = 0;
+  normal.on('message', () => got++);
+  await new Promise((r) => setTimeout(r, 4000));
+  const s = await status();
+  const per = s.bridge.per_client;
+  assert.equal(per.length, 2);
+  // The normal client keeps the rate (>= 20 Hz of the 30 Hz, as in the stream test).
+  assert.ok(got >= 80, `normal client got ${got} frames in 4 s`);
+  // Frames are ~1-2 kB at 30 Hz; whatever the stalled client's socket buffers hold, the bridge
+  // holds at most one pending frame for it. 8 MB of RSS growth would mean a queue (or a leak).
+  const grown = rss() - rss0;
+  assert.ok(grown < 8192, `bridge RSS grew by ${grown} kB`);
+  normal.close();
+  stalled.destroy();
+});
+
+test('a runtime that does not answer gives 504 with a message', async () => {
+  const mute = await startFakeRuntime(FAKE, ['--no-answer']);
+  const b = await startBridge(BRIDGE, mute.domain, ['--cmd-timeout-ms', '700', '--upload-timeout-ms', '700']);
+  try {
+    const url = `http://127.0.0.1:${b.port}`;
+    const t0 = Date.now();
+    let r = await fetch(url + '/api/command', { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: '{"command":"home"}' });
+    const dt = Date.now() - t0;
+    assert.equal(r.status, 504);
+    assert.match((await r.json()).error, /did not answer|no press-runtime/);
+    // Bounded by the timeout (700 ms) plus HTTP overhead, never much more.
+    assert.ok(dt >= 650 && dt < 5000, `504 after ${dt} ms`);
+    r = await fetch(url + '/api/profile?name=p', { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: '{"cycle_time_s":2}' });
+    assert.equal(r.status, 504);
+    assert.match((await r.json()).error, /upload of 'p'/);
+  } finally {
+    await stop(b.child);
+    await stop(mute.child);
+  }
+});
+
+test('the bridge stops cleanly on SIGTERM', async () => {
+  const b = await startBridge(BRIDGE, fake.domain);
+  const ws = await WsClient.connect(b.port);
+  await ws.next((m) => m.type === 'state');
+  const ex = await stop(b.child, 5000);
+  assert.equal(ex.code, 0, JSON.stringify(ex));
+  ws.destroy();
+});
