@@ -230,14 +230,10 @@ static int setup_plant(const opts_t *o, cfg_press_t *cfg, plant_config_t *pc)
     return 0;
 }
 
-/* splitmix64 for the link faults (the plant has its own stream). */
+/* Uniform in [0, 1) for the link faults (a stream of its own, apart from the plant's). */
 static double link_u01(link_t *l)
 {
-    uint64_t z = (l->rng += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    z ^= z >> 31;
-    return (double)(z >> 11) / 9007199254740992.0;
+    return (double)(plant_rng_next(&l->rng) >> 11) / 9007199254740992.0;
 }
 
 typedef struct shell {

@@ -28,7 +28,7 @@ const char *plant_strerror(plant_err_t e)
 /* ---- Small helpers ------------------------------------------------------------------------- */
 
 /* splitmix64: deterministic, seeded per plant (no globals). */
-static uint64_t rng_next(uint64_t *s)
+uint64_t plant_rng_next(uint64_t *s)
 {
     uint64_t z = (*s += 0x9E3779B97F4A7C15ull);
     z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
@@ -39,7 +39,7 @@ static uint64_t rng_next(uint64_t *s)
 /* Uniform in [-1, 1). */
 static double rng_sym(uint64_t *s)
 {
-    return (double)(rng_next(s) >> 11) * (2.0 / 9007199254740992.0) - 1.0;
+    return (double)(plant_rng_next(s) >> 11) * (2.0 / 9007199254740992.0) - 1.0;
 }
 
 static double clamp(double x, double lo, double hi)

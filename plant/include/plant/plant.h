@@ -343,6 +343,10 @@ double plant_crank_from_counts(const plant_t *p, int32_t counts, double theta_ne
 void plant_mech_step(const dyn_params_t *m, double *theta, double *p, double tau_Nm, double force_N,
                      double dt_s);
 
+/* splitmix64: the plant's deterministic pseudo-random stream (noise, scatter), also used by the
+ * process shell for its link faults. Returns the next 64-bit value and advances *state. */
+uint64_t plant_rng_next(uint64_t *state);
+
 /* Peak motoring torque available at motor speed w (rad/s) from the envelope above. */
 double plant_torque_envelope(const plant_config_t *c, double w_motor_rad_s);
 
