@@ -8,3 +8,12 @@ function(runtime_sim_test name)
   target_link_libraries(${name} PRIVATE pressrt plantsim)
 endfunction()
 runtime_sim_test(test_runtime test_runtime.c)
+
+# press-runtime against the real press-plant in lockstep (processes from ${CMAKE_BINARY_DIR}/bin,
+# a domain from pdds_domain_reserve): tracking, swap at TDC, rejected upload, restart reload.
+add_executable(test_runtime_lockstep test_runtime_lockstep.c)
+target_link_libraries(test_runtime_lockstep PRIVATE pressclient pressmodel ${CMOCKA_LIB} m)
+target_compile_definitions(test_runtime_lockstep PRIVATE PRESS_SOURCE_DIR="${PRESS_SOURCE_DIR}")
+add_test(NAME test_runtime_lockstep COMMAND test_runtime_lockstep ${CMAKE_BINARY_DIR}/bin)
+set_tests_properties(test_runtime_lockstep PROPERTIES TIMEOUT 90
+  ENVIRONMENT "PRESS_SOURCE_DIR=${PRESS_SOURCE_DIR};PRESS_DDS_CONFIG=${PRESS_SOURCE_DIR}/config/cyclonedds-local.xml")

@@ -760,6 +760,7 @@ void rt_cycle(rt_t *rt, const rt_drive_in_t *in, rt_drive_out_t *out)
      *    at the cycle's time, a jerk-limited move, a hold, or the actual position. */
     if (rt->motion == RT_M_CAM && rt->tau >= rt->active->cam.cycle_time_s - 0.5 * T)
         stroke_end(rt);
+    double tau_k = rt->tau; /* cam time at t = k T (0 at the TDC that ended a stroke) */
     if (rt->motion == RT_M_TRAJ && rt->traj_t >= rt->traj.duration_s - 1e-9) {
         if (rt->move == RT_MV_HOME_PROBE && rt->settle == 0)
             rt->settle = RT_SETTLE_CYCLES;
@@ -898,7 +899,7 @@ void rt_cycle(rt_t *rt, const rt_drive_in_t *in, rt_drive_out_t *out)
     r.axis_state = rt->state;
     r.stroke_count = rt->stroke_count;
     r.stroke_phase =
-        rt->active != NULL && rt->prev_cam ? rt->tau_prev / rt->active->cam.cycle_time_s : 0.0;
+        rt->active != NULL && rt->prev_cam ? tau_k / rt->active->cam.cycle_time_s : 0.0;
     r.statusword = rt->in.statusword;
     r.in_touch =
         rt->prev_cam && rt->active != NULL && v_cmd < 0 && s_cmd < rt->active->cam.contact_height_m;
@@ -916,7 +917,6 @@ void rt_cycle(rt_t *rt, const rt_drive_in_t *in, rt_drive_out_t *out)
 
     rt->prev_controlled = rt->motion != RT_M_NONE && ds == CIA402_OPERATION_ENABLED;
     rt->prev_cam = rt->motion == RT_M_CAM || rt->motion == RT_M_CAM_HALT;
-    rt->tau_prev = rt->tau;
     rt->sp_prev = rt->sp_end;
     rt->sp_mid_prev = rt->sp_mid;
     rt->tau_ff_prev = rt->tau_ff;

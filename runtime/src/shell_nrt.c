@@ -137,6 +137,11 @@ static int json_only(const struct dirent *e)
     return n > 5 && e->d_name[0] != '.' && strcmp(e->d_name + n - 5, ".json") == 0;
 }
 
+static int by_name(const void *x, const void *y)
+{
+    return strcmp(((const shell_profile_t *)x)->name, ((const shell_profile_t *)y)->name);
+}
+
 int shell_store_open(shell_t *sh)
 {
     const char *dir = sh->o.state_dir;
@@ -168,6 +173,7 @@ int shell_store_open(shell_t *sh)
         free(list[i]);
     }
     free(list);
+    qsort(sh->profiles, (size_t)sh->n_profiles, sizeof sh->profiles[0], by_name);
     char path[1100], *text = NULL, err[512];
     size_t len = 0;
     snprintf(path, sizeof path, "%s/active", sh->state_dir);
@@ -236,7 +242,8 @@ int shell_preload(shell_t *sh, const char *path)
         fprintf(stderr, "press-runtime: --profile: %s\n", err);
         return -1;
     }
-    /* The name: the file's base name without .json. */
+    /* The name: the profile's own ("name" in the JSON), else the file's base name without
+     * .json (as pressctl upload names it). */
     const char *b = strrchr(path, '/');
     b = b ? b + 1 : path;
     char name[CAM_NAME_LEN], why[256];
@@ -244,6 +251,14 @@ int shell_preload(shell_t *sh, const char *path)
     char *dot = strstr(name, ".json");
     if (dot != NULL)
         *dot = '\0';
+    prof_profile_t pp;
+    prof_init(&pp);
+    diag_t pd;
+    diag_init(&pd);
+    if (prof_parse(text, len, path, &sh->cfg, &pp, &pd) == 0 && pp.name[0] != '\0')
+        pdds_strlcpy(name, pp.name, sizeof name);
+    diag_fini(&pd);
+    prof_fini(&pp);
     if (!name_ok(name, why, sizeof why)) {
         fprintf(stderr, "press-runtime: --profile %s: %s\n", path, why);
         free(text);
@@ -366,6 +381,28 @@ static void publish_alarm(shell_t *sh, const rt_event_t *e)
         sh->active_alarms &= ~(1u << (unsigned)e->alarm);
 }
 
+/* Profile hand-overs as info events (not latched alarms), with the cycle they happened in. */
+static void publish_profile_event(shell_t *sh, const rt_event_t *e)
+{
+    press_Alarm a;
+    memset(&a, 0, sizeof a);
+    pdds_strlcpy(a.press_id, sh->o.press, sizeof a.press_id);
+    a.seq = ++sh->alarm_seq;
+    a.cycle = e->cycle;
+    int queued = e->kind == RT_EV_PROFILE_QUEUED;
+    a.code = queued ? SUP_PROFILE_QUEUED : SUP_PROFILE_ACTIVE;
+    a.severity = press_SEV_INFO;
+    a.active = false;
+    if (queued)
+        snprintf(a.message, sizeof a.message,
+                 "profile '%s' queued at cycle %llu: it becomes active at the next TDC", e->name,
+                 (unsigned long long)e->cycle);
+    else
+        snprintf(a.message, sizeof a.message, "profile '%s' active from cycle %llu (%.1f spm)",
+                 e->name, (unsigned long long)e->cycle, e->value);
+    dds_write(sh->wr_alarm, &a);
+}
+
 static void on_event(shell_t *sh, const rt_event_t *e)
 {
     switch (e->kind) {
@@ -382,6 +419,7 @@ static void on_event(shell_t *sh, const rt_event_t *e)
         publish_alarm(sh, e);
         break;
     case RT_EV_PROFILE_ACTIVE:
+        publish_profile_event(sh, e);
         pdds_strlcpy(sh->active, e->name, sizeof sh->active);
         sh->active_spm = e->value;
         if (strcmp(sh->queued, e->name) == 0)
@@ -392,6 +430,7 @@ static void on_event(shell_t *sh, const rt_event_t *e)
                     (unsigned long long)e->cycle);
         break;
     case RT_EV_PROFILE_QUEUED:
+        publish_profile_event(sh, e);
         pdds_strlcpy(sh->queued, e->name, sizeof sh->queued);
         break;
     }

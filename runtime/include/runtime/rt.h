@@ -210,7 +210,6 @@ typedef struct rt {
     rt_sp_t sp_prev, sp_end, sp_mid, sp_mid_prev;
     int prev_controlled; /* the last cycle's setpoint was the master's (drive enabled) */
     int prev_cam;        /* the last cycle ran the cam */
-    double tau_prev;
     double tau_ff, tau_ff_prev;
     double force_ff, force_ff_prev;
     rt_motion_t motion;

@@ -30,7 +30,9 @@
     X(SUP_NO_DRIVE, 9, 2, "no process data from the drive")                                        \
     X(SUP_FRAME_LOST, 10, 1, "drive feedback late or missing")                                     \
     X(SUP_HOMING_FAILED, 11, 2, "homing failed")                                                   \
-    X(SUP_DRIVE_LOST_POWER, 12, 2, "drive left Operation enabled")
+    X(SUP_DRIVE_LOST_POWER, 12, 2, "drive left Operation enabled")                                 \
+    X(SUP_PROFILE_QUEUED, 13, 0, "profile queued for the next TDC")                                \
+    X(SUP_PROFILE_ACTIVE, 14, 0, "profile active")
 
 #define SUP_ALARM_ENUM(code, num, sev, name) code = num,
 typedef enum sup_alarm { SUP_ALARMS(SUP_ALARM_ENUM) SUP_ALARM_COUNT } sup_alarm_t;
