@@ -1,0 +1,371 @@
+#!/usr/bin/env bash
+# press_bench.sh: the benchmarks of issue 9 in one invocation (`make bench` runs it through the
+# generated build/bin/press-bench). It prints one table and writes results.json (and the raw
+# outputs under raw/) into the output folder. A benchmark, not a test: it reports targets as met
+# or not met and always exits 0 once the table is written (2 on usage or missing programs).
+#
+# What is measured (all in this run, on this machine, side by side with the references):
+#  1 wake-up latency: press-runtime's cycle in realtime mode (with press-plant, realtime) and
+#    cyclictest at the same interval, SCHED_FIFO priority and CPU, alternated A/B/A/B;
+#  2 exchange round trip: press-runtime -> press-plant -> press-runtime in lockstep (the runtime's
+#    exchange statistic: outputs written to matching inputs read) and ddsperf ping/pong with the
+#    same QoS (best effort, keep last 1) and the same loopback config, before and after;
+#  3 cycle cost: bench_cycle (the core against plantsim, no DDS): instructions per cycle under
+#    callgrind and us per cycle p50/p99;
+#  4 simulation speed in lockstep: over DDS (press-cell's summary.json, and the lockstep session
+#    of item 2) and in-process (bench_cycle);
+#  5 profile upload: a 10,000-point table to accepted (bench_upload, and the whole pressctl upload
+#    process) against the runtime in realtime mode; overruns in an idle and in the upload window;
+#  6 HMI load: the runtime's p99 with the bridge and 0 / 20 WebSocket clients, and with 0 / 10
+#    extra PressState subscriber processes, each condition a fresh realtime session, alternated;
+#  7 memory: peak RSS (VmHWM) of every process.
+#
+# Usage: press_bench.sh --bin DIR --src DIR --out DIR [--quick]
+#   --quick  shorter windows (a smoke run of the driver; figures less stable)
+set -uo pipefail
+
+BIN= SRC= OUT= QUICK=0
+while [ $# -gt 0 ]; do
+    case "$1" in
+    --bin) BIN=$2; shift 2 ;;
+    --src) SRC=$2; shift 2 ;;
+    --out) OUT=$2; shift 2 ;;
+    --quick) QUICK=1; shift ;;
+    *) echo "usage: press_bench.sh --bin DIR --src DIR --out DIR [--quick]" >&2; exit 2 ;;
+    esac
+done
+[ -n "$BIN" ] && [ -n "$SRC" ] && [ -n "$OUT" ] || { echo "press_bench: --bin, --src and --out are needed" >&2; exit 2; }
+
+# Windows (s). The whole run stays under ~6 min on 2 cores; --quick divides them by 4.
+WAKE_S=20   # each of the 4 wake-up windows
+EXCH_S=10   # lockstep session (exchange, speed over DDS)
+PERF_S=8    # each ddsperf window (2)
+HMI_S=15    # each of the 8 HMI / subscriber windows
+UP_WIN_S=1  # idle and upload windows
+if [ $QUICK = 1 ]; then WAKE_S=5 EXCH_S=4 PERF_S=3 HMI_S=5; fi
+PERIOD_US=1000
+PRIO=49     # press-runtime's default SCHED_FIFO priority; cyclictest gets the same
+CPU=1       # the runtime's realtime thread and cyclictest both pinned here
+[ "$(nproc)" -ge 2 ] || CPU=0
+PRESS=press-1
+PROFILE=$SRC/profiles/soft-motion.json
+
+for p in press-runtime press-plant pressctl press-cell press-hmi-bridge bench_cycle bench_sub bench_upload; do
+    [ -x "$BIN/$p" ] || { echo "press_bench: $BIN/$p is missing (build first)" >&2; exit 2; }
+done
+for p in cyclictest ddsperf valgrind jq node; do
+    command -v $p >/dev/null || { echo "press_bench: $p is missing (.ci/install-deps)" >&2; exit 2; }
+done
+
+mkdir -p "$OUT"
+RAW=$OUT/raw
+rm -rf "$RAW"
+mkdir -p "$RAW"
+export CYCLONEDDS_URI="file://$SRC/config/cyclonedds-local.xml"
+export PRESS_SOURCE_DIR=$SRC
+unset PRESS_DOMAIN
+
+log() { printf '[press-bench %s] %s\n' "$(date +%T)" "$*" >&2; }
+
+# ---- processes we start (only these are ever signalled) --------------------------------------
+PIDS=()
+cleanup() {
+    for p in "${PIDS[@]}"; do kill -TERM "$p" 2>/dev/null; done
+    sleep 0.3
+    for p in "${PIDS[@]}"; do kill -KILL "$p" 2>/dev/null; done
+}
+trap cleanup EXIT
+trap 'exit 130' INT TERM
+stop_pid() { # pid: TERM, wait up to 3 s, then KILL
+    local p=$1 i
+    kill -TERM "$p" 2>/dev/null || return 0
+    for i in $(seq 30); do kill -0 "$p" 2>/dev/null || break; sleep 0.1; done
+    kill -KILL "$p" 2>/dev/null
+    wait "$p" 2>/dev/null
+    return 0
+}
+vmhwm() { awk '/^VmHWM:/ {print $2}' "/proc/$1/status" 2>/dev/null || echo null; }
+
+# ---- DDS domains: the flock scheme of pdds_domain_reserve(), one domain per phase ------------
+DOMAINS=()
+reserve_domain() {
+    local id fd
+    for id in $(seq 70 99); do
+        exec {fd}>"/tmp/press-dds-domain-$id.lock"
+        if flock -n "$fd"; then DOMAINS+=("$id"); return 0; fi
+        exec {fd}>&-
+    done
+    echo "press_bench: no free DDS domain in 70..99" >&2
+    exit 2
+}
+for i in 1 2 3 4 5; do reserve_domain; done
+D_WAKE=${DOMAINS[0]} D_EXCH=${DOMAINS[1]} D_UP=${DOMAINS[2]} D_HMI=${DOMAINS[3]} D_CELL=${DOMAINS[4]}
+
+status_json() { # domain -> RuntimeStatus as JSON on stdout (empty when none)
+    "$BIN/pressctl" status --json --domain "$1" --press $PRESS 2>/dev/null
+}
+wait_status() { # domain timeout_s
+    local t=0
+    while [ "$t" -lt $(($2 * 10)) ]; do
+        status_json "$1" >/dev/null && return 0
+        sleep 0.1
+        t=$((t + 1))
+    done
+    return 1
+}
+axis_state() { status_json "$1" | jq -r '.axis_state // "none"' 2>/dev/null; }
+
+# A runtime session: press-plant and press-runtime in MODE on DOMAIN with a fresh state dir.
+# Sets RT_PID, PL_PID.
+session_start() { # name domain mode [runtime args...]
+    local name=$1 dom=$2 mode=$3
+    shift 3
+    rm -rf "$RAW/$name.state"
+    "$BIN/press-plant" --domain "$dom" --mode "$mode" --press $PRESS --quiet \
+        >"$RAW/$name.plant.log" 2>&1 &
+    PL_PID=$!
+    PIDS+=("$PL_PID")
+    "$BIN/press-runtime" --domain "$dom" --mode "$mode" --press $PRESS \
+        --state-dir "$RAW/$name.state" --profile "$PROFILE" "$@" >"$RAW/$name.runtime.log" 2>&1 &
+    RT_PID=$!
+    PIDS+=("$RT_PID")
+    wait_status "$dom" 10 || log "$name: no RuntimeStatus within 10 s"
+}
+# Best effort: power on, home, continuous strokes (in the background; the window runs meanwhile).
+# Writes the answers to RAW/name.motion.log.
+session_motion() { # name domain timeout_s
+    local name=$1 dom=$2 to=$3
+    (
+        c() { "$BIN/pressctl" cmd "$@" --domain "$dom" --press $PRESS; }
+        c reset || true
+        c power-on || exit 0
+        c home || exit 0
+        end=$((SECONDS + to))
+        while [ $SECONDS -lt $end ]; do
+            [ "$(axis_state "$dom")" = Standstill ] &&
+                [ "$(status_json "$dom" | jq -r .homed)" = true ] && break
+            sleep 0.3
+        done
+        c start --continuous || true
+    ) >"$RAW/$name.motion.log" 2>&1 &
+    MOTION_PID=$!
+    PIDS+=("$MOTION_PID")
+}
+# Stops the session; writes RAW/name.status.json (the last RuntimeStatus) and name.mem.json.
+session_stop() { # name domain
+    local name=$1 dom=$2
+    status_json "$dom" >"$RAW/$name.status.json" || echo '{}' >"$RAW/$name.status.json"
+    jq -n --argjson rt "$(vmhwm $RT_PID)" --argjson pl "$(vmhwm $PL_PID)" \
+        '{"press-runtime": $rt, "press-plant": $pl}' >"$RAW/$name.mem.json"
+    [ -n "${MOTION_PID:-}" ] && stop_pid "$MOTION_PID"
+    MOTION_PID=
+    stop_pid "$RT_PID"
+    stop_pid "$PL_PID"
+}
+
+# cyclictest histogram -> JSON (quantiles as the upper edge of their 1 us bin, as press-runtime's
+# histogram reports them).
+cyclictest_json() { # histogram file
+    awk -v period="$PERIOD_US" '
+        /^[0-9]+[ \t]+[0-9]+/ { b = $1 + 0; n[b] = $2 + 0; tot += $2; if (b > nb) nb = b; next }
+        /^# Histogram Overflows:/ { ov = $4 + 0 }
+        /^# Max Latencies:/ { mx = $4 + 0 }
+        END {
+            tot += ov; late = ov
+            for (b = period; b <= nb; b++) late += n[b]
+            split("0.5 0.99 0.999", qs, " ")
+            for (i = 1; i <= 3; i++) {
+                need = qs[i] * tot; acc = 0; q[i] = "null"
+                for (b = 0; b <= nb; b++) { acc += n[b]; if (acc >= need) { q[i] = b + 1; break } }
+            }
+            printf "{\"cycles\": %d, \"p50_us\": %s, \"p99_us\": %s, \"p999_us\": %s, \"max_us\": %d, \"late_share\": %.6f}\n",
+                tot, q[1], q[2], q[3], mx, tot ? late / tot : 0
+        }' "$1"
+}
+
+# ddsperf ping lines (half the round trip) -> JSON of the round trip: medians over the per-second
+# reports of p50 and p99, times 2; the first report (discovery, warm-up) is dropped.
+ddsperf_json() { # ping output file
+    grep -E ' size [0-9]+ mean ' "$1" | tail -n +2 |
+        sed -E 's/.* 50% ([0-9.]+)us .* 99% ([0-9.]+)us max ([0-9.]+)us cnt ([0-9]+).*/\1 \2 \3 \4/' |
+        jq -Rs 'split("\n") | map(select(length > 0) | split(" ") | map(tonumber)) as $r
+            | def med: sort | if length == 0 then null else .[(length / 2 | floor)] end;
+            {reports: ($r | length), roundtrips: ($r | map(.[3]) | add),
+             rtt_p50_us: ($r | map(.[0] * 2) | med), rtt_p99_us: ($r | map(.[1] * 2) | med),
+             rtt_max_us: ($r | map(.[2] * 2) | max)}'
+}
+
+ddsperf_run() { # name domain seconds
+    ddsperf -i "$2" -u -D $(($3 + 1)) pong waitset >"$RAW/$1.pong.log" 2>&1 &
+    local pong=$!
+    PIDS+=("$pong")
+    sleep 0.5
+    ddsperf -i "$2" -u -D "$3" ping size 80 waitset >"$RAW/$1.ping.log" 2>&1
+    stop_pid "$pong"
+    ddsperf_json "$RAW/$1.ping.log" >"$RAW/$1.json"
+}
+
+T_START=$SECONDS
+log "output in $OUT; domains ${DOMAINS[*]}; windows: wake ${WAKE_S}s x4, hmi ${HMI_S}s x8"
+
+# ---- 3, 4: cycle cost and in-process simulation speed (no DDS) -------------------------------
+log "cycle cost: bench_cycle (20000 cycles) and callgrind (2000 cycles, rt_cycle and plant_step)"
+"$BIN/bench_cycle" --cycles 20000 >"$RAW/cycle.json" 2>"$RAW/cycle.err" || echo '{}' >"$RAW/cycle.json"
+for what in rt plant; do
+    valgrind --tool=callgrind --collect-atstart=no --callgrind-out-file="$RAW/callgrind.$what.out" \
+        "$BIN/bench_cycle" --cycles 2000 --callgrind $what >"$RAW/callgrind.$what.json" 2>"$RAW/callgrind.$what.err"
+    ir=$(awk '/^(summary|totals):/ {print $2; exit}' "$RAW/callgrind.$what.out" 2>/dev/null)
+    echo "{\"instructions\": ${ir:-null}, \"cycles\": 2000}" >"$RAW/callgrind.$what.sum.json"
+done
+
+# ---- 1: wake-up latency, A/B/A/B ------------------------------------------------------------
+for rep in 1 2; do
+    log "wake-up A$rep: press-runtime realtime (prio $PRIO, cpu $CPU) + press-plant, ${WAKE_S}s"
+    session_start wake_rt$rep "$D_WAKE" realtime --prio $PRIO --cpu $CPU --period-us $PERIOD_US
+    session_motion wake_rt$rep "$D_WAKE" $((WAKE_S - 2))
+    sleep "$WAKE_S"
+    session_stop wake_rt$rep "$D_WAKE"
+    log "wake-up B$rep: cyclictest -m -p $PRIO -i $PERIOD_US -a $CPU, ${WAKE_S}s"
+    cyclictest -m -q -p $PRIO -i $PERIOD_US -a $CPU -l $((WAKE_S * 1000000 / PERIOD_US)) -h 20000 \
+        >"$RAW/wake_ct$rep.hist" 2>"$RAW/wake_ct$rep.err"
+    cyclictest_json "$RAW/wake_ct$rep.hist" >"$RAW/wake_ct$rep.json"
+done
+
+# ---- 2, 4: exchange round trip and lockstep speed over DDS -----------------------------------
+log "exchange: ddsperf ping/pong best effort, ${PERF_S}s"
+ddsperf_run perf1 "$D_EXCH" "$PERF_S"
+log "exchange: press-runtime + press-plant lockstep, continuous strokes, ${EXCH_S}s"
+session_start exch "$D_EXCH" lockstep
+session_motion exch "$D_EXCH" 20
+for i in $(seq 200); do [ "$(axis_state "$D_EXCH")" = SynchronizedMotion ] && break; sleep 0.1; done
+s0=$(status_json "$D_EXCH") || s0='{}'
+t0=$(date +%s.%N)
+sleep "$EXCH_S"
+s1=$(status_json "$D_EXCH") || s1='{}'
+t1=$(date +%s.%N)
+jq -n --argjson a "$s0" --argjson b "$s1" --arg t0 "$t0" --arg t1 "$t1" '
+    {state: ($b.axis_state // null), cycles: (($b.cycle // 0) - ($a.cycle // 0)),
+     wall_s: (($t1 | tonumber) - ($t0 | tonumber))}
+    | .sim_speed_factor = (if .wall_s > 0 then .cycles * 0.001 / .wall_s else null end)' \
+    >"$RAW/exch.speed.json"
+session_stop exch "$D_EXCH"
+log "exchange: ddsperf again, ${PERF_S}s"
+ddsperf_run perf2 "$D_EXCH" "$PERF_S"
+
+log "simulation speed over DDS: press-cell --mode lockstep --strokes 3"
+/usr/bin/time -f '%M' -o "$RAW/cell.maxrss" "$BIN/press-cell" --mode lockstep --strokes 3 \
+    --domain "$D_CELL" --out "$RAW/cell" >"$RAW/cell.log" 2>&1
+echo $? >"$RAW/cell.rc"
+
+# ---- 5: profile upload against the realtime runtime -----------------------------------------
+log "upload: a 10,000-point table to press-runtime in realtime mode"
+"$BIN/bench_cycle" --write-table "$RAW/bench-10k.json" 2>"$RAW/table.err"
+session_start up "$D_UP" realtime --prio $PRIO --cpu $CPU --period-us $PERIOD_US
+sleep 1
+"$BIN/bench_upload" --domain "$D_UP" --press $PRESS --window-s $UP_WIN_S "$RAW/bench-10k.json" \
+    >"$RAW/upload.json" 2>"$RAW/upload.err" || true
+[ -s "$RAW/upload.json" ] || echo '{}' >"$RAW/upload.json"
+# The whole pressctl process (DDS discovery included), under another name so it is uploaded anew.
+sed 's/"name": "bench-10k"/"name": "bench-10k-ctl"/' "$RAW/bench-10k.json" >"$RAW/bench-10k-ctl.json"
+ts=$(date +%s.%N)
+/usr/bin/time -f '%M' -o "$RAW/pressctl.maxrss" "$BIN/pressctl" upload "$RAW/bench-10k-ctl.json" \
+    --domain "$D_UP" --press $PRESS >"$RAW/pressctl-upload.log" 2>&1
+rc=$?
+echo "{\"rc\": $rc, \"wall_ms\": $(awk -v a="$ts" -v b="$(date +%s.%N)" 'BEGIN {printf "%.1f", (b - a) * 1000}')}" \
+    >"$RAW/pressctl-upload.json"
+session_stop up "$D_UP"
+
+# ---- 6: HMI load, alternated -----------------------------------------------------------------
+WS_PORT=$((18000 + D_HMI))
+ws_load() { # clients seconds -> RAW/<file> (JSON line when the load client prints one)
+    if [ -f "$SRC/tests/hmi/ws_load.js" ]; then
+        node "$SRC/tests/hmi/ws_load.js" --clients "$1" --seconds "$2" --port "$WS_PORT"
+    else # the same load from the HMI tests' client library: N clients reading every frame
+        node -e '
+            const { WsClient } = require(process.argv[1]);
+            const [n, s, port] = process.argv.slice(2).map(Number);
+            let msgs = 0, ok = 0;
+            Promise.all(Array.from({ length: n }, () => WsClient.connect(port).then((c) => {
+                ok++; c.on("message", () => msgs++); return c; }).catch(() => null)))
+              .then((cs) => setTimeout(() => {
+                  console.log(JSON.stringify({ clients: ok, messages: msgs }));
+                  cs.forEach((c) => c && c.sock && c.sock.destroy()); process.exit(0); }, s * 1000));
+        ' "$SRC/tests/hmi/wsclient.js" "$1" "$2" "$WS_PORT"
+    fi
+}
+hmi_window() { # name kind(ws|sub) load(0|N)
+    local name=$1 kind=$2 n=$3 lp=() p
+    session_start "$name" "$D_HMI" realtime --prio $PRIO --cpu $CPU --period-us $PERIOD_US
+    BR_PID=
+    if [ "$kind" = ws ]; then
+        "$BIN/press-hmi-bridge" --domain "$D_HMI" --press $PRESS --listen "127.0.0.1:$WS_PORT" \
+            >"$RAW/$name.bridge.log" 2>&1 &
+        BR_PID=$!
+        PIDS+=("$BR_PID")
+        sleep 1
+        if [ "$n" -gt 0 ]; then
+            ws_load "$n" "$HMI_S" >"$RAW/$name.load.json" 2>"$RAW/$name.load.err" &
+            lp+=($!)
+        fi
+    elif [ "$n" -gt 0 ]; then
+        for i in $(seq "$n"); do
+            "$BIN/bench_sub" --domain "$D_HMI" --press $PRESS --seconds "$HMI_S" \
+                >"$RAW/$name.sub$i.json" 2>&1 &
+            lp+=($!)
+        done
+    fi
+    PIDS+=("${lp[@]}")
+    sleep "$HMI_S"
+    for p in "${lp[@]}"; do wait "$p" 2>/dev/null; done
+    local br=null
+    [ -n "$BR_PID" ] && br=$(vmhwm "$BR_PID")
+    session_stop "$name" "$D_HMI"
+    [ -n "$BR_PID" ] && stop_pid "$BR_PID"
+    jq --argjson br "$br" '. + {"press-hmi-bridge": $br}' "$RAW/$name.mem.json" >"$RAW/$name.mem2.json"
+    mv "$RAW/$name.mem2.json" "$RAW/$name.mem.json"
+}
+for rep in 1 2; do
+    log "hmi $rep: bridge + 0 WebSocket clients, ${HMI_S}s";  hmi_window hmi_ws0_$rep ws 0
+    log "hmi $rep: bridge + 20 WebSocket clients, ${HMI_S}s"; hmi_window hmi_ws20_$rep ws 20
+    log "hmi $rep: 0 extra PressState subscribers, ${HMI_S}s"; hmi_window hmi_sub0_$rep sub 0
+    log "hmi $rep: 10 extra PressState subscribers, ${HMI_S}s"; hmi_window hmi_sub10_$rep sub 10
+done
+
+# ---- results.json and the table ---------------------------------------------------------------
+preempt=$(cat /sys/kernel/debug/sched/preempt 2>/dev/null | tr -d '\n')
+uname_v=$(uname -v)
+case "$uname_v" in
+*PREEMPT_RT*) kpre=PREEMPT_RT ;; *PREEMPT_DYNAMIC*) kpre=PREEMPT_DYNAMIC ;;
+*PREEMPT*) kpre=PREEMPT ;; *) kpre=none ;;
+esac
+jf() { [ -s "$1" ] && jq -c . "$1" 2>/dev/null || echo null; }
+subs_vmhwm=$(cat "$RAW"/hmi_sub10_*.sub*.json 2>/dev/null | jq -s 'map(.vmhwm_kB // empty) | max // null')
+jq -n \
+    --arg date "$(date -u +%FT%TZ)" --arg cpu "$(awk -F': ' '/model name/ {print $2; exit}' /proc/cpuinfo)" \
+    --argjson nproc "$(nproc)" --arg kernel "$(uname -r)" --arg preempt "$kpre${preempt:+ ($preempt)}" \
+    --arg commit "$(git -C "$SRC" rev-parse --short HEAD 2>/dev/null || echo unknown)" \
+    --argjson quick $QUICK --argjson wake_s $WAKE_S --argjson hmi_s $HMI_S --argjson prio $PRIO \
+    --argjson cpu_pin $CPU --argjson period_us $PERIOD_US \
+    --argjson rt1 "$(jf "$RAW/wake_rt1.status.json")" --argjson rt2 "$(jf "$RAW/wake_rt2.status.json")" \
+    --argjson ct1 "$(jf "$RAW/wake_ct1.json")" --argjson ct2 "$(jf "$RAW/wake_ct2.json")" \
+    --argjson perf1 "$(jf "$RAW/perf1.json")" --argjson perf2 "$(jf "$RAW/perf2.json")" \
+    --argjson exch "$(jf "$RAW/exch.status.json")" --argjson exspeed "$(jf "$RAW/exch.speed.json")" \
+    --argjson cycle "$(jf "$RAW/cycle.json")" \
+    --argjson cg_rt "$(jf "$RAW/callgrind.rt.sum.json")" --argjson cg_pl "$(jf "$RAW/callgrind.plant.sum.json")" \
+    --argjson cell "$(jf "$RAW/cell/summary.json")" --argjson cell_rc "$(cat "$RAW/cell.rc")" \
+    --argjson cell_rss "$(cat "$RAW/cell.maxrss" 2>/dev/null | tail -1 | grep -E '^[0-9]+$' || echo null)" \
+    --argjson up "$(jf "$RAW/upload.json")" --argjson upctl "$(jf "$RAW/pressctl-upload.json")" \
+    --argjson upctl_rss "$(cat "$RAW/pressctl.maxrss" 2>/dev/null | tail -1 | grep -E '^[0-9]+$' || echo null)" \
+    --argjson upst "$(jf "$RAW/up.status.json")" \
+    --argjson ws0 "[$(jf "$RAW/hmi_ws0_1.status.json"),$(jf "$RAW/hmi_ws0_2.status.json")]" \
+    --argjson ws20 "[$(jf "$RAW/hmi_ws20_1.status.json"),$(jf "$RAW/hmi_ws20_2.status.json")]" \
+    --argjson sub0 "[$(jf "$RAW/hmi_sub0_1.status.json"),$(jf "$RAW/hmi_sub0_2.status.json")]" \
+    --argjson sub10 "[$(jf "$RAW/hmi_sub10_1.status.json"),$(jf "$RAW/hmi_sub10_2.status.json")]" \
+    --argjson wsload "[$(jf "$RAW/hmi_ws20_1.load.json"),$(jf "$RAW/hmi_ws20_2.load.json")]" \
+    --argjson subs_rss "$subs_vmhwm" \
+    --argjson mem "$(cat "$RAW"/*.mem.json | jq -s '.')" \
+    -f "$SRC/tests/bench/results.jq" >"$OUT/results.json"
+
+jq -r -f "$SRC/tests/bench/table.jq" "$OUT/results.json" | tee "$OUT/table.md"
+log "results: $OUT/results.json (raw outputs in $RAW); $((SECONDS - T_START)) s"
+exit 0

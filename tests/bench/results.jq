@@ -1,0 +1,115 @@
+# results.jq: builds build/bench/results.json from the raw outputs press_bench.sh collected (its
+# --argjson variables). Every figure keeps where it came from; a figure that could not be taken is
+# null with the reason in "missing", and a target whose figure is null is "not measured", never met.
+
+def mean: map(select(. != null)) | if length == 0 then null else add / length end;
+def ratio(a; b): if a == null or b == null or b == 0 then null else a / b end;
+def verdict(ok): if ok == null then "not measured" elif ok then "met" else "not met" end;
+def cmp(x; f): if x == null then null else (x | f) end;
+
+# The runtime's wake-up figures from one realtime session's RuntimeStatus. CycleStats carries
+# p50, p99 and max only; the share of late cycles is overruns / cycles (an overrun counts every
+# whole period missed, so a single very late wake-up counts more than once: an upper bound).
+def rt_wake: if . == null or .stats == null then null else
+    {cycles: .stats.cycles, p50_us: .stats.latency_p50_us, p99_us: .stats.latency_p99_us,
+     p999_us: (.stats.latency_p999_us // null), max_us: .stats.latency_max_us,
+     late_share: (if .stats.cycles > 0 then .stats.overruns / .stats.cycles else null end),
+     overruns: .stats.overruns, frames_lost: .stats.frames_lost,
+     compute_p50_us: .stats.compute_p50_us, compute_p99_us: .stats.compute_p99_us,
+     axis_state: .axis_state, homed: .homed, stroke_count: .stroke_count,
+     active_alarms: .active_alarms} end;
+def agg(k): map(.[k]) | mean;
+def wake_summary: {p50_us: agg("p50_us"), p99_us: agg("p99_us"), p999_us: agg("p999_us"),
+                   max_us: (map(.max_us) | map(select(. != null)) | max),
+                   late_share: agg("late_share")};
+
+([$rt1, $rt2] | map(rt_wake)) as $rtw
+| ([$ct1, $ct2]) as $ctw
+| ($rtw | map(select(. != null)) | wake_summary) as $rws
+| ($ctw | map(select(. != null)) | wake_summary) as $cws
+| ([$perf1, $perf2] | map(select(. != null))) as $perf
+| {rtt_p50_us: ($perf | map(.rtt_p50_us) | mean), rtt_p99_us: ($perf | map(.rtt_p99_us) | mean)}
+  as $dp
+| {p50_us: ($exch.stats.exchange_p50_us // null), p99_us: ($exch.stats.exchange_p99_us // null)}
+  as $ex
+| ($ws0 | map(rt_wake)) as $w0 | ($ws20 | map(rt_wake)) as $w20
+| ($sub0 | map(rt_wake)) as $s0 | ($sub10 | map(rt_wake)) as $s10
+| def change(a; b): if a == null or b == null or a == 0 then null else (b - a) / a end;
+  ($w0 | agg("p99_us")) as $w0p | ($w20 | agg("p99_us")) as $w20p
+| ($s0 | agg("p99_us")) as $s0p | ($s10 | agg("p99_us")) as $s10p
+| ($w0 | agg("compute_p99_us")) as $w0c | ($w20 | agg("compute_p99_us")) as $w20c
+| ($s0 | agg("compute_p99_us")) as $s0c | ($s10 | agg("compute_p99_us")) as $s10c
+| ($rtw | agg("compute_p99_us")) as $rt_compute_p99
+| (if $cg_rt.instructions == null then null else $cg_rt.instructions / $cg_rt.cycles end) as $ipc_rt
+| (if $cg_pl.instructions == null then null else $cg_pl.instructions / $cg_pl.cycles end) as $ipc_pl
+| ($mem | map(to_entries) | add // [] | group_by(.key)
+   | map({key: .[0].key, value: (map(.value) | map(select(. != null)) | max)}) | from_entries)
+  as $rss
+| {
+  machine: {date: $date, nproc: $nproc, cpu: $cpu, kernel: $kernel, preempt: $preempt,
+            commit: $commit, quick: ($quick == 1),
+            command: "make bench   (or: ./build/bin/press-bench)"},
+  settings: {period_us: $period_us, sched_fifo_priority: $prio, cpu: $cpu_pin,
+             wake_window_s: $wake_s, hmi_window_s: $hmi_s},
+  wakeup: {
+    method: "A/B/A/B: press-runtime --mode realtime (with press-plant realtime, powered and stroking when the commands are accepted) for one window, then cyclictest -m -p PRIO -i PERIOD -a CPU -h 20000 for the same time; quantiles are 1 us bin upper edges",
+    runtime_runs: $rtw, cyclictest_runs: $ctw, runtime: $rws, cyclictest: $cws,
+    ratio: {p50: ratio($rws.p50_us; $cws.p50_us), p99: ratio($rws.p99_us; $cws.p99_us),
+            p999: ratio($rws.p999_us; $cws.p999_us), max: ratio($rws.max_us; $cws.max_us),
+            late_share: ratio($rws.late_share; $cws.late_share)}},
+  exchange: {
+    method: "press-runtime's exchange statistic in lockstep (DriveOutputs written to the matching DriveInputs read, waitset on both sides) against ddsperf ping/pong -u (best effort, keep last 1), waitset, 80-byte samples, same loopback config; ddsperf's half round trip x 2, median of its per-second reports, mean of the runs before and after",
+    runtime: $ex, ddsperf_runs: $perf, ddsperf: $dp,
+    ratio: {p50: ratio($ex.p50_us; $dp.rtt_p50_us), p99: ratio($ex.p99_us; $dp.rtt_p99_us)},
+    lockstep_session: $exspeed},
+  cycle: {
+    method: "bench_cycle: rt_cycle() (all phases) against plantsim in-process, no DDS, soft-motion continuous strokes; callgrind collects only inside the call over 2000 cycles",
+    instructions_per_cycle: $ipc_rt, plant_instructions_per_cycle: $ipc_pl,
+    bench_cycle: $cycle, runtime_compute_p99_us_realtime: $rt_compute_p99},
+  sim_speed: {over_dds_press_cell: ($cell.sim_speed_factor // null), press_cell_rc: $cell_rc,
+              press_cell_summary: $cell, over_dds_lockstep_session: ($exspeed.sim_speed_factor // null),
+              in_process: ($cycle.sim_speed_factor // null)},
+  upload: {points: 10000, bench_upload: $up, pressctl_upload: $upctl,
+           runtime_state: ($upst.axis_state // null)},
+  hmi: {ws0: $w0, ws20: $w20, ws_load: $wsload, sub0: $s0, sub10: $s10,
+        latency_p99_us: {ws0: $w0p, ws20: $w20p, sub0: $s0p, sub10: $s10p},
+        compute_p99_us: {ws0: $w0c, ws20: $w20c, sub0: $s0c, sub10: $s10c},
+        change: {ws: change($w0p; $w20p), sub: change($s0p; $s10p),
+                 ws_compute: change($w0c; $w20c), sub_compute: change($s0c; $s10c)}},
+  memory_vmhwm_kB: ($rss + {"press-cell": $cell_rss, "pressctl upload": $upctl_rss,
+                            "bench_sub (each)": $subs_rss, "bench_upload": ($up.vmhwm_kB // null),
+                            "bench_cycle": ($cycle.vmhwm_kB // null)}),
+  missing: [
+    (if $rws.p999_us == null then "press-runtime wake-up p99.9: RuntimeStatus.stats (CycleStats) has p50, p99 and max only, and press-runtime has no statistics dump" else empty end),
+    "press-runtime share of cycles later than one period: taken as overruns / cycles (CycleStats has no late-cycle count); an upper bound",
+    (if $rws.p50_us == null then "press-runtime wake-up: no RuntimeStatus from the realtime sessions" else empty end),
+    (if $ex.p50_us == null then "exchange: no RuntimeStatus from the lockstep session" else empty end),
+    (if $ipc_rt == null then "callgrind: no instruction total" else empty end),
+    (if ($cell.sim_speed_factor // null) == null then "press-cell lockstep summary: no sim_speed_factor (exit code \($cell_rc))" else empty end),
+    (if ($up.accepted // null) == null then "upload: bench_upload gave no result" else empty end)
+  ]
+}
+| . as $r
+| .targets = [
+    {what: "wake-up p99 ratio to cyclictest", value: $r.wakeup.ratio.p99, target: "<= 1.2",
+     verdict: verdict(cmp($r.wakeup.ratio.p99; . <= 1.2))},
+    {what: "exchange p50 ratio to ddsperf", value: $r.exchange.ratio.p50, target: "<= 1.5",
+     verdict: verdict(cmp($r.exchange.ratio.p50; . <= 1.5))},
+    {what: "compute p99, press-runtime realtime (us)", value: $rt_compute_p99, target: "< 20",
+     verdict: verdict(cmp($rt_compute_p99; . < 20))},
+    {what: "compute p99, bench_cycle in-process (us)", value: ($cycle.compute_p99_us // null),
+     target: "< 20", verdict: verdict(cmp($cycle.compute_p99_us // null; . < 20))},
+    {what: "lockstep over DDS, press-cell (x real time)", value: $r.sim_speed.over_dds_press_cell,
+     target: ">= 20", verdict: verdict(cmp($r.sim_speed.over_dds_press_cell; . >= 20))},
+    {what: "lockstep in-process (x real time)", value: $r.sim_speed.in_process, target: ">= 1000",
+     verdict: verdict(cmp($r.sim_speed.in_process; . >= 1000))},
+    {what: "upload accepted (ms), overruns idle / upload window",
+     value: ($up.upload_ms // null), target: "<= 100, no more overruns than idle",
+     verdict: verdict(if ($up.accepted // null) == null then null
+                      else ($up.accepted and $up.upload_ms <= 100
+                            and $up.upload_overruns <= $up.idle_overruns) end)},
+    {what: "HMI: p99 change with 20 WebSocket clients", value: $r.hmi.change.ws, target: "<= +10 %",
+     verdict: verdict(cmp($r.hmi.change.ws; . <= 0.10))},
+    {what: "HMI: p99 change with 10 PressState subscribers", value: $r.hmi.change.sub,
+     target: "<= +10 %", verdict: verdict(cmp($r.hmi.change.sub; . <= 0.10))}
+  ]

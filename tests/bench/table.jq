@@ -1,0 +1,36 @@
+# table.jq: the one table of `make bench` (markdown, readable in a terminal) from results.json.
+def f(d): if . == null then "n/a" else (. * pow(10; d) | round / pow(10; d) | tostring) end;
+def pct: if . == null then "n/a" else ((. * 1000 | round) / 10 | tostring) + " %" end;
+def sgn: if . == null then "n/a" elif . >= 0 then "+" + pct else pct end;
+def v(w): (.targets | map(select(.what == w)) | .[0].verdict // "");
+def row(a; b; c; d; e; g; h): "| \(a) | \(b) | \(c) | \(d) | \(e) | \(g) | \(h) |";
+
+. as $r
+| .wakeup as $w | .exchange as $x | .cycle as $c | .hmi as $h
+| [
+  "| # | measure | press-runtime | reference | ratio | target | verdict |",
+  "|---|---|---|---|---|---|---|",
+  row("1"; "wake-up p50 (us)"; ($w.runtime.p50_us | f(0)); "cyclictest \($w.cyclictest.p50_us | f(0))"; ($w.ratio.p50 | f(2)); ""; ""),
+  row("1"; "wake-up p99 (us)"; ($w.runtime.p99_us | f(0)); "cyclictest \($w.cyclictest.p99_us | f(0))"; ($w.ratio.p99 | f(2)); "ratio <= 1.2"; v("wake-up p99 ratio to cyclictest")),
+  row("1"; "wake-up p99.9 (us)"; ($w.runtime.p999_us | f(0)); "cyclictest \($w.cyclictest.p999_us | f(0))"; ($w.ratio.p999 | f(2)); ""; ""),
+  row("1"; "wake-up max (us)"; ($w.runtime.max_us | f(0)); "cyclictest \($w.cyclictest.max_us | f(0))"; ($w.ratio.max | f(2)); ""; ""),
+  row("1"; "cycles later than one period"; ($w.runtime.late_share | pct); "cyclictest \($w.cyclictest.late_share | pct)"; ($w.ratio.late_share | f(2)); ""; ""),
+  row("2"; "exchange round trip p50 (us)"; ($x.runtime.p50_us | f(0)); "ddsperf \($x.ddsperf.rtt_p50_us | f(0))"; ($x.ratio.p50 | f(2)); "ratio <= 1.5"; v("exchange p50 ratio to ddsperf")),
+  row("2"; "exchange round trip p99 (us)"; ($x.runtime.p99_us | f(0)); "ddsperf \($x.ddsperf.rtt_p99_us | f(0))"; ($x.ratio.p99 | f(2)); ""; ""),
+  row("3"; "instructions per cycle (callgrind)"; ($c.instructions_per_cycle | f(0)); "plant_step \($c.plant_instructions_per_cycle | f(0))"; ""; ""; ""),
+  row("3"; "rt_cycle us p50 / p99 (in-process)"; "\($c.bench_cycle.compute_p50_us | f(2)) / \($c.bench_cycle.compute_p99_us | f(2))"; "plant_step \($c.bench_cycle.plant_p50_us | f(2)) / \($c.bench_cycle.plant_p99_us | f(2))"; ""; "p99 < 20"; v("compute p99, bench_cycle in-process (us)")),
+  row("3"; "compute p99 in press-runtime, realtime (us)"; ($c.runtime_compute_p99_us_realtime | f(1)); ""; ""; "< 20"; v("compute p99, press-runtime realtime (us)")),
+  row("4"; "lockstep over DDS, press-cell (x real time)"; ($r.sim_speed.over_dds_press_cell | f(1)); "lockstep session \($r.sim_speed.over_dds_lockstep_session | f(1))"; ""; ">= 20"; v("lockstep over DDS, press-cell (x real time)")),
+  row("4"; "lockstep in-process, no DDS (x real time)"; ($r.sim_speed.in_process | f(0)); ""; ""; ">= 1000"; v("lockstep in-process (x real time)")),
+  row("5"; "10,000-point upload to accepted (ms)"; ($r.upload.bench_upload.upload_ms | f(1)); "whole pressctl upload \($r.upload.pressctl_upload.wall_ms | f(0)) ms"; ""; "<= 100"; v("upload accepted (ms), overruns idle / upload window")),
+  row("5"; "overruns: idle / upload window"; "\($r.upload.bench_upload.idle_overruns // "n/a") / \($r.upload.bench_upload.upload_overruns // "n/a")"; "accepted: \($r.upload.bench_upload.accepted // "n/a")"; ""; "none caused"; ""),
+  row("6"; "p99 (us), 0 / 20 WebSocket clients"; "\($h.latency_p99_us.ws0 | f(0)) / \($h.latency_p99_us.ws20 | f(0))"; "compute p99 \($h.compute_p99_us.ws0 | f(1)) / \($h.compute_p99_us.ws20 | f(1))"; ($h.change.ws | sgn); "<= +10 %"; v("HMI: p99 change with 20 WebSocket clients")),
+  row("6"; "p99 (us), 0 / 10 PressState subscribers"; "\($h.latency_p99_us.sub0 | f(0)) / \($h.latency_p99_us.sub10 | f(0))"; "compute p99 \($h.compute_p99_us.sub0 | f(1)) / \($h.compute_p99_us.sub10 | f(1))"; ($h.change.sub | sgn); "<= +10 %"; v("HMI: p99 change with 10 PressState subscribers"))
+  ]
+  + ($r.memory_vmhwm_kB | to_entries | map(row("7"; "peak RSS \(.key) (MB)"; (if .value == null then null else .value / 1024 end | f(1)); ""; ""; ""; "")))
+  + ["",
+     "Machine: \($r.machine.nproc) cores, \($r.machine.cpu), kernel \($r.machine.kernel) (\($r.machine.preempt)); commit \($r.machine.commit); \($r.machine.date)\(if $r.machine.quick then " (--quick)" else "" end)",
+     "Runtime state in the wake-up windows: \($w.runtime_runs | map(if . == null then "none" else "\(.axis_state) (strokes \(.stroke_count), alarms \(.active_alarms))" end) | join("; "))",
+     "Reproduce: \($r.machine.command)"]
+  + (if ($r.missing | length) > 0 then ["", "Not measured or approximated:"] + ($r.missing | map("- " + .)) else [] end)
+| .[]
