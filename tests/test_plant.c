@@ -695,6 +695,99 @@ static void test_plant_encoder_noise_stays_within_amplitude(void **state)
     assert_true(differ > 100);
 }
 
+/* The envelope: full torque to rated speed, constant power to max speed, held above it. The
+ * drive obeys it: during a CST run at the torque limit, the torque above rated speed stays on
+ * the constant-power curve (within 1 %: the current loop lags the falling limit slightly). */
+static void test_plant_torque_speed_envelope(void **state)
+{
+    (void)state;
+    const double r = 1.0 / DRV_RPM_PER_RAD_S; /* rad/s per rpm */
+    assert_near(plant_torque_envelope(&pc0, 0.0), 400.0, 1e-9);
+    assert_near(plant_torque_envelope(&pc0, 3000.0 * r), 400.0, 1e-9);
+    assert_near(plant_torque_envelope(&pc0, -3500.0 * r), 400.0 * 3000.0 / 3500.0, 1e-9);
+    assert_near(plant_torque_envelope(&pc0, 3700.0 * r), 400.0 * 3000.0 / 3700.0, 1e-9);
+    assert_near(plant_torque_envelope(&pc0, 3900.0 * r), 400.0 * 3000.0 / 3700.0, 1e-9);
+    plant_rx_t rx;
+    plant_tx_t tx;
+    plant_truth_t tr;
+    init_bare(&plant);
+    enable(&plant, &rx, PLANT_MODE_CST, &tx, &tr);
+    rx.target_torque = 1000 * 400 / 62 + 1; /* above the limit: clamped */
+    int checked = 0;
+    while (plant_state(&plant) == PLANT_ST_OPERATION_ENABLED && checked < 1000) {
+        step(&plant, &rx, &tx, &tr);
+        double env = plant_torque_envelope(&pc0, tr.motor_speed_rpm * r);
+        assert_true(tr.motor_torque_Nm <= env * 1.01);
+        if (tr.motor_speed_rpm > 3100.0) {
+            assert_true(tx.statusword & PLANT_SW_INTERNAL_LIMIT);
+            checked++;
+        }
+    }
+    assert_true(checked > 3);
+}
+
+/* Efficiency in the direction of power flow, checked by energy (independent of how the plant
+ * solves it): on the bare press under CST, stage by stage from the motor,
+ *   motoring:   dKE_mech = eta2 (eta1 (W - W_f - dKE_0) - dKE_1)
+ *   generating: eta1 (eta2 (-dKE_mech) - dKE_1) = dKE_0 + W_f - W
+ * with W the motor's work, W_f its viscous loss, dKE_0 the rotor + reducer inertia, dKE_1 the
+ * pinion shaft. W is summed per cycle from the mean torque and the angle turned (the torque is
+ * constant within 0.1 ms of a change, the speed close to linear): within 1 %; a wrong direction
+ * (eta for 1/eta) is a 4 % error per stage. */
+typedef struct energies {
+    double W, Wf, ke0, ke1, kem;
+} energies_t;
+
+static void cst_phase(double torque_Nm, int cycles, energies_t *e)
+{
+    plant_rx_t rx = plant.rx;
+    plant_tx_t tx;
+    plant_truth_t tr;
+    const drv_train_t *t = &pc0.train;
+    double J0 = t->motor.rotor_inertia_kgm2 + t->stage[0].inertia_kgm2,
+           J1 = t->stage[1].inertia_kgm2;
+    double n0 = t->stage[0].ratio;
+    double wm0 = plant.w_m, wc0 = plant.w_c, th0 = plant.theta_c;
+    memset(e, 0, sizeof *e);
+    rx.target_torque = (int16_t)lround(torque_Nm / (t->motor.torque_rated_Nm / 1000.0));
+    double phi = plant.phi_m;
+    for (int k = 0; k < cycles; k++) {
+        double w_start = plant.w_m;
+        step(&plant, &rx, &tx, &tr);
+        e->W += tr.motor_torque_mean_Nm * (tr.motor_angle_rad - phi);
+        double w_mean = 0.5 * (w_start + plant.w_m);
+        e->Wf += t->motor.viscous_Nms_rad * w_mean * (tr.motor_angle_rad - phi);
+        phi = tr.motor_angle_rad;
+    }
+    e->ke0 = 0.5 * J0 * (plant.w_m * plant.w_m - wm0 * wm0);
+    e->ke1 = 0.5 * J1 * (plant.w_m * plant.w_m - wm0 * wm0) / (n0 * n0);
+    e->kem = 0.5 * dyn_inertia(&pc0.mech, plant.theta_c) * plant.w_c * plant.w_c -
+             0.5 * dyn_inertia(&pc0.mech, th0) * wc0 * wc0;
+}
+
+static void test_plant_efficiency_follows_the_power_flow(void **state)
+{
+    (void)state;
+    plant_rx_t rx;
+    plant_tx_t tx;
+    plant_truth_t tr;
+    init_bare(&plant);
+    enable(&plant, &rx, PLANT_MODE_CST, &tx, &tr);
+    const double e1 = pc0.train.stage[0].efficiency, e2 = pc0.train.stage[1].efficiency;
+    energies_t m, g;
+    cst_phase(100.0, 80, &m); /* motoring: speeds up to about 280 rad/s */
+    assert_int_equal(plant_state(&plant), PLANT_ST_OPERATION_ENABLED);
+    double want_m = e2 * (e1 * (m.W - m.Wf - m.ke0) - m.ke1);
+    print_message("motoring: dKE_mech %.1f J, from the stages %.1f J (W %.1f J)\n", m.kem, want_m,
+                  m.W);
+    assert_rel(m.kem, want_m, 0.01);
+    cst_phase(-100.0, 40, &g); /* generating: the load drives the motor while it slows */
+    assert_true(plant.w_m > 0.0);
+    double lhs = e1 * (e2 * (-g.kem) - g.ke1), rhs = g.ke0 + g.Wf - g.W;
+    print_message("generating: %.1f J reach the motor shaft, %.1f J accounted there\n", lhs, rhs);
+    assert_rel(lhs, rhs, 0.01);
+}
+
 /* Torsional stiffness k at the crank (off by default): holding the crank at mid-stroke against
  * gravity G twists the train by G / k, plus half the backlash (gravity keeps one flank in
  * contact). G is taken from the model at the held angle; within 3 % (the drive's small position
@@ -782,6 +875,8 @@ int main(void)
         cmocka_unit_test(test_plant_workpiece_unloads_elastically),
         cmocka_unit_test(test_plant_encoder_counts_wrap_modulo_2_32),
         cmocka_unit_test(test_plant_encoder_noise_stays_within_amplitude),
+        cmocka_unit_test(test_plant_torque_speed_envelope),
+        cmocka_unit_test(test_plant_efficiency_follows_the_power_flow),
         cmocka_unit_test(test_plant_compliant_train_twists_by_load_over_stiffness),
         cmocka_unit_test(test_plant_config_rejects_backlash_without_stiffness),
         cmocka_unit_test(test_plant_runtime_mismatch_keeps_speed_continuous),

@@ -418,8 +418,8 @@ static void run_lockstep(shell_t *sh)
     dds_waitset_attach(ws, rc, sh->rd_out);
     while (!done(sh)) {
         dds_waitset_wait(ws, NULL, 0, DDS_MSECS(100));
+        handle_outputs(sh); /* first: the master waits for the answer */
         poll_control(sh);
-        handle_outputs(sh);
     }
     dds_delete(rc);
     dds_delete(ws);
