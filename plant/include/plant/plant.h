@@ -47,7 +47,9 @@
  *   the motor shaft (Coulomb: stops and holds the shaft).
  * Compliance (off by default): [drive] stiffness_Nm_rad > 0 splits the train at the crank into
  *   motor side and mechanism, coupled by a spring with backlash_rad dead band (both at the crank)
- *   and 2 % of critical damping (against the Eq. 8 inertia).
+ *   and 2 % of critical damping (against the Eq. 8 inertia); the mechanism side keeps the
+ *   symplectic step (B = 0, the shaft torque as its drive), the motor side (rotor and stages, a
+ *   constant inertia) is stepped with semi-implicit Euler.
  * Workpiece: force F(s) from the scenario (config [workpiece] or a profile's), scaled by
  *   force_scale and a per-blank scatter factor, only on the down stroke below the contact height.
  *   Elastic unloading: with s_min the lowest height reached on this stroke and F_min the force
@@ -87,8 +89,9 @@
 
 typedef enum plant_err {
     PLANT_OK = 0,
-    PLANT_E_CONFIG = -1, /* a parameter out of range (message in plant_config_check) */
-    PLANT_E_RANGE = -2,  /* an argument out of range */
+    PLANT_E_CONFIG =
+        -1,             /* a configuration value the plant cannot run (see plant_config_from_cfg) */
+    PLANT_E_RANGE = -2, /* an argument out of range */
 } plant_err_t;
 
 const char *plant_strerror(plant_err_t e);
