@@ -707,6 +707,8 @@ int main(int argc, char **argv)
     cell_t c;
     memset(&c, 0, sizeof c);
     c.domain_fd = -1;
+    /* Line by line, so that our lines and the children's logs interleave in time order. */
+    setvbuf(stdout, NULL, _IOLBF, 0);
     int rc = parse_opts(argc, argv, &c.o);
     if (rc != CELL_OK)
         return rc;

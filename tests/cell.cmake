@@ -8,3 +8,17 @@ target_link_libraries(test_cell_report PRIVATE pressclient)
 
 add_executable(test_cell_tool test_cell_tool.c)
 target_link_libraries(test_cell_tool PRIVATE press_dds PkgConfig::CJSON)
+
+# The integration scripts need both processes; until press-runtime is part of the build they are
+# not registered (a missing executable would fail them for a reason that is not the cell's).
+if(TARGET press-runtime AND TARGET press-plant)
+foreach(t test_cell_lockstep test_cell_child_killed test_cell_exit_codes test_pressctl_upload
+          test_pressctl_refused test_pressctl_record)
+  add_test(NAME ${t}
+           COMMAND ${CMAKE_BINARY_DIR}/bin/test_cell_tool domain bash
+                   ${CMAKE_CURRENT_SOURCE_DIR}/${t}.sh ${CMAKE_BINARY_DIR}/bin ${PRESS_SOURCE_DIR}
+                   ${CMAKE_CURRENT_BINARY_DIR}/${t})
+  # Each runs well under a minute; the timeout only catches a hang.
+  set_tests_properties(${t} PROPERTIES TIMEOUT 120 ENVIRONMENT "PRESS_SOURCE_DIR=${PRESS_SOURCE_DIR}")
+endforeach()
+endif()

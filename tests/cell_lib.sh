@@ -1,0 +1,70 @@
+# Shared by the cell's integration scripts (tests/test_cell_*.sh, tests/test_pressctl_*.sh).
+# Usage in a script: BIN=... SRC=... WORK=...; . cell_lib.sh
+# Every process a script starts is remembered and killed (by pid) when the script ends.
+set -u
+STARTED_PIDS=()
+
+fail() {
+    echo "FAIL: $*" >&2
+    exit 1
+}
+
+cleanup() {
+    local p
+    for p in "${STARTED_PIDS[@]}"; do
+        kill -TERM "$p" 2>/dev/null
+    done
+    sleep 0.3
+    for p in "${STARTED_PIDS[@]}"; do
+        kill -KILL "$p" 2>/dev/null
+        wait "$p" 2>/dev/null
+    done
+}
+trap cleanup EXIT
+
+[ -n "${PRESS_DOMAIN:-}" ] || fail "PRESS_DOMAIN is not set (run through test_cell_tool domain)"
+export PRESS_DDS_CONFIG="$SRC/config/cyclonedds-local.xml"
+rm -rf "$WORK"
+mkdir -p "$WORK"
+
+# start_plant_runtime [runtime args...]: press-plant and press-runtime in lockstep on
+# $PRESS_DOMAIN, logs in $WORK; sets PLANT_PID and RUNTIME_PID.
+start_plant_runtime() {
+    "$BIN/press-plant" --domain "$PRESS_DOMAIN" --mode lockstep >"$WORK/plant.log" 2>&1 &
+    PLANT_PID=$!
+    STARTED_PIDS+=("$PLANT_PID")
+    "$BIN/press-runtime" --domain "$PRESS_DOMAIN" --mode lockstep \
+        --state-dir "$WORK/state" "$@" >"$WORK/runtime.log" 2>&1 &
+    RUNTIME_PID=$!
+    STARTED_PIDS+=("$RUNTIME_PID")
+    "$BIN/pressctl" status --domain "$PRESS_DOMAIN" --timeout 15 >/dev/null ||
+        fail "press-runtime did not answer (see $WORK/runtime.log)"
+}
+
+# expect_exit CODE CMD...: runs CMD, output in $OUT, and checks its exit code.
+expect_exit() {
+    local want=$1
+    shift
+    OUT=$("$@" 2>&1)
+    local got=$?
+    echo "\$ ${*#$BIN/} -> exit $got"
+    echo "$OUT" | sed 's/^/    /'
+    [ "$got" -eq "$want" ] || fail "expected exit $want, got $got from: $*"
+}
+
+# expect_output TEXT: the last command's output contains TEXT (grep -E, case-insensitive).
+expect_output() {
+    echo "$OUT" | grep -qiE -- "$1" || fail "expected output matching '$1'"
+}
+
+# wait_status REGEX: polls `pressctl status --json` until it matches REGEX (grep -E; at most
+# 20 s): the status is published at 10 Hz, so a command's effect shows a moment later.
+wait_status() {
+    for _ in $(seq 100); do
+        "$BIN/pressctl" status --json --domain "$PRESS_DOMAIN" --timeout 5 2>/dev/null |
+            grep -qE -- "$1" && return 0
+        sleep 0.2
+    done
+    "$BIN/pressctl" status --domain "$PRESS_DOMAIN" --timeout 5
+    fail "the status never matched '$1'"
+}

@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# press-cell in lockstep is deterministic: two runs of the soft motion give byte-identical
+# cycles.csv files, and the run meets issue 7's acceptance figures.
+# Usage: test_cell_lockstep.sh BIN_DIR SOURCE_DIR WORK_DIR (PRESS_DOMAIN set by test_cell_tool).
+BIN=$1 SRC=$2 WORK=$3
+. "$(dirname "$0")/cell_lib.sh"
+
+for run in a b; do
+    expect_exit 0 "$BIN/press-cell" --domain "$PRESS_DOMAIN" --mode lockstep --strokes 3 \
+        --profile "$SRC/profiles/soft-motion.json" --out "$WORK/$run"
+done
+cmp "$WORK/a/cycles.csv" "$WORK/b/cycles.csv" || fail "the two lockstep runs differ"
+rows=$("$BIN/test_cell_tool" csv "$WORK/a/cycles.csv") || fail "cycles.csv is not a clean CSV"
+echo "cycles.csv: $rows rows, identical in both runs"
+# 3 strokes of 3 s at 1 ms are 9000 production rows at least.
+[ "$rows" -ge 9000 ] || fail "only $rows rows in cycles.csv"
+
+# Issue 7 acceptance. The following-error bound is the paper's prototype (0.025 mm); the torque
+# feedforward must explain the drive's torque within 5 % RMS.
+"$BIN/test_cell_tool" check "$WORK/a/summary.json" strokes_completed=3 frames_lost=0 \
+    'following_error_touch_max_m<2.5e-5' 'torque_ff_error_rms_ratio<0.05' \
+    'sim_speed_factor>0' mode==lockstep profile==soft-motion final_state==Standstill ||
+    fail "summary.json misses the acceptance figures"
+for p in ram_height following_error motor_torque force_capacity; do
+    [ -s "$WORK/a/$p.png" ] || fail "no plot $p.png"
+done
+echo "PASS"
