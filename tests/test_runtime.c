@@ -32,7 +32,6 @@ static void test_runtime_homes_to_tdc_from_any_crank_angle(void **state)
     for (size_t i = 0; i < sizeof homes / sizeof homes[0]; i++) {
         sim_t *s = calloc(1, sizeof *s);
         sim_init_at(s, &cfg, homes[i].th0, homes[i].offset);
-        print_message("home case %zu\n", i);
         sim_power_and_home(s);
         sim_run(s, 50);
         /* At TDC: the plant's true crank angle is an odd multiple of pi, the runtime calls it
@@ -108,11 +107,169 @@ static void test_runtime_soft_motion_tracks_within_the_prototype_figure(void **s
     free(s);
 }
 
+static sim_t *running(void)
+{
+    sim_t *s = calloc(1, sizeof *s);
+    sim_init_at(s, &cfg, -M_PI, 0);
+    rt_post_profile(&s->rt, sim_profile(&cfg, "soft-motion.json"));
+    sim_power_and_home(s);
+    assert_int_equal(sim_cmd(s, PLC_CMD_START, 0, 1), PLC_ACCEPTED);
+    sim_run(s, 2500); /* in the forming segment of the first stroke */
+    assert_int_equal(s->last.axis_state, PLC_SYNCHRONIZED_MOTION);
+    assert_true(s->last.in_touch);
+    return s;
+}
+
+static void post(sim_t *s, plc_cmd_t c)
+{
+    rt_command_t cmd;
+    memset(&cmd, 0, sizeof cmd);
+    cmd.cmd = c;
+    cmd.seq = 9999;
+    assert_int_equal(rt_post_command(&s->rt, &cmd), 0);
+}
+
+typedef struct stop_case {
+    plc_cmd_t cmd;
+    plc_state_t during, after;
+} stop_case_t;
+
+/* Quick stop: the drive's ramp, then the axis powers up again at standstill. Emergency stop:
+ * the same ramp, ErrorStop, power off. */
+static const stop_case_t stops[] = {
+    {PLC_CMD_QUICK_STOP, PLC_STOPPING, PLC_STANDSTILL},
+    {PLC_CMD_ESTOP, PLC_ERROR_STOP, PLC_ERROR_STOP},
+};
+
+static void test_runtime_quick_and_emergency_stop_act_in_the_cycle_they_are_read(void **state)
+{
+    (void)state;
+    for (size_t i = 0; i < sizeof stops / sizeof stops[0]; i++) {
+        sim_t *s = running();
+        post(s, stops[i].cmd);
+        sim_step(s);
+        /* The cycle that read the command sent the quick-stop controlword and changed state. */
+        assert_int_equal(s->out.controlword, CIA402_CW_QUICK_STOP);
+        assert_int_equal(s->last.axis_state, stops[i].during);
+        assert_int_equal(s->events[s->n_events - 1].kind, RT_EV_COMMAND);
+        assert_int_equal(s->events[s->n_events - 1].reason, PLC_ACCEPTED);
+        double s0 = s->truth.ram_height_m;
+        /* Ramp of 2000 rad/s^2 at the motor from about 1 rad/s of crank (52 rad/s of motor):
+         * 26 ms and about 0.013 rad of crank, a fraction of a millimetre of ram here. */
+        sim_run(s, 300);
+        assert_true(fabs(s->truth.crank_speed_rad_s) < 1e-3);
+        assert_true(fabs(s->truth.ram_height_m - s0) < 1e-3);
+        assert_int_equal(s->last.axis_state, stops[i].after);
+        if (stops[i].cmd == PLC_CMD_ESTOP) {
+            assert_true(s->last.alarms & (1u << SUP_ESTOP));
+            assert_int_equal(s->last.drive_state, CIA402_SWITCH_ON_DISABLED);
+            /* Reset, power on, and the press runs again (still homed: the encoder kept count). */
+            assert_int_equal(sim_cmd(s, PLC_CMD_START, 1, 0), PLC_R_ERROR_STOP);
+            assert_int_equal(sim_cmd(s, PLC_CMD_RESET, 0, 0), PLC_ACCEPTED);
+            assert_int_equal(s->last.axis_state, PLC_DISABLED);
+            assert_int_equal(s->last.alarms, 0);
+            assert_int_equal(sim_cmd(s, PLC_CMD_POWER_ON, 0, 0), PLC_ACCEPTED);
+            assert_true(sim_until_state(s, PLC_STANDSTILL, 200) > 0);
+        }
+        /* From where it stopped, start moves back to the TDC and runs a stroke. */
+        assert_int_equal(sim_cmd(s, PLC_CMD_START, 1, 0), PLC_ACCEPTED);
+        assert_true(sim_until_state(s, PLC_SYNCHRONIZED_MOTION, 10000) > 0);
+        assert_true(sim_until_state(s, PLC_STANDSTILL, 10000) > 0);
+        assert_near(s->truth.ram_height_m, 0.2, 1e-6);
+        sim_fini(s);
+        free(s);
+    }
+}
+
+static void test_runtime_halt_decelerates_on_the_path_then_start_resumes(void **state)
+{
+    (void)state;
+    sim_t *s = running();
+    double th0 = s->last.crank_angle_cmd_rad;
+    assert_int_equal(sim_cmd(s, PLC_CMD_HALT, 0, 0), PLC_ACCEPTED);
+    assert_int_equal(s->last.axis_state, PLC_DISCRETE_MOTION);
+    /* Halt is not a stop: stop cannot be aborted by it, but it can be stopped. */
+    int n = sim_until_state(s, PLC_STANDSTILL, 3000);
+    assert_true(n > 0);
+    /* The crank kept moving forward along the profile (no reversal), then rests. */
+    assert_true(s->last.crank_angle_cmd_rad > th0);
+    assert_true(fabs(s->truth.crank_speed_rad_s) < 1e-3);
+    assert_int_equal(s->last.alarms, 0);
+    assert_int_equal(sim_cmd(s, PLC_CMD_START, 1, 0), PLC_ACCEPTED);
+    assert_true(sim_until_state(s, PLC_STANDSTILL, 12000) > 0);
+    assert_near(s->truth.ram_height_m, 0.2, 1e-6);
+    sim_fini(s);
+    free(s);
+}
+
+static void test_runtime_stop_ends_the_run_at_tdc(void **state)
+{
+    (void)state;
+    sim_t *s = running();
+    unsigned long k = s->last.stroke_count;
+    assert_int_equal(sim_cmd(s, PLC_CMD_STOP, 0, 0), PLC_ACCEPTED);
+    assert_int_equal(s->last.axis_state, PLC_SYNCHRONIZED_MOTION); /* the stroke goes on */
+    assert_true(sim_until_state(s, PLC_STANDSTILL, 6000) > 0);
+    assert_int_equal(s->last.stroke_count, k + 1);
+    assert_near(s->truth.ram_height_m, 0.2, 1e-6);
+    assert_near(s->last.crank_angle_act_rad, M_PI, 1e-4); /* the TDC after stroke 0 */
+    sim_fini(s);
+    free(s);
+}
+
+static void test_runtime_drive_fault_is_error_stop_and_reset_clears_it(void **state)
+{
+    (void)state;
+    sim_t *s = running();
+    plant_raise_fault(&s->plant, PLANT_ERR_INJECTED);
+    assert_true(sim_until_state(s, PLC_ERROR_STOP, 5) > 0);
+    assert_true(s->last.alarms & (1u << SUP_DRIVE_FAULT));
+    int found = 0;
+    for (int i = 0; i < s->n_events; i++)
+        found |= s->events[i].kind == RT_EV_ALARM && s->events[i].alarm == SUP_DRIVE_FAULT &&
+                 (unsigned)s->events[i].value == PLANT_ERR_INJECTED;
+    assert_true(found);
+    sim_run(s, 500); /* the drive's fault reaction ends in Fault */
+    assert_int_equal(s->last.drive_state, CIA402_FAULT);
+    assert_int_equal(sim_cmd(s, PLC_CMD_RESET, 0, 0), PLC_ACCEPTED);
+    assert_true(sim_until_state(s, PLC_STANDSTILL, 200) > 0);
+    assert_int_equal(s->last.drive_state, CIA402_OPERATION_ENABLED);
+    assert_int_equal(s->last.alarms, 0);
+    sim_fini(s);
+    free(s);
+}
+
+static void test_runtime_jog_moves_the_crank_by_the_asked_angle(void **state)
+{
+    (void)state;
+    sim_t *s = calloc(1, sizeof *s);
+    sim_init_at(s, &cfg, -M_PI, 0);
+    sim_power_and_home(s);
+    rt_command_t cmd;
+    memset(&cmd, 0, sizeof cmd);
+    cmd.cmd = PLC_CMD_JOG;
+    cmd.jog_rad = 0.5;
+    assert_int_equal(rt_post_command(&s->rt, &cmd), 0);
+    sim_step(s);
+    assert_int_equal(s->last.axis_state, PLC_DISCRETE_MOTION);
+    assert_true(sim_until_state(s, PLC_STANDSTILL, 5000) > 0);
+    sim_run(s, 20);
+    /* 1e-5 rad: the drive's position loop settles to counts (1.2e-7 rad of crank each). */
+    assert_near(s->last.crank_angle_act_rad, -M_PI + 0.5, 1e-5);
+    sim_fini(s);
+    free(s);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_runtime_homes_to_tdc_from_any_crank_angle),
         cmocka_unit_test(test_runtime_soft_motion_tracks_within_the_prototype_figure),
+        cmocka_unit_test(test_runtime_quick_and_emergency_stop_act_in_the_cycle_they_are_read),
+        cmocka_unit_test(test_runtime_halt_decelerates_on_the_path_then_start_resumes),
+        cmocka_unit_test(test_runtime_stop_ends_the_run_at_tdc),
+        cmocka_unit_test(test_runtime_drive_fault_is_error_stop_and_reset_clears_it),
+        cmocka_unit_test(test_runtime_jog_moves_the_crank_by_the_asked_angle),
     };
     return cmocka_run_group_tests(tests, setup, NULL);
 }

@@ -356,16 +356,22 @@ static void publish_result(shell_t *sh, const rt_command_t *c, int accepted, con
     dds_write(sh->wr_result, &r);
 }
 
+/* An Alarm sample for event e with the given code: key, sequence, cycle, severity. */
+static void alarm_head(shell_t *sh, const rt_event_t *e, sup_alarm_t code, press_Alarm *a)
+{
+    memset(a, 0, sizeof *a);
+    pdds_strlcpy(a->press_id, sh->o.press, sizeof a->press_id);
+    a->seq = ++sh->alarm_seq;
+    a->cycle = e->cycle;
+    a->code = (uint32_t)code;
+    int sev = sup_alarm_severity(code);
+    a->severity = sev == 0 ? press_SEV_INFO : sev == 1 ? press_SEV_WARNING : press_SEV_ERROR;
+}
+
 static void publish_alarm(shell_t *sh, const rt_event_t *e)
 {
     press_Alarm a;
-    memset(&a, 0, sizeof a);
-    pdds_strlcpy(a.press_id, sh->o.press, sizeof a.press_id);
-    a.seq = ++sh->alarm_seq;
-    a.cycle = e->cycle;
-    a.code = (uint32_t)e->alarm;
-    int sev = sup_alarm_severity(e->alarm);
-    a.severity = sev == 0 ? press_SEV_INFO : sev == 1 ? press_SEV_WARNING : press_SEV_ERROR;
+    alarm_head(sh, e, e->alarm, &a);
     a.active = e->active != 0;
     if (e->active)
         sup_format(a.message, sizeof a.message, e->alarm, e->value, e->limit, e->height_m);
@@ -385,13 +391,8 @@ static void publish_alarm(shell_t *sh, const rt_event_t *e)
 static void publish_profile_event(shell_t *sh, const rt_event_t *e)
 {
     press_Alarm a;
-    memset(&a, 0, sizeof a);
-    pdds_strlcpy(a.press_id, sh->o.press, sizeof a.press_id);
-    a.seq = ++sh->alarm_seq;
-    a.cycle = e->cycle;
     int queued = e->kind == RT_EV_PROFILE_QUEUED;
-    a.code = queued ? SUP_PROFILE_QUEUED : SUP_PROFILE_ACTIVE;
-    a.severity = press_SEV_INFO;
+    alarm_head(sh, e, queued ? SUP_PROFILE_QUEUED : SUP_PROFILE_ACTIVE, &a);
     a.active = false;
     if (queued)
         snprintf(a.message, sizeof a.message,
