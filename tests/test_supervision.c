@@ -150,16 +150,20 @@ typedef struct trip_watch {
     uint16_t cw_at_cross; /* controlword sent in that cycle */
 } trip_watch_t;
 
+static void note_crossing(trip_watch_t *w, const rt_record_t *r)
+{
+    w->crossed = 1;
+    w->cross_cycle = r->cycle;
+    w->trip_state_ok = r->axis_state == PLC_ERROR_STOP && (r->alarms & (1u << w->alarm));
+    w->cw_at_cross = w->s->out.controlword;
+}
+
 static void on_fe(void *ctx, const rt_record_t *r, const plant_truth_t *t)
 {
     (void)t;
     trip_watch_t *w = ctx;
-    if (!w->crossed && fabs(r->following_error_m) > w->window && r->axis_state != PLC_DISABLED) {
-        w->crossed = 1;
-        w->cross_cycle = r->cycle;
-        w->trip_state_ok = r->axis_state == PLC_ERROR_STOP && (r->alarms & (1u << w->alarm));
-        w->cw_at_cross = w->s->out.controlword;
-    }
+    if (!w->crossed && fabs(r->following_error_m) > w->window && r->axis_state != PLC_DISABLED)
+        note_crossing(w, r);
 }
 
 static sim_t *sim_running(const cfg_press_t *c, int strokes)
@@ -183,6 +187,20 @@ static const rt_event_t *find_alarm(const sim_t *s, sup_alarm_t a)
     return NULL;
 }
 
+/* The trip came in the crossing cycle itself: that cycle's record is in ErrorStop with the
+ * alarm latched, its outputs carry the quick stop, and the alarm event has its cycle. */
+static const rt_event_t *assert_stopped_at_crossing(sim_t *s, const trip_watch_t *w)
+{
+    assert_true(sim_until_state(s, PLC_ERROR_STOP, 5000) > 0);
+    assert_true(w->crossed);
+    assert_true(w->trip_state_ok);
+    assert_int_equal(w->cw_at_cross, CIA402_CW_QUICK_STOP);
+    const rt_event_t *e = find_alarm(s, w->alarm);
+    assert_non_null(e);
+    assert_int_equal(e->cycle, w->cross_cycle);
+    return e;
+}
+
 static void test_sup_ram_following_error_stops_in_the_crossing_cycle(void **state)
 {
     (void)state;
@@ -194,13 +212,7 @@ static void test_sup_ram_following_error_stops_in_the_crossing_cycle(void **stat
     trip_watch_t w = {.s = s, .alarm = SUP_FE_RAM, .window = c.runtime.fe_window_ram_m};
     s->on_record = on_fe;
     s->ctx = &w;
-    assert_true(sim_until_state(s, PLC_ERROR_STOP, 5000) > 0);
-    assert_true(w.crossed);
-    assert_true(w.trip_state_ok);
-    assert_int_equal(w.cw_at_cross, CIA402_CW_QUICK_STOP);
-    const rt_event_t *e = find_alarm(s, SUP_FE_RAM);
-    assert_non_null(e);
-    assert_int_equal(e->cycle, w.cross_cycle);
+    const rt_event_t *e = assert_stopped_at_crossing(s, &w);
     assert_true(e->value > e->limit && e->limit == c.runtime.fe_window_ram_m);
     /* The drive's quick stop ends with the power stage off; the axis stays in ErrorStop. */
     sim_run(s, 1000);
@@ -217,12 +229,8 @@ static void on_tonnage(void *ctx, const rt_record_t *r, const plant_truth_t *t)
     trip_watch_t *w = ctx;
     if (w->crossed || r->force_meas_N == 0.0)
         return;
-    if (r->force_meas_N > sup_tonnage_limit(&w->s->rt.sup, r->ram_height_act_m)) {
-        w->crossed = 1;
-        w->cross_cycle = r->cycle;
-        w->trip_state_ok = r->axis_state == PLC_ERROR_STOP && (r->alarms & (1u << SUP_TONNAGE));
-        w->cw_at_cross = w->s->out.controlword;
-    }
+    if (r->force_meas_N > sup_tonnage_limit(&w->s->rt.sup, r->ram_height_act_m))
+        note_crossing(w, r);
 }
 
 static void test_sup_tonnage_envelope_stops_within_one_cycle_of_the_crossing(void **state)
@@ -236,13 +244,7 @@ static void test_sup_tonnage_envelope_stops_within_one_cycle_of_the_crossing(voi
     trip_watch_t w = {.s = s, .alarm = SUP_TONNAGE};
     s->on_record = on_tonnage;
     s->ctx = &w;
-    assert_true(sim_until_state(s, PLC_ERROR_STOP, 5000) > 0);
-    assert_true(w.crossed);
-    assert_true(w.trip_state_ok);
-    assert_int_equal(w.cw_at_cross, CIA402_CW_QUICK_STOP);
-    const rt_event_t *e = find_alarm(s, SUP_TONNAGE);
-    assert_non_null(e);
-    assert_int_equal(e->cycle, w.cross_cycle);
+    const rt_event_t *e = assert_stopped_at_crossing(s, &w);
     char msg[256];
     sup_format(msg, sizeof msg, e->alarm, e->value, e->limit, e->height_m);
     print_message("tonnage trip at cycle %llu: %s\n", (unsigned long long)e->cycle, msg);
