@@ -356,6 +356,10 @@ static int supervise(cell_t *c)
             if (!si.valid_data || strcmp(al.press_id, c->cl.press_id) != 0)
                 continue;
             end_progress(c);
+            if (al.severity == press_SEV_INFO) {
+                fprintf(stderr, "press-cell: info: %s\n", al.message);
+                continue;
+            }
             fprintf(stderr, "press-cell: alarm %lu %s: %s\n", (unsigned long)al.code,
                     al.active ? "raised" : "cleared", al.message);
             if (al.active)
