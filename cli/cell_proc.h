@@ -23,8 +23,8 @@ typedef struct proc {
     char log_path[512];
 } proc_t;
 
-/* Starts argv[0] (a path) with argv, output to log_path (truncated first). Returns 0, or -1 with the
- * reason in err (exec failed: missing program, not executable, ...). */
+/* Starts argv[0] (a path) with argv, output to log_path (truncated first). Returns 0, or -1 with
+ * the reason in err (exec failed: missing program, not executable, ...). */
 int proc_spawn(proc_t *p, const char *name, char *const argv[], const char *log_path, char *err,
                size_t errlen);
 

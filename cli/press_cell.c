@@ -486,16 +486,18 @@ static void progress(cell_t *c, bool force)
     last = t;
     const press_RuntimeStatus *s = &c->cl.status;
     double sim = (double)(s->cycle - c->cycle0) * c->cfg.runtime.period_s;
-    double speed = sim_speed(c);
+    char speed[32] = "x- real time";
+    if (c->speed_started && c->speed_cycle[1] > c->speed_cycle[0])
+        snprintf(speed, sizeof speed, "x%.2f real time", sim_speed(c));
     unsigned long done = s->stroke_count - c->stroke0;
     if (c->o.live)
         fprintf(stderr,
                 "%sstroke %lu (live, Ctrl-C stops at TDC)  cycles %llu  sim %.1f s  "
-                "x%.2f real time  %s%s",
+                "%s  %s%s",
                 c->progress_tty ? "\r" : "", done + 1, (unsigned long long)s->cycle, sim, speed,
                 client_axis_state_str(s->axis_state), c->progress_tty ? "\033[K" : "\n");
     else
-        fprintf(stderr, "%sstroke %lu/%lu  cycles %llu  sim %.1f s  x%.2f real time  %s%s",
+        fprintf(stderr, "%sstroke %lu/%lu  cycles %llu  sim %.1f s  %s  %s%s",
                 c->progress_tty ? "\r" : "", done < c->o.strokes ? done + 1 : c->o.strokes,
                 c->o.strokes, (unsigned long long)s->cycle, sim, speed,
                 client_axis_state_str(s->axis_state), c->progress_tty ? "\033[K" : "\n");
