@@ -11,6 +11,7 @@ find_program(NODE_EXE node)
 
 add_executable(fake_runtime ${CMAKE_CURRENT_SOURCE_DIR}/hmi/fake_runtime.c)
 target_link_libraries(fake_runtime PRIVATE press_dds PkgConfig::CJSON m)
+add_executable(stall_client ${CMAKE_CURRENT_SOURCE_DIR}/hmi/stall_client.c)
 
 press_unit_test(test_bridge_json test_bridge_json.c)
 target_link_libraries(test_bridge_json PRIVATE bridge_core)
@@ -19,6 +20,7 @@ if(NODE_EXE)
   set(HMI_TEST_ENV
     "BRIDGE_BIN=$<TARGET_FILE:press-hmi-bridge>"
     "FAKE_BIN=$<TARGET_FILE:fake_runtime>"
+    "STALL_BIN=$<TARGET_FILE:stall_client>"
     "PRESS_BIN_DIR=${CMAKE_BINARY_DIR}/bin"
     "PRESS_SOURCE_DIR=${PRESS_SOURCE_DIR}"
     "HMI_ARTIFACTS=${CMAKE_BINARY_DIR}/artifacts")

@@ -155,7 +155,7 @@ function redraw() {
 
 // ---- state panels ----------------------------------------------------------------------------
 
-const strokeTimes = []; // [wall ms, stroke_count] for the measured rate
+const strokeTimes = []; // [runtime time s, stroke_count] for the measured rate
 
 function showState(m) {
   const s = m.state, st = m.status;
@@ -176,8 +176,11 @@ function showState(m) {
     $('spm').textContent = fmt(st.spm, 1);
     $('active-profile').textContent = st.active_profile || '-';
     $('queued-profile').textContent = st.queued_profile || '-';
-    $('cycle-p99').textContent = fmt(st.stats.latency_p99_us, 0);
-    measureSpm(st.stroke_count);
+    // Wake-up latency in realtime mode; in lockstep there is no clock, so the compute time.
+    const rt = st.mode === 'realtime';
+    $('cycle-p99-label').textContent = rt ? 'Wake-up latency p99' : 'Cycle compute p99';
+    $('cycle-p99').textContent = fmt(rt ? st.stats.latency_p99_us : st.stats.compute_p99_us, 0);
+    if (s) measureSpm(st.stroke_count, s.time_s);
     showStored(st.stored_profiles);
     $('alarm-count').textContent = `${st.active_alarms.length} active`;
     setBadge($('alarm-count'), `${st.active_alarms.length} active`, st.active_alarms.length ? 'bad' : 'ok');
@@ -189,14 +192,16 @@ function showState(m) {
   showAlarms(m.alarms, st ? st.active_alarms : []);
 }
 
-function measureSpm(count) {
-  const now = Date.now();
+// Strokes per minute over the last minute of the runtime's own time (lockstep runs faster than
+// the wall clock), from the times the counter changed; the first change only starts the clock.
+function measureSpm(count, tS) {
   const last = strokeTimes[strokeTimes.length - 1];
-  if (!last || last[1] !== count) strokeTimes.push([now, count]);
-  while (strokeTimes.length > 2 && now - strokeTimes[0][0] > 60000) strokeTimes.shift();
+  if (last && (count < last[1] || tS < last[0])) strokeTimes.length = 0; // runtime restarted
+  if (!strokeTimes.length || strokeTimes[strokeTimes.length - 1][1] !== count) strokeTimes.push([tS, count]);
+  while (strokeTimes.length > 2 && tS - strokeTimes[0][0] > 60) strokeTimes.shift();
   if (strokeTimes.length >= 3) {
     const [t0, c0] = strokeTimes[1], [t1, c1] = strokeTimes[strokeTimes.length - 1];
-    $('spm-measured').textContent = c1 > c0 && t1 > t0 ? fmt((c1 - c0) * 60000 / (t1 - t0), 1) : '-';
+    $('spm-measured').textContent = c1 > c0 && t1 > t0 ? fmt((c1 - c0) * 60 / (t1 - t0), 1) : '-';
   }
 }
 

@@ -1,34 +1,31 @@
-// End-to-end test of the web HMI against the real cell: `press-cell --live --hmi` starts
-// press-plant, press-runtime and press-hmi-bridge on a reserved DDS domain; headless Chromium
-// opens the page, powers and homes the press (the ram height changes), starts strokes (they are
-// counted), uploads an invalid profile from profiles/invalid/ (the runtime's reason is shown) and
-// presses the emergency stop (the axis state changes). The screenshot is kept as
-// $HMI_ARTIFACTS/hmi-e2e.png. Exit 0 pass, 1 fail, 77 skipped (the cell's programs not built).
+// End-to-end test of the web HMI against the real cell: press-plant, press-runtime and
+// press-hmi-bridge started with the agreed command lines on a reserved DDS domain (lockstep by
+// default: deterministic on a loaded machine; HMI_E2E_MODE=realtime for the 1 kHz clock).
+// Headless Chromium opens the page and, with the page's own controls only: uploads
+// profiles/soft-motion.json through the file picker (accepted, activated), powers on and homes
+// (the ram height changes), starts two strokes (they are counted), uploads an invalid profile
+// (profiles/invalid/overspeed.json: the runtime's reason is shown) and presses the emergency
+// stop (the axis state changes). The screenshot is kept as $HMI_ARTIFACTS/hmi-e2e.png.
+// `press-cell --live --hmi` runs its own power-on/home/start sequence, so it is not used here.
+// Exit 0 pass, 1 fail, 77 skipped (the cell's programs are not built).
 'use strict';
 const assert = require('node:assert/strict');
 const fs = require('node:fs');
-const net = require('node:net');
 const os = require('node:os');
 const path = require('node:path');
-const { startAndWait, stop, until } = require('./procs');
+const { startAndWait, startBridge, stop, until } = require('./procs');
 const { launch, open, SRC } = require('./browser');
 
 const BIN = process.env.PRESS_BIN_DIR;
 const ART = process.env.HMI_ARTIFACTS || path.resolve('artifacts');
+const VALID = path.join(SRC, 'profiles/soft-motion.json');
 const INVALID = path.join(SRC, 'profiles/invalid/overspeed.json');
-
-function freePort() {
-  return new Promise((resolve, reject) => {
-    const s = net.createServer();
-    s.listen(0, '127.0.0.1', () => { const p = s.address().port; s.close(() => resolve(p)); });
-    s.on('error', reject);
-  });
-}
+const MODE = process.env.HMI_E2E_MODE || 'lockstep';
 
 function step(msg) { process.stdout.write(`e2e: ${msg}\n`); }
 
 async function main() {
-  const need = ['press-cell', 'press-plant', 'press-runtime', 'press-hmi-bridge', 'fake_runtime'];
+  const need = ['press-plant', 'press-runtime', 'press-hmi-bridge', 'fake_runtime'];
   const missing = need.filter((p) => !fs.existsSync(path.join(BIN || '', p)));
   if (!BIN || missing.length) {
     step(`SKIP: not built in ${BIN}: ${missing.join(', ')}`);
@@ -37,20 +34,24 @@ async function main() {
   const hold = await startAndWait(path.join(BIN, 'fake_runtime'), ['--reserve-domain', '--hold-domain', '--exit-after', '110'],
     /fake_runtime: domain (\d+)/, { name: 'domain' });
   const domain = Number(hold.match[1]);
-  const port = await freePort();
   const out = fs.mkdtempSync(path.join(os.tmpdir(), 'hmi-e2e-'));
-  const base = `http://127.0.0.1:${port}`;
-  step(`domain ${domain}, bridge on ${base}, cell output in ${out}`);
-  const cell = await startAndWait(path.join(BIN, 'press-cell'),
-    ['--live', '--hmi', '--mode', 'realtime', '--domain', String(domain), '--listen', `127.0.0.1:${port}`, '--out', out],
-    /./, { name: 'press-cell', timeoutMs: 20000 });
+  step(`domain ${domain}, mode ${MODE}, state in ${out}`);
+  const common = ['--domain', String(domain)];
+  const procs = [];
   let browser;
   try {
-    // The bridge is up and the runtime's status has reached it.
+    procs.push(await startAndWait(path.join(BIN, 'press-plant'), [...common, '--mode', MODE, '--profile', VALID],
+      /press-plant: .* on domain/, { name: 'press-plant' }));
+    procs.push(await startAndWait(path.join(BIN, 'press-runtime'), [...common, '--mode', MODE, '--state-dir', path.join(out, 'state')],
+      /press-runtime: .* on domain/, { name: 'press-runtime' }));
+    const bridge = await startBridge(path.join(BIN, 'press-hmi-bridge'), domain);
+    procs.push(bridge);
+    const base = `http://127.0.0.1:${bridge.port}`;
+    // The runtime's status has reached the bridge.
     await until(async () => {
-      try { const s = await (await fetch(`${base}/api/status`)).json(); return s.status && s.state; } catch { return null; }
+      try { const s = await (await fetch(`${base}/api/status`)).json(); return s.status; } catch { return null; }
     }, 30000, 200, 'the runtime status through the bridge');
-    step('cell is up');
+    step(`cell is up, bridge on ${base}`);
 
     browser = await launch();
     const page = await open(browser.context, `${base}/`);
@@ -58,6 +59,15 @@ async function main() {
     await page.locator('#conn-state', { hasText: 'connected' }).waitFor({ timeout: 10000 });
     await page.locator('#runtime-state', { hasText: 'runtime live' }).waitFor({ timeout: 10000 });
     step(`page live: axis ${await text('axis-state')}, drive ${await text('drive-state')}, ram ${await text('ram-height')} mm`);
+
+    // Upload a valid profile with the file picker and activate it.
+    await page.setInputFiles('#profile-file', VALID);
+    await page.check('#profile-activate');
+    await page.click('#btn-upload');
+    await page.locator('#upload-result[data-accepted="true"]').waitFor({ timeout: 15000 });
+    step(`upload: ${await text('upload-verdict')}`);
+    await page.locator('#active-profile', { hasText: 'soft-motion' }).or(page.locator('#queued-profile', { hasText: 'soft-motion' })).first().waitFor({ timeout: 10000 });
+    await page.uncheck('#profile-activate');
 
     // Power on and home: the ram moves (homing runs to the profile's start), and the page shows it.
     await page.click('#btn-power-on');
@@ -100,12 +110,14 @@ async function main() {
     assert.deepEqual(page.errors, [], 'no uncaught errors in the page');
     step(`PASS (screenshot ${path.join(ART, 'hmi-e2e.png')})`);
     return 0;
+  } catch (e) {
+    for (const p of procs) step(`${p.child.spawnargs[0]} output:\n${p.child.log.slice(-30).join('\n')}`);
+    throw e;
   } finally {
     if (browser) await browser.close();
-    const ex = await stop(cell.child, 10000);
+    for (const p of procs.reverse()) await stop(p.child, 10000);
     await stop(hold.child);
-    if (process.exitCode) step(`press-cell output:\n${cell.child.log.join('\n')}`);
-    step(`press-cell stopped (${JSON.stringify(ex)})`);
+    fs.rmSync(out, { recursive: true, force: true });
   }
 }
 

@@ -10,10 +10,13 @@
  *
  * usage: fake_runtime (--domain N | --reserve-domain) [--press ID] [--no-answer]
  *                     [--answer-delay-ms MS] [--exit-after S] [--hold-domain]
+ *                     [--alarm-flood]
  * With --reserve-domain it takes a free domain id (pdds_domain_reserve) and prints
  * "fake_runtime: domain N" before publishing. It exits by itself after --exit-after seconds
  * (default 120) so that a failed test never leaves it running. With --hold-domain it only
- * holds the reserved id (no DDS at all) for a test that starts the real cell on it. */
+ * holds the reserved id (no DDS at all) for a test that starts the real cell on it.
+ * --alarm-flood raises 16 warnings with 250-character messages at start, so that every snapshot
+ * the bridge streams is ~6 kB (the slow-client test fills socket buffers with them). */
 #include <math.h>
 #include <signal.h>
 #include <stdio.h>
@@ -344,7 +347,7 @@ int main(int argc, char **argv)
     f.axis = press_AXIS_DISABLED;
     int domain = -1, lock_fd = -1;
     double exit_after_s = 120.0;
-    bool hold_only = false;
+    bool hold_only = false, alarm_flood = false;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : "";
         if (strcmp(a, "--domain") == 0)
@@ -357,6 +360,8 @@ int main(int argc, char **argv)
             f.answer = false;
         else if (strcmp(a, "--answer-delay-ms") == 0)
             f.answer_delay_ms = atoi(v), i++;
+        else if (strcmp(a, "--alarm-flood") == 0)
+            alarm_flood = true;
         else if (strcmp(a, "--hold-domain") == 0)
             hold_only = true;
         else if (strcmp(a, "--exit-after") == 0)
@@ -396,6 +401,13 @@ int main(int argc, char **argv)
         f.wr_pstatus < 0 || f.rd_cmd < 0 || f.rd_upload < 0) {
         fprintf(stderr, "fake_runtime: could not create the DDS entities\n");
         return 1;
+    }
+    if (alarm_flood) {
+        char msg[251];
+        memset(msg, 'w', sizeof msg - 1);
+        msg[sizeof msg - 1] = '\0';
+        for (uint32_t i = 0; i < 16; i++)
+            raise_alarm(&f, 200 + i, true, msg);
     }
     printf("fake_runtime: domain %d\n", domain);
     fflush(stdout);

@@ -6,10 +6,11 @@ const { test, before, after } = require('node:test');
 const assert = require('node:assert/strict');
 const fs = require('node:fs');
 const { WsClient } = require('./wsclient');
-const { startFakeRuntime, startBridge, stop, until } = require('./procs');
+const { startFakeRuntime, startBridge, startAndWait, stop, until } = require('./procs');
 
 const BRIDGE = process.env.BRIDGE_BIN;
 const FAKE = process.env.FAKE_BIN;
+const STALL = process.env.STALL_BIN;
 const PROF_MAX_FILE_BYTES = 1024 * 1024; // model/include/press/profile.h
 
 let fake, bridge, base;
@@ -30,7 +31,8 @@ const received = () => fake.child.log.filter((l) => /fake_runtime: (command|uplo
 
 before(async () => {
   assert.ok(BRIDGE && FAKE, 'BRIDGE_BIN and FAKE_BIN come from ctest (tests/hmi.cmake)');
-  fake = await startFakeRuntime(FAKE);
+  // --alarm-flood: 16 long warnings before the bridge joins (late-joiner history, big frames).
+  fake = await startFakeRuntime(FAKE, ['--alarm-flood']);
   bridge = await startBridge(BRIDGE, fake.domain, ['--rate-hz', '30', '--max-clients', '4']);
   base = `http://127.0.0.1:${bridge.port}`;
   // Discovery on loopback takes well under a second; 10 s covers a loaded machine.
@@ -67,6 +69,14 @@ test('status carries the runtime state, status and the bridge counters', async (
   // Ages: the fake publishes PressState at 500 Hz and RuntimeStatus at 10 Hz.
   assert.ok(s.state_age_s < 1.0 && s.status_age_s < 1.0, `ages ${s.state_age_s} ${s.status_age_s}`);
   assert.equal(s.bridge.max_clients, 4);
+});
+
+test('a bridge that joins late gets the alarm history', async () => {
+  // The fake raised 16 alarms before the bridge existed (Alarm is TRANSIENT_LOCAL, KEEP_LAST 64).
+  const a = (await status()).alarms;
+  assert.ok(a.events >= 16, `${a.events} alarm events`);
+  assert.deepEqual(a.recent.slice(0, 16).map((e) => e.code), Array.from({ length: 16 }, (_, i) => 200 + i));
+  assert.equal(a.recent[0].message.length, 250);
 });
 
 test('capacity gives the tonnage envelope of the configured press', async () => {
@@ -239,26 +249,39 @@ test('clients above --max-clients are closed with a reason; a freed slot is reus
 });
 
 test('a stalled client loses frames instead of growing memory, and does not slow the others', async () => {
-  await until(async () => (await status()).bridge.clients === 0, 3000, 50, 'no clients left');
-  const rss = () => Number(fs.readFileSync(`/proc/${bridge.child.pid}/status`, 'utf8').match(/VmRSS:\s+(\d+)/)[1]);
-  const rss0 = rss();
-  const stalled = await WsClient.connect(bridge.port);
-  stalled.sock.pause(); // never reads again: its socket buffers fill, then the bridge must drop
-  const normal = await WsClient.connect(bridge.port);
-  let got = 0;
-  normal.on('message', () => got++);
-  await new Promise((r) => setTimeout(r, 4000));
-  const s = await status();
-  const per = s.bridge.per_client;
-  assert.equal(per.length, 2);
-  // The normal client keeps the rate (>= 20 Hz of the 30 Hz, as in the stream test).
-  assert.ok(got >= 80, `normal client got ${got} frames in 4 s`);
-  // Frames are ~1-2 kB at 30 Hz; whatever the stalled client's socket buffers hold, the bridge
-  // holds at most one pending frame for it. 8 MB of RSS growth would mean a queue (or a leak).
-  const grown = rss() - rss0;
-  assert.ok(grown < 8192, `bridge RSS grew by ${grown} kB`);
-  normal.close();
-  stalled.destroy();
+  // A second bridge at 200 Hz: with the 16 long alarms a frame is ~6.5 kB, 1.3 MB/s, so the
+  // stalled client's socket (4 KiB receive buffer; the kernel's send buffer grows to 4 MB)
+  // is full within about 3 s and the bridge must drop from then on.
+  const b = await startBridge(BRIDGE, fake.domain, ['--rate-hz', '200']);
+  try {
+    const st = async () => (await (await fetch(`http://127.0.0.1:${b.port}/api/status`)).json()).bridge;
+    const rss = () => Number(fs.readFileSync(`/proc/${b.child.pid}/status`, 'utf8').match(/VmRSS:\s+(\d+)/)[1]);
+    await until(async () => (await st()).frames === 0, 1000, 50, 'bridge idle').catch(() => {});
+    const stalled = await startAndWait(STALL, [String(b.port), '30'], /stall_client: stalled/, { name: 'stall_client' });
+    const normal = await WsClient.connect(b.port);
+    let got = 0;
+    normal.on('message', () => got++);
+    const rss0 = rss();
+    await new Promise((r) => setTimeout(r, 7000));
+    const s = await st();
+    const [pa, pb] = s.per_client;
+    const stall = pa.sent < pb.sent ? pa : pb, other = stall === pa ? pb : pa;
+    // 7 s at 200 Hz is 1400 frames. The stalled client got only what its socket held (the
+    // first ~3 s); the rest were dropped, one pending frame replacing the other.
+    assert.ok(stall.dropped > 200, `stalled client: ${JSON.stringify(stall)}`);
+    assert.ok(stall.sent < other.sent - 200, `stalled ${stall.sent} vs normal ${other.sent} sent`);
+    // The normal client was not held up: it received most frames (drops there would mean the
+    // stalled one blocked the broadcast; a third is left for a loaded 2-core machine).
+    assert.ok(got > 0.66 * other.sent && other.dropped < other.sent / 3, `normal: got ${got}, ${JSON.stringify(other)}`);
+    // One pending frame (~6.5 kB) per client, whatever the stall: 8 MB of RSS growth would
+    // mean a queue (1400 frames are ~9 MB) or a leak.
+    const grown = rss() - rss0;
+    assert.ok(grown < 8192, `bridge RSS grew by ${grown} kB`);
+    normal.close();
+    await stop(stalled.child);
+  } finally {
+    await stop(b.child);
+  }
 });
 
 test('a runtime that does not answer gives 504 with a message', async () => {
