@@ -93,6 +93,10 @@ dds_qos_t *pdds_qos(pdds_topic_t t)
         dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
         dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 64);
         dds_qset_durability(q, DDS_DURABILITY_TRANSIENT_LOCAL);
+        /* Late joiners get the durability service's history, which is KEEP_LAST 1 unless set:
+         * without this a reader that joins late sees only the newest alarm. */
+        dds_qset_durability_service(q, 0, DDS_HISTORY_KEEP_LAST, 64, DDS_LENGTH_UNLIMITED,
+                                    DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);
         break;
     case PDDS_PRESS_COMMAND:
     case PDDS_COMMAND_RESULT:
