@@ -780,27 +780,35 @@ int main(int argc, char **argv)
     if (c.cl_open)
         client_fini(&c.cl);
 
+    /* The evidence, also of a failed run: whatever the runtime recorded goes into summary.json
+     * (final_state, frames lost, ...); plots need rows of production strokes. */
     report_t r;
-    if (ran && access(c.csv_path, R_OK) != 0) {
+    bool have_csv = access(c.csv_path, R_OK) == 0;
+    if (!have_csv && ran) {
         fprintf(stderr, "press-cell: press-runtime left no recording %s: no summary\n", c.csv_path);
         if (rc == CELL_OK)
             rc = CELL_EOUTPUT;
-    } else if (ran) {
+    } else if (have_csv && c.cl.n_status > 0) {
         int rrc = write_report(&c, &r);
-        if (rrc == CELL_OK) {
-            char plots[8][512];
+        int np = 0;
+        char plots[8][512];
+        if (rrc == CELL_OK && r.rows_motion > 0) {
             char err[600];
-            int np = report_plots(c.csv_path, c.out_dir, &c.cfg, plots, 8, err, sizeof err);
+            np = report_plots(c.csv_path, c.out_dir, &c.cfg, plots, 8, err, sizeof err);
             if (np < 0) {
                 fprintf(stderr, "press-cell: plots: %s\n", err);
                 rrc = CELL_EOUTPUT;
             }
+        }
+        if (rrc == CELL_OK && ran) {
             printf("\n");
             report_print(stdout, &r, c.o.demo);
-            printf("\nwrote %s/summary.json, %s\n", c.out_dir, c.csv_path);
-            for (int i = 0; i < np; i++)
-                printf("wrote %s\n", plots[i]);
         }
+        if (rrc == CELL_OK)
+            printf("\nwrote %s/summary.json, %s%s\n", c.out_dir, c.csv_path,
+                   ran ? "" : " (the strokes did not run)");
+        for (int i = 0; i < np; i++)
+            printf("wrote %s\n", plots[i]);
         if (rc == CELL_OK)
             rc = rrc;
     }
