@@ -41,6 +41,9 @@ enum {
 
 enum { CHILD_PLANT, CHILD_RUNTIME, CHILD_HMI, CHILD_COUNT };
 
+/* How long press-runtime waits for each plant answer in lockstep (its default is 100 ms). */
+#define CELL_LOCKSTEP_TIMEOUT_MS "2000"
+
 typedef struct cell_opts {
     const char *config;
     const char *profile;
@@ -107,8 +110,9 @@ static void usage(FILE *f)
         "\n"
         "  --config FILE    the press (default: %s)\n"
         "  --profile FILE   the motion (default: %s/profiles/soft-motion.json)\n"
-        "  --mode M         lockstep (deterministic, faster than real time; default) or\n"
-        "                   realtime (1 kHz clock)\n"
+        "  --mode M         lockstep (deterministic, faster than real time; the runtime waits\n"
+        "                   up to " CELL_LOCKSTEP_TIMEOUT_MS " ms for each plant answer; default)\n"
+        "                   or realtime (1 kHz clocks)\n"
         "  --out DIR        output folder (default: out/cell-<date>-<time>): cycles.csv (every\n"
         "                   PressState), summary.json, *.png plots, the children's logs\n"
         "  --hmi            also start press-hmi-bridge on --listen (default 127.0.0.1:8080)\n"
@@ -291,8 +295,14 @@ static int start_children(cell_t *c)
     int np = 2;
     for (int i = 0; i < c->o.n_plant_args; i++)
         plant[np++] = c->o.plant_args[i];
-    const char *rt[22] = {"--record", c->csv_path, "--state-dir", state_dir};
+    const char *rt[24] = {"--record", c->csv_path, "--state-dir", state_dir};
     int nr = 4;
+    if (strcmp(c->o.mode, "lockstep") == 0) {
+        /* Lockstep is for reproducible runs: on a loaded machine the simulation should slow
+         * down, not count a slow answer as a lost frame (that would make two runs differ). */
+        rt[nr++] = "--lockstep-timeout-ms";
+        rt[nr++] = CELL_LOCKSTEP_TIMEOUT_MS;
+    }
     for (int i = 0; i < c->o.n_runtime_args; i++)
         rt[nr++] = c->o.runtime_args[i];
     const char *hmi[2] = {"--listen", c->o.listen};
