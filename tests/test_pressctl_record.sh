@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # pressctl record writes every PressState it receives as a CSV row and flushes row by row: a
 # recorder killed with SIGKILL leaves a readable CSV up to the kill (issue 10, item 6); one that
-# runs out its --seconds ends cleanly with exit 0.
+# runs out its --seconds ends cleanly with exit 0. Also pressctl watch against the same cell.
 # Usage: test_pressctl_record.sh BIN_DIR SOURCE_DIR WORK_DIR (PRESS_DOMAIN set by test_cell_tool).
 BIN=$1 SRC=$2 WORK=$3
 . "$(dirname "$0")/cell_lib.sh"
@@ -25,6 +25,13 @@ wait "$REC_PID" 2>/dev/null
 rows=$("$BIN/test_cell_tool" csv "$WORK/killed.csv") || fail "killed.csv is not readable"
 echo "killed recorder left $rows rows"
 [ "$rows" -ge 500 ] || fail "only $rows rows after 2 s"
+
+# watch: a frame per 100 ms with the status and the newest PressState (not a terminal here, so
+# one block per frame separated by "--"); 1 s gives about 10 frames, at least 5 on a busy machine.
+expect_exit 0 "$BIN/pressctl" watch --seconds 1 --domain "$PRESS_DOMAIN"
+frames=$(echo "$OUT" | grep -c '^--$')
+[ "$frames" -ge 5 ] || fail "watch drew $frames frames in 1 s"
+expect_output "ram +[0-9.]+ mm \(cmd"
 
 expect_exit 2 "$BIN/pressctl" record --seconds 1 --domain "$PRESS_DOMAIN"
 expect_exit 2 "$BIN/pressctl" record --seconds 1 --out /nonexistent/x.csv --domain "$PRESS_DOMAIN"
