@@ -85,6 +85,7 @@ typedef struct cell {
     bool speed_started;
     bool progress_tty;
     bool progress_shown;
+    double progress_last; /* when the progress line was last drawn */
 } cell_t;
 
 static volatile sig_atomic_t interrupts;
@@ -489,11 +490,10 @@ static double sim_speed(const cell_t *c)
 
 static void progress(cell_t *c, bool force)
 {
-    static double last;
     double t = client_now_s();
-    if (!force && t - last < (c->progress_tty ? 0.2 : 2.0))
+    if (!force && t - c->progress_last < (c->progress_tty ? 0.2 : 2.0))
         return;
-    last = t;
+    c->progress_last = t;
     const press_RuntimeStatus *s = &c->cl.status;
     double sim = (double)(s->cycle - c->cycle0) * c->cfg.runtime.period_s;
     char speed[32] = "x- real time";
