@@ -20,7 +20,8 @@
  * `--write-table FILE` writes the 10,000-point profile of the upload benchmark instead: a rotary
  * point table over a 20 s cycle (the crank turns with a cycloidal time law, the ram height is the
  * slider-crank's at each instant), checked with prof_build() before it is written, so that the
- * upload measures an accepted profile.
+ * upload measures an accepted profile; it prints the time prof_build() took (parse, compile,
+ * validate: what the runtime does with an upload before it answers).
  *
  * Usage: bench_cycle [--cycles N] [--profile FILE] [--callgrind rt|plant] [--write-table FILE] */
 #include <math.h>
@@ -230,7 +231,9 @@ static int write_table(const cfg_press_t *cfg, const char *path)
         return 2;
     }
     cam_table_t cam;
+    int64_t t0 = now_ns();
     int np = build(text, len, path, cfg, &cam);
+    double build_ms = (double)(now_ns() - t0) * 1e-6;
     if (np == 0)
         cam_fini(&cam);
     FILE *f = np == 0 ? fopen(path, "wb") : NULL;
@@ -238,6 +241,8 @@ static int write_table(const cfg_press_t *cfg, const char *path)
     if (f != NULL && fclose(f) != 0)
         rc = 2;
     free(text);
+    if (rc == 0 && np == 0)
+        printf("{\"points\": %d, \"bytes\": %zu, \"prof_build_ms\": %.2f}\n", n, len, build_ms);
     return np != 0 ? 1 : rc;
 }
 

@@ -18,31 +18,36 @@
 #    process) against the runtime in realtime mode; overruns in an idle and in the upload window;
 #  6 HMI load: the runtime's p99 with the bridge and 0 / 20 WebSocket clients, and with 0 / 10
 #    extra PressState subscriber processes, each condition a fresh realtime session, alternated;
-#  7 memory: peak RSS (VmHWM) of every process.
+#  7 memory: peak RSS (VmHWM) of every process;
+#  and, from bench_profile (issue 3), compiling a 10,000-point table and one cam_eval.
 #
-# Usage: press_bench.sh --bin DIR --src DIR --out DIR [--quick]
-#   --quick  shorter windows (a smoke run of the driver; figures less stable)
+# Usage: press_bench.sh --bin DIR --src DIR --out DIR [--quick] [--report-only]
+#   --quick        shorter windows (a smoke run of the driver; figures less stable)
+#   --report-only  measure nothing: rebuild results.json and the table from OUT/raw
 set -uo pipefail
 
-BIN= SRC= OUT= QUICK=0
+BIN= SRC= OUT= QUICK=0 REPORT_ONLY=0
 while [ $# -gt 0 ]; do
     case "$1" in
     --bin) BIN=$2; shift 2 ;;
     --src) SRC=$2; shift 2 ;;
     --out) OUT=$2; shift 2 ;;
     --quick) QUICK=1; shift ;;
-    *) echo "usage: press_bench.sh --bin DIR --src DIR --out DIR [--quick]" >&2; exit 2 ;;
+    --report-only) REPORT_ONLY=1; shift ;;
+    *) echo "usage: press_bench.sh --bin DIR --src DIR --out DIR [--quick] [--report-only]" >&2; exit 2 ;;
     esac
 done
 [ -n "$BIN" ] && [ -n "$SRC" ] && [ -n "$OUT" ] || { echo "press_bench: --bin, --src and --out are needed" >&2; exit 2; }
 
-# Windows (s). The whole run stays under ~6 min on 2 cores; --quick divides them by 4.
-WAKE_S=20   # each of the 4 wake-up windows
+# Windows (s) and repetitions. The whole run takes about 6 min on 2 cores; --quick about 2.
+WAKE_REPS=3 # A/B pairs of wake-up windows
+WAKE_S=15   # each wake-up window
 EXCH_S=10   # lockstep session (exchange, speed over DDS)
 PERF_S=8    # each ddsperf window (2)
-HMI_S=15    # each of the 8 HMI / subscriber windows
-UP_WIN_S=1  # idle and upload windows
-if [ $QUICK = 1 ]; then WAKE_S=5 EXCH_S=4 PERF_S=3 HMI_S=5; fi
+HMI_REPS=4  # rounds of the four HMI conditions
+HMI_S=10    # each HMI / subscriber window
+UP_WIN_S=3  # idle and upload windows
+if [ $QUICK = 1 ]; then WAKE_REPS=2 WAKE_S=5 EXCH_S=4 PERF_S=3 HMI_REPS=2 HMI_S=5 UP_WIN_S=1; fi
 PERIOD_US=1000
 PRIO=49     # press-runtime's default SCHED_FIFO priority; cyclictest gets the same
 CPU=1       # the runtime's realtime thread and cyclictest both pinned here
@@ -59,8 +64,10 @@ done
 
 mkdir -p "$OUT"
 RAW=$OUT/raw
-rm -rf "$RAW"
-mkdir -p "$RAW"
+if [ $REPORT_ONLY = 0 ]; then
+    rm -rf "$RAW"
+    mkdir -p "$RAW"
+fi
 export CYCLONEDDS_URI="file://$SRC/config/cyclonedds-local.xml"
 export PRESS_SOURCE_DIR=$SRC
 unset PRESS_DOMAIN
@@ -206,7 +213,12 @@ ddsperf_run() { # name domain seconds
 }
 
 T_START=$SECONDS
-log "output in $OUT; domains ${DOMAINS[*]}; windows: wake ${WAKE_S}s x4, hmi ${HMI_S}s x8"
+if [ $REPORT_ONLY = 1 ] && [ -f "$RAW/settings.sh" ]; then
+    . "$RAW/settings.sh" # the windows the raw outputs were taken with
+fi
+measure() {
+declare -p QUICK WAKE_REPS WAKE_S EXCH_S PERF_S HMI_REPS HMI_S UP_WIN_S >"$RAW/settings.sh"
+log "output in $OUT; domains ${DOMAINS[*]}; windows: wake ${WAKE_S}s x$((2 * WAKE_REPS)), hmi ${HMI_S}s x$((4 * HMI_REPS))"
 
 # ---- 3, 4: cycle cost and in-process simulation speed (no DDS) -------------------------------
 log "cycle cost: bench_cycle (20000 cycles) and callgrind (2000 cycles, rt_cycle and plant_step)"
@@ -218,8 +230,16 @@ for what in rt plant; do
     echo "{\"instructions\": ${ir:-null}, \"cycles\": 2000}" >"$RAW/callgrind.$what.sum.json"
 done
 
+# The profile library's own figures (issue 3): compiling a 10,000-point table, one cam_eval.
+if [ -x "$BIN/bench_profile" ]; then
+    "$BIN/bench_profile" >"$RAW/profile.log" 2>&1
+    sed -nE 's/^compile .*: ([0-9.]+) ms best.*parse ([0-9.]+) ms.*/{"compile_ms": \1, "parse_ms": \2}/p;
+             s/^cam_eval .*: ([0-9.]+) ns per call.*/{"cam_eval_ns": \1}/p' "$RAW/profile.log" |
+        jq -s 'add // {}' >"$RAW/profile.json"
+fi
+
 # ---- 1: wake-up latency, A/B/A/B ------------------------------------------------------------
-for rep in 1 2; do
+for rep in $(seq $WAKE_REPS); do
     log "wake-up A$rep: press-runtime realtime (prio $PRIO, cpu $CPU) + press-plant, ${WAKE_S}s"
     session_start wake_rt$rep "$D_WAKE" realtime --prio $PRIO --cpu $CPU --period-us $PERIOD_US
     session_motion wake_rt$rep "$D_WAKE" $((WAKE_S - 2))
@@ -259,7 +279,7 @@ echo $? >"$RAW/cell.rc"
 
 # ---- 5: profile upload against the realtime runtime -----------------------------------------
 log "upload: a 10,000-point table to press-runtime in realtime mode"
-"$BIN/bench_cycle" --write-table "$RAW/bench-10k.json" 2>"$RAW/table.err"
+"$BIN/bench_cycle" --write-table "$RAW/bench-10k.json" >"$RAW/table.json" 2>"$RAW/table.err"
 session_start up "$D_UP" realtime --prio $PRIO --cpu $CPU --period-us $PERIOD_US
 sleep 1
 "$BIN/bench_upload" --domain "$D_UP" --press $PRESS --window-s $UP_WIN_S "$RAW/bench-10k.json" \
@@ -324,30 +344,49 @@ hmi_window() { # name kind(ws|sub) load(0|N)
     jq --argjson br "$br" '. + {"press-hmi-bridge": $br}' "$RAW/$name.mem.json" >"$RAW/$name.mem2.json"
     mv "$RAW/$name.mem2.json" "$RAW/$name.mem.json"
 }
-for rep in 1 2; do
+for rep in $(seq $HMI_REPS); do
     log "hmi $rep: bridge + 0 WebSocket clients, ${HMI_S}s";  hmi_window hmi_ws0_$rep ws 0
     log "hmi $rep: bridge + 20 WebSocket clients, ${HMI_S}s"; hmi_window hmi_ws20_$rep ws 20
     log "hmi $rep: 0 extra PressState subscribers, ${HMI_S}s"; hmi_window hmi_sub0_$rep sub 0
     log "hmi $rep: 10 extra PressState subscribers, ${HMI_S}s"; hmi_window hmi_sub10_$rep sub 10
 done
 
+}
+[ $REPORT_ONLY = 1 ] || measure
+
 # ---- results.json and the table ---------------------------------------------------------------
+# The preemption model in effect: the build's (uname -v), and for PREEMPT_DYNAMIC the boot-time
+# choice (preempt= on the command line, else the config's default) or debugfs's current one.
 preempt=$(cat /sys/kernel/debug/sched/preempt 2>/dev/null | tr -d '\n')
+if [ -z "$preempt" ]; then
+    preempt=$(tr ' ' '\n' </proc/cmdline | sed -n 's/^preempt=//p' | head -1)
+    if [ -n "$preempt" ]; then
+        preempt="preempt=$preempt"
+    else
+        preempt=$(zcat /proc/config.gz 2>/dev/null |
+            sed -nE 's/^CONFIG_PREEMPT(_NONE|_VOLUNTARY|)=y$/\1/p' | head -1)
+        case "$preempt" in
+        _NONE) preempt="boot default: none" ;; _VOLUNTARY) preempt="boot default: voluntary" ;;
+        "") preempt=$(zcat /proc/config.gz 2>/dev/null | grep -q '^CONFIG_PREEMPT=y' && echo "boot default: full") ;;
+        esac
+    fi
+fi
 uname_v=$(uname -v)
 case "$uname_v" in
 *PREEMPT_RT*) kpre=PREEMPT_RT ;; *PREEMPT_DYNAMIC*) kpre=PREEMPT_DYNAMIC ;;
 *PREEMPT*) kpre=PREEMPT ;; *) kpre=none ;;
 esac
 jf() { [ -s "$1" ] && jq -c . "$1" 2>/dev/null || echo null; }
+jlist() { local f out=; for f in "$@"; do out+="${out:+,}$(jf "$f")"; done; echo "[$out]"; }
 subs_vmhwm=$(cat "$RAW"/hmi_sub10_*.sub*.json 2>/dev/null | jq -s 'map(.vmhwm_kB // empty) | max // null')
 jq -n \
     --arg date "$(date -u +%FT%TZ)" --arg cpu "$(awk -F': ' '/model name/ {print $2; exit}' /proc/cpuinfo)" \
     --argjson nproc "$(nproc)" --arg kernel "$(uname -r)" --arg preempt "$kpre${preempt:+ ($preempt)}" \
     --arg commit "$(git -C "$SRC" rev-parse --short HEAD 2>/dev/null || echo unknown)" \
     --argjson quick $QUICK --argjson wake_s $WAKE_S --argjson hmi_s $HMI_S --argjson prio $PRIO \
+    --argjson wake_reps $WAKE_REPS --argjson hmi_reps $HMI_REPS --argjson up_win_s $UP_WIN_S \
     --argjson cpu_pin $CPU --argjson period_us $PERIOD_US \
-    --argjson rt1 "$(jf "$RAW/wake_rt1.status.json")" --argjson rt2 "$(jf "$RAW/wake_rt2.status.json")" \
-    --argjson ct1 "$(jf "$RAW/wake_ct1.json")" --argjson ct2 "$(jf "$RAW/wake_ct2.json")" \
+    --argjson rtw "$(jlist "$RAW"/wake_rt*.status.json)" --argjson ctw "$(jlist "$RAW"/wake_ct*.json)" \
     --argjson perf1 "$(jf "$RAW/perf1.json")" --argjson perf2 "$(jf "$RAW/perf2.json")" \
     --argjson exch "$(jf "$RAW/exch.status.json")" --argjson exspeed "$(jf "$RAW/exch.speed.json")" \
     --argjson cycle "$(jf "$RAW/cycle.json")" \
@@ -356,12 +395,11 @@ jq -n \
     --argjson cell_rss "$(cat "$RAW/cell.maxrss" 2>/dev/null | tail -1 | grep -E '^[0-9]+$' || echo null)" \
     --argjson up "$(jf "$RAW/upload.json")" --argjson upctl "$(jf "$RAW/pressctl-upload.json")" \
     --argjson upctl_rss "$(cat "$RAW/pressctl.maxrss" 2>/dev/null | tail -1 | grep -E '^[0-9]+$' || echo null)" \
-    --argjson upst "$(jf "$RAW/up.status.json")" \
-    --argjson ws0 "[$(jf "$RAW/hmi_ws0_1.status.json"),$(jf "$RAW/hmi_ws0_2.status.json")]" \
-    --argjson ws20 "[$(jf "$RAW/hmi_ws20_1.status.json"),$(jf "$RAW/hmi_ws20_2.status.json")]" \
-    --argjson sub0 "[$(jf "$RAW/hmi_sub0_1.status.json"),$(jf "$RAW/hmi_sub0_2.status.json")]" \
-    --argjson sub10 "[$(jf "$RAW/hmi_sub10_1.status.json"),$(jf "$RAW/hmi_sub10_2.status.json")]" \
-    --argjson wsload "[$(jf "$RAW/hmi_ws20_1.load.json"),$(jf "$RAW/hmi_ws20_2.load.json")]" \
+    --argjson upst "$(jf "$RAW/up.status.json")" --argjson table "$(jf "$RAW/table.json")" \
+    --argjson prof "$(jf "$RAW/profile.json")" \
+    --argjson ws0 "$(jlist "$RAW"/hmi_ws0_*.status.json)" --argjson ws20 "$(jlist "$RAW"/hmi_ws20_*.status.json)" \
+    --argjson sub0 "$(jlist "$RAW"/hmi_sub0_*.status.json)" --argjson sub10 "$(jlist "$RAW"/hmi_sub10_*.status.json)" \
+    --argjson wsload "$(jlist "$RAW"/hmi_ws20_*.load.json)" \
     --argjson subs_rss "$subs_vmhwm" \
     --argjson mem "$(cat "$RAW"/*.mem.json | jq -s '.')" \
     -f "$SRC/tests/bench/results.jq" >"$OUT/results.json"

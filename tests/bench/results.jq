@@ -3,6 +3,10 @@
 # null with the reason in "missing", and a target whose figure is null is "not measured", never met.
 
 def mean: map(select(. != null)) | if length == 0 then null else add / length end;
+# The median of the non-null values (mean of the middle two for an even count): one disturbed
+# window on a shared machine moves it less than the mean.
+def median: map(select(. != null)) | sort | length as $n
+    | if $n == 0 then null elif $n % 2 == 1 then .[($n - 1) / 2] else (.[$n / 2 - 1] + .[$n / 2]) / 2 end;
 def ratio(a; b): if a == null or b == null or b == 0 then null else a / b end;
 def verdict(ok): if ok == null then "not measured" elif ok then "met" else "not met" end;
 def cmp(x; f): if x == null then null else (x | f) end;
@@ -18,13 +22,13 @@ def rt_wake: if . == null or .stats == null then null else
      compute_p50_us: .stats.compute_p50_us, compute_p99_us: .stats.compute_p99_us,
      axis_state: .axis_state, homed: .homed, stroke_count: .stroke_count,
      active_alarms: .active_alarms} end;
-def agg(k): map(.[k]) | mean;
+def agg(k): map(select(. != null) | .[k]) | median;
 def wake_summary: {p50_us: agg("p50_us"), p99_us: agg("p99_us"), p999_us: agg("p999_us"),
                    max_us: (map(.max_us) | map(select(. != null)) | max),
                    late_share: agg("late_share")};
 
-([$rt1, $rt2] | map(rt_wake)) as $rtw
-| ([$ct1, $ct2]) as $ctw
+($rtw | map(rt_wake)) as $rtw
+| $ctw
 | ($rtw | map(select(. != null)) | wake_summary) as $rws
 | ($ctw | map(select(. != null)) | wake_summary) as $cws
 | ([$perf1, $perf2] | map(select(. != null))) as $perf
@@ -50,7 +54,9 @@ def wake_summary: {p50_us: agg("p50_us"), p99_us: agg("p99_us"), p999_us: agg("p
             commit: $commit, quick: ($quick == 1),
             command: "make bench   (or: ./build/bin/press-bench)"},
   settings: {period_us: $period_us, sched_fifo_priority: $prio, cpu: $cpu_pin,
-             wake_window_s: $wake_s, hmi_window_s: $hmi_s},
+             wake_window_s: $wake_s, wake_pairs: $wake_reps, hmi_window_s: $hmi_s,
+             hmi_rounds: $hmi_reps, upload_window_s: $up_win_s,
+             aggregation: "median over the windows of each condition"},
   wakeup: {
     method: "A/B/A/B: press-runtime --mode realtime (with press-plant realtime, powered and stroking when the commands are accepted) for one window, then cyclictest -m -p PRIO -i PERIOD -a CPU -h 20000 for the same time; quantiles are 1 us bin upper edges",
     runtime_runs: $rtw, cyclictest_runs: $ctw, runtime: $rws, cyclictest: $cws,
@@ -69,8 +75,16 @@ def wake_summary: {p50_us: agg("p50_us"), p99_us: agg("p99_us"), p999_us: agg("p
   sim_speed: {over_dds_press_cell: ($cell.sim_speed_factor // null), press_cell_rc: $cell_rc,
               press_cell_summary: $cell, over_dds_lockstep_session: ($exspeed.sim_speed_factor // null),
               in_process: ($cycle.sim_speed_factor // null)},
-  upload: {points: 10000, bench_upload: $up, pressctl_upload: $upctl,
-           runtime_state: ($upst.axis_state // null)},
+  upload: {points: 10000, table: $table, bench_upload: $up, pressctl_upload: $upctl,
+           runtime_state: ($upst.axis_state // null),
+           # Overruns come at a background rate on this machine. The upload window (same length
+           # as the idle one) is said to cause none while its count stays within what the idle
+           # count explains: idle + 2 sqrt(idle) + 1 (Poisson, about 2 sigma).
+           overrun_allowance: (if $up.idle_overruns == null then null
+                               else ($up.idle_overruns + 2 * ($up.idle_overruns | sqrt) + 1 | floor) end)},
+  profile: $prof,
+  plant: {cycle_p50_us: ($cycle.plant_p50_us // null), cycle_p99_us: ($cycle.plant_p99_us // null),
+          instructions_per_cycle: $ipc_pl},
   hmi: {ws0: $w0, ws20: $w20, ws_load: $wsload, sub0: $s0, sub10: $s10,
         latency_p99_us: {ws0: $w0p, ws20: $w20p, sub0: $s0p, sub10: $s10p},
         compute_p99_us: {ws0: $w0c, ws20: $w20c, sub0: $s0c, sub10: $s10c},
@@ -104,12 +118,18 @@ def wake_summary: {p50_us: agg("p50_us"), p99_us: agg("p99_us"), p999_us: agg("p
     {what: "lockstep in-process (x real time)", value: $r.sim_speed.in_process, target: ">= 1000",
      verdict: verdict(cmp($r.sim_speed.in_process; . >= 1000))},
     {what: "upload accepted (ms), overruns idle / upload window",
-     value: ($up.upload_ms // null), target: "<= 100, no more overruns than idle",
+     value: ($up.upload_ms // null), target: "<= 100, overruns within the idle rate",
      verdict: verdict(if ($up.accepted // null) == null then null
                       else ($up.accepted and $up.upload_ms <= 100
-                            and $up.upload_overruns <= $up.idle_overruns) end)},
-    {what: "HMI: p99 change with 20 WebSocket clients", value: $r.hmi.change.ws, target: "<= +10 %",
-     verdict: verdict(cmp($r.hmi.change.ws; . <= 0.10))},
+                            and $up.upload_overruns <= $r.upload.overrun_allowance) end)},
+    {what: "plant: one simulated 1 ms cycle, p50 (us)", value: $r.plant.cycle_p50_us, target: "< 10",
+     verdict: verdict(cmp($r.plant.cycle_p50_us; . < 10))},
+    {what: "profile: compile 10,000-point table (ms)", value: ($prof.compile_ms // null),
+     target: "< 20", verdict: verdict(cmp($prof.compile_ms // null; . < 20))},
+    {what: "profile: cam_eval (ns)", value: ($prof.cam_eval_ns // null), target: "< 200",
+     verdict: verdict(cmp($prof.cam_eval_ns // null; . < 200))},
+    {what: "HMI: p99 change with 20 WebSocket clients", value: $r.hmi.change.ws, target: "|change| <= 10 %",
+     verdict: verdict(cmp($r.hmi.change.ws; fabs <= 0.10))},
     {what: "HMI: p99 change with 10 PressState subscribers", value: $r.hmi.change.sub,
-     target: "<= +10 %", verdict: verdict(cmp($r.hmi.change.sub; . <= 0.10))}
+     target: "|change| <= 10 %", verdict: verdict(cmp($r.hmi.change.sub; fabs <= 0.10))}
   ]

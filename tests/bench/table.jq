@@ -20,12 +20,15 @@ def row(a; b; c; d; e; g; h): "| \(a) | \(b) | \(c) | \(d) | \(e) | \(g) | \(h) 
   row("3"; "instructions per cycle (callgrind)"; ($c.instructions_per_cycle | f(0)); "plant_step \($c.plant_instructions_per_cycle | f(0))"; ""; ""; ""),
   row("3"; "rt_cycle us p50 / p99 (in-process)"; "\($c.bench_cycle.compute_p50_us | f(2)) / \($c.bench_cycle.compute_p99_us | f(2))"; "plant_step \($c.bench_cycle.plant_p50_us | f(2)) / \($c.bench_cycle.plant_p99_us | f(2))"; ""; "p99 < 20"; v("compute p99, bench_cycle in-process (us)")),
   row("3"; "compute p99 in press-runtime, realtime (us)"; ($c.runtime_compute_p99_us_realtime | f(1)); ""; ""; "< 20"; v("compute p99, press-runtime realtime (us)")),
+  row("3"; "plant_step: one simulated 1 ms cycle p50 (us)"; ($r.plant.cycle_p50_us | f(2)); "issue 5"; ""; "< 10"; v("plant: one simulated 1 ms cycle, p50 (us)")),
+  row("3"; "compile a 10,000-point table (ms)"; ($r.profile.compile_ms | f(2)); "parse \($r.profile.parse_ms | f(2)) ms, issue 3"; ""; "< 20"; v("profile: compile 10,000-point table (ms)")),
+  row("3"; "cam_eval at one instant (ns)"; ($r.profile.cam_eval_ns | f(0)); "issue 3"; ""; "< 200"; v("profile: cam_eval (ns)")),
   row("4"; "lockstep over DDS, press-cell (x real time)"; ($r.sim_speed.over_dds_press_cell | f(1)); "lockstep session \($r.sim_speed.over_dds_lockstep_session | f(1))"; ""; ">= 20"; v("lockstep over DDS, press-cell (x real time)")),
   row("4"; "lockstep in-process, no DDS (x real time)"; ($r.sim_speed.in_process | f(0)); ""; ""; ">= 1000"; v("lockstep in-process (x real time)")),
-  row("5"; "10,000-point upload to accepted (ms)"; ($r.upload.bench_upload.upload_ms | f(1)); "whole pressctl upload \($r.upload.pressctl_upload.wall_ms | f(0)) ms"; ""; "<= 100"; v("upload accepted (ms), overruns idle / upload window")),
-  row("5"; "overruns: idle / upload window"; "\($r.upload.bench_upload.idle_overruns // "n/a") / \($r.upload.bench_upload.upload_overruns // "n/a")"; "accepted: \($r.upload.bench_upload.accepted // "n/a")"; ""; "none caused"; ""),
-  row("6"; "p99 (us), 0 / 20 WebSocket clients"; "\($h.latency_p99_us.ws0 | f(0)) / \($h.latency_p99_us.ws20 | f(0))"; "compute p99 \($h.compute_p99_us.ws0 | f(1)) / \($h.compute_p99_us.ws20 | f(1))"; ($h.change.ws | sgn); "<= +10 %"; v("HMI: p99 change with 20 WebSocket clients")),
-  row("6"; "p99 (us), 0 / 10 PressState subscribers"; "\($h.latency_p99_us.sub0 | f(0)) / \($h.latency_p99_us.sub10 | f(0))"; "compute p99 \($h.compute_p99_us.sub0 | f(1)) / \($h.compute_p99_us.sub10 | f(1))"; ($h.change.sub | sgn); "<= +10 %"; v("HMI: p99 change with 10 PressState subscribers"))
+  row("5"; "10,000-point upload to accepted (ms)"; ($r.upload.bench_upload.upload_ms | f(1)); "whole pressctl upload \($r.upload.pressctl_upload.wall_ms | f(0)) ms; prof_build of it \($r.upload.table.prof_build_ms | f(1)) ms"; ""; "<= 100"; v("upload accepted (ms), overruns idle / upload window")),
+  row("5"; "overruns: idle / upload window"; "\($r.upload.bench_upload.idle_overruns // "n/a") / \($r.upload.bench_upload.upload_overruns // "n/a")"; "accepted: \($r.upload.bench_upload.accepted // "n/a")"; ""; "<= \($r.upload.overrun_allowance // "n/a") (idle rate)"; ""),
+  row("6"; "p99 (us), 0 / 20 WebSocket clients"; "\($h.latency_p99_us.ws0 | f(0)) / \($h.latency_p99_us.ws20 | f(0))"; "compute p99 \($h.compute_p99_us.ws0 | f(1)) / \($h.compute_p99_us.ws20 | f(1))"; ($h.change.ws | sgn); "abs <= 10 %"; v("HMI: p99 change with 20 WebSocket clients")),
+  row("6"; "p99 (us), 0 / 10 PressState subscribers"; "\($h.latency_p99_us.sub0 | f(0)) / \($h.latency_p99_us.sub10 | f(0))"; "compute p99 \($h.compute_p99_us.sub0 | f(1)) / \($h.compute_p99_us.sub10 | f(1))"; ($h.change.sub | sgn); "abs <= 10 %"; v("HMI: p99 change with 10 PressState subscribers"))
   ]
   + ($r.memory_vmhwm_kB | to_entries | map(row("7"; "peak RSS \(.key) (MB)"; (if .value == null then null else .value / 1024 end | f(1)); ""; ""; ""; "")))
   + ["",
