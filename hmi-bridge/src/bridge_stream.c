@@ -140,34 +140,52 @@ static bool origin_ok(const struct mg_connection *conn)
 
 static int on_connect(const struct mg_connection *conn, void *cbdata)
 {
+    (void)cbdata;
+    if (origin_ok(conn))
+        return 0;
+    /* Refused before the handshake, so a plain HTTP answer can still be sent (civetweb's
+     * mg_send_http_error sends nothing on a WebSocket request, hence the raw response). */
+    char msg[160];
+    snprintf(msg, sizeof msg, "cross-origin WebSocket refused (Origin %.100s)",
+             mg_get_header(conn, "Origin"));
+    cJSON *o = cJSON_CreateObject();
+    cJSON_AddStringToObject(o, "error", msg);
+    cJSON_AddNumberToObject(o, "status", 403);
+    char *body = cJSON_PrintUnformatted(o);
+    cJSON_Delete(o);
+    if (body != NULL) {
+        mg_printf((struct mg_connection *)conn,
+                  "HTTP/1.1 403 Forbidden\r\nContent-Type: application/json\r\n"
+                  "Content-Length: %zu\r\nConnection: close\r\n\r\n%s",
+                  strlen(body), body);
+        cJSON_free(body);
+    }
+    return 1;
+}
+
+/* The slot is taken once the handshake has succeeded: from here on civetweb always calls the
+ * close handler, which frees it. */
+static void on_ready(struct mg_connection *conn, void *cbdata)
+{
     bridge_stream_t *s = cbdata;
-    if (!origin_ok(conn))
-        return 1; /* refuse the handshake */
-    bridge_client_t *slot = NULL;
+    bridge_client_t *c = NULL;
     pthread_mutex_lock(&s->lock);
     for (int i = 0; i < s->cfg->max_clients; i++) {
         if (s->clients[i].state == BRIDGE_SLOT_FREE) {
-            slot = &s->clients[i];
-            slot->state = BRIDGE_SLOT_OPEN;
-            slot->conn = (struct mg_connection *)conn;
-            slot->pending = NULL;
-            slot->sent = slot->dropped = 0;
-            slot->write_failed = slot->sender_started = false;
+            c = &s->clients[i];
+            c->state = BRIDGE_SLOT_OPEN;
+            c->conn = conn;
+            c->pending = NULL;
+            c->sent = c->dropped = 0;
+            c->write_failed = c->sender_started = false;
             s->n_open++;
             break;
         }
     }
-    if (slot == NULL)
+    if (c == NULL)
         s->rejected++;
     pthread_mutex_unlock(&s->lock);
-    mg_set_user_connection_data(conn, slot);
-    return 0;
-}
-
-static void on_ready(struct mg_connection *conn, void *cbdata)
-{
-    bridge_stream_t *s = cbdata;
-    bridge_client_t *c = mg_get_user_connection_data(conn);
+    mg_set_user_connection_data(conn, c);
     if (c == NULL) {
         char reason[120];
         snprintf(reason, sizeof reason, "too many clients: the limit is %d (--max-clients)",

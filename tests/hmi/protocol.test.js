@@ -229,7 +229,7 @@ test('WebSocket abuse closes the connection with a reason', async () => {
   assert.equal((await ws.next((m) => m.type === 'pong')).id, 'p1');
   ws.close();
   const origin = await WsClient.connect(bridge.port, { headers: { Origin: 'http://evil.example' } }).then(() => 'open', (e) => e.message);
-  assert.notEqual(origin, 'open', 'a cross-origin WebSocket is refused');
+  assert.match(origin, /handshake refused: HTTP\/1\.1 403/, 'a cross-origin WebSocket is refused with 403');
 });
 
 test('clients above --max-clients are closed with a reason; a freed slot is reused', async () => {
