@@ -6,6 +6,9 @@ press_unit_test(test_cell_report test_cell_report.c ${PRESS_SOURCE_DIR}/cli/cell
 target_include_directories(test_cell_report PRIVATE ${PRESS_SOURCE_DIR}/cli)
 target_link_libraries(test_cell_report PRIVATE pressclient)
 
+press_unit_test(test_cell_proc test_cell_proc.c ${PRESS_SOURCE_DIR}/cli/cell_proc.c)
+target_include_directories(test_cell_proc PRIVATE ${PRESS_SOURCE_DIR}/cli)
+
 add_executable(test_cell_tool test_cell_tool.c)
 target_link_libraries(test_cell_tool PRIVATE press_dds PkgConfig::CJSON)
 
