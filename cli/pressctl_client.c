@@ -283,14 +283,38 @@ static void print_status_text(FILE *f, const press_RuntimeStatus *s, const char 
             s->stats.exchange_p99_us, eol);
 }
 
+/* The newest raised message of each active alarm, from the Alarm history (transient-local:
+ * delivered on joining, like the status). */
+static void print_active_alarms(client_t *c, FILE *f)
+{
+    const press_RuntimeStatus *s = &c->status;
+    char msg[8][257];
+    memset(msg, 0, sizeof msg);
+    press_Alarm al;
+    void *buf[1] = {&al};
+    dds_sample_info_t si;
+    while (dds_take(c->rd_alarm, buf, &si, 1, 1) > 0) {
+        if (!si.valid_data || strcmp(al.press_id, c->press_id) != 0 || !al.active)
+            continue;
+        for (unsigned i = 0; i < s->n_alarms && i < 8; i++)
+            if (s->active_alarms[i] == al.code)
+                memcpy(msg[i], al.message, sizeof msg[i]);
+    }
+    for (unsigned i = 0; i < s->n_alarms && i < 8; i++)
+        fprintf(f, "alarm %lu: %s\n", (unsigned long)s->active_alarms[i],
+                msg[i][0] ? msg[i] : "(no message in the alarm history)");
+}
+
 static int do_status(client_t *c, const args_t *a)
 {
     if (client_wait_status(c) != CLIENT_OK)
         return no_runtime(c, a, "with its status");
-    if (a->json)
+    if (a->json) {
         print_status_json(&c->status);
-    else
+    } else {
         print_status_text(stdout, &c->status, "\n");
+        print_active_alarms(c, stdout);
+    }
     return 0;
 }
 
