@@ -33,7 +33,8 @@ start_plant_runtime() {
     "$BIN/press-plant" --domain "$PRESS_DOMAIN" --mode lockstep >"$WORK/plant.log" 2>&1 &
     PLANT_PID=$!
     STARTED_PIDS+=("$PLANT_PID")
-    "$BIN/press-runtime" --domain "$PRESS_DOMAIN" --mode lockstep \
+    # As press-cell does in lockstep: a slow answer on a loaded machine is waited for.
+    "$BIN/press-runtime" --domain "$PRESS_DOMAIN" --mode lockstep --lockstep-timeout-ms 2000 \
         --state-dir "$WORK/state" "$@" >"$WORK/runtime.log" 2>&1 &
     RUNTIME_PID=$!
     STARTED_PIDS+=("$RUNTIME_PID")
