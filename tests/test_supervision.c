@@ -103,7 +103,7 @@ static void test_sup_force_estimate_inverts_the_feedforward(void **state)
      * same model solved for F. 1e-6 relative: both are closed form; what is lost is rounding. */
     const double cases[][4] = {
         {-0.5, -1.0, 0.5, 200e3}, {-0.3, -0.8, -2.0, 50e3}, {-1.2, -2.5, 3.0, 0.0},
-        {0.7, 3.0, -4.0, 10e3},   {-2.5, 6.0, 0.0, 1e5},
+        {0.7, 3.0, -4.0, 10e3},   {-1.4, 6.0, 0.0, 1e5},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
         ff_load_t ld;
@@ -116,11 +116,17 @@ static void test_sup_force_estimate_inverts_the_feedforward(void **state)
             1);
         assert_near(F, cases[i][3], 1e-6 * 490e3);
     }
-    /* At BDC the estimate keeps its last value instead of dividing by ~0. */
+    /* At BDC the estimate keeps its last value instead of dividing by ~0; in the upper half of
+     * the stroke it is not made at all (0 N). */
     sup_t s;
     sup_init(&s, &cfg);
     double F;
+    assert_int_equal(sup_force_estimate(&s, -0.5, 0.0, 0.0, 100.0, &F), 1);
+    double F_last = F;
     assert_int_equal(sup_force_estimate(&s, 1e-5, 0.0, 0.0, 100.0, &F), 0);
+    assert_near(F, F_last, 0.0);
+    assert_int_equal(sup_force_estimate(&s, -2.8, 1.0, 0.0, 100.0, &F), 0);
+    assert_near(F, 0.0, 0.0);
 }
 
 static void test_sup_messages_name_value_limit_and_height(void **state)

@@ -4,7 +4,8 @@
  *
  *   press-runtime [--config FILE] [--press ID] [--domain N] [--mode lockstep|realtime]
  *                 [--state-dir DIR] [--record FILE.csv] [--profile FILE] [--period-us N]
- *                 [--cpu N] [--prio P] [--lockstep-timeout-ms N] [--max-cycles N] [--quiet]
+ *                 [--cpu N] [--prio P] [--lockstep-timeout-ms N] [--watchdog-cycles N]
+ *                 [--max-cycles N] [--quiet]
  *
  * --state-dir: where accepted profiles are stored (DIR/profiles/NAME.json, written atomically)
  *   and the active one is named (DIR/active); both are reloaded at start. Default:
@@ -14,6 +15,10 @@
  *   the axis rests and nothing is asked of it, so a recording depends only on the commands.
  * --mode realtime: clock_nanosleep(TIMER_ABSTIME) at the period (default [runtime] period_s, or
  *   --period-us), SCHED_FIFO at --prio (default 49) where permitted, mlockall, --cpu affinity.
+ *   Feedback is fresh while the newest answer is at most 2 cycles old (the plant's clock is not
+ *   ours); [runtime] watchdog_cycles (or --watchdog-cycles) stale cycles in a row lose the link
+ *   and, with the axis powered, are a fault. The wake-up latency, compute time and exchange
+ *   time go to RuntimeStatus; the exit line also gives the feedback age histogram.
  * SIGINT/SIGTERM stop it cleanly. Exit codes: 0 ok, 1 start-up failed, 2 bad options. */
 #include <errno.h>
 #include <signal.h>
@@ -40,7 +45,8 @@ static void usage(FILE *f)
                "[--mode lockstep|realtime]\n"
                "  [--state-dir DIR] [--record FILE.csv] [--profile FILE] [--period-us N] "
                "[--cpu N]\n"
-               "  [--prio P] [--lockstep-timeout-ms N] [--max-cycles N] [--quiet]\n");
+               "  [--prio P] [--lockstep-timeout-ms N] [--watchdog-cycles N] [--max-cycles N] "
+               "[--quiet]\n");
 }
 
 static int num(const char *opt, const char *s, double lo, double hi, double *out)
@@ -92,6 +98,8 @@ static int parse(int argc, char **argv, shell_opts_t *o)
             r = num(a, v, 1, 98, &x), o->prio = (int)x;
         else if (!strcmp(a, "--lockstep-timeout-ms"))
             r = num(a, v, 1, 10000, &x), o->lockstep_timeout_ms = (long)x;
+        else if (!strcmp(a, "--watchdog-cycles"))
+            r = num(a, v, 1, 1000, &x), o->watchdog_cycles = (unsigned)x;
         else if (!strcmp(a, "--max-cycles"))
             r = num(a, v, 0, 1e15, &x), o->max_cycles = (unsigned long long)x;
         else if (!strcmp(a, "--quiet"))
@@ -185,6 +193,12 @@ int main(int argc, char **argv)
         fprintf(stderr, "press-runtime: %s: %s\n", cfg_path, rt_strerror(e));
         goto err_rt;
     }
+    /* A plant on its own clock answers the outputs of cycle k after our cycle k+1 has started
+     * when its tick falls just before our write: answers to k-1 or k-2 are fresh then. */
+    if (!sh.lockstep)
+        rt_set_feedback_age(&sh.rt, 2, 1);
+    if (sh.o.watchdog_cycles > 0)
+        sh.rt.sup.lim.watchdog_cycles = sh.o.watchdog_cycles;
     sh.stats = calloc(1, sizeof *sh.stats);
     if (sh.stats == NULL)
         goto err_stats;
@@ -200,6 +214,8 @@ int main(int argc, char **argv)
     if (shell_record_open(&sh) != 0)
         goto err_dds;
     lock_memory(sh.o.quiet);
+    if (getenv("PRESS_RUNTIME_TRACE") != NULL)
+        sh.trace = fopen(getenv("PRESS_RUNTIME_TRACE"), "w");
 
     struct sigaction sa;
     memset(&sa, 0, sizeof sa);
@@ -239,9 +255,20 @@ int main(int argc, char **argv)
                 sh.o.press, (unsigned long long)atomic_load(&sh.stats->cycles), sh.last.frames_lost,
                 (unsigned long)atomic_load(&sh.stats->overruns), sh.records_written,
                 plc_state_name(sh.last.axis_state));
+    if (!sh.lockstep && !sh.o.quiet) {
+        fprintf(stderr, "press-runtime: feedback age (cycles since the answered one):");
+        for (int i = 1; i < 8; i++)
+            fprintf(stderr, " %d%s: %lu", i, i == 7 ? "+" : "",
+                    (unsigned long)atomic_load(&sh.stats->echo_age[i]));
+        fprintf(stderr, "; longest DDS write %.0f us, take %.0f us\n",
+                (double)atomic_load(&sh.stats->write_max_ns) * 1e-3,
+                (double)atomic_load(&sh.stats->take_max_ns) * 1e-3);
+    }
     rc = 0;
 err_thread:
     shell_nrt_fini(&sh);
+    if (sh.trace != NULL)
+        fclose(sh.trace);
 err_dds:
     if (sh.pp > 0)
         dds_delete(sh.pp);

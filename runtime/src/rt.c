@@ -54,7 +54,15 @@ rt_err_t rt_init(rt_t *rt, const cfg_press_t *cfg, double period_s)
     rt->state = PLC_DISABLED;
     rt->motion = RT_M_NONE;
     rt->rate = 1.0;
+    rt->feedback_age = 1;
+    rt->ref = &rt->hist[RT_HIST - 1];
     return RT_OK;
+}
+
+void rt_set_feedback_age(rt_t *rt, unsigned age, int reuse)
+{
+    rt->feedback_age = age < 1 ? 1 : age >= RT_HIST ? RT_HIST - 1 : age;
+    rt->feedback_reuse = reuse != 0;
 }
 
 void rt_fini(rt_t *rt)
@@ -217,10 +225,12 @@ static void shift_angles(rt_t *rt, double d)
 {
     rt->off_rad += d;
     rt->th_act += d;
-    rt->sp_prev.th += d;
     rt->sp_end.th += d;
     rt->sp_mid.th += d;
-    rt->sp_mid_prev.th += d;
+    for (int i = 0; i < RT_HIST; i++) {
+        rt->hist[i].end.th += d;
+        rt->hist[i].mid.th += d;
+    }
 }
 
 static int plan_move(rt_t *rt, double to, rt_move_t mv, plc_state_t done_state)
@@ -656,7 +666,16 @@ void rt_cycle(rt_t *rt, const rt_drive_in_t *in, rt_drive_out_t *out)
 
     /* 1. Read inputs: the newest feedback; the motor position is unwrapped (int32 counts wrap)
      *    and everything converted to SI (crank rad, m, Nm) for the instant t = k T. */
-    rt->fresh = in != NULL && in->cycle_echo + 1 == rt->cycle;
+    /* Fresh: a new answer (newer than the last one taken) to one of the last feedback_age
+     *    cycles; it is compared with what that cycle sent (hist). */
+    rt->fresh = in != NULL && in->cycle_echo < rt->cycle &&
+                in->cycle_echo + rt->feedback_age >= rt->cycle &&
+                (!rt->have_echo || in->cycle_echo > rt->last_echo || rt->feedback_reuse);
+    if (rt->fresh) {
+        rt->last_echo = in->cycle_echo;
+        rt->have_echo = 1;
+    }
+    rt->ref = &rt->hist[(rt->fresh ? in->cycle_echo : rt->cycle - 1) % RT_HIST];
     if (in != NULL) {
         if (!rt->link_up && rt->fresh)
             rt->pos_counts = in->position_actual;
@@ -672,12 +691,15 @@ void rt_cycle(rt_t *rt, const rt_drive_in_t *in, rt_drive_out_t *out)
     rt->fe_motor_rad = (double)rt->in.following_error_actual * rt->motor_rad_per_count;
 
     /* 2. Working counter and watchdog: feedback that does not answer the last cycle is a lost
-     *    frame; watchdog_cycles in a row is a fault and the link (and homing) are lost. */
+     *    frame; watchdog_cycles in a row loses the link (and the homing), a fault when powered. */
     if (rt->link_up) {
         if (!rt->fresh)
             rt->frames_lost++;
         if (sup_watchdog(&rt->sup, rt->fresh, rt->s_act, &tr)) {
-            error_stop(rt, &tr);
+            int powered = rt->power_req || rt->state != PLC_DISABLED ||
+                          cia402_powered(cia402_decode(rt->in.statusword));
+            if (powered)
+                error_stop(rt, &tr);
             rt->link_up = 0;
             rt->homed = 0;
             rt->angle_known = 0;
@@ -825,14 +847,14 @@ void rt_cycle(rt_t *rt, const rt_drive_in_t *in, rt_drive_out_t *out)
     /* 7. Supervision: following errors (ram encoder, motor), torque saturation, tonnage envelope
      *    against ram height, overspeed. A trip is ErrorStop with a quick stop in this cycle. */
     int controlled =
-        rt->motion != RT_M_NONE && rt->prev_controlled && ds == CIA402_OPERATION_ENABLED;
+        rt->motion != RT_M_NONE && rt->ref->controlled && ds == CIA402_OPERATION_ENABLED;
     rt->force_valid = 0;
     if (controlled && rt->fresh && rt->angle_known)
-        rt->force_valid = sup_force_estimate(&rt->sup, rt->sp_mid_prev.th, rt->sp_mid_prev.w,
-                                             rt->sp_mid_prev.al, rt->tau_act, &rt->force_meas);
+        rt->force_valid = sup_force_estimate(&rt->sup, rt->ref->mid.th, rt->ref->mid.w,
+                                             rt->ref->mid.al, rt->tau_act, &rt->force_meas);
     /* Until homing has related the encoder to the crank, the ram command is unknown: the ram
      * following error is not checked (the motor's is). */
-    double s_cmd = rt->angle_known ? kin_s(&rt->cfg.mech.kin, rt->sp_prev.th) : rt->s_act;
+    double s_cmd = rt->angle_known ? kin_s(&rt->cfg.mech.kin, rt->ref->end.th) : rt->s_act;
     if (rt->fresh && rt->link_up && rt->state != PLC_ERROR_STOP) {
         sup_input_t si = {
             .motion = controlled,
@@ -880,29 +902,29 @@ void rt_cycle(rt_t *rt, const rt_drive_in_t *in, rt_drive_out_t *out)
      *    the snapshot at t = k T, then the cycle's setpoints become the next cycle's "previous". */
     rt_record_t r;
     double v_cmd;
-    kin_ram_from_crank(&rt->cfg.mech.kin, rt->sp_prev.th, rt->sp_prev.w, rt->sp_prev.al, 0.0, NULL,
-                       &v_cmd, NULL, NULL);
+    const rt_sp_t *ref = &rt->ref->end;
+    kin_ram_from_crank(&rt->cfg.mech.kin, ref->th, ref->w, ref->al, 0.0, NULL, &v_cmd, NULL, NULL);
     r.cycle = rt->cycle;
     r.time_s = (double)rt->cycle * T;
     r.ram_height_cmd_m = s_cmd;
     r.ram_height_act_m = rt->s_act;
     r.ram_speed_m_s = v_cmd;
-    r.crank_angle_cmd_rad = rt->sp_prev.th;
+    r.crank_angle_cmd_rad = ref->th;
     r.crank_angle_act_rad = rt->th_act;
-    r.crank_speed_cmd_rad_s = rt->sp_prev.w;
+    r.crank_speed_cmd_rad_s = ref->w;
     r.crank_speed_act_rad_s = rt->w_act;
-    r.motor_torque_ff_Nm = rt->tau_ff_prev;
+    r.motor_torque_ff_Nm = rt->ref->tau_ff;
     r.motor_torque_act_Nm = rt->tau_act;
-    r.force_est_N = rt->force_ff_prev;
+    r.force_est_N = rt->ref->force_ff;
     r.following_error_m = s_cmd - rt->s_act;
     r.following_error_motor_rad = rt->fe_motor_rad;
     r.axis_state = rt->state;
     r.stroke_count = rt->stroke_count;
     r.stroke_phase =
-        rt->active != NULL && rt->prev_cam ? tau_k / rt->active->cam.cycle_time_s : 0.0;
+        rt->active != NULL && rt->ref->cam ? tau_k / rt->active->cam.cycle_time_s : 0.0;
     r.statusword = rt->in.statusword;
     r.in_touch =
-        rt->prev_cam && rt->active != NULL && v_cmd < 0 && s_cmd < rt->active->cam.contact_height_m;
+        rt->ref->cam && rt->active != NULL && v_cmd < 0 && s_cmd < rt->active->cam.contact_height_m;
     r.drive_state = ds;
     r.drive_error_code = rt->in.error_code;
     r.homed = rt->homed;
@@ -910,17 +932,22 @@ void rt_cycle(rt_t *rt, const rt_drive_in_t *in, rt_drive_out_t *out)
     r.strokes_remaining = rt->strokes_left;
     r.alarms = rt->alarms;
     r.fresh = rt->fresh;
+    r.echo = rt->in.cycle_echo;
     r.force_meas_N = rt->force_valid ? rt->force_meas : 0.0;
     r.frames_lost = rt->frames_lost;
     r.records_dropped = spsc_dropped(&rt->records);
     (void)spsc_push(&rt->records, &r);
 
-    rt->prev_controlled = rt->motion != RT_M_NONE && ds == CIA402_OPERATION_ENABLED;
-    rt->prev_cam = rt->motion == RT_M_CAM || rt->motion == RT_M_CAM_HALT;
-    rt->sp_prev = rt->sp_end;
-    rt->sp_mid_prev = rt->sp_mid;
-    rt->tau_ff_prev = rt->tau_ff;
-    rt->force_ff_prev = rt->force_ff;
+    rt_hist_t *h = &rt->hist[rt->cycle % RT_HIST];
+    h->end = rt->sp_end;
+    h->mid = rt->sp_mid;
+    h->tau_ff = rt->tau_ff;
+    h->force_ff = rt->force_ff;
+    h->controlled = rt->motion != RT_M_NONE && ds == CIA402_OPERATION_ENABLED;
+    h->cam = rt->motion == RT_M_CAM || rt->motion == RT_M_CAM_HALT;
+    /* Quiescence needs the crank at rest for a while, the brake or the hold settled. */
+    int resting = rt->motion == RT_M_NONE || rt->motion == RT_M_HOLD;
+    rt->calm = resting && fabs(rt->w_act) < RT_STANDSTILL_RAD_S ? rt->calm + 1 : 0;
     if (rt->motion == RT_M_TRAJ || rt->motion == RT_M_CAM_HALT)
         rt->traj_t += T;
     if (rt->motion == RT_M_CAM) {
@@ -935,7 +962,8 @@ void rt_cycle(rt_t *rt, const rt_drive_in_t *in, rt_drive_out_t *out)
 
 int rt_quiescent(rt_t *rt)
 {
-    if (spsc_count(&rt->cmds) != 0 || spsc_count(&rt->prof_in) != 0 || rt->queued != NULL)
+    if (spsc_count(&rt->cmds) != 0 || spsc_count(&rt->prof_in) != 0 || rt->queued != NULL ||
+        (rt->link_up && rt->calm < RT_CALM_CYCLES))
         return 0;
     cia402_state_t ds = rt->drive.state;
     int off = !rt->link_up || ds == CIA402_SWITCH_ON_DISABLED || ds == CIA402_FAULT;

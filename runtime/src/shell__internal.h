@@ -24,6 +24,7 @@ typedef struct shell_opts {
     int prio;       /* SCHED_FIFO priority */
     long lockstep_timeout_ms;
     unsigned long long max_cycles; /* 0: unlimited (tests) */
+    unsigned watchdog_cycles;      /* 0: the config's */
     int quiet;
 } shell_opts_t;
 
@@ -33,6 +34,8 @@ typedef struct shell_stats {
     hist_t compute;  /* rt_cycle() */
     hist_t exchange; /* outputs written -> matching inputs read */
     _Atomic unsigned long overruns;
+    _Atomic long long write_max_ns, take_max_ns; /* the two DDS calls of the realtime cycle */
+    _Atomic unsigned long echo_age[8]; /* realtime: cycles by age of the newest feedback (7+) */
     _Atomic unsigned long long cycles;
     _Atomic int rt_sched; /* 1: SCHED_FIFO */
 } shell_stats_t;
@@ -66,6 +69,7 @@ typedef struct shell {
     rt_record_t last;
     int have_last;
     FILE *record;
+    FILE *trace; /* $PRESS_RUNTIME_TRACE: cycle, echo, fresh, state per record (diagnosis) */
     unsigned long records_written;
 } shell_t;
 

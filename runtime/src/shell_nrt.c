@@ -564,6 +564,9 @@ void shell_nrt_poll(shell_t *sh)
         publish_state(sh, &r);
         if (sh->record != NULL)
             record_row(sh, &r);
+        if (sh->trace != NULL)
+            fprintf(sh->trace, "%llu,%llu,%d,%d\n", (unsigned long long)r.cycle,
+                    (unsigned long long)r.echo, r.fresh, (int)r.axis_state);
         sh->last = r;
         sh->have_last = 1;
     }

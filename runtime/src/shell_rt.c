@@ -166,6 +166,13 @@ static void run_realtime(shell_t *sh)
         int hit = 0;
         if (take_inputs(sh, &in, last_cycle, &hit))
             have_in = 1;
+        int64_t t_taken = now_ns();
+        if (t_taken - wake > atomic_load_explicit(&st->take_max_ns, memory_order_relaxed))
+            atomic_store_explicit(&st->take_max_ns, t_taken - wake, memory_order_relaxed);
+        if (have_in) {
+            uint64_t age = sh->rt.cycle - in.cycle_echo;
+            atomic_fetch_add_explicit(&st->echo_age[age < 7 ? age : 7], 1, memory_order_relaxed);
+        }
         if (hit)
             hist_add(&st->exchange, wake - t_write);
         rt_drive_out_t out;
@@ -177,6 +184,8 @@ static void run_realtime(shell_t *sh)
         to_dds(sh, &out, &d);
         dds_write(sh->wr_out, &d);
         t_write = now_ns();
+        if (t_write - t1 > atomic_load_explicit(&st->write_max_ns, memory_order_relaxed))
+            atomic_store_explicit(&st->write_max_ns, t_write - t1, memory_order_relaxed);
         last_cycle = out.cycle;
     }
 }

@@ -53,6 +53,11 @@ int sup_force_estimate(sup_t *s, double theta, double w, double al, double motor
 {
     const cfg_press_t *c = s->cfg;
     double ds = kin_ds(&c->mech.kin, theta);
+    if (kin_s(&c->mech.kin, theta) > SUP_FORCE_HEIGHT_FRACTION * cfg_stroke_m(c)) {
+        s->force_last_N = 0.0;
+        *force_N = 0.0;
+        return 0;
+    }
     if (fabs(ds) < SUP_FORCE_DS_MIN) {
         *force_N = s->force_last_N;
         return 0;

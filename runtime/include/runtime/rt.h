@@ -140,6 +140,7 @@ typedef struct rt_record {
     unsigned long strokes_remaining;
     uint32_t alarms;     /* bit n: alarm code n active */
     int fresh;           /* this cycle's feedback arrived */
+    uint64_t echo;       /* the cycle the newest feedback answers */
     double force_meas_N; /* force estimated from the drive's torque (supervision) */
     unsigned long frames_lost;
     unsigned long records_dropped; /* records the ring could not take so far */
@@ -169,6 +170,17 @@ typedef enum rt_move {
 typedef struct rt_sp {
     double th, w, al;
 } rt_sp_t;
+
+#define RT_HIST        8  /* cycles of sent setpoints kept for late feedback */
+#define RT_CALM_CYCLES 20 /* at rest this long before the core counts as quiescent */
+
+/* What one cycle sent: its target, its mid-cycle state and offsets. */
+typedef struct rt_hist {
+    rt_sp_t end, mid;
+    double tau_ff, force_ff;
+    int controlled; /* the master's setpoint with the drive enabled */
+    int cam;        /* from the cam */
+} rt_hist_t;
 
 typedef struct rt {
     cfg_press_t cfg;
@@ -206,13 +218,18 @@ typedef struct rt {
     double th_act, w_act, s_act, tau_act, fe_motor_rad, force_meas;
     int force_valid;
 
-    /* Setpoints: prev = at t = k T (sent last cycle), end = at (k+1) T, mid = (k + 1/2) T. */
-    rt_sp_t sp_prev, sp_end, sp_mid, sp_mid_prev;
-    int prev_controlled; /* the last cycle's setpoint was the master's (drive enabled) */
-    int prev_cam;        /* the last cycle ran the cam */
-    double tau_ff, tau_ff_prev;
-    double force_ff, force_ff_prev;
+    /* Setpoints of this cycle: end = at (k+1) T (the target), mid = at (k + 1/2) T. */
+    rt_sp_t sp_end, sp_mid;
+    double tau_ff, force_ff;
     rt_motion_t motion;
+    /* What the last RT_HIST cycles sent: feedback answering cycle e is compared with hist[e]. */
+    rt_hist_t hist[RT_HIST];
+    const rt_hist_t *ref; /* the entry the current feedback answers */
+    uint64_t last_echo;
+    int have_echo;
+    unsigned feedback_age; /* feedback answering cycle k - age or later is fresh (>= 1) */
+    int feedback_reuse;    /* the same answer may count as fresh in two cycles */
+    unsigned calm;         /* cycles at rest with nothing changing (for rt_quiescent) */
 
     /* Moves. */
     rt_move_t move;
@@ -251,6 +268,12 @@ const char *rt_strerror(rt_err_t e);
 
 /* Copies the config; period_s overrides [runtime] period_s when > 0. Set-up only. */
 rt_err_t rt_init(rt_t *rt, const cfg_press_t *cfg, double period_s);
+/* Feedback that answers cycle k - age or later counts as fresh (default 1 and only new answers:
+ * lockstep, where the plant answers every cycle before the next). A plant on its own clock
+ * answers about one period later, so its answers land on either side of the next wake-up:
+ * age 2 with reuse 1 counts a frame lost only when no answer to either of the last two cycles
+ * has come (the newest answer may be used twice). Set-up only. */
+void rt_set_feedback_age(rt_t *rt, unsigned age, int reuse);
 /* Frees the rings and any profiles the core still holds. */
 void rt_fini(rt_t *rt);
 

@@ -48,6 +48,10 @@ int sup_alarm_severity(sup_alarm_t a); /* 0 info, 1 warning, 2 error */
 /* Below this |ds/dtheta| (m/rad, about 0.6 deg from BDC) the force estimate keeps its last value:
  * F = Q / (ds/dtheta) loses all precision at the dead centre. */
 #define SUP_FORCE_DS_MIN 1e-3
+/* The force is estimated (and the tonnage envelope watched) in the lower part of the stroke
+ * only, below this fraction of it: that is where work is done, and towards TDC ds/dtheta falls
+ * so that a torque disturbance of a few Nm would read as hundreds of kN. */
+#define SUP_FORCE_HEIGHT_FRACTION 0.5
 
 typedef struct sup_limits {
     double fe_ram_m;        /* ram following error window */
@@ -93,8 +97,9 @@ double sup_tonnage_limit(const sup_t *s, double height_m);
 
 /* Ram force from the drive's torque: the crank torque the motor delivers (drv_crank_torque)
  * minus what the motion needs without force (Eq. 7 with F = 0), over ds/dtheta. theta is the
- * actual crank angle, w and al the commanded crank speed and acceleration (smooth). Returns 0 and
- * the last estimate in *F when |ds/dtheta| < SUP_FORCE_DS_MIN, else 1. */
+ * actual crank angle, w and al the commanded crank speed and acceleration (smooth). Returns 0
+ * and the last estimate in *F when |ds/dtheta| < SUP_FORCE_DS_MIN, 0 and *F = 0 above
+ * SUP_FORCE_HEIGHT_FRACTION of the stroke, else 1. */
 int sup_force_estimate(sup_t *s, double theta, double w, double al, double motor_torque_Nm,
                        double *force_N);
 
