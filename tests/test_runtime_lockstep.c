@@ -73,14 +73,25 @@ static void start_plant(cell_t *c)
     c->plant = spawn(argv);
 }
 
-static void start_runtime(cell_t *c)
+/* press-runtime on the cell's state dir and CSV; `profile` (may be NULL) is --profile. */
+static void start_runtime_with(cell_t *c, const char *profile)
 {
     char dom[16], path[512];
     snprintf(dom, sizeof dom, "%d", c->domain);
     snprintf(path, sizeof path, "%s/press-runtime", bin_dir);
-    char *argv[] = {path,     "--domain", dom,    "--mode",  "lockstep", "--state-dir",
-                    c->state, "--record", c->csv, "--quiet", NULL};
+    char *argv[] = {path,          "--domain", dom,        "--mode", "lockstep",
+                    "--state-dir", c->state,   "--record", c->csv,   "--quiet",
+                    NULL,          NULL,       NULL};
+    if (profile != NULL) {
+        argv[10] = "--profile";
+        argv[11] = (char *)profile;
+    }
     c->runtime = spawn(argv);
+}
+
+static void start_runtime(cell_t *c)
+{
+    start_runtime_with(c, NULL);
 }
 
 static void open_client(cell_t *c)
@@ -486,6 +497,65 @@ static void test_runtime_lockstep_restart_reloads_stored_and_active_profiles(voi
     stop(&c->plant);
 }
 
+/* Power on, home and `n` strokes of the active profile; waits for the end of the run. */
+static void power_home_run(cell_t *c, uint32_t n)
+{
+    press_CommandResult res;
+    assert_int_equal(client_command(&c->cl, press_CMD_POWER_ON, 0, false, NULL, &res), CLIENT_OK);
+    press_AxisState standstill = press_AXIS_STANDSTILL;
+    assert_true(wait_status(c, is_state, &standstill, 15));
+    assert_int_equal(client_command(&c->cl, press_CMD_HOME, 0, false, NULL, &res), CLIENT_OK);
+    assert_true(wait_status(c, homed_standstill, NULL, 20));
+    assert_int_equal(client_command(&c->cl, press_CMD_START, n, false, NULL, &res), CLIENT_OK);
+    assert_true(wait_status(c, strokes_done, &n, 30));
+}
+
+static char *slurp(const char *path, size_t *len)
+{
+    char *t = NULL, err[256];
+    if (fio_read_file(path, 64u << 20, &t, len, err, sizeof err) != 0)
+        fail_msg("%s", err);
+    return t;
+}
+
+static void test_runtime_lockstep_two_runs_record_identical_csv(void **state)
+{
+    (void)state;
+    cell_t *c = &cell;
+    char *text[2];
+    size_t len[2];
+    for (int run = 0; run < 2; run++) {
+        /* A fresh state directory, the profile preloaded with --profile (no upload). */
+        snprintf(c->state, sizeof c->state, "%s/state-run%d", c->dir, run);
+        snprintf(c->csv, sizeof c->csv, "%s/run%d.csv", c->dir, run);
+        start_plant(c);
+        start_runtime_with(c, profile_path("soft-motion.json"));
+        open_client(c);
+        double t_end = client_now_s() + 10;
+        while (client_now_s() < t_end && strcmp(c->cl.status.active_profile, "soft-motion") != 0) {
+            client_sleep_ms(20);
+            client_poll_status(&c->cl);
+        }
+        assert_string_equal(c->cl.status.active_profile, "soft-motion");
+        power_home_run(c, 1);
+        close_client(c);
+        stop(&c->runtime);
+        stop(&c->plant);
+        text[run] = slurp(c->csv, &len[run]);
+    }
+    /* Nothing in a row depends on the wall clock or on when a command arrived: simulated time
+     * stands still while the axis rests, so the commands take effect at the same cycles. */
+    size_t lines = 0;
+    for (size_t i = 0; i < len[0]; i++)
+        lines += text[0][i] == '\n';
+    print_message("two lockstep runs: %zu and %zu bytes, %zu lines\n", len[0], len[1], lines);
+    assert_true(lines > 4000);
+    assert_int_equal(len[0], len[1]);
+    assert_memory_equal(text[0], text[1], len[0]);
+    free(text[0]);
+    free(text[1]);
+}
+
 int main(int argc, char **argv)
 {
     if (argc > 1)
@@ -493,6 +563,7 @@ int main(int argc, char **argv)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_runtime_lockstep_soft_motion_swap_at_tdc_and_rejected_upload),
         cmocka_unit_test(test_runtime_lockstep_restart_reloads_stored_and_active_profiles),
+        cmocka_unit_test(test_runtime_lockstep_two_runs_record_identical_csv),
     };
     return cmocka_run_group_tests(tests, group_setup, group_teardown);
 }
