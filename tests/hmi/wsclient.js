@@ -64,6 +64,7 @@ class WsClient extends EventEmitter {
       buf = buf.subarray(off + len);
       const opcode = b0 & 0x0f;
       this.emit('frame', { opcode, payload });
+      if (opcode === 9) this.sendFrame(10, payload); // ping: answer as a browser does
       if (opcode === 1) this.emit('message', payload.toString());
       else if (opcode === 8) {
         const code = payload.length >= 2 ? payload.readUInt16BE(0) : 1005;
