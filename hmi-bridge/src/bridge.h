@@ -249,8 +249,6 @@ typedef struct bridge_stream {
     uint64_t rejected, frames;
     pthread_t thread;
     bool running;
-    pthread_mutex_t tick_lock;
-    pthread_cond_t tick_cond;
     double started_s;
 } bridge_stream_t;
 
