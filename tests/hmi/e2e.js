@@ -38,7 +38,7 @@ async function main() {
   step(`domain ${domain}, mode ${MODE}, state in ${out}`);
   const common = ['--domain', String(domain)];
   const procs = [];
-  let browser;
+  let browser, page;
   try {
     procs.push(await startAndWait(path.join(BIN, 'press-plant'), [...common, '--mode', MODE, '--profile', VALID],
       /press-plant: .* on domain/, { name: 'press-plant' }));
@@ -54,7 +54,7 @@ async function main() {
     step(`cell is up, bridge on ${base}`);
 
     browser = await launch();
-    const page = await open(browser.context, `${base}/`);
+    page = await open(browser.context, `${base}/`);
     const text = (id) => page.locator(`#${id}`).textContent();
     await page.locator('#conn-state', { hasText: 'connected' }).waitFor({ timeout: 10000 });
     await page.locator('#runtime-state', { hasText: 'runtime live' }).waitFor({ timeout: 10000 });
@@ -111,6 +111,13 @@ async function main() {
     step(`PASS (screenshot ${path.join(ART, 'hmi-e2e.png')})`);
     return 0;
   } catch (e) {
+    if (page) {
+      // What the operator would have seen, for the log and as a picture.
+      const ids = ['conn-state', 'runtime-state', 'axis-state', 'drive-state', 'homed', 'stroke-count', 'cmd-result', 'upload-result', 'alarms'];
+      for (const id of ids) step(`page #${id}: ${await page.locator(`#${id}`).textContent().catch(() => '?')}`);
+      fs.mkdirSync(ART, { recursive: true });
+      await page.screenshot({ path: path.join(ART, 'hmi-e2e-failed.png'), fullPage: true }).catch(() => {});
+    }
     for (const p of procs) step(`${p.child.spawnargs[0]} output:\n${p.child.log.slice(-30).join('\n')}`);
     throw e;
   } finally {
