@@ -43,6 +43,8 @@ def wake_summary: {p50_us: agg("p50_us"), p99_us: agg("p99_us"), p999_us: agg("p
 | ($s0 | agg("p99_us")) as $s0p | ($s10 | agg("p99_us")) as $s10p
 | ($w0 | agg("compute_p99_us")) as $w0c | ($w20 | agg("compute_p99_us")) as $w20c
 | ($s0 | agg("compute_p99_us")) as $s0c | ($s10 | agg("compute_p99_us")) as $s10c
+| ($rtw + $w0 + $w20 + $s0 + $s10 + [$upst | rt_wake] | map(select(. != null and .max_us != null)))
+  as $all_rt
 | ($rtw | agg("compute_p99_us")) as $rt_compute_p99
 | (if $cg_rt.instructions == null then null else $cg_rt.instructions / $cg_rt.cycles end) as $ipc_rt
 | (if $cg_pl.instructions == null then null else $cg_pl.instructions / $cg_pl.cycles end) as $ipc_pl
@@ -62,7 +64,14 @@ def wake_summary: {p50_us: agg("p50_us"), p99_us: agg("p99_us"), p999_us: agg("p
     runtime_runs: $rtw, cyclictest_runs: $ctw, runtime: $rws, cyclictest: $cws,
     ratio: {p50: ratio($rws.p50_us; $cws.p50_us), p99: ratio($rws.p99_us; $cws.p99_us),
             p999: ratio($rws.p999_us; $cws.p999_us), max: ratio($rws.max_us; $cws.max_us),
-            late_share: ratio($rws.late_share; $cws.late_share)}},
+            late_share: ratio($rws.late_share; $cws.late_share)},
+    # Every realtime session of the run (wake-up, HMI, upload): the largest wake-up and how many
+    # sessions saw one later than 50 ms (cyclictest: its windows).
+    all_sessions: {sessions: ($all_rt | length), max_us: ($all_rt | map(.max_us) | max),
+                   over_50ms: ($all_rt | map(select(.max_us > 50000)) | length),
+                   cyclictest_windows: ($ctw | map(select(. != null)) | length),
+                   cyclictest_max_us: ($ctw | map(select(. != null) | .max_us) | max),
+                   cyclictest_over_50ms: ($ctw | map(select(. != null and .max_us > 50000)) | length)}},
   exchange: {
     method: "press-runtime's exchange statistic in lockstep (DriveOutputs written to the matching DriveInputs read, waitset on both sides) against ddsperf ping/pong -u (best effort, keep last 1), waitset, 80-byte samples, same loopback config; ddsperf's half round trip x 2, median of its per-second reports, mean of the runs before and after",
     runtime: $ex, ddsperf_runs: $perf, ddsperf: $dp,

@@ -14,6 +14,7 @@ def row(a; b; c; d; e; g; h): "| \(a) | \(b) | \(c) | \(d) | \(e) | \(g) | \(h) 
   row("1"; "wake-up p99 (us)"; ($w.runtime.p99_us | f(0)); "cyclictest \($w.cyclictest.p99_us | f(0))"; ($w.ratio.p99 | f(2)); "ratio <= 1.2"; v("wake-up p99 ratio to cyclictest")),
   row("1"; "wake-up p99.9 (us)"; ($w.runtime.p999_us | f(0)); "cyclictest \($w.cyclictest.p999_us | f(0))"; ($w.ratio.p999 | f(2)); ""; ""),
   row("1"; "wake-up max (us)"; ($w.runtime.max_us | f(0)); "cyclictest \($w.cyclictest.max_us | f(0))"; ($w.ratio.max | f(2)); ""; ""),
+  row("1"; "largest wake-up, all realtime sessions (us)"; "\($w.all_sessions.max_us | f(0)) (\($w.all_sessions.over_50ms) of \($w.all_sessions.sessions) sessions > 50 ms)"; "cyclictest \($w.all_sessions.cyclictest_max_us | f(0)) (\($w.all_sessions.cyclictest_over_50ms) of \($w.all_sessions.cyclictest_windows) windows)"; ""; ""; ""),
   row("1"; "cycles later than one period"; ($w.runtime.late_share | pct); "cyclictest \($w.cyclictest.late_share | pct)"; ($w.ratio.late_share | f(2)); ""; ""),
   row("2"; "exchange round trip p50 (us)"; ($x.runtime.p50_us | f(0)); "ddsperf \($x.ddsperf.rtt_p50_us | f(0))"; ($x.ratio.p50 | f(2)); "ratio <= 1.5"; v("exchange p50 ratio to ddsperf")),
   row("2"; "exchange round trip p99 (us)"; ($x.runtime.p99_us | f(0)); "ddsperf \($x.ddsperf.rtt_p99_us | f(0))"; ($x.ratio.p99 | f(2)); ""; ""),
