@@ -59,3 +59,18 @@ else()
     COMMAND ${CMAKE_COMMAND} -E echo "fuzz-long: clang not found (install clang-14 and libclang-rt-14-dev, see .ci/install-deps)"
     COMMAND ${CMAKE_COMMAND} -E false)
 endif()
+
+# ---- Cell-level fault scenarios against the real processes ------------------------------------
+add_executable(test_fault_cell test_fault_cell.c test_fault_hostile.c faults/fx.c)
+target_include_directories(test_fault_cell PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(test_fault_cell PRIVATE pressclient press_dds pressmodel pthread m)
+foreach(sc plant-killed plant-killed-lockstep runtime-killed frame-loss overload following-error
+           estop-forming hostile hostile-realtime)
+  add_test(NAME test_fault_${sc}
+           COMMAND test_fault_cell ${sc} ${CMAKE_BINARY_DIR}/bin ${PRESS_SOURCE_DIR}
+                   ${CMAKE_CURRENT_BINARY_DIR}/fault-${sc})
+  # Each scenario takes 5-30 s; the timeout only catches a hang. RUN_SERIAL: the realtime ones
+  # measure lost frames and stopping distances, which a parallel test's load would disturb.
+  set_tests_properties(test_fault_${sc} PROPERTIES TIMEOUT 90 RUN_SERIAL TRUE
+                       ENVIRONMENT "PRESS_SOURCE_DIR=${PRESS_SOURCE_DIR}")
+endforeach()
