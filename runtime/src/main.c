@@ -11,7 +11,8 @@
  *   and the active one is named (DIR/active); both are reloaded at start. Default:
  *   $PRESS_STATE_DIR, else /tmp/press-runtime/<press id>.
  * --mode lockstep (default): each cycle waits for the plant's answer (cycle_echo = cycle, at most
- *   --lockstep-timeout-ms, 100 ms, else a lost frame); time = cycle x period; no cycle runs while
+ *   --lockstep-timeout-ms, 500 ms, else a lost frame: generous, because a loaded machine delays
+ *   an answer by a hundred milliseconds now and then); time = cycle x period; no cycle runs while
  *   the axis rests and nothing is asked of it, so a recording depends only on the commands.
  * --mode realtime: clock_nanosleep(TIMER_ABSTIME) at the period (default [runtime] period_s, or
  *   --period-us), SCHED_FIFO at --prio (default 49) where permitted, mlockall, --cpu affinity.
@@ -251,10 +252,10 @@ int main(int argc, char **argv)
     if (!sh.o.quiet)
         fprintf(stderr,
                 "press-runtime: %s: %llu cycles, %lu frames lost, %lu overruns, %lu records "
-                "written, final state %s\n",
+                "written, longest exchange %.0f us, final state %s\n",
                 sh.o.press, (unsigned long long)atomic_load(&sh.stats->cycles), sh.last.frames_lost,
                 (unsigned long)atomic_load(&sh.stats->overruns), sh.records_written,
-                plc_state_name(sh.last.axis_state));
+                hist_max_us(&sh.stats->exchange), plc_state_name(sh.last.axis_state));
     if (!sh.lockstep && !sh.o.quiet) {
         fprintf(stderr, "press-runtime: feedback age (cycles since the answered one):");
         for (int i = 1; i < 8; i++)

@@ -657,6 +657,35 @@ static cia402_request_t drive_request(const rt_t *rt)
     }
 }
 
+/* Profiles handed over: active at once while the cam is not engaged, else queued for the next
+ * TDC (a newer one replaces a queued one). */
+static void take_profiles(rt_t *rt)
+{
+    rt_profile_t *np;
+    while (spsc_pop(&rt->prof_in, &np) == 0) {
+        if (cam_engaged(rt)) {
+            retire(rt, rt->queued);
+            rt->queued = np;
+            profile_event(rt, RT_EV_PROFILE_QUEUED, np);
+        } else {
+            retire(rt, rt->active);
+            rt->active = np;
+            profile_event(rt, RT_EV_PROFILE_ACTIVE, np);
+        }
+    }
+    if (rt->queued != NULL && !cam_engaged(rt)) {
+        retire(rt, rt->active);
+        rt->active = rt->queued;
+        rt->queued = NULL;
+        profile_event(rt, RT_EV_PROFILE_ACTIVE, rt->active);
+    }
+}
+
+void rt_idle(rt_t *rt)
+{
+    take_profiles(rt);
+}
+
 /* ---- the cycle ----------------------------------------------------------------------------- */
 
 void rt_cycle(rt_t *rt, const rt_drive_in_t *in, rt_drive_out_t *out)
@@ -728,24 +757,7 @@ void rt_cycle(rt_t *rt, const rt_drive_in_t *in, rt_drive_out_t *out)
 
     /* 4. Axis state machine: profiles handed over (active now, or queued for the next TDC while
      *    the cam runs), commands checked and applied, transitions the drive completes. */
-    rt_profile_t *np;
-    while (spsc_pop(&rt->prof_in, &np) == 0) {
-        if (cam_engaged(rt)) {
-            retire(rt, rt->queued);
-            rt->queued = np;
-            profile_event(rt, RT_EV_PROFILE_QUEUED, np);
-        } else {
-            retire(rt, rt->active);
-            rt->active = np;
-            profile_event(rt, RT_EV_PROFILE_ACTIVE, np);
-        }
-    }
-    if (rt->queued != NULL && !cam_engaged(rt)) {
-        retire(rt, rt->active);
-        rt->active = rt->queued;
-        rt->queued = NULL;
-        profile_event(rt, RT_EV_PROFILE_ACTIVE, rt->active);
-    }
+    take_profiles(rt);
     rt_command_t cmd;
     for (int i = 0; i < RT_CMDS_PER_CYCLE && spsc_pop(&rt->cmds, &cmd) == 0; i++) {
         rt_event_t e;
@@ -962,8 +974,7 @@ void rt_cycle(rt_t *rt, const rt_drive_in_t *in, rt_drive_out_t *out)
 
 int rt_quiescent(rt_t *rt)
 {
-    if (spsc_count(&rt->cmds) != 0 || spsc_count(&rt->prof_in) != 0 || rt->queued != NULL ||
-        (rt->link_up && rt->calm < RT_CALM_CYCLES))
+    if (spsc_count(&rt->cmds) != 0 || (rt->link_up && rt->calm < RT_CALM_CYCLES))
         return 0;
     cia402_state_t ds = rt->drive.state;
     int off = !rt->link_up || ds == CIA402_SWITCH_ON_DISABLED || ds == CIA402_FAULT;

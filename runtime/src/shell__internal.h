@@ -14,7 +14,7 @@
 #include "runtime/rt.h"
 
 #define SHELL_MAX_PROFILES        64
-#define SHELL_LOCKSTEP_TIMEOUT_MS 100
+#define SHELL_LOCKSTEP_TIMEOUT_MS 500
 
 typedef struct shell_opts {
     const char *config, *press, *mode, *state_dir, *record, *profile;

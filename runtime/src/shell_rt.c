@@ -86,8 +86,10 @@ static int plant_matched(shell_t *sh)
 }
 
 /* Lockstep: write outputs k, wait (bounded) for the inputs with cycle_echo k; no answer in time
- * is a lost frame. While the core is quiescent no cycle runs (simulated time stands still), and
- * without a matched plant the cycle runs on a 1 ms clock without waiting. */
+ * is a lost frame. While the core is quiescent no cycle runs (simulated time stands still; posted
+ * profiles are taken by rt_idle), except to bring the link up with a matched plant (so that a
+ * drive in Fault is reported at once); without a matched plant a cycle a command needs runs on
+ * a 1 ms clock without waiting. */
 static void run_lockstep(shell_t *sh)
 {
     shell_stats_t *st = sh->stats;
@@ -99,12 +101,13 @@ static void run_lockstep(shell_t *sh)
     int have_in = 0;
     int64_t timeout_ns = sh->o.lockstep_timeout_ms * 1000000LL;
     while (!done(sh)) {
-        if (rt_quiescent(&sh->rt)) {
+        int matched = plant_matched(sh);
+        if (rt_quiescent(&sh->rt) && !(matched && !sh->rt.link_up)) {
+            rt_idle(&sh->rt);
             struct timespec d = {0, 1000000L};
             clock_nanosleep(CLOCK_MONOTONIC, 0, &d, NULL);
             continue;
         }
-        int matched = plant_matched(sh);
         int64_t t0 = now_ns();
         rt_drive_out_t out;
         rt_cycle(&sh->rt, have_in ? &in : NULL, &out);

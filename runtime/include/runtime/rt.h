@@ -287,6 +287,10 @@ void rt_cycle(rt_t *rt, const rt_drive_in_t *in, rt_drive_out_t *out);
  * arrives (recordings of two lockstep runs are identical). */
 int rt_quiescent(rt_t *rt);
 
+/* Between cycles while quiescent: takes posted profiles (the cam is not engaged then, so they
+ * become active at once) without running a cycle. Same thread as rt_cycle(). realtime-safe. */
+void rt_idle(rt_t *rt);
+
 /* Non-realtime side. A posted profile is owned by the core until it comes back through
  * rt_pop_retired(). Return 0, or -1 when the ring is full (nothing taken). */
 int rt_post_command(rt_t *rt, const rt_command_t *c);
