@@ -288,7 +288,8 @@ static int spawn_child(cell_t *c, int which, const char *prog, const char *const
     return CELL_OK;
 }
 
-static int start_children(cell_t *c)
+/* Starts the plant (plant_only) or the runtime and the bridge. */
+static int start_children(cell_t *c, bool plant_only)
 {
     char state_dir[600];
     snprintf(state_dir, sizeof state_dir, "%s/state", c->out_dir);
@@ -307,10 +308,9 @@ static int start_children(cell_t *c)
     for (int i = 0; i < c->o.n_runtime_args; i++)
         rt[nr++] = c->o.runtime_args[i];
     const char *hmi[2] = {"--listen", c->o.listen};
-    int rc = spawn_child(c, CHILD_PLANT, "press-plant", plant, np);
-    if (rc == CELL_OK)
-        rc = spawn_child(c, CHILD_RUNTIME, "press-runtime", rt, nr);
-    if (rc == CELL_OK && c->o.hmi)
+    int rc = plant_only ? spawn_child(c, CHILD_PLANT, "press-plant", plant, np)
+                        : spawn_child(c, CHILD_RUNTIME, "press-runtime", rt, nr);
+    if (rc == CELL_OK && !plant_only && c->o.hmi)
         rc = spawn_child(c, CHILD_HMI, "press-hmi-bridge", hmi, 2);
     return rc;
 }
@@ -599,9 +599,32 @@ static int run_strokes(cell_t *c)
 
 /* ---- the sequence ------------------------------------------------------------------------ */
 
+/* Waits until the plant's DriveOutputs reader is up (seen through a writer of ours that never
+ * writes), so that the runtime, started next, finds its drive from its first cycles on. */
+static int wait_for_plant(cell_t *c)
+{
+    dds_entity_t wr = pdds_writer(c->cl.pp, PDDS_DRIVE_OUTPUTS);
+    if (wr < 0)
+        return CELL_ESTART;
+    double end = client_now_s() + c->o.timeout_s;
+    int rc = CELL_OK;
+    while (pdds_wait_matched_writer(wr, 1, 50) != DDS_RETCODE_OK) {
+        if ((rc = supervise(c)) != CELL_OK)
+            break;
+        if (client_now_s() > end) {
+            fprintf(stderr, "press-cell: press-plant did not appear on DDS within %.1f s\n",
+                    c->o.timeout_s);
+            rc = CELL_ETIMEOUT;
+            break;
+        }
+    }
+    dds_delete(wr);
+    return rc;
+}
+
 static int bring_up(cell_t *c)
 {
-    int rc = start_children(c);
+    int rc = start_children(c, true);
     if (rc != CELL_OK)
         return rc;
     client_config_t cc = {.press_id = c->o.press_id,
@@ -616,7 +639,11 @@ static int bring_up(cell_t *c)
         return CELL_ESTART;
     }
     c->cl_open = true;
-    rc = wait_for(c, have_status, NULL, c->o.timeout_s, "waiting for press-runtime's status");
+    rc = wait_for_plant(c);
+    if (rc == CELL_OK)
+        rc = start_children(c, false);
+    if (rc == CELL_OK)
+        rc = wait_for(c, have_status, NULL, c->o.timeout_s, "waiting for press-runtime's status");
     if (rc == CELL_OK)
         c->up = true;
     return rc;
@@ -625,7 +652,7 @@ static int bring_up(cell_t *c)
 static int upload_profile(cell_t *c)
 {
     client_upload_result_t r;
-    client_rc_t rc = client_upload_file(&c->cl, c->o.profile, true, &r);
+    client_rc_t rc = client_upload_file(&c->cl, c->o.profile, false, &r);
     snprintf(c->profile_name, sizeof c->profile_name, "%s", r.name);
     if (rc == CLIENT_REFUSED) {
         fprintf(stderr, "press-cell: the runtime rejected %s:\n%s\n", c->o.profile, r.reasons);
@@ -644,16 +671,19 @@ static int upload_profile(cell_t *c)
            "rad/s, motor RMS %.1f Nm\n",
            r.name, r.figures.cycle_time_s, r.figures.spm, r.figures.crank_speed_max_rad_s,
            r.figures.motor_torque_rms_Nm);
-    /* Uploaded with `activate`; a runtime that stores it without selecting it gets a select. */
-    int wrc = wait_for(c, profile_selected, NULL, 2.0, NULL);
-    if (wrc != CELL_ETIMEOUT)
-        return wrc;
+    /* Stored, then selected by a command: the runtime takes commands (and a posted profile) in
+     * its cycle, and in lockstep no cycle runs while it is idle, so a command is what fixes the
+     * cycle at which the profile becomes active; the same in every run. */
     press_CommandResult cr;
     client_rc_t crc = client_command(&c->cl, press_CMD_SELECT, 0, false, c->profile_name, &cr);
     if (crc == CLIENT_REFUSED) {
         fprintf(stderr, "press-cell: the runtime refused to select '%s': %s\n", c->profile_name,
                 cr.reason);
         return CELL_EFAULT;
+    }
+    if (crc != CLIENT_OK) {
+        fprintf(stderr, "press-cell: select %s: %s\n", c->profile_name, client_rc_str(crc));
+        return CELL_ETIMEOUT;
     }
     return wait_for(c, profile_selected, NULL, c->o.timeout_s,
                     "waiting for the profile to be active");
