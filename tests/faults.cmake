@@ -69,8 +69,9 @@ foreach(sc plant-killed plant-killed-lockstep runtime-killed frame-loss overload
   add_test(NAME test_fault_${sc}
            COMMAND test_fault_cell ${sc} ${CMAKE_BINARY_DIR}/bin ${PRESS_SOURCE_DIR}
                    ${CMAKE_CURRENT_BINARY_DIR}/fault-${sc})
-  # Each scenario takes 5-30 s; the timeout only catches a hang. RUN_SERIAL: the realtime ones
-  # measure lost frames and stopping distances, which a parallel test's load would disturb.
-  set_tests_properties(test_fault_${sc} PROPERTIES TIMEOUT 90 RUN_SERIAL TRUE
+  # Each scenario takes 3-25 s on an idle machine; the timeout only catches a hang (a retried
+  # set-up or a heavily loaded machine takes longer). RUN_SERIAL: the realtime ones measure lost
+  # frames and stopping distances, which a parallel test's load would disturb.
+  set_tests_properties(test_fault_${sc} PROPERTIES TIMEOUT 240 RUN_SERIAL TRUE
                        ENVIRONMENT "PRESS_SOURCE_DIR=${PRESS_SOURCE_DIR}")
 endforeach()

@@ -407,8 +407,10 @@ static int frame_loss(fx_t *fx)
      * splitmix64 stream); 175 drops, 88 delays, some of them back to back. */
     const char *pargs[] = {"--drop-pct", "1",      "--delay-pct", "0.5", "--delay-cycles",
                            "2",          "--seed", "17",          NULL};
+    fx->injected = true; /* drops and delays from the first frame: no retry */
     start_cell(fx, "lockstep", pargs, "profiles/soft-motion.json");
-    run_strokes(fx, 2, 60.0);
+    /* About 20 s on an idle machine (156 answers waited for 100 ms each); more under load. */
+    run_strokes(fx, 2, 100.0);
     client_poll_status(&fx->cl);
     press_RuntimeStatus s = fx->cl.status;
     FX_CHECK(fx, fx_find_alarm(fx, 6 /* SUP_WATCHDOG */, 0) < 0,
