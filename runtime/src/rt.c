@@ -53,7 +53,6 @@ rt_err_t rt_init(rt_t *rt, const cfg_press_t *cfg, double period_s)
     }
     rt->state = PLC_DISABLED;
     rt->motion = RT_M_NONE;
-    rt->rate = 1.0;
     rt->feedback_age = 1;
     rt->ref = &rt->hist[RT_HIST - 1];
     return RT_OK;
@@ -233,7 +232,7 @@ static void shift_angles(rt_t *rt, double d)
     }
 }
 
-static int plan_move(rt_t *rt, double to, rt_move_t mv, plc_state_t done_state)
+static int plan_move(rt_t *rt, double to, rt_move_t mv)
 {
     if (traj_plan_move(&rt->traj, rt->sp_end.th, to, &rt->home_lim) != TRAJ_OK)
         return -1;
@@ -241,7 +240,6 @@ static int plan_move(rt_t *rt, double to, rt_move_t mv, plc_state_t done_state)
     rt->traj_rev = 0;
     rt->motion = RT_M_TRAJ;
     rt->move = mv;
-    rt->move_done_state = done_state;
     return 0;
 }
 
@@ -269,7 +267,6 @@ static void plan_stop(rt_t *rt, rt_move_t mv, plc_state_t during)
     rt->motion = RT_M_TRAJ;
     rt->move = mv;
     rt->state = during;
-    rt->move_done_state = PLC_STANDSTILL;
 }
 
 /* Nearest angle th0 + 2 pi m to th. */
@@ -318,8 +315,6 @@ static void begin_cam(rt_t *rt)
     rt->k_run = 0;
     rt->tau = 0.0;
     rt->cam_ticks = 0;
-    rt->rate = 1.0;
-    rt->rate_dot = 0.0;
     rt->motion = RT_M_CAM;
     rt->state = PLC_SYNCHRONIZED_MOTION;
     rt->start_after_move = 0;
@@ -364,7 +359,7 @@ static void begin_run(rt_t *rt)
             start_runup(rt);
             return;
         }
-        if (plan_move(rt, from, RT_MV_TO_START, PLC_SYNCHRONIZED_MOTION) != 0)
+        if (plan_move(rt, from, RT_MV_TO_START) != 0)
             trip(rt, SUP_HOMING_FAILED, 0, 0);
         return;
     }
@@ -372,7 +367,7 @@ static void begin_run(rt_t *rt)
         begin_cam(rt);
         return;
     }
-    if (plan_move(rt, start, RT_MV_TO_START, PLC_SYNCHRONIZED_MOTION) != 0)
+    if (plan_move(rt, start, RT_MV_TO_START) != 0)
         trip(rt, SUP_HOMING_FAILED, 0, 0);
 }
 
@@ -402,12 +397,12 @@ static void apply_command(rt_t *rt, const rt_command_t *c)
         rt->homed = 0;
         rt->home_phi0 = rt->th_act - rt->off_rad;
         rt->home_s0 = rt->s_act;
-        if (plan_move(rt, rt->sp_end.th + RT_HOME_PROBE_RAD, RT_MV_HOME_PROBE, PLC_HOMING) != 0)
+        if (plan_move(rt, rt->sp_end.th + RT_HOME_PROBE_RAD, RT_MV_HOME_PROBE) != 0)
             trip(rt, SUP_HOMING_FAILED, 0, 0);
         break;
     case PLC_CMD_JOG:
         rt->state = PLC_DISCRETE_MOTION;
-        if (plan_move(rt, rt->sp_end.th + c->jog_rad, RT_MV_JOG, PLC_STANDSTILL) != 0)
+        if (plan_move(rt, rt->sp_end.th + c->jog_rad, RT_MV_JOG) != 0)
             hold(rt, rt->sp_end.th);
         break;
     case PLC_CMD_START:
@@ -455,7 +450,6 @@ static void apply_command(rt_t *rt, const rt_command_t *c)
         break;
     case PLC_CMD_ESTOP:
         rt->power_req = 0;
-        rt->estop = 1;
         trip(rt, SUP_ESTOP, 0, 0);
         break;
     case PLC_CMD_RESET: {
@@ -465,7 +459,6 @@ static void apply_command(rt_t *rt, const rt_command_t *c)
             if (rt->alarms & (1u << a))
                 alarm_event(rt, (sup_alarm_t)a, 0, 0, 0, rt->s_act);
         rt->alarms = 0;
-        rt->estop = 0;
         rt->no_drive_cycles = 0;
         rt->reset_cycles = 0;
         cia402_fault_reset(&rt->drive);
@@ -531,7 +524,7 @@ static void move_done(rt_t *rt)
         rt->angle_known = 1;
         /* TDC nearest to where the probe ended: an odd multiple of pi. */
         double tdc = nearest_turn(M_PI, rt->sp_end.th);
-        if (plan_move(rt, tdc, RT_MV_HOME_TDC, PLC_STANDSTILL) != 0)
+        if (plan_move(rt, tdc, RT_MV_HOME_TDC) != 0)
             trip(rt, SUP_HOMING_FAILED, 0, 0);
         return;
     }
@@ -572,7 +565,7 @@ static void move_done(rt_t *rt)
             rt->after_stop = 0;
             double start = nearest_turn(rt->active->cam.theta_start_rad, end);
             rt->state = PLC_DISCRETE_MOTION;
-            if (plan_move(rt, start, RT_MV_TO_TDC, PLC_STANDSTILL) != 0)
+            if (plan_move(rt, start, RT_MV_TO_TDC) != 0)
                 rt->state = PLC_STANDSTILL;
             return;
         }

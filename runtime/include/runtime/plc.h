@@ -4,8 +4,8 @@
  * plc_check() for every command it reads.
  *
  * The state and command enums are in the same order as AxisState and CommandKind in press.idl.
- * plc_check(), the names and plc_refusal() (which formats into a caller's buffer) are pure and
- * realtime-safe: no allocation, no locks, no I/O. */
+ * plc_check() and the names are pure and realtime-safe: no allocation, no locks, no I/O.
+ * plc_refusal() formats with snprintf: for the non-realtime side. */
 #ifndef RUNTIME_PLC_H
 #define RUNTIME_PLC_H
 

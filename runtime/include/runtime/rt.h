@@ -7,12 +7,13 @@
  * outputs; push a state record.
  *
  * Timing (plant/include/plant/plant.h): cycle k runs from t = k T to (k+1) T. The inputs read in
- * cycle k answer the outputs of cycle k-1 and show the state at t = k T (speed and torque are
- * means over the previous cycle). Cycle k sends the target position for t = (k+1) T and the
- * velocity and torque offsets for mid-cycle, (k + 1/2) T. The record of cycle k is the snapshot
- * at t = k T: the command for that instant (sent in cycle k-1) beside the measurement of that
- * instant, and the feedforward sent for the cycle that ended then beside the drive's mean torque
- * over it.
+ * cycle k answer the outputs of cycle k-1 in lockstep (of k-1 or k-2 with a plant on its own
+ * clock, rt_set_feedback_age) and show the state at the end of the cycle they answer (speed and
+ * torque are means over it). Cycle k sends the target position for t = (k+1) T and the velocity
+ * and torque offsets for mid-cycle, (k + 1/2) T. Feedback is compared with what the cycle it
+ * answers sent (a short history), and the record of cycle k is that pair: the command for the
+ * instant measured beside the measurement, the feedforward sent for the cycle measured beside
+ * the drive's mean torque over it. In lockstep that is the snapshot at t = k T.
  *
  * Threads: one thread calls rt_cycle(); one non-realtime thread posts commands and profiles and
  * drains records, events and retired profiles. Everything between them goes through fixed-size
@@ -210,7 +211,6 @@ typedef struct rt {
     int angle_known; /* off_rad relates the encoder to the true crank angle (homing probe) */
     double off_rad;  /* crank angle = pos_counts / counts_per_rad + off_rad */
     uint32_t alarms;
-    int estop;
     int qs_phase;          /* quick stop: 1 drive ramping, 2 powering up again */
     unsigned reset_cycles; /* cycles the drive has stayed in Fault since a reset */
 
@@ -242,7 +242,6 @@ typedef struct rt {
     int after_stop; /* what follows a stop ramp: 0 standstill, 1 back to TDC, 2 resume */
     int settle;     /* cycles left to hold after a move */
     double home_phi0, home_s0;
-    plc_state_t move_done_state; /* where a move ends */
 
     /* Cam. */
     rt_profile_t *active, *queued;
@@ -250,7 +249,6 @@ typedef struct rt {
     unsigned long k_run;     /* stroke index within the run (cam_eval_stroke) */
     double tau;              /* cam time within the stroke at t = k T */
     unsigned long cam_ticks; /* cycles into the stroke (tau = ticks T, no drift) */
-    double rate, rate_dot;   /* cam time scale (halt) */
     unsigned long strokes_left;
     int continuous;
     int stop_at_end;
