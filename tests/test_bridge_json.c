@@ -172,7 +172,8 @@ static void test_bridge_view_json_keeps_recent_alarms_in_order_and_nulls_nonfini
         snprintf(a->message, sizeof a->message, "alarm %u", i + 1);
         v.n_alarms++;
     }
-    bridge_trace_point_t pt = {.cycle = 7, .t_s = 0.007, .h_act_m = 0.1, .force_act_N = NAN};
+    bridge_trace_point_t pt = {
+        .cycle = 7, .t_s = 0.007, .h_act_m = 0.1, .force_act_N = NAN, .force_h_m = 0.05};
     cJSON *o = bridge_view_json(&v, &pt, 1);
     cJSON *st = cJSON_GetObjectItem(o, "state");
     assert_string_equal(cJSON_GetObjectItem(st, "axis_state")->valuestring, "ERROR_STOP");
@@ -183,9 +184,10 @@ static void test_bridge_view_json_keeps_recent_alarms_in_order_and_nulls_nonfini
     assert_int_equal(cJSON_GetObjectItem(cJSON_GetArrayItem(recent, 0), "seq")->valueint, 5);
     assert_int_equal(cJSON_GetObjectItem(cJSON_GetArrayItem(recent, 15), "seq")->valueint, 20);
     cJSON *row = cJSON_GetArrayItem(cJSON_GetObjectItem(o, "trace"), 0);
-    assert_int_equal(cJSON_GetArraySize(row), 8);
+    assert_int_equal(cJSON_GetArraySize(row), 9);
     assert_int_equal(cJSON_GetArrayItem(row, 0)->valueint, 7);
     assert_true(cJSON_IsNull(cJSON_GetArrayItem(row, 7)));
+    assert_true(cJSON_GetArrayItem(row, 8)->valuedouble == 0.05);
     /* The text must be valid JSON even with infinities inside (JSON has none). */
     char *text = cJSON_PrintUnformatted(o);
     cJSON *back = cJSON_Parse(text);

@@ -83,6 +83,8 @@ typedef struct bridge_trace_point {
     double tau_ff_Nm, tau_act_Nm;
     double force_est_N;
     double force_act_N; /* PlantTruth.forming_force_N, NAN when no PlantTruth was seen */
+    double force_h_m;   /* PlantTruth.ram_height_m of the same sample: force and height pair up
+                         * even when the two topics' latest samples are cycles apart */
 } bridge_trace_point_t;
 
 typedef struct bridge_alarm_rec {

@@ -54,6 +54,7 @@ static void take_state(bridge_dds_t *d)
         p->tau_act_Nm = s[i].motor_torque_act_Nm;
         p->force_est_N = s[i].force_est_N;
         p->force_act_N = d->view.have_truth ? d->view.truth.forming_force_N : NAN;
+        p->force_h_m = d->view.have_truth ? d->view.truth.ram_height_m : NAN;
         d->trace_head++;
         pthread_mutex_unlock(&d->lock);
     }

@@ -332,14 +332,16 @@ bridge_err_t bridge_http_init(bridge_http_t *h, const bridge_config_t *cfg, brid
     char threads[16];
     /* Each WebSocket holds a worker for its whole life; HTTP requests need some more. */
     snprintf(threads, sizeof threads, "%d", cfg->max_clients + 16);
-    /* A WebSocket client silent for 5 s gets a ping (browsers answer it), so that a dead
+    /* No HTTP keep-alive: the API is low-rate, and a client reusing a connection that the
+     * server's idle timeout is closing gets a reset (seen as "fetch failed" in the tests).
+     * A WebSocket client silent for 5 s gets a ping (browsers answer it), so that a dead
      * peer's connection fails and frees its slot instead of holding it. */
     // clang-format off
     const char *options[] = {
         "listening_ports", cfg->listen,
         "num_threads", threads,
         "request_timeout_ms", "10000",
-        "enable_keep_alive", "yes",
+        "enable_keep_alive", "no",
         "websocket_timeout_ms", "5000",
         "enable_websocket_ping_pong", "yes",
         NULL, NULL,

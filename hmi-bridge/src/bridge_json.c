@@ -404,15 +404,16 @@ cJSON *bridge_view_json(const bridge_view_t *v, const bridge_trace_point_t *pts,
     cJSON_AddItemToObject(o, "profile_status", bridge_profile_json(&v->profile));
 
     /* Trace: columns [cycle, t_s, h_cmd_m, h_act_m, tau_ff_Nm, tau_act_Nm, force_est_N,
-     * force_act_N], one row per point, oldest first. */
+     * force_act_N, force_h_m], one row per point, oldest first. */
     if (pts != NULL) {
         cJSON *tr = cJSON_AddArrayToObject(o, "trace");
         for (int i = 0; i < n_pts; i++) {
             const bridge_trace_point_t *p = &pts[i];
-            double row[8] = {(double)p->cycle, p->t_s,        p->h_cmd_m,     p->h_act_m,
-                             p->tau_ff_Nm,     p->tau_act_Nm, p->force_est_N, p->force_act_N};
+            double row[9] = {(double)p->cycle, p->t_s,         p->h_cmd_m,
+                             p->h_act_m,       p->tau_ff_Nm,   p->tau_act_Nm,
+                             p->force_est_N,   p->force_act_N, p->force_h_m};
             cJSON *r = cJSON_CreateArray();
-            for (int j = 0; j < 8; j++)
+            for (int j = 0; j < 9; j++)
                 cJSON_AddItemToArray(r, isfinite(row[j]) ? cJSON_CreateNumber(row[j])
                                                          : cJSON_CreateNull());
             cJSON_AddItemToArray(tr, r);

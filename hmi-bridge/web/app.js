@@ -25,12 +25,14 @@ let lastPhase = null;
 
 function plotWidth(el) { return Math.max(300, el.clientWidth - 10); }
 
+// The command/feedforward (first series) is drawn dashed and wider, so that the actual on top
+// of it stays visible where both agree.
 function makeTimePlot(el, labels, colors) {
   return new uPlot({
     width: plotWidth(el), height: 220,
     scales: { x: { time: false } },
     axes: [{ label: 's' }, {}],
-    series: [{ label: 't (s)' }, ...labels.map((l, i) => ({ label: l, stroke: colors[i], width: 1.5 }))],
+    series: [{ label: 't (s)' }, ...labels.map((l, i) => ({ label: l, stroke: colors[i], width: i ? 1.5 : 3, dash: i ? undefined : [8, 4] }))],
     legend: { live: false },
   }, [[], ...labels.map(() => [])], el);
 }
@@ -88,8 +90,8 @@ function applyCapacity(c) {
   capacity = c;
   setupBins(c.stroke_m * 1000);
   const env = c.points.map(([h, , e]) => [h * 1000, e / 1000]).sort((a, b) => a[0] - b[0]);
-  // The torque capacity is infinite at the dead centres: clip at 3x the rated force for display.
-  const clip = 3 * c.nominal_force_N / 1000;
+  // The torque capacity is infinite at the dead centres: clip at 1.5x the rated force for display.
+  const clip = 1.5 * c.nominal_force_N / 1000;
   const cap = c.points.map(([h, k]) => [h * 1000, k === null ? clip : Math.min(clip, k / 1000)]).sort((a, b) => a[0] - b[0]);
   const wp = c.workpiece.map(([h, f]) => [h * 1000, f / 1000]).sort((a, b) => a[0] - b[0]);
   envelope = bins.map((h) => interp(env, h));
@@ -104,7 +106,8 @@ function tonnageData() {
   return [bins, envelope, capCurve, workpiece, forceNow, forcePrev, forceEst];
 }
 
-// rows: [cycle, t_s, h_cmd_m, h_act_m, tau_ff_Nm, tau_act_Nm, force_est_N, force_act_N]
+// rows: [cycle, t_s, h_cmd_m, h_act_m, tau_ff_Nm, tau_act_Nm, force_est_N, force_act_N, force_h_m]
+const bin = (hM) => Math.min(bins.length - 1, Math.max(0, Math.floor(hM * 1000 / BIN_MM)));
 function addTrace(rows, phase) {
   for (const r of rows) {
     if (r[0] <= lastCycle) {
@@ -117,11 +120,15 @@ function addTrace(rows, phase) {
     series.hAct.push(r[3] === null ? null : r[3] * 1000);
     series.tauFf.push(r[4]);
     series.tauAct.push(r[5]);
-    if (r[3] !== null && bins.length) {
-      const i = Math.min(bins.length - 1, Math.max(0, Math.floor(r[3] * 1000 / BIN_MM)));
-      const f = r[7] !== null ? r[7] : null;
-      if (f !== null) forceNow[i] = Math.max(forceNow[i] ?? 0, f / 1000);
-      if (r[6] !== null) forceEst[i] = Math.max(forceEst[i] ?? 0, r[6] / 1000);
+    // Measured force at the height of its own PlantTruth sample; expected force at the
+    // runtime's ram height. Peak per 1 mm bin over the stroke.
+    if (bins.length && r[7] !== null && r[8] !== null) {
+      const i = bin(r[8]);
+      forceNow[i] = Math.max(forceNow[i] ?? 0, r[7] / 1000);
+    }
+    if (bins.length && r[6] !== null && r[3] !== null) {
+      const i = bin(r[3]);
+      forceEst[i] = Math.max(forceEst[i] ?? 0, r[6] / 1000);
     }
   }
   // A new stroke (phase wrapped): this stroke's signature becomes the last one.
@@ -227,7 +234,9 @@ function showAlarms(a, activeCodes) {
     const still = e.active && activeCodes.includes(e.code);
     li.className = still ? 'active' : (e.active ? '' : 'cleared');
     li.dataset.code = String(e.code);
-    li.textContent = `${e.active ? 'RAISED' : 'cleared'} ${e.severity} ${e.code}: ${e.message}`;
+    // Info events are notices, not alarms that were raised and cleared.
+    const what = e.severity === 'info' ? 'INFO' : (e.active ? 'RAISED' : 'cleared');
+    li.textContent = `${what} ${e.severity === 'info' ? '' : e.severity + ' '}${e.code}: ${e.message}`;
     return li;
   }));
 }

@@ -109,8 +109,9 @@ test('the stream sends hello, then state frames at the configured rate with trac
   // PressState at 500 Hz sampled every ~4 ms: far more rows than frames.
   assert.ok(rows.length > frames.length, `${rows.length} trace rows`);
   for (const r of rows) {
-    assert.equal(r.length, 8);
+    assert.equal(r.length, 9);
     assert.ok(r[3] >= -0.001 && r[3] <= 0.2011, `ram height ${r[3]}`);
+    assert.ok(r[8] >= -0.001 && r[8] <= 0.2011, `PlantTruth ram height ${r[8]}`);
   }
   for (let i = 1; i < rows.length; i++) assert.ok(rows[i][0] > rows[i - 1][0], 'cycles increase');
 });
