@@ -139,21 +139,32 @@ session_start() { # name domain mode [runtime args...]
     wait_status "$dom" 10 || log "$name: no RuntimeStatus within 10 s"
 }
 # Best effort: power on, home, continuous strokes (in the background; the window runs meanwhile).
-# Writes the answers to RAW/name.motion.log.
+# A watchdog trip on the way (ErrorStop) is reset and the sequence tried again, up to 3 times
+# within timeout_s. The state is polled once a second, so the client adds little load. Writes the
+# answers to RAW/name.motion.log.
 session_motion() { # name domain timeout_s
     local name=$1 dom=$2 to=$3
     (
         c() { "$BIN/pressctl" cmd "$@" --domain "$dom" --press $PRESS; }
-        c reset || true
-        c power-on || exit 0
-        c home || exit 0
         end=$((SECONDS + to))
-        while [ $SECONDS -lt $end ]; do
-            [ "$(axis_state "$dom")" = Standstill ] &&
-                [ "$(status_json "$dom" | jq -r .homed)" = true ] && break
-            sleep 0.3
+        for attempt in 1 2 3; do
+            [ $SECONDS -lt $end ] || break
+            echo "attempt $attempt"
+            [ "$(axis_state "$dom")" = ErrorStop ] && c reset
+            c power-on || { sleep 1; continue; }
+            sleep 0.5
+            c home || { sleep 1; continue; }
+            while [ $SECONDS -lt $end ]; do
+                sleep 1
+                st=$(status_json "$dom") || continue
+                state=$(jq -r .axis_state <<<"$st")
+                if [ "$state" = Standstill ] && [ "$(jq -r .homed <<<"$st")" = true ]; then
+                    c start --continuous && exit 0
+                    break
+                fi
+                [ "$state" = ErrorStop ] && break
+            done
         done
-        c start --continuous || true
     ) >"$RAW/$name.motion.log" 2>&1 &
     MOTION_PID=$!
     PIDS+=("$MOTION_PID")
