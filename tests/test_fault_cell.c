@@ -158,9 +158,11 @@ static int plant_killed(fx_t *fx, const char *mode)
     fx->injected = true;
     fx_kill(fx, fx->plant);
     fx->plant = -1;
-    size_t nt = fx_n(&fx->truth);
-    FX_CHECK(fx, nt > 0, "no PlantTruth seen");
-    double last_angle = FX_AT(&fx->truth, press_PlantTruth, nt - 1)->crank_angle_rad;
+    /* Where the crank stopped: the runtime's last measurement (homed: its angle is the true
+     * crank angle). */
+    const press_PressState *ls = fx_last_state(fx);
+    FX_CHECK(fx, ls != NULL, "no PressState seen");
+    double last_angle = ls->crank_angle_act_rad;
     printf("  plant killed at crank angle %.4f rad\n", last_angle);
 
     const press_Alarm *a = fx_wait_alarm(fx, 6 /* SUP_WATCHDOG */, alarm_from, 5.0);
@@ -247,6 +249,7 @@ static int runtime_killed(fx_t *fx)
     /* crank.json turns the crank at a constant 6.98 rad/s: the stop starts from a known speed. */
     double w_min = 6.5;
     fx_wait_press_state(fx, state_fast, &w_min, 20.0, "the crank at speed");
+    fx_observe_process_data(fx);
     fx_sleep_ms(200);
     size_t in_from = fx_n(&fx->in);
     fx->injected = true;
@@ -513,6 +516,7 @@ static int overload(fx_t *fx)
      * above the 490 kN rating. */
     const char *pargs[] = {"--force-scale", "2.2", NULL};
     start_cell(fx, "lockstep", pargs, "profiles/soft-motion.json");
+    fx_observe_process_data(fx);
     fx->injected = true; /* the overload is in the plant from the start */
     size_t from = fx_n(&fx->alarm);
     fx_cmd(fx, press_CMD_START, 0, false, NULL, true, NULL);
@@ -567,6 +571,7 @@ static int following_error(fx_t *fx)
      * masses and inertias 10 x the nominal ones the ram's following error stays below 2.2 um
      * (measured), the cascade absorbs the feedforward's error. */
     start_cell(fx, "lockstep", NULL, "profiles/soft-motion.json");
+    fx_observe_process_data(fx);
     size_t from = fx_n(&fx->alarm);
     fx_cmd(fx, press_CMD_START, 0, false, NULL, true, NULL);
     double phase[2] = {0.25, 0.6};
@@ -622,6 +627,7 @@ static int estop_forming(fx_t *fx)
      * phase is seen (a client's round trip would land it after the stroke); forming lasts 1.6 s
      * of the 3 s stroke. */
     start_cell(fx, "lockstep", NULL, "profiles/soft-motion.json");
+    fx_observe_process_data(fx);
     size_t from = fx_n(&fx->alarm);
     fx_cmd(fx, press_CMD_START, 0, false, NULL, true, NULL);
     /* The trigger is the plant's own newest PlantTruth (one sample a cycle, straight from the

@@ -262,9 +262,11 @@ static void *observer(void *arg)
 {
     fx_t *fx = arg;
     while (!atomic_load(&fx->stop)) {
-        drain(fx->rd_in, &fx->in);
-        drain(fx->rd_out, &fx->out);
-        drain(fx->rd_truth, &fx->truth);
+        if (atomic_load(&fx->process_data)) {
+            drain(fx->rd_in, &fx->in);
+            drain(fx->rd_out, &fx->out);
+            drain(fx->rd_truth, &fx->truth);
+        }
         drain(fx->rd_state, &fx->state);
         drain(fx->rd_alarm, &fx->alarm);
         drain(fx->rd_result, &fx->result);
@@ -315,9 +317,6 @@ void fx_init(fx_t *fx, const char *scenario, const char *bin, const char *src, c
 
     fx->pp = pdds_participant(fx->domain);
     FX_CHECK(fx, fx->pp > 0, "observer participant: %s", dds_strretcode(fx->pp));
-    fx->rd_in = deep_reader(fx, PDDS_DRIVE_INPUTS, 4096);
-    fx->rd_out = deep_reader(fx, PDDS_DRIVE_OUTPUTS, 4096);
-    fx->rd_truth = deep_reader(fx, PDDS_PLANT_TRUTH, 4096);
     fx->rd_state = deep_reader(fx, PDDS_PRESS_STATE, 4096);
     fx->rd_alarm = deep_reader(fx, PDDS_ALARM, 256);
     fx->rd_result = deep_reader(fx, PDDS_COMMAND_RESULT, 4096);
@@ -335,6 +334,22 @@ void fx_init(fx_t *fx, const char *scenario, const char *bin, const char *src, c
              "out of memory");
     FX_CHECK(fx, pthread_create(&fx->thread, NULL, observer, fx) == 0, "observer thread");
     printf("[%s] domain %d, work %s\n", scenario, fx->domain, work);
+}
+
+void fx_observe_process_data(fx_t *fx)
+{
+    if (atomic_load(&fx->process_data))
+        return;
+    fx->rd_in = deep_reader(fx, PDDS_DRIVE_INPUTS, 4096);
+    fx->rd_out = deep_reader(fx, PDDS_DRIVE_OUTPUTS, 4096);
+    fx->rd_truth = deep_reader(fx, PDDS_PLANT_TRUTH, 4096);
+    int want = fx->runtime > 0 ? 1 : 0; /* DriveOutputs: the runtime's writer */
+    FX_CHECK(fx,
+             pdds_wait_matched_reader(fx->rd_in, 1, 5000) == 0 &&
+                 pdds_wait_matched_reader(fx->rd_truth, 1, 5000) == 0 &&
+                 (want == 0 || pdds_wait_matched_reader(fx->rd_out, 1, 5000) == 0),
+             "the observer's process-data readers did not match the plant and runtime");
+    atomic_store(&fx->process_data, 1);
 }
 
 void fx_fini(fx_t *fx)

@@ -45,6 +45,7 @@ typedef struct fx {
     fx_log_t in, out, truth, state, alarm, result;
     pthread_t thread;
     atomic_int stop;
+    atomic_int process_data; /* the process-data readers exist (fx_observe_process_data) */
     uint32_t ctl_seq;
 
     /* Client (the shared client library, as pressctl uses it). */
@@ -62,6 +63,10 @@ typedef struct fx {
 /* Sets up: domain reservation, PRESS_DOMAIN / PRESS_DDS_CONFIG, WORK cleaned, config loaded,
  * observer started. Exits the test (status 2) when anything fails. */
 void fx_init(fx_t *fx, const char *scenario, const char *bin, const char *src, const char *work);
+/* Starts observing the process data (DriveInputs, DriveOutputs, PlantTruth) and waits until the
+ * readers match. Not from the start: on a loaded machine every extra reader of the 1 kHz data
+ * costs the realtime exchange. Call it with the plant (and runtime) running. */
+void fx_observe_process_data(fx_t *fx);
 /* Kills every started process (SIGTERM, then SIGKILL), stops the observer. */
 void fx_fini(fx_t *fx);
 /* For a retry: kills the children, empties the logs, moves WORK to WORK-attempt<N>. */
