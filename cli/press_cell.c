@@ -26,18 +26,36 @@
 #define PRESS_SOURCE_DIR "."
 #endif
 
-/* Exit codes, as documented in usage(). */
+/* Exit codes: the number, the name and what it means (usage() and the last line of a failed run
+ * print the text). */
+#define CELL_EXIT_LIST(X)                                                                          \
+    X(0, CELL_OK, "ok")                                                                            \
+    X(1, CELL_EOUTPUT, "the output folder or a report could not be written")                       \
+    X(2, CELL_EUSAGE, "usage error, or the config or profile file cannot be read")                 \
+    X(3, CELL_ESTART, "a child failed to start (or ended before the cell was up)")                 \
+    X(4, CELL_ECHILD, "a child died while the cell was running (the others are stopped)")          \
+    X(5, CELL_ETIMEOUT, "timeout: no runtime status, no answer to a command, or no progress")      \
+    X(6, CELL_EFAULT, "the press faulted (ErrorStop) or refused a command")                        \
+    X(7, CELL_EPROFILE, "the runtime rejected the profile")                                        \
+    X(8, CELL_EINTR, "interrupted before the strokes were done")
+
 enum {
-    CELL_OK = 0,
-    CELL_EOUTPUT = 1,  /* the output folder or a report file could not be written */
-    CELL_EUSAGE = 2,   /* bad option, unreadable config or profile file */
-    CELL_ESTART = 3,   /* a child failed to start (or exited before the cell was up) */
-    CELL_ECHILD = 4,   /* a child died while the cell was running */
-    CELL_ETIMEOUT = 5, /* no runtime status, no answer, or no progress within the timeout */
-    CELL_EFAULT = 6,   /* the press faulted (ErrorStop) or refused a command */
-    CELL_EPROFILE = 7, /* the runtime rejected the profile */
-    CELL_EINTR = 8,    /* interrupted before the strokes were done (--strokes) */
+#define CELL_EXIT_ENUM(num, name, text) name = num,
+    CELL_EXIT_LIST(CELL_EXIT_ENUM)
+#undef CELL_EXIT_ENUM
 };
+
+static const char *cell_exit_str(int rc)
+{
+    switch (rc) {
+#define CELL_EXIT_CASE(num, name, text)                                                            \
+    case num:                                                                                      \
+        return text;
+        CELL_EXIT_LIST(CELL_EXIT_CASE)
+#undef CELL_EXIT_CASE
+    }
+    return "unknown";
+}
 
 enum { CHILD_PLANT, CHILD_RUNTIME, CHILD_HMI, CHILD_COUNT };
 
@@ -122,17 +140,10 @@ static void usage(FILE *f)
         "  --demo           3 soft-motion strokes in lockstep and a table beside the paper\n"
         "  --plant-arg ARG, --runtime-arg ARG  pass ARG on to that child (repeatable)\n"
         "\n"
-        "exit codes:\n"
-        "  0 ok\n"
-        "  1 the output folder or a report could not be written\n"
-        "  2 usage error, or the config or profile file cannot be read\n"
-        "  3 a child failed to start (or ended before the cell was up)\n"
-        "  4 a child died while the cell was running (the others are stopped)\n"
-        "  5 timeout: no runtime status, no answer to a command, or no progress\n"
-        "  6 the press faulted (ErrorStop) or refused a command\n"
-        "  7 the runtime rejected the profile\n"
-        "  8 interrupted before the strokes were done\n",
+        "exit codes:\n",
         cfg_default_path(), PRESS_SOURCE_DIR);
+    for (int rc = CELL_OK; rc <= CELL_EINTR; rc++)
+        fprintf(f, "  %d %s\n", rc, cell_exit_str(rc));
 }
 
 static int parse_opts(int argc, char **argv, cell_opts_t *o)
@@ -857,6 +868,8 @@ int main(int argc, char **argv)
                "  build/bin/press-cell --live --hmi --mode realtime\n"
                "and open http://%s/ in a browser.\n",
                c.o.listen);
+    if (rc != CELL_OK)
+        fprintf(stderr, "press-cell: exit %d: %s\n", rc, cell_exit_str(rc));
     if (c.domain_fd >= 0)
         close(c.domain_fd);
     return rc;
