@@ -37,7 +37,16 @@ function makeTimePlot(el, labels, colors) {
   }, [[], ...labels.map(() => [])], el);
 }
 
+// Without uPlot (hmi-bridge/web/node_modules not installed) the panels and buttons still work.
+const noPlot = { setData() {}, setSize() {}, height: 0 };
+
 function initPlots() {
+  if (typeof uPlot === 'undefined') {
+    plotHeight = plotTorque = plotTonnage = noPlot;
+    for (const id of ['plot-height', 'plot-torque', 'plot-tonnage'])
+      $(id).textContent = 'plots unavailable: uPlot is not installed (run .ci/install-deps)';
+    return;
+  }
   plotHeight = makeTimePlot($('plot-height'), ['command (mm)', 'actual (mm)'], ['#2563eb', '#dc2626']);
   plotTorque = makeTimePlot($('plot-torque'), ['feedforward (Nm)', 'actual (Nm)'], ['#059669', '#d97706']);
   setupBins(STROKE_MM_DEFAULT);

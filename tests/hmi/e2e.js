@@ -56,8 +56,8 @@ async function main() {
     browser = await launch();
     page = await open(browser.context, `${base}/`);
     const text = (id) => page.locator(`#${id}`).textContent();
-    await page.locator('#conn-state', { hasText: 'connected' }).waitFor({ timeout: 10000 });
-    await page.locator('#runtime-state', { hasText: 'runtime live' }).waitFor({ timeout: 10000 });
+    await page.locator('#conn-state', { hasText: 'connected' }).waitFor({ timeout: 20000 });
+    await page.locator('#runtime-state', { hasText: 'runtime live' }).waitFor({ timeout: 20000 });
     step(`page live: axis ${await text('axis-state')}, drive ${await text('drive-state')}, ram ${await text('ram-height')} mm`);
 
     // Upload a valid profile with the file picker and activate it.

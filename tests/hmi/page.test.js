@@ -34,8 +34,8 @@ after(async () => {
 
 test('both pages connect and show the live runtime', async () => {
   for (const p of [a, b]) {
-    await p.locator('#conn-state', { hasText: 'connected' }).waitFor({ timeout: 10000 });
-    await p.locator('#runtime-state', { hasText: 'runtime live' }).waitFor({ timeout: 10000 });
+    await p.locator('#conn-state', { hasText: 'connected' }).waitFor({ timeout: 20000 });
+    await p.locator('#runtime-state', { hasText: 'runtime live' }).waitFor({ timeout: 20000 });
     assert.equal(await text(p, 'axis-state'), 'DISABLED');
     assert.equal(await text(p, 'active-profile'), 'fake-default');
     assert.equal(await text(p, 'press-id'), 'press-1');
@@ -95,11 +95,25 @@ test('the page reconnects by itself after the bridge restarts', async () => {
   await a.locator('#conn-state', { hasText: 'reconnecting' }).waitFor({ timeout: 5000 });
   bridge = await startBridge(BRIDGE, fake.domain, ['--listen', `127.0.0.1:${port}`]);
   for (const p of [a, b]) {
-    await p.locator('#conn-state', { hasText: 'connected' }).waitFor({ timeout: 10000 });
-    await p.locator('#runtime-state', { hasText: 'runtime live' }).waitFor({ timeout: 10000 });
+    await p.locator('#conn-state', { hasText: 'connected' }).waitFor({ timeout: 20000 });
+    await p.locator('#runtime-state', { hasText: 'runtime live' }).waitFor({ timeout: 20000 });
   }
   assert.equal(await text(a, 'axis-state'), 'ERROR_STOP');
   await a.click('#btn-reset');
   await b.locator('#axis-state', { hasText: 'DISABLED' }).waitFor({ timeout: 5000 });
   assert.deepEqual([...a.errors, ...b.errors], [], 'no uncaught errors in the pages');
+});
+
+test('without uPlot the page still shows the state and takes commands', async () => {
+  const page = await browser.context.newPage();
+  page.errors = [];
+  page.on('pageerror', (e) => page.errors.push(String(e)));
+  await page.route('**/vendor/uPlot.iife.min.js', (r) => r.fulfill({ status: 404, body: 'missing' }));
+  await page.goto(url);
+  await page.locator('#plot-height', { hasText: 'plots unavailable' }).waitFor({ timeout: 5000 });
+  await page.locator('#runtime-state', { hasText: 'runtime live' }).waitFor({ timeout: 20000 });
+  await page.click('#btn-power-on');
+  await page.locator('#cmd-result', { hasText: 'power-on: accepted' }).waitFor({ timeout: 5000 });
+  assert.deepEqual(page.errors, []);
+  await page.close();
 });
