@@ -28,6 +28,16 @@ const cmd = (o) => api('/api/command', { method: 'POST', body: JSON.stringify(o)
 const status = async () => (await api('/api/status')).json;
 // Lines the fake runtime printed for commands/uploads it received (what reached DDS).
 const received = () => fake.child.log.filter((l) => /fake_runtime: (command|upload)/.test(l)).length;
+// The count once the fake's output has settled: its line for an answered request may be read
+// from the pipe after the HTTP answer has been (both are asynchronous events here).
+async function settled() {
+  let n = received();
+  for (;;) {
+    await new Promise((r) => setTimeout(r, 300));
+    if (received() === n) return n;
+    n = received();
+  }
+}
 
 before(async () => {
   assert.ok(BRIDGE && FAKE, 'BRIDGE_BIN and FAKE_BIN come from ctest (tests/hmi.cmake)');
@@ -146,7 +156,7 @@ test('commands go to the runtime and return its answer', async () => {
 });
 
 test('bad commands get a 4xx with a message and never reach DDS', async () => {
-  const before = received();
+  const before = await settled();
   const cases = [
     [{ body: '{"command": "start"' }, 400, /malformed JSON/],
     [{ body: '{"command": "launch"}' }, 400, /unknown command 'launch'/],
@@ -164,8 +174,7 @@ test('bad commands get a 4xx with a message and never reach DDS', async () => {
     assert.equal(r.status, code, `${o.body} -> ${r.status} ${r.text}`);
     assert.match(r.json.error, re);
   }
-  await new Promise((r) => setTimeout(r, 300)); // anything sent would have arrived by now
-  assert.equal(received(), before, 'the fake runtime received nothing');
+  assert.equal(await settled(), before, 'the fake runtime received nothing');
 });
 
 test('uploads return the runtime validation result', async () => {
@@ -186,7 +195,7 @@ test('uploads return the runtime validation result', async () => {
 });
 
 test('bad uploads get a 4xx with a message and never reach DDS', async () => {
-  const before = received();
+  const before = await settled();
   const big = '{"name":"big","pad":"' + 'x'.repeat(PROF_MAX_FILE_BYTES) + '"}';
   const cases = [
     ['/api/profile?name=a', '{"cycle_time_s": ', 400, /malformed JSON/],
@@ -201,8 +210,7 @@ test('bad uploads get a 4xx with a message and never reach DDS', async () => {
     assert.equal(r.status, code, `${path} ${body.slice(0, 40)} -> ${r.status} ${r.text.slice(0, 200)}`);
     assert.match(r.json.error, re);
   }
-  await new Promise((r) => setTimeout(r, 300));
-  assert.equal(received(), before, 'the fake runtime received nothing');
+  assert.equal(await settled(), before, 'the fake runtime received nothing');
 });
 
 test('WebSocket abuse closes the connection with a reason', async () => {
