@@ -10,7 +10,7 @@
 
 #include <errno.h>
 #include <signal.h>
-#include <spawn.h>
+#include <sys/prctl.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/wait.h>
@@ -21,8 +21,6 @@
 #include "press/cfg.h"
 #include "press/fileio.h"
 #include "press/profile.h"
-
-extern char **environ;
 
 static const char *bin_dir = ".";
 
@@ -37,12 +35,20 @@ typedef struct cell {
 static cell_t cell; /* one cell for the group; each test stops what it starts */
 static cfg_press_t cfg;
 
+/* The child dies with this test program (PR_SET_PDEATHSIG), also when CTest kills it. */
 static pid_t spawn(char *const argv[])
 {
-    pid_t pid = -1;
-    int e = posix_spawn(&pid, argv[0], NULL, NULL, argv, environ);
-    if (e != 0)
-        fail_msg("spawn %s: %s", argv[0], strerror(e));
+    pid_t parent = getpid();
+    pid_t pid = fork();
+    if (pid == 0) {
+        prctl(PR_SET_PDEATHSIG, SIGKILL);
+        if (getppid() != parent)
+            _exit(127);
+        execv(argv[0], argv);
+        _exit(127);
+    }
+    if (pid < 0)
+        fail_msg("fork %s: %s", argv[0], strerror(errno));
     return pid;
 }
 
@@ -128,6 +134,16 @@ static int group_setup(void **state)
         return -1;
     snprintf(cell.state, sizeof cell.state, "%s/state", cell.dir);
     snprintf(cell.csv, sizeof cell.csv, "%s/rec.csv", cell.dir);
+    return 0;
+}
+
+/* Whatever a test left running (a failed assertion returns early) is stopped after it. */
+static int test_teardown(void **state)
+{
+    (void)state;
+    close_client(&cell);
+    stop(&cell.runtime);
+    stop(&cell.plant);
     return 0;
 }
 
@@ -537,6 +553,12 @@ static void test_runtime_lockstep_two_runs_record_identical_csv(void **state)
             client_poll_status(&c->cl);
         }
         assert_string_equal(c->cl.status.active_profile, "soft-motion");
+        /* The link to the drive is up (the drive's state is known) before the first command. */
+        while (client_now_s() < t_end && strcmp(c->cl.status.drive_state, "Unknown") == 0) {
+            client_sleep_ms(20);
+            client_poll_status(&c->cl);
+        }
+        assert_string_equal(c->cl.status.drive_state, "Switch on disabled");
         power_home_run(c, 1);
         close_client(c);
         stop(&c->runtime);
@@ -550,6 +572,14 @@ static void test_runtime_lockstep_two_runs_record_identical_csv(void **state)
         lines += text[0][i] == '\n';
     print_message("two lockstep runs: %zu and %zu bytes, %zu lines\n", len[0], len[1], lines);
     assert_true(lines > 4000);
+    if (len[0] != len[1] || memcmp(text[0], text[1], len[0]) != 0) {
+        /* Keep the evidence next to the work folder (which the teardown removes). */
+        char cmd[1200];
+        snprintf(cmd, sizeof cmd, "cp '%s/run0.csv' '%s/run1.csv' /tmp/ 2>/dev/null", c->dir,
+                 c->dir);
+        if (system(cmd) == 0)
+            print_error("different recordings kept as /tmp/run0.csv and /tmp/run1.csv\n");
+    }
     assert_int_equal(len[0], len[1]);
     assert_memory_equal(text[0], text[1], len[0]);
     free(text[0]);
@@ -561,9 +591,12 @@ int main(int argc, char **argv)
     if (argc > 1)
         bin_dir = argv[1];
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_runtime_lockstep_soft_motion_swap_at_tdc_and_rejected_upload),
-        cmocka_unit_test(test_runtime_lockstep_restart_reloads_stored_and_active_profiles),
-        cmocka_unit_test(test_runtime_lockstep_two_runs_record_identical_csv),
+        cmocka_unit_test_teardown(test_runtime_lockstep_soft_motion_swap_at_tdc_and_rejected_upload,
+                                  test_teardown),
+        cmocka_unit_test_teardown(test_runtime_lockstep_restart_reloads_stored_and_active_profiles,
+                                  test_teardown),
+        cmocka_unit_test_teardown(test_runtime_lockstep_two_runs_record_identical_csv,
+                                  test_teardown),
     };
     return cmocka_run_group_tests(tests, group_setup, group_teardown);
 }

@@ -698,8 +698,10 @@ void rt_cycle(rt_t *rt, const rt_drive_in_t *in, rt_drive_out_t *out)
         rt->have_echo = 1;
     }
     rt->ref = &rt->hist[(rt->fresh ? in->cycle_echo : rt->cycle - 1) % RT_HIST];
-    if (in != NULL) {
-        if (!rt->link_up && rt->fresh)
+    /* Only fresh feedback is used: an answer to an old cycle (a late or duplicated frame) or
+     * to a cycle this master never sent (another master on the bus) changes nothing. */
+    if (rt->fresh) {
+        if (!rt->link_up)
             rt->pos_counts = in->position_actual;
         else
             rt->pos_counts += (int32_t)((uint32_t)in->position_actual - (uint32_t)rt->pos_raw);
@@ -938,6 +940,7 @@ void rt_cycle(rt_t *rt, const rt_drive_in_t *in, rt_drive_out_t *out)
     r.alarms = rt->alarms;
     r.fresh = rt->fresh;
     r.echo = rt->in.cycle_echo;
+    r.controlword = cw;
     r.force_meas_N = rt->force_valid ? rt->force_meas : 0.0;
     r.frames_lost = rt->frames_lost;
     r.records_dropped = spsc_dropped(&rt->records);
@@ -967,13 +970,17 @@ void rt_cycle(rt_t *rt, const rt_drive_in_t *in, rt_drive_out_t *out)
 
 int rt_quiescent(rt_t *rt)
 {
-    if (spsc_count(&rt->cmds) != 0 || (rt->link_up && rt->calm < RT_CALM_CYCLES))
+    if (spsc_count(&rt->cmds) != 0)
         return 0;
     cia402_state_t ds = rt->drive.state;
     int off = !rt->link_up || ds == CIA402_SWITCH_ON_DISABLED || ds == CIA402_FAULT;
-    switch (rt->state) {
-    case PLC_DISABLED:
+    /* Disabled with the drive off rests at once (the brake held it already); after a stop the
+     * crank must have been at rest for RT_CALM_CYCLES. */
+    if (rt->state == PLC_DISABLED)
         return !rt->power_req && off && !rt->drive.reset_requested;
+    if (rt->link_up && rt->calm < RT_CALM_CYCLES)
+        return 0;
+    switch (rt->state) {
     case PLC_STANDSTILL:
         return rt->motion == RT_M_HOLD && ds == CIA402_OPERATION_ENABLED;
     case PLC_ERROR_STOP:

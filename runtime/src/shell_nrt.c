@@ -478,7 +478,8 @@ static void on_command(shell_t *sh, const press_PressCommand *pc)
     if (c.cmd == PLC_CMD_SELECT) {
         char name[CAM_NAME_LEN], why[REASONS_MAX];
         pdds_strlcpy(name, pc->name, sizeof name);
-        shell_profile_t *sp = find_profile(sh, name);
+        shell_profile_t *sp =
+            strnlen(pc->name, sizeof pc->name) < CAM_NAME_LEN ? find_profile(sh, name) : NULL;
         if (sp == NULL) {
             char list[200];
             stored_list(sh, list, sizeof list);
@@ -520,10 +521,15 @@ static void on_upload(shell_t *sh, const press_ProfileUpload *u)
         return;
     char name[CAM_NAME_LEN], why[256];
     pdds_strlcpy(name, u->name, sizeof name);
+    size_t name_len = strnlen(u->name, sizeof u->name);
     size_t len = u->text != NULL ? strnlen(u->text, PROF_MAX_FILE_BYTES + 1) : 0;
     prof_figures_t fig;
     memset(&fig, 0, sizeof fig);
-    if (!name_ok(name, why, sizeof why)) {
+    if (name_len >= CAM_NAME_LEN) {
+        /* Never store under a truncated name: the client would not find it again. */
+        snprintf(reasons, REASONS_MAX, "profile name of %zu characters: at most %d", name_len,
+                 CAM_NAME_LEN - 1);
+    } else if (!name_ok(name, why, sizeof why)) {
         snprintf(reasons, REASONS_MAX, "%s", why);
     } else if (u->text == NULL || len == 0) {
         snprintf(reasons, REASONS_MAX, "%s: empty profile text", name);
@@ -565,8 +571,9 @@ void shell_nrt_poll(shell_t *sh)
         if (sh->record != NULL)
             record_row(sh, &r);
         if (sh->trace != NULL)
-            fprintf(sh->trace, "%llu,%llu,%d,%d\n", (unsigned long long)r.cycle,
-                    (unsigned long long)r.echo, r.fresh, (int)r.axis_state);
+            fprintf(sh->trace, "%llu,%llu,%d,%d,0x%04x,0x%04x\n", (unsigned long long)r.cycle,
+                    (unsigned long long)r.echo, r.fresh, (int)r.axis_state, (unsigned)r.statusword,
+                    (unsigned)r.controlword);
         sh->last = r;
         sh->have_last = 1;
     }

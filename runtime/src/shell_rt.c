@@ -10,6 +10,7 @@
 #include "shell__internal.h"
 
 #define PREFAULT_STACK_BYTES (256 * 1024)
+#define LINKUP_RESEND_NS     20000000LL /* lockstep, link not up yet: send the frame again */
 
 static int64_t now_ns(void)
 {
@@ -124,15 +125,23 @@ static void run_lockstep(shell_t *sh)
             continue;
         }
         int hit = 0;
-        int64_t deadline = t1 + timeout_ns;
+        int64_t deadline = t1 + (sh->rt.link_up ? timeout_ns : LINKUP_RESEND_NS);
         for (;;) {
             if (take_inputs(sh, &in, out.cycle, &hit))
                 have_in = 1;
             if (hit || done(sh))
                 break;
             int64_t left = deadline - now_ns();
-            if (left <= 0)
-                break;
+            if (left <= 0) {
+                /* Until the link is up, an unanswered frame is sent again rather than lost:
+                 * discovery may not have finished in both directions, and the number of
+                 * recorded cycles must not depend on how long it takes. */
+                if (sh->rt.link_up || spsc_count(&sh->rt.cmds) != 0)
+                    break;
+                dds_write(sh->wr_out, &d);
+                deadline = now_ns() + LINKUP_RESEND_NS;
+                continue;
+            }
             dds_waitset_wait(ws, NULL, 0, left);
         }
         if (hit)
