@@ -27,7 +27,10 @@ typedef struct report {
     double motor_torque_peak_Nm;        /* max |actual| */
     double motor_torque_rms_Nm;         /* Eq. (16) over whole strokes */
     double torque_ff_error_rms_ratio;   /* RMS(actual - feedforward) / RMS(actual) */
-    double ram_force_peak_N;            /* peak forming force (force_est_N, see below) */
+    /* Peak forming force on the ram: the runtime's force at the measured height from the
+     * profile's scenario (PressState.force_est_N), or a recording's forming_force_N column when
+     * it has one (a measured force). */
+    double ram_force_peak_N;
     unsigned long long cycles;
     unsigned long overruns;
     unsigned long frames_lost;
