@@ -185,7 +185,7 @@ static int plant_killed(fx_t *fx, const char *mode)
     printf("measured: plant-killed (%s): last fresh feedback cycle %ld, watchdog alarm cycle "
            "%llu: detected after %ld cycles (limit 3); record axis at the alarm %d\n",
            mode, fresh, alarm_cycle, det, r.axis[ia]);
-    FX_CHECK(fx, det >= 1 && det <= 3, "watchdog detection took %ld cycles (limit 3)", det);
+    fx_defer(fx, det >= 1 && det <= 3, "watchdog detection took %ld cycles (limit 3)", det);
     FX_CHECK(fx, r.axis[ia] == press_AXIS_ERROR_STOP,
              "the record of the alarm cycle shows axis %d, not ErrorStop", r.axis[ia]);
     fx_record_free(&r);
@@ -209,6 +209,7 @@ static int plant_killed(fx_t *fx, const char *mode)
     printf("  after the plant restart: reset, home and one stroke done by the same runtime (pid "
            "%d)\n",
            (int)rt_pid);
+    fx_deferred(fx);
     return 0;
 }
 
@@ -296,9 +297,9 @@ static int runtime_killed(fx_t *fx)
     printf("measured: runtime-killed: drive fault reaction after %ld missed frames (%ld cycles "
            "after the last fresh one; pd_loss_cycles %d), error 0x%04X\n",
            missed, cycles, pd_loss, (unsigned)dz->error_code);
-    FX_CHECK(fx, missed == pd_loss, "the drive reacted after %ld missed frames, configured %d",
+    fx_defer(fx, missed == pd_loss, "the drive reacted after %ld missed frames, configured %d",
              missed, pd_loss);
-    FX_CHECK(fx, dz->error_code == 0x8130u, "drive error 0x%04X, expected 0x8130 (process data)",
+    fx_defer(fx, dz->error_code == 0x8130u, "drive error 0x%04X, expected 0x8130 (process data)",
              (unsigned)dz->error_code);
 
     /* Stopping distance. The ramp starts at the beginning of the reaction's cycle, from the
@@ -326,9 +327,9 @@ static int runtime_killed(fx_t *fx)
            "rad at the crank, expected w^2/(2a) = %.4f rad (a = %.2f rad/s^2), difference %.4f "
            "rad (tolerance %.4f); final speed %.2e rad/s\n",
            w0, dist, expect, a_c, dist - expect, tol, pe->crank_speed_rad_s);
-    FX_CHECK(fx, fabs(pe->crank_speed_rad_s) < 1e-3, "the ram is not at rest (%.4f rad/s)",
+    fx_defer(fx, fabs(pe->crank_speed_rad_s) < 1e-3, "the ram is not at rest (%.4f rad/s)",
              pe->crank_speed_rad_s);
-    FX_CHECK(fx, fabs(dist - expect) <= tol,
+    fx_defer(fx, fabs(dist - expect) <= tol,
              "stopping distance %.4f rad, expected %.4f +- %.4f rad", dist, expect, tol);
 
     /* Leftovers a kill can leave in the store: a temporary file (a write in progress) and a torn
@@ -370,6 +371,7 @@ static int runtime_killed(fx_t *fx)
     FX_CHECK(fx, strcmp(fx->cl.status.active_profile, "crank") == 0,
              "active profile changed to '%s'", fx->cl.status.active_profile);
     printf("  recovered: reset, home and 2 strokes of crank after the restart\n");
+    fx_deferred(fx);
     return 0;
 }
 
@@ -471,18 +473,22 @@ static int frame_loss(fx_t *fx)
 
 /* ---- 4. overload, following error, emergency stop ------------------------------------------ */
 
-/* The first cycle at or after `from` whose DriveOutputs take the drive out of Operation enabled
- * (quick stop or disable voltage). */
-static long first_stop_output(fx_t *fx, unsigned long long from)
+/* The cycle whose outputs took the drive out of Operation enabled (quick stop or disable
+ * voltage), at or after `from`: from the runtime's record, where the statusword read in cycle
+ * c + 1 answers the outputs of cycle c (lockstep). Exact, unlike the observer's best-effort
+ * copy of the outputs. -1 when the drive never left it. */
+static long stop_cycle(fx_t *fx, unsigned long long from)
 {
-    size_t n = fx_n(&fx->out);
-    long best = -1;
-    for (size_t i = 0; i < n; i++) {
-        const press_DriveOutputs *o = FX_AT(&fx->out, press_DriveOutputs, i);
-        if (o->cycle >= from && fx_cw_stops(o->controlword) && (best < 0 || (long)o->cycle < best))
-            best = (long)o->cycle;
-    }
-    return best;
+    fx_sleep_ms(300); /* the record is flushed at 10 Hz */
+    fx_record_t r;
+    char rec[1024];
+    fx_record_load(fx, fx_path(fx, "runtime.csv", rec, sizeof rec), &r);
+    long c = -1;
+    for (size_t i = 0; i < r.n && c < 0; i++)
+        if (r.cycle[i] > from && !fx_sw_operation_enabled(r.statusword[i]))
+            c = (long)r.cycle[i] - 1;
+    fx_record_free(&r);
+    return c;
 }
 
 /* Waits until the ram is at rest (PlantTruth crank speed below 1e-3 rad/s for 20 cycles, or,
@@ -497,15 +503,25 @@ static double wait_rest(fx_t *fx, double from_angle, double timeout_s)
         size_t n = fx_n(&fx->truth);
         if (n != n_last)
             n_last = n, t_last = fx_now_s();
+        const press_PlantTruth *p = n > 0 ? FX_AT(&fx->truth, press_PlantTruth, n - 1) : NULL;
+        const press_PressState *ps = fx_last_state(fx);
         if (n > 20) {
             int rest = 1;
             for (size_t i = n - 20; i < n; i++)
                 rest &= fabs(FX_AT(&fx->truth, press_PlantTruth, i)->crank_speed_rad_s) < 1e-3;
-            const press_PlantTruth *p = FX_AT(&fx->truth, press_PlantTruth, n - 1);
-            if (rest || (fabs(p->crank_speed_rad_s) < 1e-3 && fx_now_s() - t_last > 0.3))
+            /* Lockstep, simulation stopped: the plant's last sample or, should the observer have
+             * missed it, the runtime's last measurement. */
+            int quiet = fx_now_s() - t_last > 0.3 &&
+                        (fabs(p->crank_speed_rad_s) < 1e-3 ||
+                         (ps != NULL && fabs(ps->crank_speed_act_rad_s) < 1e-3));
+            if (rest || quiet)
                 return p->crank_angle_rad - from_angle;
         }
-        FX_CHECK(fx, fx_now_s() < t_end, "the ram did not come to rest");
+        FX_CHECK(fx, fx_now_s() < t_end,
+                 "the ram did not come to rest (%zu PlantTruth samples, last speed %.4g rad/s; "
+                 "runtime's last %.4g rad/s)",
+                 n, p != NULL ? p->crank_speed_rad_s : NAN,
+                 ps != NULL ? ps->crank_speed_act_rad_s : NAN);
         fx_sleep_ms(20);
     }
 }
@@ -527,7 +543,7 @@ static int overload(fx_t *fx)
                  strstr(a->message, "height"),
              "the tonnage alarm lacks force, limit or height: '%s'", a->message);
     fx_wait_status(fx, status_error_stop, NULL, 5.0, "ErrorStop after the overload");
-    long stop = first_stop_output(fx, ac > 5 ? ac - 5 : 0);
+    long stop = stop_cycle(fx, ac > 5 ? ac - 5 : 0);
     /* The true crossing: the first PlantTruth where the force exceeds the envelope at its height
      * (the capacity curve and the rating, as the runtime's supervision defines it). PlantTruth of
      * cycle k is the state the runtime reads in cycle k + 1. */
@@ -549,13 +565,16 @@ static int overload(fx_t *fx)
     double rest = wait_rest(fx, 0.0, 5.0);
     (void)rest;
     printf("measured: overload: true force crossed the envelope (%.1f kN > %.1f kN at %.3f mm) "
-           "visible in cycle %ld; tonnage alarm in cycle %llu (%+ld cycles); quick stop sent in "
+           "visible in cycle %ld; tonnage alarm in cycle %llu (%+ld cycles); drive stopped by the "
+           "outputs of "
            "cycle %ld; alarm: %s\n",
            f_cross * 1e-3, lim_cross * 1e-3, h_cross * 1e3, cross, ac, (long)ac - cross, stop,
            a->message);
-    FX_CHECK(fx, stop >= 0 && (unsigned long long)stop <= ac + 1,
-             "no quick stop within one cycle of the alarm (first stop output %ld, alarm %llu)",
-             stop, ac);
+    FX_CHECK(
+        fx, stop >= 0 && (unsigned long long)stop <= ac + 1,
+        "the drive was not stopped within one cycle of the alarm (stopped by the outputs of %ld, "
+        "alarm %llu)",
+        stop, ac);
     FX_CHECK(fx, cross >= 0, "the true force never crossed the envelope");
     FX_CHECK(fx, (long)ac - cross <= 1 && (long)ac - cross >= -1,
              "the tonnage trip came %ld cycles after the true crossing (limit 1)",
@@ -599,9 +618,9 @@ static int following_error(fx_t *fx)
     for (size_t i = 0; i < r.n && first < 0; i++)
         if (fabs(r.fe_m[i]) > win)
             first = (long)r.cycle[i];
-    long stop = first_stop_output(fx, a->cycle > 5 ? a->cycle - 5 : 0);
+    long stop = stop_cycle(fx, a->cycle > 5 ? a->cycle - 5 : 0);
     printf("measured: following-error: first recorded |fe| above %.3f mm in cycle %ld, alarm in "
-           "cycle %llu, quick stop sent in cycle %ld; alarm: %s\n",
+           "cycle %llu, drive stopped by the outputs of cycle %ld; alarm: %s\n",
            win * 1e3, first, (unsigned long long)a->cycle, stop, a->message);
     FX_CHECK(fx, a->code == 1, "motor following error tripped (code %u), not the ram's",
              (unsigned)a->code);
@@ -652,7 +671,7 @@ static int estop_forming(fx_t *fx)
     FX_CHECK(fx, dds_write(fx->wr_cmd, &c) == 0, "estop write");
     const press_Alarm *a = fx_wait_alarm(fx, 8 /* SUP_ESTOP */, from, 5.0);
     fx_wait_status(fx, status_error_stop, NULL, 5.0, "ErrorStop after the emergency stop");
-    long stop = first_stop_output(fx, a->cycle > 5 ? a->cycle - 5 : 0);
+    long stop = stop_cycle(fx, a->cycle > 5 ? a->cycle - 5 : 0);
     size_t nt = fx_n(&fx->truth);
     double th_a = 0, h_a = -1, f_a = 0;
     for (size_t i = 0; i < nt; i++) {
@@ -667,7 +686,8 @@ static int estop_forming(fx_t *fx)
     const press_PlantTruth *pe = FX_AT(&fx->truth, press_PlantTruth, fx_n(&fx->truth) - 1);
     printf("measured: estop-forming: forming seen at %.3f mm (PlantTruth); emergency stop read in "
            "cycle %llu "
-           "at ram height %.3f mm with %.1f kN forming force; quick stop sent in cycle %ld; "
+           "at ram height %.3f mm with %.1f kN forming force; drive stopped by the outputs of "
+           "cycle %ld; "
            "crank travel after it %.4f rad; ram at rest at %.3f mm\n",
            h_touch * 1e3, (unsigned long long)a->cycle, h_a * 1e3, f_a * 1e-3, stop, travel,
            pe->ram_height_m * 1e3);

@@ -217,10 +217,22 @@ static const press_CommandResult *wait_result(fx_t *fx, const char *client, uint
     }
 }
 
+/* The motion must still run when the next batch starts (else its refusals would mean nothing). */
+static void still_running(fx_t *fx, const char *before)
+{
+    client_poll_status(&fx->cl);
+    size_t na = fx_n(&fx->alarm);
+    const press_Alarm *a = na > 0 ? FX_AT(&fx->alarm, press_Alarm, na - 1) : NULL;
+    FX_CHECK(fx, fx->cl.status.axis_state == press_AXIS_SYNCHRONIZED_MOTION,
+             "the motion stopped before %s: axis %s, last alarm: %s", before,
+             client_axis_state_str(fx->cl.status.axis_state), a != NULL ? a->message : "none");
+}
+
 static void commands(hostile_t *h)
 {
     fx_t *fx = h->fx;
     press_CommandResult r;
+    still_running(fx, "the wrong-state commands");
     /* Refused in SynchronizedMotion, each with its reason. */
     fx_cmd(fx, press_CMD_HOME, 0, false, NULL, false, &r);
     fx_cmd(fx, press_CMD_RESET, 0, false, NULL, false, &r);
@@ -351,6 +363,7 @@ int fault_hostile(fx_t *fx, const char *mode)
     size_t vlen;
     char *valid = read_source(fx, "profiles/soft-motion.json", &vlen);
     corpus(&h);
+    still_running(fx, "the generated uploads");
     generated(&h, valid);
     /* An invalid upload under the name of a stored profile replaces nothing. */
     expect_rejected(&h, "(invalid text under the name 'crank')", "crank",

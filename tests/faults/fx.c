@@ -106,6 +106,29 @@ void fx_fail(fx_t *fx, const char *fmt, ...)
     exit(1);
 }
 
+void fx_defer(fx_t *fx, bool ok, const char *fmt, ...)
+{
+    if (ok)
+        return;
+    char msg[512];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    va_end(ap);
+    fprintf(stderr, "FAIL (the scenario goes on) [%s]: %s\n", fx->scenario, msg);
+    size_t k = strlen(fx->deferred);
+    snprintf(fx->deferred + k, sizeof fx->deferred - k, "%s%s", k ? "; " : "", msg);
+    fx->n_deferred++;
+}
+
+void fx_deferred(fx_t *fx)
+{
+    if (fx->n_deferred > 0) {
+        fx->injected = true; /* a result, not a set-up problem: no retry */
+        fx_fail(fx, "%d check(s) failed: %s", fx->n_deferred, fx->deferred);
+    }
+}
+
 void fx_restart(fx_t *fx)
 {
     kill_all();
@@ -114,10 +137,11 @@ void fx_restart(fx_t *fx)
     fx->cl_open = false;
     fx->plant = fx->runtime = -1;
     fx->injected = false;
+    fx->n_deferred = 0;
+    fx->deferred[0] = '\0';
     fx->attempt++;
     fx_sleep_ms(200); /* the dead processes' last samples */
     atomic_store(&fx->in.n, 0);
-    atomic_store(&fx->out.n, 0);
     atomic_store(&fx->truth.n, 0);
     atomic_store(&fx->state.n, 0);
     atomic_store(&fx->alarm.n, 0);
@@ -264,7 +288,6 @@ static void *observer(void *arg)
     while (!atomic_load(&fx->stop)) {
         if (atomic_load(&fx->process_data)) {
             drain(fx->rd_in, &fx->in);
-            drain(fx->rd_out, &fx->out);
             drain(fx->rd_truth, &fx->truth);
         }
         drain(fx->rd_state, &fx->state);
@@ -325,12 +348,11 @@ void fx_init(fx_t *fx, const char *scenario, const char *bin, const char *src, c
     fx->wr_upload = pdds_writer(fx->pp, PDDS_PROFILE_UPLOAD);
     FX_CHECK(fx, fx->wr_ctl > 0 && fx->wr_cmd > 0 && fx->wr_upload > 0, "observer writers");
     log_init(&fx->in, sizeof(press_DriveInputs));
-    log_init(&fx->out, sizeof(press_DriveOutputs));
     log_init(&fx->truth, sizeof(press_PlantTruth));
     log_init(&fx->state, sizeof(press_PressState));
     log_init(&fx->alarm, sizeof(press_Alarm));
     log_init(&fx->result, sizeof(press_CommandResult));
-    FX_CHECK(fx, fx->in.v && fx->out.v && fx->truth.v && fx->state.v && fx->alarm.v && fx->result.v,
+    FX_CHECK(fx, fx->in.v && fx->truth.v && fx->state.v && fx->alarm.v && fx->result.v,
              "out of memory");
     FX_CHECK(fx, pthread_create(&fx->thread, NULL, observer, fx) == 0, "observer thread");
     printf("[%s] domain %d, work %s\n", scenario, fx->domain, work);
@@ -341,13 +363,10 @@ void fx_observe_process_data(fx_t *fx)
     if (atomic_load(&fx->process_data))
         return;
     fx->rd_in = deep_reader(fx, PDDS_DRIVE_INPUTS, 4096);
-    fx->rd_out = deep_reader(fx, PDDS_DRIVE_OUTPUTS, 4096);
     fx->rd_truth = deep_reader(fx, PDDS_PLANT_TRUTH, 4096);
-    int want = fx->runtime > 0 ? 1 : 0; /* DriveOutputs: the runtime's writer */
     FX_CHECK(fx,
              pdds_wait_matched_reader(fx->rd_in, 1, 5000) == 0 &&
-                 pdds_wait_matched_reader(fx->rd_truth, 1, 5000) == 0 &&
-                 (want == 0 || pdds_wait_matched_reader(fx->rd_out, 1, 5000) == 0),
+                 pdds_wait_matched_reader(fx->rd_truth, 1, 5000) == 0,
              "the observer's process-data readers did not match the plant and runtime");
     atomic_store(&fx->process_data, 1);
 }
@@ -362,7 +381,6 @@ void fx_fini(fx_t *fx)
     pthread_join(fx->thread, NULL);
     dds_delete(fx->pp);
     free(fx->in.v);
-    free(fx->out.v);
     free(fx->truth.v);
     free(fx->state.v);
     free(fx->alarm.v);
@@ -678,9 +696,4 @@ bool fx_sw_fault(unsigned sw)
 bool fx_sw_operation_enabled(unsigned sw)
 {
     return (sw & 0x6Fu) == 0x27u;
-}
-
-bool fx_cw_stops(unsigned cw)
-{
-    return (cw & 0x02u) == 0 || (cw & 0x06u) == 0x02u;
 }

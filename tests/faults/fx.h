@@ -1,6 +1,6 @@
 /* fx: the harness of the cell-level fault tests (tests/test_fault_cell.c). It starts the real
  * processes (press-plant, press-runtime) on a DDS domain of its own, kills them by pid, watches
- * the cell over DDS (process data both ways, PlantTruth, PressState, Alarm, RuntimeStatus) from a
+ * the cell over DDS (DriveInputs, PlantTruth, PressState, Alarm, RuntimeStatus) from a
  * thread that logs every sample it receives, and gives the scenarios small blocking helpers
  * (send a command, wait for a state, read the runtime's --record CSV).
  *
@@ -40,9 +40,9 @@ typedef struct fx {
 
     /* Observer (its own participant). */
     dds_entity_t pp;
-    dds_entity_t rd_in, rd_out, rd_truth, rd_state, rd_alarm, rd_result, rd_pstatus;
+    dds_entity_t rd_in, rd_truth, rd_state, rd_alarm, rd_result, rd_pstatus;
     dds_entity_t wr_ctl, wr_cmd, wr_upload;
-    fx_log_t in, out, truth, state, alarm, result;
+    fx_log_t in, truth, state, alarm, result;
     pthread_t thread;
     atomic_int stop;
     atomic_int process_data; /* the process-data readers exist (fx_observe_process_data) */
@@ -57,13 +57,15 @@ typedef struct fx {
     /* Retry of a set-up that failed before the fault was injected (see fx_fail). */
     bool injected;
     int attempt;
+    int n_deferred;
+    char deferred[1024];
     void *retry_jmp; /* sigjmp_buf * of main, or NULL */
 } fx_t;
 
 /* Sets up: domain reservation, PRESS_DOMAIN / PRESS_DDS_CONFIG, WORK cleaned, config loaded,
  * observer started. Exits the test (status 2) when anything fails. */
 void fx_init(fx_t *fx, const char *scenario, const char *bin, const char *src, const char *work);
-/* Starts observing the process data (DriveInputs, DriveOutputs, PlantTruth) and waits until the
+/* Starts observing the drive's process data (DriveInputs, PlantTruth) and waits until the
  * readers match. Not from the start: on a loaded machine every extra reader of the 1 kHz data
  * costs the realtime exchange. Call it with the plant (and runtime) running. */
 void fx_observe_process_data(fx_t *fx);
@@ -78,6 +80,11 @@ void fx_restart(fx_t *fx);
  * it - and the scenario starts again from scratch, at most FX_ATTEMPTS times in all; every
  * retry is printed with its reason. */
 void fx_fail(fx_t *fx, const char *fmt, ...) __attribute__((format(printf, 2, 3), noreturn));
+/* A check whose failure does not end the scenario: printed at once, the scenario goes on (so
+ * that the later steps are measured too) and fails at its end (fx_deferred). */
+void fx_defer(fx_t *fx, bool ok, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
+/* Fails the scenario when a deferred check failed. */
+void fx_deferred(fx_t *fx);
 #define FX_CHECK(fx, cond, ...)                                                                    \
     do {                                                                                           \
         if (!(cond))                                                                               \
@@ -159,7 +166,5 @@ const char *fx_path(fx_t *fx, const char *name, char *buf, size_t n);
 bool fx_sw_fault_reaction(unsigned sw);
 bool fx_sw_fault(unsigned sw);
 bool fx_sw_operation_enabled(unsigned sw);
-/* Controlword of a quick stop or disable voltage (the drive leaves Operation enabled). */
-bool fx_cw_stops(unsigned cw);
 
 #endif
