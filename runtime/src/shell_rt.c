@@ -56,9 +56,25 @@ static void from_dds(const press_DriveInputs *d, rt_drive_in_t *i)
     i->frames_missed = d->frames_missed;
 }
 
+/* Wall-clock times (ns) at which the last cycles' outputs were written, by cycle: the exchange
+ * time of an answer is its source timestamp (the plant's write, same host clock) minus these. */
+#define WRITE_RING 16
+typedef struct xchg {
+    int64_t written[WRITE_RING];
+} xchg_t;
+
+static int64_t wall_ns(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_REALTIME, &t);
+    return (int64_t)t.tv_sec * 1000000000LL + t.tv_nsec;
+}
+
 /* Takes every DriveInputs sample waiting (non-blocking; fixed-size type, no allocation) and keeps
- * the newest of this press. Returns 1 when one was taken; *echo_hit when one answers `cycle`. */
-static int take_inputs(shell_t *sh, rt_drive_in_t *in, uint64_t cycle, int *echo_hit)
+ * the newest of this press. Returns 1 when one was taken; *echo_hit when one answers `cycle`.
+ * Each answer to one of the last WRITE_RING cycles adds its exchange time to the histogram. */
+static int take_inputs(shell_t *sh, rt_drive_in_t *in, uint64_t cycle, int *echo_hit,
+                       const xchg_t *x)
 {
     press_DriveInputs s;
     void *ptr = &s;
@@ -71,6 +87,9 @@ static int take_inputs(shell_t *sh, rt_drive_in_t *in, uint64_t cycle, int *echo
         got = 1;
         if (s.cycle_echo == cycle)
             *echo_hit = 1;
+        if (x != NULL && s.cycle_echo <= sh->rt.cycle && s.cycle_echo + WRITE_RING > sh->rt.cycle)
+            hist_add(&sh->stats->exchange,
+                     si.source_timestamp - x->written[s.cycle_echo % WRITE_RING]);
     }
     return got;
 }
@@ -100,6 +119,7 @@ static void run_lockstep(shell_t *sh)
     rt_drive_in_t in;
     memset(&in, 0, sizeof in);
     int have_in = 0;
+    xchg_t x = {{0}};
     int64_t timeout_ns = sh->o.lockstep_timeout_ms * 1000000LL;
     while (!done(sh)) {
         int matched = plant_matched(sh);
@@ -117,17 +137,18 @@ static void run_lockstep(shell_t *sh)
         atomic_fetch_add_explicit(&st->cycles, 1, memory_order_relaxed);
         press_DriveOutputs d;
         to_dds(sh, &out, &d);
+        x.written[out.cycle % WRITE_RING] = wall_ns();
         dds_write(sh->wr_out, &d);
         if (!matched) {
             struct timespec p = {0, 1000000L};
             clock_nanosleep(CLOCK_MONOTONIC, 0, &p, NULL);
-            (void)take_inputs(sh, &in, out.cycle, &(int){0});
+            (void)take_inputs(sh, &in, out.cycle, &(int){0}, NULL);
             continue;
         }
         int hit = 0;
         int64_t deadline = t1 + (sh->rt.link_up ? timeout_ns : LINKUP_RESEND_NS);
         for (;;) {
-            if (take_inputs(sh, &in, out.cycle, &hit))
+            if (take_inputs(sh, &in, out.cycle, &hit, &x))
                 have_in = 1;
             if (hit || done(sh))
                 break;
@@ -144,8 +165,6 @@ static void run_lockstep(shell_t *sh)
             }
             dds_waitset_wait(ws, NULL, 0, left);
         }
-        if (hit)
-            hist_add(&st->exchange, now_ns() - t1);
     }
     dds_delete(rc);
     dds_delete(ws);
@@ -158,7 +177,8 @@ static void run_realtime(shell_t *sh)
 {
     shell_stats_t *st = sh->stats;
     int64_t period = (int64_t)(sh->rt.period_s * 1e9 + 0.5);
-    int64_t next = now_ns() + period, t_write = 0;
+    int64_t next = now_ns() + period;
+    xchg_t x = {{0}};
     rt_drive_in_t in;
     memset(&in, 0, sizeof in);
     int have_in = 0;
@@ -176,7 +196,7 @@ static void run_realtime(shell_t *sh)
         }
         next += period;
         int hit = 0;
-        if (take_inputs(sh, &in, last_cycle, &hit))
+        if (take_inputs(sh, &in, last_cycle, &hit, &x))
             have_in = 1;
         int64_t t_taken = now_ns();
         if (t_taken - wake > atomic_load_explicit(&st->take_max_ns, memory_order_relaxed))
@@ -185,8 +205,6 @@ static void run_realtime(shell_t *sh)
             uint64_t age = sh->rt.cycle - in.cycle_echo;
             atomic_fetch_add_explicit(&st->echo_age[age < 7 ? age : 7], 1, memory_order_relaxed);
         }
-        if (hit)
-            hist_add(&st->exchange, wake - t_write);
         rt_drive_out_t out;
         rt_cycle(&sh->rt, have_in ? &in : NULL, &out);
         int64_t t1 = now_ns();
@@ -194,8 +212,9 @@ static void run_realtime(shell_t *sh)
         atomic_fetch_add_explicit(&st->cycles, 1, memory_order_relaxed);
         press_DriveOutputs d;
         to_dds(sh, &out, &d);
+        x.written[out.cycle % WRITE_RING] = wall_ns();
         dds_write(sh->wr_out, &d);
-        t_write = now_ns();
+        int64_t t_write = now_ns();
         if (t_write - t1 > atomic_load_explicit(&st->write_max_ns, memory_order_relaxed))
             atomic_store_explicit(&st->write_max_ns, t_write - t1, memory_order_relaxed);
         last_cycle = out.cycle;
