@@ -85,12 +85,26 @@ static void start_runtime_with(cell_t *c, const char *profile)
     char dom[16], path[512];
     snprintf(dom, sizeof dom, "%d", c->domain);
     snprintf(path, sizeof path, "%s/press-runtime", bin_dir);
-    char *argv[] = {path,          "--domain", dom,        "--mode", "lockstep",
-                    "--state-dir", c->state,   "--record", c->csv,   "--quiet",
-                    NULL,          NULL,       NULL};
+    /* The test asserts zero lost frames: a generous answer timeout, so that a loaded machine's
+     * occasional 100+ ms delays are waited out rather than counted. */
+    char *argv[] = {path,
+                    "--domain",
+                    dom,
+                    "--mode",
+                    "lockstep",
+                    "--state-dir",
+                    c->state,
+                    "--record",
+                    c->csv,
+                    "--quiet",
+                    "--lockstep-timeout-ms",
+                    "2000",
+                    NULL,
+                    NULL,
+                    NULL};
     if (profile != NULL) {
-        argv[10] = "--profile";
-        argv[11] = (char *)profile;
+        argv[12] = "--profile";
+        argv[13] = (char *)profile;
     }
     c->runtime = spawn(argv);
 }

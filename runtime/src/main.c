@@ -11,9 +11,10 @@
  *   and the active one is named (DIR/active); both are reloaded at start. Default:
  *   $PRESS_STATE_DIR, else /tmp/press-runtime/<press id>.
  * --mode lockstep (default): each cycle waits for the plant's answer (cycle_echo = cycle, at most
- *   --lockstep-timeout-ms, 500 ms, else a lost frame: generous, because a loaded machine delays
- *   an answer by a hundred milliseconds now and then); time = cycle x period; no cycle runs while
- *   the axis rests and nothing is asked of it, so a recording depends only on the commands.
+ *   --lockstep-timeout-ms, 200 ms, else a lost frame: generous, because a loaded machine delays
+ *   an answer by a hundred milliseconds now and then; each lost frame costs that much time); time =
+ * cycle x period; no cycle runs while the axis rests and nothing is asked of it, so a recording
+ * depends only on the commands.
  * --mode realtime: clock_nanosleep(TIMER_ABSTIME) at the period (default [runtime] period_s, or
  *   --period-us), SCHED_FIFO at --prio (default 49) where permitted, mlockall, --cpu affinity.
  *   Feedback is fresh while the newest answer is at most 2 cycles old (the plant's clock is not

@@ -14,7 +14,7 @@
 #include "runtime/rt.h"
 
 #define SHELL_MAX_PROFILES        64
-#define SHELL_LOCKSTEP_TIMEOUT_MS 500
+#define SHELL_LOCKSTEP_TIMEOUT_MS 200
 
 typedef struct shell_opts {
     const char *config, *press, *mode, *state_dir, *record, *profile;
