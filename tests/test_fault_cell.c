@@ -405,15 +405,21 @@ static unsigned long plant_count(fx_t *fx, const char *what)
 static int frame_loss(fx_t *fx)
 {
     /* Lockstep: every drop and delay is decided by the plant's seeded generator, so the run is
-     * reproducible; the runtime waits its default 100 ms for an answer before it counts the
-     * frame lost (with 20 ms, a loaded machine's scheduling stalls added losses of their own). */
+     * reproducible; the runtime waits 100 ms for an answer before it counts the frame lost (with
+     * 20 ms a loaded machine's scheduling stalls added losses of their own; the runtime's default,
+     * 200 ms, would make the 156 injected losses cost 30 s). */
     /* Seed 17: over its first 16,000 frames no drop or delay falls where three cycles in a row
      * could be lost, even when a delayed answer costs two (checked against the plant's
      * splitmix64 stream); 175 drops, 88 delays, some of them back to back. */
     const char *pargs[] = {"--drop-pct", "1",      "--delay-pct", "0.5", "--delay-cycles",
                            "2",          "--seed", "17",          NULL};
     fx->injected = true; /* drops and delays from the first frame: no retry */
-    start_cell(fx, "lockstep", pargs, "profiles/soft-motion.json");
+    start_plant(fx, "lockstep", pargs);
+    const char *rargs[] = {"--lockstep-timeout-ms", "100", NULL};
+    start_runtime(fx, "lockstep", "runtime.csv", rargs);
+    fx_client(fx, 15.0);
+    fx_upload(fx, "profiles/soft-motion.json", true);
+    fx_power_home(fx);
     /* About 20 s on an idle machine (156 answers waited for 100 ms each); more under load. */
     run_strokes(fx, 2, 100.0);
     client_poll_status(&fx->cl);
