@@ -241,7 +241,12 @@ static int runtime_killed(fx_t *fx)
      * shorten it). */
     const char *pargs[] = {"--no-blank", NULL};
     start_plant(fx, "realtime", pargs);
-    start_runtime(fx, "realtime", "runtime.csv", NULL);
+    /* What is tested is the drive's loss detection ([drive] pd_loss_cycles) and the restart; the
+     * runtime's own watchdog is plant-killed's subject. It is widened to 10 cycles here because
+     * the realtime exchange's jitter (README-faults.md, "Realtime") trips the 3-cycle one during
+     * the set-up. */
+    const char *rargs[] = {"--watchdog-cycles", "10", NULL};
+    start_runtime(fx, "realtime", "runtime.csv", rargs);
     fx_client(fx, 15.0);
     fx_upload(fx, "profiles/soft-motion.json", false);
     fx_upload(fx, "profiles/crank.json", true);
@@ -252,7 +257,9 @@ static int runtime_killed(fx_t *fx)
     fx_wait_press_state(fx, state_fast, &w_min, 20.0, "the crank at speed");
     fx_observe_process_data(fx);
     fx_sleep_ms(200);
+    /* From a little before the kill, so that the last fresh exchange is in the window. */
     size_t in_from = fx_n(&fx->in);
+    in_from = in_from > 200 ? in_from - 200 : 0;
     fx->injected = true;
     fx_kill(fx, fx->runtime);
     fx->runtime = -1;
@@ -345,7 +352,7 @@ static int runtime_killed(fx_t *fx)
     fputs("{\"format_version\": 1, \"name\": \"torn\", \"mode\": \"rot", f);
     fclose(f);
 
-    start_runtime(fx, "realtime", "runtime2.csv", NULL);
+    start_runtime(fx, "realtime", "runtime2.csv", rargs);
     fx_client(fx, 15.0);
     unsigned code = 0x8130u;
     const press_RuntimeStatus *s =
