@@ -7,6 +7,8 @@
 #include <fcntl.h>
 #include <sys/file.h>
 #include <unistd.h>
+#include <pthread.h>
+#include <sched.h>
 
 #ifndef PRESS_SOURCE_DIR
 #define PRESS_SOURCE_DIR "."
@@ -44,7 +46,7 @@ int pdds_domain_from_env(int cli_domain)
     return 0;
 }
 
-dds_entity_t pdds_participant(int domain_id)
+static void default_uri(void)
 {
     if (getenv("CYCLONEDDS_URI") == NULL) {
         char uri[4096];
@@ -55,7 +57,69 @@ dds_entity_t pdds_participant(int domain_id)
             snprintf(uri, sizeof uri, "file://%s/config/cyclonedds-local.xml", PRESS_SOURCE_DIR);
         setenv("CYCLONEDDS_URI", uri, 1);
     }
+}
+
+dds_entity_t pdds_participant(int domain_id)
+{
+    default_uri();
     return dds_create_participant((dds_domainid_t)domain_id, NULL, NULL);
+}
+
+dds_entity_t pdds_participant_rt(int domain_id, int recv_prio)
+{
+    default_uri();
+    if (recv_prio <= 0)
+        return dds_create_participant((dds_domainid_t)domain_id, NULL, NULL);
+    struct sched_param sp = {.sched_priority = recv_prio};
+    pthread_attr_t a;
+    pthread_attr_init(&a);
+    int permitted = pthread_attr_setschedpolicy(&a, SCHED_FIFO) == 0 &&
+                    pthread_attr_setschedparam(&a, &sp) == 0;
+    pthread_attr_destroy(&a);
+    /* The attribute calls only validate; whether the process may use SCHED_FIFO shows when a
+     * thread asks for it. */
+    if (permitted) {
+        struct sched_param old;
+        int pol = 0;
+        pthread_getschedparam(pthread_self(), &pol, &old);
+        permitted = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp) == 0;
+        if (permitted)
+            pthread_setschedparam(pthread_self(), pol, &old);
+    }
+    if (!permitted) {
+        fprintf(stderr,
+                "press_dds: warning: realtime priority %d for DDS receive not permitted; "
+                "normal priority\n",
+                recv_prio);
+        return dds_create_participant((dds_domainid_t)domain_id, NULL, NULL);
+    }
+    const char *base = getenv("CYCLONEDDS_URI");
+    char *saved = strdup(base);
+    size_t n = strlen(base) + 256;
+    char *uri = malloc(n);
+    if (saved == NULL || uri == NULL) {
+        free(saved);
+        free(uri);
+        return DDS_RETCODE_OUT_OF_RESOURCES;
+    }
+    snprintf(uri, n,
+             "%s,<Threads><Thread Name=\"recv\"><Scheduling><Class>realtime</Class>"
+             "<Priority>%d</Priority></Scheduling></Thread></Threads>",
+             base, recv_prio);
+    setenv("CYCLONEDDS_URI", uri, 1);
+    dds_entity_t pp = dds_create_participant((dds_domainid_t)domain_id, NULL, NULL);
+    /* Later participants of this process (none in the press programs) get the plain config. */
+    setenv("CYCLONEDDS_URI", saved, 1);
+    free(uri);
+    free(saved);
+    if (pp < 0) {
+        fprintf(stderr,
+                "press_dds: warning: DDS receive thread at realtime priority failed "
+                "(%s); normal priority\n",
+                dds_strretcode(pp));
+        pp = dds_create_participant((dds_domainid_t)domain_id, NULL, NULL);
+    }
+    return pp;
 }
 
 const char *pdds_topic_name(pdds_topic_t t)

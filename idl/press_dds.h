@@ -30,6 +30,13 @@ int pdds_domain_from_env(int cli_domain);
  * on `domain_id`. Returns the participant or a negative dds_return_t. */
 dds_entity_t pdds_participant(int domain_id);
 
+/* As pdds_participant, for a process in realtime mode: Cyclone's receive thread (one `recv`
+ * thread, config Internal/MultipleReceiveThreads=false) runs SCHED_FIFO at recv_prio, so that
+ * process data is delivered without waiting behind normal-priority load. Where realtime
+ * scheduling is not permitted it warns and falls back to pdds_participant(). recv_prio <= 0 is
+ * pdds_participant(). */
+dds_entity_t pdds_participant_rt(int domain_id, int recv_prio);
+
 /* The topic's name and descriptor, and a new QoS object for it (caller deletes it). */
 const char *pdds_topic_name(pdds_topic_t t);
 const dds_topic_descriptor_t *pdds_descriptor(pdds_topic_t t);

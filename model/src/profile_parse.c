@@ -313,6 +313,51 @@ static int line_of(const char *text, size_t off)
     return line;
 }
 
+/* The text must be UTF-8 (RFC 8259) without NUL characters, raw or escaped (\u0000): a name
+ * or string cut short at a NUL would be stored and shown as something else than was sent.
+ * Returns the offset of the first offending byte, or len when the text is clean; *what says
+ * which rule. */
+static size_t text_check(const char *text, size_t len, const char **what)
+{
+    const unsigned char *u = (const unsigned char *)text;
+    size_t backslashes = 0;
+    for (size_t i = 0; i < len;) {
+        unsigned char b = u[i];
+        if (b == 0) {
+            *what = "NUL byte";
+            return i;
+        }
+        if (b == 'u' && backslashes % 2 == 1 && i + 4 < len && u[i + 1] == '0' && u[i + 2] == '0' &&
+            u[i + 3] == '0' && u[i + 4] == '0') {
+            *what = "escaped NUL character (\\u0000)";
+            return i - 1;
+        }
+        backslashes = b == '\\' ? backslashes + 1 : 0;
+        size_t n = b < 0x80             ? 1
+                   : (b & 0xE0) == 0xC0 ? 2
+                   : (b & 0xF0) == 0xE0 ? 3
+                   : (b & 0xF8) == 0xF0 ? 4
+                                        : 0;
+        int ok = n != 0 && i + n <= len && !(n == 2 && b < 0xC2);
+        for (size_t k = 1; ok && k < n; k++)
+            ok = (u[i + k] & 0xC0) == 0x80;
+        if (ok && n == 3) {
+            unsigned cp = ((b & 0x0Fu) << 12) | ((u[i + 1] & 0x3Fu) << 6) | (u[i + 2] & 0x3Fu);
+            ok = cp >= 0x800 && !(cp >= 0xD800 && cp <= 0xDFFF);
+        } else if (ok && n == 4) {
+            unsigned cp = ((b & 0x07u) << 18) | ((u[i + 1] & 0x3Fu) << 12) |
+                          ((u[i + 2] & 0x3Fu) << 6) | (u[i + 3] & 0x3Fu);
+            ok = cp >= 0x10000 && cp <= 0x10FFFF;
+        }
+        if (!ok) {
+            *what = "invalid UTF-8";
+            return i;
+        }
+        i += n;
+    }
+    return len;
+}
+
 int prof_parse(const char *text, size_t len, const char *source, const cfg_press_t *cfg,
                prof_profile_t *out, diag_t *diag)
 {
@@ -329,6 +374,13 @@ int prof_parse(const char *text, size_t len, const char *source, const cfg_press
     }
     if (len > PROF_MAX_FILE_BYTES) {
         PROBLEM(&c, "%s: %zu bytes exceeds the limit of %d bytes", c.src, len, PROF_MAX_FILE_BYTES);
+        return c.problems;
+    }
+    const char *what = NULL;
+    size_t bad = text_check(text, len, &what);
+    if (bad < len) {
+        PROBLEM(&c, "%s: line %d (byte %zu): %s (a profile is UTF-8 text without NUL characters)",
+                c.src, line_of(text, bad), bad, what);
         return c.problems;
     }
     const char *end = NULL;

@@ -21,6 +21,8 @@
  * Run-time fault injection: the PlantControl topic (press.idl). SIGINT/SIGTERM exit cleanly. */
 #include <errno.h>
 #include <math.h>
+#include <pthread.h>
+#include <sched.h>
 #include <signal.h>
 #include <stdatomic.h>
 #include <stdio.h>
@@ -243,7 +245,9 @@ typedef struct shell {
     dds_entity_t pp, rd_out, rd_ctl, wr_in, wr_truth;
     uint32_t last_ctl_seq;
     int have_ctl;
-    atomic_int finished; /* listener mode: max cycles reached */
+    atomic_int finished;    /* listener mode: max cycles reached */
+    unsigned long overruns; /* realtime: the plant itself woke more than a period late */
+    unsigned long stale;    /* realtime: frames for a cycle already given up on */
 } shell_t;
 
 static void to_rx(const press_DriveOutputs *s, plant_rx_t *rx)
@@ -363,7 +367,11 @@ static void exchange(shell_t *sh, const plant_rx_t *rx)
     l->ticks++;
     if (frozen(sh))
         return;
-    if (l->drop_pct > 0.0 && link_u01(l) * 100.0 < l->drop_pct) {
+    if (rx == NULL) {
+        /* No frame came: the drive runs its cycle on the extrapolated setpoint, and there is
+         * nothing to answer (a slave only answers the frames that pass through it). */
+        plant_missing_frame(sh->plant, &tx, &tr);
+    } else if (l->drop_pct > 0.0 && link_u01(l) * 100.0 < l->drop_pct) {
         plant_missing_frame(sh->plant, &tx, &tr); /* lost on the bus both ways */
         l->dropped++;
     } else {
@@ -444,46 +452,91 @@ static void wait_for_stop(shell_t *sh)
         dds_sleepfor(DDS_MSECS(50)); /* not in the data path: only notices the end */
 }
 
-static void ts_add_ns(struct timespec *t, long ns)
+static int64_t mono_ns(void)
 {
-    t->tv_nsec += ns;
-    while (t->tv_nsec >= 1000000000L) {
-        t->tv_nsec -= 1000000000L;
-        t->tv_sec++;
-    }
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (int64_t)t.tv_sec * 1000000000LL + t.tv_nsec;
 }
 
-/* Realtime: its own clock at the master period (absolute deadlines); each tick uses the newest
- * outputs, and a tick without a new master cycle counts as a missed frame in the drive. */
+/* Realtime, synchronised to the frames like an EtherCAT slave: each DriveOutputs frame that
+ * arrives runs one cycle and is answered at once, so the plant's simulated cycles stay aligned
+ * with the master's cycle numbers. The drive's own clock only notices frames that do not come:
+ * when no frame has arrived two periods after the previous cycle, that master cycle counts as
+ * lost and runs with the extrapolated setpoint (plant_missing_frame), and each further period
+ * without a frame loses one more (pd_loss_cycles of them in a row quick-stop the drive). A frame
+ * for a cycle already given up on is stale and dropped (it re-arms the deadline: the master is
+ * alive); a frame that skips cycles runs the
+ * skipped ones as missing first. A wake-up of the plant itself more than a period past its
+ * deadline (the machine stalled this process, not the master) is a plant overrun: the deadline
+ * is re-armed instead of inventing lost frames. Of several frames waiting, the newest counts. */
+#define RT_MAX_CATCH_UP 8
+
 static void run_realtime(shell_t *sh)
 {
-    long period_ns = lround(sh->plant->cfg.period_s * 1e9);
-    struct timespec next;
-    clock_gettime(CLOCK_MONOTONIC, &next);
-    uint64_t last_cycle = 0;
+    const int64_t period = (int64_t)llround(sh->plant->cfg.period_s * 1e9);
+    dds_entity_t ws = dds_create_waitset(sh->pp);
+    dds_entity_t rc = dds_create_readcondition(sh->rd_out, DDS_ANY_STATE);
+    dds_waitset_attach(ws, rc, sh->rd_out);
+    uint64_t slot = 0; /* the last master cycle simulated (answered or given up on) */
     int have = 0;
+    int64_t deadline = INT64_MAX; /* no frame seen yet: nothing to miss */
     while (!done(sh)) {
-        ts_add_ns(&next, period_ns);
-        while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, NULL) == EINTR && !g_stop)
-            ;
-        poll_control(sh);
+        int64_t now = mono_ns();
+        int64_t wait = deadline == INT64_MAX ? DDS_MSECS(100) : deadline - now;
+        if (wait > 0)
+            dds_waitset_wait(ws, NULL, 0, wait);
+        now = mono_ns();
         press_DriveOutputs s;
-        plant_rx_t rx;
         memset(&s, 0, sizeof s);
-        memset(&rx, 0, sizeof rx);
-        int fresh = take_outputs(sh, &s) && (!have || s.cycle != last_cycle);
-        if (fresh) {
-            to_rx(&s, &rx);
-            last_cycle = s.cycle;
-            have = 1;
+        if (take_outputs(sh, &s)) {
+            if (have && s.cycle <= slot) {
+                /* Its slot was given up on (it ran extrapolated), or a duplicate: the master is
+                 * alive, so the next frame is awaited from now. */
+                sh->stale++;
+                deadline = mono_ns() + 2 * period;
+            } else {
+                for (uint64_t k = 0; have && s.cycle > slot + 1 && k < RT_MAX_CATCH_UP; k++) {
+                    exchange(sh, NULL); /* cycles the master sent that never arrived */
+                    slot++;
+                }
+                plant_rx_t rx;
+                to_rx(&s, &rx);
+                exchange(sh, &rx);
+                slot = s.cycle;
+                have = 1;
+                deadline = mono_ns() + 2 * period;
+            }
+        } else if (have && now >= deadline) {
+            if (now - deadline > period) {
+                sh->overruns++;
+                deadline = now + period;
+            } else {
+                exchange(sh, NULL);
+                slot++;
+                deadline += period;
+            }
         }
-        exchange(sh, fresh ? &rx : NULL);
-        /* After an overrun, skip to the next period boundary instead of bursting. */
-        struct timespec now;
-        clock_gettime(CLOCK_MONOTONIC, &now);
-        if (now.tv_sec > next.tv_sec + 1)
-            next = now;
+        poll_control(sh);
     }
+    dds_delete(rc);
+    dds_delete(ws);
+}
+
+/* Realtime mode asks for SCHED_FIFO just below the runtime's cycle (49) and puts DDS's receive
+ * thread one below; where that is not permitted the plant runs at normal priority and says so. */
+#define PLANT_RT_PRIO   48
+#define PLANT_RECV_PRIO 47
+
+static void go_realtime(int quiet)
+{
+    struct sched_param sp = {.sched_priority = PLANT_RT_PRIO};
+    int e = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp);
+    if (e != 0)
+        fprintf(stderr, "press-plant: warning: SCHED_FIFO %d not permitted (%s); normal priority\n",
+                PLANT_RT_PRIO, strerror(e));
+    else if (!quiet)
+        fprintf(stderr, "press-plant: cycle at SCHED_FIFO %d\n", PLANT_RT_PRIO);
 }
 
 int main(int argc, char **argv)
@@ -519,7 +572,7 @@ int main(int argc, char **argv)
     sh.link.rng = o.seed ^ 0xA5A5A5A5u;
     int domain = pdds_domain_from_env(o.domain);
     int rc = 1;
-    sh.pp = pdds_participant(domain);
+    sh.pp = rt ? pdds_participant_rt(domain, PLANT_RECV_PRIO) : pdds_participant(domain);
     if (sh.pp < 0) {
         fprintf(stderr, "press-plant: participant on domain %d: %s\n", domain,
                 dds_strretcode(sh.pp));
@@ -551,9 +604,10 @@ int main(int argc, char **argv)
         fprintf(stderr, "press-plant: %s on domain %d, %s mode%s, %d sub-steps per %.3f ms\n",
                 o.press, domain, o.mode, listen ? " (listener)" : "", pc.substeps,
                 pc.period_s * 1e3);
-    if (rt)
+    if (rt) {
+        go_realtime(o.quiet);
         run_realtime(&sh);
-    else if (listen) {
+    } else if (listen) {
         wait_for_stop(&sh);
         dds_delete(sh.rd_out); /* returns once a running callback has finished */
     } else
@@ -561,10 +615,10 @@ int main(int argc, char **argv)
     if (!o.quiet)
         fprintf(stderr,
                 "press-plant: %s: %llu cycles, %u frames missed, %lu dropped, %lu delayed, "
-                "state %s, error 0x%04X\n",
+                "%lu stale, %lu plant overruns, state %s, error 0x%04X\n",
                 o.press, (unsigned long long)plant.cycles, (unsigned)plant.frames_missed,
-                sh.link.dropped, sh.link.delayed, plant_cia402_state_name(plant.state),
-                (unsigned)plant.error_code);
+                sh.link.dropped, sh.link.delayed, sh.stale, sh.overruns,
+                plant_cia402_state_name(plant.state), (unsigned)plant.error_code);
     rc = 0;
 err_entities:
     dds_delete(sh.pp);

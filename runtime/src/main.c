@@ -146,7 +146,9 @@ static void lock_memory(int quiet)
 static int open_dds(shell_t *sh)
 {
     int domain = pdds_domain_from_env(sh->o.domain);
-    sh->pp = pdds_participant(domain);
+    /* Realtime mode: DDS's receive thread at SCHED_FIFO just below the cycle (and the plant's),
+     * so that the drive's answers are delivered within the period under normal-priority load. */
+    sh->pp = sh->lockstep ? pdds_participant(domain) : pdds_participant_rt(domain, sh->o.prio - 2);
     if (sh->pp < 0) {
         fprintf(stderr, "press-runtime: participant on domain %d: %s\n", domain,
                 dds_strretcode(sh->pp));
@@ -195,10 +197,11 @@ int main(int argc, char **argv)
         fprintf(stderr, "press-runtime: %s: %s\n", cfg_path, rt_strerror(e));
         goto err_rt;
     }
-    /* A plant on its own clock answers the outputs of cycle k after our cycle k+1 has started
-     * when its tick falls just before our write: answers to k-1 or k-2 are fresh then. */
+    /* In realtime mode the plant answers each frame as it arrives (frame-synchronised, like an
+     * EtherCAT slave); an answer to cycle k normally arrives before cycle k+1 starts, but a late
+     * delivery makes it an answer to k-1 then: answers to the last two cycles are fresh. */
     if (!sh.lockstep)
-        rt_set_feedback_age(&sh.rt, 2, 1);
+        rt_set_feedback_age(&sh.rt, 2, 0);
     if (sh.o.watchdog_cycles > 0)
         sh.rt.sup.lim.watchdog_cycles = sh.o.watchdog_cycles;
     sh.stats = calloc(1, sizeof *sh.stats);

@@ -697,7 +697,15 @@ void rt_cycle(rt_t *rt, const rt_drive_in_t *in, rt_drive_out_t *out)
         rt->last_echo = in->cycle_echo;
         rt->have_echo = 1;
     }
-    rt->ref = &rt->hist[(rt->fresh ? in->cycle_echo : rt->cycle - 1) % RT_HIST];
+    /* The setpoints the feedback in hand answers: this answer's cycle, or while no fresh one
+     * came the last answered cycle (so that command and actual in the record and in the checks
+     * always belong to the same cycle), or the last cycle when that is too old to be kept. */
+    uint64_t ref_cycle = rt->cycle - 1;
+    if (rt->fresh)
+        ref_cycle = in->cycle_echo;
+    else if (rt->have_echo && rt->last_echo + RT_HIST > rt->cycle)
+        ref_cycle = rt->last_echo;
+    rt->ref = &rt->hist[ref_cycle % RT_HIST];
     /* Only fresh feedback is used: an answer to an old cycle (a late or duplicated frame) or
      * to a cycle this master never sent (another master on the bus) changes nothing. */
     if (rt->fresh) {
