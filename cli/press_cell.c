@@ -61,6 +61,14 @@ enum { CHILD_PLANT, CHILD_RUNTIME, CHILD_HMI, CHILD_COUNT };
 
 /* How long press-runtime waits for each plant answer in lockstep (its default is 100 ms). */
 #define CELL_LOCKSTEP_TIMEOUT_MS "2000"
+/* Realtime mode runs both 1 kHz clocks on this machine's kernel, which is not PREEMPT_RT: single
+ * stalls of several (under load, tens of) milliseconds happen (shared/notes: cyclictest max
+ * 2.7-8.8 ms; measured here up to ~20 ms). The cell widens the runtime's watchdog and the
+ * drive's process-data-loss limit for that, and counts every lost frame; the config's values
+ * (3 and 5 cycles) stay the ones for lockstep and for an installation on a realtime kernel.
+ * --runtime-arg / --plant-arg given later override these. */
+#define CELL_RT_WATCHDOG_CYCLES "50"
+#define CELL_RT_PD_LOSS_CYCLES  "60"
 
 typedef struct cell_opts {
     const char *config;
@@ -131,7 +139,11 @@ static void usage(FILE *f)
         "  --profile FILE   the motion (default: %s/profiles/soft-motion.json)\n"
         "  --mode M         lockstep (deterministic, faster than real time; the runtime waits\n"
         "                   up to " CELL_LOCKSTEP_TIMEOUT_MS " ms for each plant answer; default)\n"
-        "                   or realtime (1 kHz clocks)\n"
+        "                   or realtime (1 kHz clocks; on a kernel without PREEMPT_RT the\n"
+        "                   runtime's watchdog is widened to " CELL_RT_WATCHDOG_CYCLES
+        " cycles and the drive's\n"
+        "                   process-data loss to " CELL_RT_PD_LOSS_CYCLES
+        " cycles; every lost frame is counted)\n"
         "  --out DIR        output folder (default: out/cell-<date>-<time>): cycles.csv (every\n"
         "                   PressState), summary.json, *.png plots, the children's logs\n"
         "  --hmi            also start press-hmi-bridge on --listen (default 127.0.0.1:8080)\n"
@@ -299,6 +311,19 @@ static int spawn_child(cell_t *c, int which, const char *prog, const char *const
     return CELL_OK;
 }
 
+/* A PREEMPT_RT kernel says so in /sys/kernel/realtime. */
+static bool kernel_is_rt(void)
+{
+    FILE *f = fopen("/sys/kernel/realtime", "r");
+    int v = 0;
+    if (f != NULL) {
+        if (fscanf(f, "%d", &v) != 1)
+            v = 0;
+        fclose(f);
+    }
+    return v == 1;
+}
+
 /* Starts the plant (plant_only) or the runtime and the bridge. */
 static int start_children(cell_t *c, bool plant_only)
 {
@@ -306,6 +331,11 @@ static int start_children(cell_t *c, bool plant_only)
     snprintf(state_dir, sizeof state_dir, "%s/state", c->out_dir);
     const char *plant[20] = {"--profile", c->o.profile};
     int np = 2;
+    bool widen = strcmp(c->o.mode, "realtime") == 0 && !kernel_is_rt();
+    if (widen) {
+        plant[np++] = "--pd-loss-cycles";
+        plant[np++] = CELL_RT_PD_LOSS_CYCLES;
+    }
     for (int i = 0; i < c->o.n_plant_args; i++)
         plant[np++] = c->o.plant_args[i];
     const char *rt[24] = {"--record", c->csv_path, "--state-dir", state_dir};
@@ -315,6 +345,9 @@ static int start_children(cell_t *c, bool plant_only)
          * down, not count a slow answer as a lost frame (that would make two runs differ). */
         rt[nr++] = "--lockstep-timeout-ms";
         rt[nr++] = CELL_LOCKSTEP_TIMEOUT_MS;
+    } else if (widen) {
+        rt[nr++] = "--watchdog-cycles";
+        rt[nr++] = CELL_RT_WATCHDOG_CYCLES;
     }
     for (int i = 0; i < c->o.n_runtime_args; i++)
         rt[nr++] = c->o.runtime_args[i];

@@ -41,6 +41,7 @@ typedef struct opts {
     const char *config, *press, *profile, *mode, *wait;
     int domain, quiet, no_blank;
     double drop_pct, delay_pct, encoder_noise, ram_noise, mismatch_pct, force_scale, scatter_pct;
+    double pd_loss_cycles; /* 0: the config's [drive] pd_loss_cycles */
     double initial_angle;
     int have_initial_angle;
     long long encoder_offset;
@@ -80,6 +81,7 @@ static void usage(FILE *f)
                "  [--fault-at-cycle N [--fault-code X]] [--encoder-noise-counts N] "
                "[--ram-noise-nm N]\n"
                "  [--mismatch-pct P] [--force-scale K] [--no-blank] [--scatter-pct P] [--seed N]\n"
+               "  [--pd-loss-cycles N] (override [drive] pd_loss_cycles)\n"
                "  [--initial-angle RAD] [--encoder-offset COUNTS] [--max-cycles N] [--quiet]\n"
                "  [--wait waitset|listener]   lockstep: wake on a waitset (default) or answer\n"
                "                              inside Cyclone's data-available listener\n");
@@ -154,6 +156,8 @@ static int parse(int argc, char **argv, opts_t *o)
             r = num(a, v, -2147483648.0, 2147483647.0, &x), o->encoder_offset = (long long)x;
         else if (!strcmp(a, "--max-cycles"))
             r = num(a, v, 0, 1e15, &x), o->max_cycles = (unsigned long long)x;
+        else if (!strcmp(a, "--pd-loss-cycles"))
+            r = num(a, v, 1, 100000, &o->pd_loss_cycles);
         else if (!strcmp(a, "--no-blank"))
             o->no_blank = 1, used = 0;
         else if (!strcmp(a, "--quiet"))
@@ -216,6 +220,8 @@ static int setup_plant(const opts_t *o, cfg_press_t *cfg, plant_config_t *pc)
         if (n != 0)
             return -1;
     }
+    if (o->pd_loss_cycles > 0)
+        pc->drive.pd_loss_cycles = floor(o->pd_loss_cycles);
     if (o->have_initial_angle)
         pc->initial_crank_angle_rad = o->initial_angle;
     pc->encoder_offset_counts = (int32_t)o->encoder_offset;
