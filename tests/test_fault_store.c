@@ -99,7 +99,8 @@ static int observe(const char *path, int *which, char *why, size_t n)
     char *text = NULL, err[512];
     size_t len = 0;
     if (fio_read_file(path, PROF_MAX_FILE_BYTES, &text, &len, err, sizeof err) != 0) {
-        snprintf(why, n, "unreadable: %s", err);
+        if (snprintf(why, n, "unreadable: %s", err) >= (int)n)
+            why[n - 1] = '\0'; /* truncated message is fine: it is only shown */
         return -1;
     }
     int rc = 0;

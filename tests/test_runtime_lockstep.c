@@ -556,8 +556,10 @@ static void test_runtime_lockstep_two_runs_record_identical_csv(void **state)
     size_t len[2];
     for (int run = 0; run < 2; run++) {
         /* A fresh state directory, the profile preloaded with --profile (no upload). */
-        snprintf(c->state, sizeof c->state, "%s/state-run%d", c->dir, run);
-        snprintf(c->csv, sizeof c->csv, "%s/run%d.csv", c->dir, run);
+        assert_true(snprintf(c->state, sizeof c->state, "%s/state-run%d", c->dir, run) <
+                    (int)sizeof c->state);
+        assert_true(snprintf(c->csv, sizeof c->csv, "%s/run%d.csv", c->dir, run) <
+                    (int)sizeof c->csv);
         start_plant(c);
         start_runtime_with(c, profile_path("soft-motion.json"));
         open_client(c);
@@ -589,8 +591,8 @@ static void test_runtime_lockstep_two_runs_record_identical_csv(void **state)
     if (len[0] != len[1] || memcmp(text[0], text[1], len[0]) != 0) {
         /* Keep the evidence next to the work folder (which the teardown removes). */
         char cmd[1200];
-        snprintf(cmd, sizeof cmd, "cp '%s/run0.csv' '%s/run1.csv' /tmp/ 2>/dev/null", c->dir,
-                 c->dir);
+        assert_true(snprintf(cmd, sizeof cmd, "cp '%s/run0.csv' '%s/run1.csv' /tmp/ 2>/dev/null",
+                             c->dir, c->dir) < (int)sizeof cmd);
         if (system(cmd) == 0)
             print_error("different recordings kept as /tmp/run0.csv and /tmp/run1.csv\n");
     }

@@ -45,7 +45,10 @@ static int name_ok(const char *n, char *why, size_t wn)
 static int mkdir_p(const char *path)
 {
     char tmp[1024];
-    snprintf(tmp, sizeof tmp, "%s", path);
+    if (snprintf(tmp, sizeof tmp, "%s", path) >= (int)sizeof tmp) {
+        errno = ENAMETOOLONG;
+        return -1;
+    }
     for (char *p = tmp + 1; *p; p++) {
         if (*p != '/')
             continue;
@@ -59,7 +62,10 @@ static int mkdir_p(const char *path)
 
 static void profile_path(const shell_t *sh, const char *name, char *out, size_t n)
 {
-    snprintf(out, n, "%s/profiles/%s.json", sh->state_dir, name);
+    /* A path that does not fit is left empty, so that opening it fails rather than a
+     * truncated name being written. */
+    if (snprintf(out, n, "%s/profiles/%s.json", sh->state_dir, name) >= (int)n)
+        out[0] = '\0';
 }
 
 static shell_profile_t *find_profile(shell_t *sh, const char *name)
