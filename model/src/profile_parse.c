@@ -137,6 +137,20 @@ static void parse_point(pctx_t *c, const cJSON *e, int i, int last, prof_point_t
     get_number(c, e, "velocity_m_s", where, 0, &pt->v_m_s);
     get_number(c, e, "accel_m_s2", where, 0, &pt->a_m_s2);
     get_number(c, e, "crank_speed_rad_s", where, 0, &pt->w_rad_s);
+    /* Plausibility bounds far above any press (the physics checks give the real limits), so
+     * that an enormous value is named here instead of overflowing the planner. */
+    static const struct {
+        const char *key;
+        double lim;
+        const char *unit;
+    } bounds[] = {{"velocity_m_s", PROF_MAX_ABS_VELOCITY_M_S, "m/s"},
+                  {"accel_m_s2", PROF_MAX_ABS_ACCEL_M_S2, "m/s^2"},
+                  {"crank_speed_rad_s", PROF_MAX_ABS_CRANK_SPEED_RAD_S, "rad/s"}};
+    const double vals[] = {pt->v_m_s, pt->a_m_s2, pt->w_rad_s};
+    for (int b = 0; b < 3; b++)
+        if (isfinite(vals[b]) && fabs(vals[b]) > bounds[b].lim)
+            PROBLEM(c, "%s: %s: %s %.6g exceeds the plausible limit +-%g %s", c->src, where,
+                    bounds[b].key, vals[b], bounds[b].lim, bounds[b].unit);
     const cJSON *law = get_string(c, e, "law", where, !last);
     if (law != NULL) {
         int k = law_from_name(law->valuestring);

@@ -131,6 +131,17 @@ int prof_validate(const prof_profile_t *p, const cam_table_t *cam, const cfg_pre
     fig->cycle_time_s = cam->cycle_time_s;
     fig->spm = cam->cycle_time_s > 0.0 ? 60.0 / cam->cycle_time_s : 0.0;
 
+    /* A plan that is not finite everywhere (an overflow in the planner) is refused before any
+     * figure is computed from it: comparisons with NaN would let it pass. */
+    for (size_t k = 0; k < cam->n; k++) {
+        if (!isfinite(cam->theta[k]) || !isfinite(cam->w[k]) || !isfinite(cam->al[k])) {
+            diag_add(diag,
+                     "%s: the planned crank motion is not finite at %.3f s (a boundary "
+                     "condition too large for the segment)",
+                     src, (double)k * cam->dt_s);
+            return 1;
+        }
+    }
     int ns = cam->n_segments;
     seg_peaks_t *sp = calloc((size_t)ns, sizeof *sp);
     if (sp == NULL) {

@@ -16,8 +16,13 @@
 #define PROF_MAX_POINTS       10000         /* key points or table points */
 #define PROF_MAX_FILE_BYTES   (1024 * 1024) /* 1 MiB of JSON */
 #define PROF_MAX_CYCLE_TIME_S 60.0
-#define PROF_MIN_SEGMENT_S    0.001  /* shortest segment (one 1 kHz cycle) */
-#define PROF_MAX_STEP_S       0.0005 /* cam grid step at most this (finer for short segments) */
+/* Plausibility bounds of a key point's optional boundary conditions (far above any press; the
+ * physics checks against the motor and the drive give the real limits). */
+#define PROF_MAX_ABS_VELOCITY_M_S      10.0
+#define PROF_MAX_ABS_ACCEL_M_S2        1000.0
+#define PROF_MAX_ABS_CRANK_SPEED_RAD_S 100.0
+#define PROF_MIN_SEGMENT_S             0.001 /* shortest segment (one 1 kHz cycle) */
+#define PROF_MAX_STEP_S                0.0005 /* cam grid step at most this (finer for short segments) */
 
 typedef struct prof_point {
     double t_s;
