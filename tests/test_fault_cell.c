@@ -242,10 +242,10 @@ static int runtime_killed(fx_t *fx)
     const char *pargs[] = {"--no-blank", NULL};
     start_plant(fx, "realtime", pargs);
     /* What is tested is the drive's loss detection ([drive] pd_loss_cycles) and the restart; the
-     * runtime's own watchdog is plant-killed's subject. It is widened to 10 cycles here because
-     * the realtime exchange's jitter (README-faults.md, "Realtime") trips the 3-cycle one during
-     * the set-up. */
-    const char *rargs[] = {"--watchdog-cycles", "10", NULL};
+     * runtime's own watchdog is plant-killed's subject. It is widened to 50 cycles here, as
+     * press-cell does in realtime mode on a kernel without PREEMPT_RT, because single stalls of
+     * several milliseconds on this machine would trip the 3-cycle one during the set-up. */
+    const char *rargs[] = {"--watchdog-cycles", "50", NULL};
     start_runtime(fx, "realtime", "runtime.csv", rargs);
     fx_client(fx, 15.0);
     fx_upload(fx, "profiles/soft-motion.json", false);

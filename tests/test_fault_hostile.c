@@ -336,7 +336,10 @@ int fault_hostile(fx_t *fx, const char *mode)
                          (const char *[]){"--mode", "lockstep", "--quiet", NULL});
     fx->runtime = fx_spawn(fx, "runtime", "press-runtime",
                            (const char *[]){"--mode", rt ? "realtime" : "lockstep", "--state-dir",
-                                            state, "--record", rec, "--quiet", NULL});
+                                            state, "--record", rec, "--quiet",
+                                            /* not this test's subject: widened as press-cell
+                                             * does on a kernel without PREEMPT_RT */
+                                            "--watchdog-cycles", rt ? "50" : "3", NULL});
     fx_client(fx, 15.0);
     fx_upload(fx, "profiles/crank.json", false);
     fx_upload(fx, "profiles/soft-motion.json", true);

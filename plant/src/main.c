@@ -374,9 +374,11 @@ static void exchange(shell_t *sh, const plant_rx_t *rx)
     if (frozen(sh))
         return;
     if (rx == NULL) {
-        /* No frame came: the drive runs its cycle on the extrapolated setpoint, and there is
-         * nothing to answer (a slave only answers the frames that pass through it). */
+        /* No frame came: the drive runs its cycle on the extrapolated setpoint. Its inputs still
+         * go out (answering the last frame's cycle again, which a master does not take as fresh
+         * feedback), so that an observer sees the missed frames and the drive's reaction. */
         plant_missing_frame(sh->plant, &tx, &tr);
+        publish(sh, &tx, &tr);
     } else if (l->drop_pct > 0.0 && link_u01(l) * 100.0 < l->drop_pct) {
         plant_missing_frame(sh->plant, &tx, &tr); /* lost on the bus both ways */
         l->dropped++;
@@ -486,12 +488,11 @@ static void run_realtime(shell_t *sh)
     dds_waitset_attach(ws, rc, sh->rd_out);
     uint64_t slot = 0; /* the last master cycle simulated (answered or given up on) */
     int have = 0;
-    int64_t deadline = INT64_MAX; /* no frame seen yet: nothing to miss */
+    int64_t deadline = mono_ns() + 2 * period; /* the drive's cycle runs with no master too */
     while (!done(sh)) {
         int64_t now = mono_ns();
-        int64_t wait = deadline == INT64_MAX ? DDS_MSECS(100) : deadline - now;
-        if (wait > 0)
-            dds_waitset_wait(ws, NULL, 0, wait);
+        if (deadline > now)
+            dds_waitset_wait(ws, NULL, 0, deadline - now);
         now = mono_ns();
         press_DriveOutputs s;
         memset(&s, 0, sizeof s);
@@ -513,13 +514,14 @@ static void run_realtime(shell_t *sh)
                 have = 1;
                 deadline = mono_ns() + 2 * period;
             }
-        } else if (have && now >= deadline) {
+        } else if (now >= deadline) {
             if (now - deadline > period) {
                 sh->overruns++;
                 deadline = now + period;
             } else {
                 exchange(sh, NULL);
-                slot++;
+                if (have)
+                    slot++; /* before the first frame there is no master cycle to give up on */
                 deadline += period;
             }
         }
