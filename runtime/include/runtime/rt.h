@@ -139,11 +139,11 @@ typedef struct rt_record {
     int homed;
     int continuous;
     unsigned long strokes_remaining;
-    uint32_t alarms;     /* bit n: alarm code n active */
-    int fresh;           /* this cycle's feedback arrived */
-    uint64_t echo;       /* the cycle the newest feedback answers */
+    uint32_t alarms;      /* bit n: alarm code n active */
+    int fresh;            /* this cycle's feedback arrived */
+    uint64_t echo;        /* the cycle the newest feedback answers */
     uint16_t controlword; /* sent in this cycle */
-    double force_meas_N; /* force estimated from the drive's torque (supervision) */
+    double force_meas_N;  /* force estimated from the drive's torque (supervision) */
     unsigned long frames_lost;
     unsigned long records_dropped; /* records the ring could not take so far */
 } rt_record_t;
