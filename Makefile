@@ -1,6 +1,7 @@
 # Thin wrapper around CMake. `make` builds, `make test` installs what is missing, builds and runs
 # every test, `make demo` installs, builds and runs the press cell. Executables land in build/bin/.
 SHELL := /bin/bash
+MAKEFLAGS += --no-print-directory
 BUILD ?= build
 JOBS  ?= $(shell nproc 2>/dev/null || echo 2)
 WERROR := $(if $(CI),ON,OFF)
