@@ -12,6 +12,8 @@
 
 #include <cjson/cJSON.h>
 
+#include "press_json.h"
+
 #include "client.h"
 #include "pressctl.h"
 
@@ -223,36 +225,7 @@ static int do_cmd(client_t *c, const args_t *a)
 
 static void print_status_json(const press_RuntimeStatus *s)
 {
-    cJSON *o = cJSON_CreateObject();
-    cJSON_AddStringToObject(o, "press_id", s->press_id);
-    cJSON_AddNumberToObject(o, "cycle", (double)s->cycle);
-    cJSON_AddStringToObject(o, "axis_state", client_axis_state_str(s->axis_state));
-    cJSON_AddStringToObject(o, "drive_state", s->drive_state);
-    cJSON_AddNumberToObject(o, "statusword", s->statusword);
-    cJSON_AddNumberToObject(o, "drive_error_code", s->drive_error_code);
-    cJSON_AddBoolToObject(o, "homed", s->homed);
-    cJSON_AddStringToObject(o, "mode", s->mode);
-    cJSON_AddStringToObject(o, "active_profile", s->active_profile);
-    cJSON_AddStringToObject(o, "queued_profile", s->queued_profile);
-    cJSON_AddNumberToObject(o, "stroke_count", s->stroke_count);
-    cJSON_AddNumberToObject(o, "strokes_remaining", s->strokes_remaining);
-    cJSON_AddBoolToObject(o, "continuous", s->continuous);
-    cJSON_AddNumberToObject(o, "spm", s->spm);
-    cJSON *al = cJSON_AddArrayToObject(o, "active_alarms");
-    for (unsigned i = 0; i < s->n_alarms && i < 8; i++)
-        cJSON_AddItemToArray(al, cJSON_CreateNumber(s->active_alarms[i]));
-    cJSON_AddStringToObject(o, "stored_profiles", s->stored_profiles);
-    cJSON *st = cJSON_AddObjectToObject(o, "stats");
-    cJSON_AddNumberToObject(st, "cycles", (double)s->stats.cycles);
-    cJSON_AddNumberToObject(st, "overruns", s->stats.overruns);
-    cJSON_AddNumberToObject(st, "frames_lost", s->stats.frames_lost);
-    cJSON_AddNumberToObject(st, "latency_p50_us", s->stats.latency_p50_us);
-    cJSON_AddNumberToObject(st, "latency_p99_us", s->stats.latency_p99_us);
-    cJSON_AddNumberToObject(st, "latency_max_us", s->stats.latency_max_us);
-    cJSON_AddNumberToObject(st, "compute_p50_us", s->stats.compute_p50_us);
-    cJSON_AddNumberToObject(st, "compute_p99_us", s->stats.compute_p99_us);
-    cJSON_AddNumberToObject(st, "exchange_p50_us", s->stats.exchange_p50_us);
-    cJSON_AddNumberToObject(st, "exchange_p99_us", s->stats.exchange_p99_us);
+    cJSON *o = press_json_status(s, client_axis_state_str(s->axis_state));
     char *txt = cJSON_Print(o);
     puts(txt);
     free(txt);

@@ -3,9 +3,11 @@
 # compiled into every consumer; press_dds compiles it once and everything that talks DDS links
 # press_dds (which also exports the generated header's folder).
 idlc_generate(TARGET press_types FILES press.idl WARNINGS no-implicit-extensibility)
-add_library(press_dds STATIC press_dds.c)
-target_link_libraries(press_dds PRIVATE press_types PUBLIC CycloneDDS::ddsc)
+add_library(press_dds STATIC press_dds.c press_json.c)
+target_link_libraries(press_dds PRIVATE press_types PUBLIC CycloneDDS::ddsc PkgConfig::CJSON m)
 target_include_directories(press_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR})
 target_compile_definitions(press_dds PRIVATE PRESS_SOURCE_DIR="${PRESS_SOURCE_DIR}")
 # The generated code is not ours to keep warning-free under -Wconversion.
 target_compile_options(press_dds PRIVATE -Wno-conversion -Wno-sign-conversion)
+# Our own code in the library keeps the project's warnings.
+set_source_files_properties(press_dds.c press_json.c PROPERTIES COMPILE_OPTIONS "-Wconversion")

@@ -6,6 +6,8 @@
 
 #include <cjson/cJSON.h>
 
+#include "press_json.h"
+
 #include "bridge.h"
 
 const char *bridge_strerror(bridge_err_t e)
@@ -287,41 +289,6 @@ static cJSON *state_json(const press_PressState *s)
     return o;
 }
 
-static cJSON *status_json(const press_RuntimeStatus *s)
-{
-    cJSON *o = cJSON_CreateObject();
-    cJSON_AddNumberToObject(o, "cycle", (double)s->cycle);
-    cJSON_AddStringToObject(o, "axis_state", bridge_axis_state_name(s->axis_state));
-    cJSON_AddStringToObject(o, "drive_state", s->drive_state);
-    cJSON_AddNumberToObject(o, "statusword", s->statusword);
-    cJSON_AddNumberToObject(o, "drive_error_code", s->drive_error_code);
-    cJSON_AddBoolToObject(o, "homed", s->homed);
-    cJSON_AddStringToObject(o, "mode", s->mode);
-    cJSON_AddStringToObject(o, "active_profile", s->active_profile);
-    cJSON_AddStringToObject(o, "queued_profile", s->queued_profile);
-    cJSON_AddNumberToObject(o, "stroke_count", s->stroke_count);
-    cJSON_AddNumberToObject(o, "strokes_remaining", s->strokes_remaining);
-    cJSON_AddBoolToObject(o, "continuous", s->continuous);
-    add_num(o, "spm", s->spm);
-    cJSON *codes = cJSON_AddArrayToObject(o, "active_alarms");
-    unsigned n = s->n_alarms < 8 ? s->n_alarms : 8;
-    for (unsigned i = 0; i < n; i++)
-        cJSON_AddItemToArray(codes, cJSON_CreateNumber(s->active_alarms[i]));
-    cJSON_AddStringToObject(o, "stored_profiles", s->stored_profiles);
-    cJSON *st = cJSON_AddObjectToObject(o, "stats");
-    cJSON_AddNumberToObject(st, "cycles", (double)s->stats.cycles);
-    cJSON_AddNumberToObject(st, "overruns", s->stats.overruns);
-    cJSON_AddNumberToObject(st, "frames_lost", s->stats.frames_lost);
-    add_num(st, "latency_p50_us", s->stats.latency_p50_us);
-    add_num(st, "latency_p99_us", s->stats.latency_p99_us);
-    add_num(st, "latency_max_us", s->stats.latency_max_us);
-    add_num(st, "compute_p50_us", s->stats.compute_p50_us);
-    add_num(st, "compute_p99_us", s->stats.compute_p99_us);
-    add_num(st, "exchange_p50_us", s->stats.exchange_p50_us);
-    add_num(st, "exchange_p99_us", s->stats.exchange_p99_us);
-    return o;
-}
-
 cJSON *bridge_profile_json(const bridge_profile_rec_t *p)
 {
     if (!p->valid)
@@ -374,7 +341,9 @@ cJSON *bridge_view_json(const bridge_view_t *v, const bridge_trace_point_t *pts,
         cJSON_AddNullToObject(o, "state_age_s");
     }
     if (v->have_status) {
-        cJSON_AddItemToObject(o, "status", status_json(&v->status));
+        cJSON_AddItemToObject(
+            o, "status",
+            press_json_status(&v->status, bridge_axis_state_name(v->status.axis_state)));
         add_num(o, "status_age_s", v->now_s - v->status_rx_s);
     } else {
         cJSON_AddNullToObject(o, "status");
