@@ -20,6 +20,10 @@
     </Discovery>
     <Internal>
       <MultipleReceiveThreads>false</MultipleReceiveThreads>
+      <!-- Up to 4 MiB (what the kernel allows; at least its default): a lockstep cell produces
+           PlantTruth and PressState at 20 kHz and more, and an observer (a test, a recorder)
+           that the machine stalls for a while must not lose them in the socket. -->
+      <SocketReceiveBufferSize min="default" max="4MiB"/>
     </Internal>
     <Tracing>
       <Verbosity>warning</Verbosity>

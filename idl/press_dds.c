@@ -187,15 +187,20 @@ dds_entity_t pdds_topic(dds_entity_t pp, pdds_topic_t t)
     return tp;
 }
 
-dds_entity_t pdds_reader(dds_entity_t pp, pdds_topic_t t)
+dds_entity_t pdds_reader_listener(dds_entity_t pp, pdds_topic_t t, const dds_listener_t *l)
 {
     dds_entity_t tp = pdds_topic(pp, t);
     if (tp < 0)
         return tp;
     dds_qos_t *q = pdds_qos(t);
-    dds_entity_t rd = dds_create_reader(pp, tp, q, NULL);
+    dds_entity_t rd = dds_create_reader(pp, tp, q, l);
     dds_delete_qos(q);
     return rd;
+}
+
+dds_entity_t pdds_reader(dds_entity_t pp, pdds_topic_t t)
+{
+    return pdds_reader_listener(pp, t, NULL);
 }
 
 dds_entity_t pdds_writer(dds_entity_t pp, pdds_topic_t t)

@@ -45,6 +45,9 @@ dds_qos_t *pdds_qos(pdds_topic_t t);
 /* Creates (or finds) the topic on `pp` and a reader or writer with the topic's QoS. */
 dds_entity_t pdds_topic(dds_entity_t pp, pdds_topic_t t);
 dds_entity_t pdds_reader(dds_entity_t pp, pdds_topic_t t);
+/* The same with a listener (NULL: none), attached at creation: Cyclone 0.10.2 fires no
+ * data-available callback for data that arrived before a listener set later. */
+dds_entity_t pdds_reader_listener(dds_entity_t pp, pdds_topic_t t, const dds_listener_t *l);
 dds_entity_t pdds_writer(dds_entity_t pp, pdds_topic_t t);
 
 /* Reserves a DDS domain id in [first, last] that no other process on this machine holds, by

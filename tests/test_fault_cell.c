@@ -58,13 +58,19 @@ static void start_runtime(fx_t *fx, const char *mode, const char *record, const 
 /* Plant and runtime, the client, `profile` uploaded and active, the axis powered and homed: the
  * starting point of most scenarios. `mode` is "lockstep", "realtime", or "rt-answer": the
  * runtime on its 1 kHz clock and the plant answering every frame as it comes (plant lockstep),
- * like an EtherCAT slave that processes the frame on the fly. */
+ * like an EtherCAT slave that processes the frame on the fly; or "lockstep-paced": lockstep at
+ * most LOCKSTEP_PACE x real time, for the scenarios that act on the moving press from outside
+ * (a command's wall-clock latency must not pass for a whole stroke on a fast machine). */
+#define LOCKSTEP_PACE "5"
 static void start_cell(fx_t *fx, const char *mode, const char *const *plant_args,
                        const char *profile)
 {
-    int answer = strcmp(mode, "rt-answer") == 0;
+    int answer = strcmp(mode, "rt-answer") == 0, paced = strcmp(mode, "lockstep-paced") == 0;
+    const char *pace[] = {"--lockstep-max-speed", LOCKSTEP_PACE, NULL};
+    if (paced)
+        mode = "lockstep";
     start_plant(fx, answer ? "lockstep" : mode, plant_args);
-    start_runtime(fx, answer ? "realtime" : mode, "runtime.csv", NULL);
+    start_runtime(fx, answer ? "realtime" : mode, "runtime.csv", paced ? pace : NULL);
     fx_client(fx, 15.0);
     fx_upload(fx, profile, true);
     fx_power_home(fx);
@@ -602,7 +608,7 @@ static int following_error(fx_t *fx)
      * leaves its 0.5 mm window. A parameter mismatch cannot do it on this drive: with the true
      * masses and inertias 10 x the nominal ones the ram's following error stays below 2.2 um
      * (measured), the cascade absorbs the feedforward's error. */
-    start_cell(fx, "lockstep", NULL, "profiles/soft-motion.json");
+    start_cell(fx, "lockstep-paced", NULL, "profiles/soft-motion.json");
     fx_observe_process_data(fx);
     size_t from = fx_n(&fx->alarm);
     fx_cmd(fx, press_CMD_START, 0, false, NULL, true, NULL);
@@ -654,11 +660,11 @@ static int following_error(fx_t *fx)
 
 static int estop_forming(fx_t *fx)
 {
-    /* Lockstep: the simulated stroke runs some 30 x faster than real time, so the emergency
-     * stop is written straight onto the topic the moment the first PressState of the forming
-     * phase is seen (a client's round trip would land it after the stroke); forming lasts 1.6 s
-     * of the 3 s stroke. */
-    start_cell(fx, "lockstep", NULL, "profiles/soft-motion.json");
+    /* Lockstep at most 5 x real time (an unpaced cell runs some 20 x faster than real time, and
+     * a loaded machine delays the command by more than the forming lasts then); the emergency
+     * stop is written straight onto the topic the moment the first PlantTruth of the forming
+     * phase is seen; forming lasts 1.6 s of the 3 s stroke, 320 ms of wall-clock time. */
+    start_cell(fx, "lockstep-paced", NULL, "profiles/soft-motion.json");
     fx_observe_process_data(fx);
     size_t from = fx_n(&fx->alarm);
     fx_cmd(fx, press_CMD_START, 0, false, NULL, true, NULL);

@@ -207,6 +207,12 @@ static int strokes_done(const press_RuntimeStatus *s, const void *arg)
            s->strokes_remaining == 0;
 }
 
+static int profile_running(const press_RuntimeStatus *s, const void *arg)
+{
+    return strcmp(s->active_profile, (const char *)arg) == 0 &&
+           s->axis_state == press_AXIS_SYNCHRONIZED_MOTION;
+}
+
 static int running_stroke(const press_RuntimeStatus *s, const void *arg)
 {
     return s->stroke_count >= *(const uint32_t *)arg &&
@@ -399,9 +405,11 @@ static void test_runtime_lockstep_soft_motion_swap_at_tdc_and_rejected_upload(vo
     assert_string_equal(res.reason, "start refused: axis not homed (state Standstill, homed=no)");
     assert_int_equal(client_command(&c->cl, press_CMD_HOME, 0, false, NULL, &res), CLIENT_OK);
     assert_true(wait_status(c, homed_standstill, NULL, 20));
-    assert_int_equal(client_command(&c->cl, press_CMD_START, 4, false, NULL, &res), CLIENT_OK);
+    /* Continuous strokes, stopped once soft-motion-b has run: the test depends only on the order
+     * of events, not on how fast the lockstep simulation runs on this machine. */
+    assert_int_equal(client_command(&c->cl, press_CMD_START, 0, true, NULL, &res), CLIENT_OK);
 
-    /* In the second stroke: an invalid profile is rejected with its reasons and changes
+    /* In the second stroke or later: an invalid profile is rejected with its reasons and changes
      * nothing; then soft-motion-b is accepted with `activate` and queued for the next TDC. */
     uint32_t one = 1;
     assert_true(wait_status(c, running_stroke, &one, 30));
@@ -417,8 +425,12 @@ static void test_runtime_lockstep_soft_motion_swap_at_tdc_and_rejected_upload(vo
     assert_int_equal(c->cl.status.axis_state, press_AXIS_SYNCHRONIZED_MOTION);
     char *b_text = soft_motion_b();
     assert_int_equal(client_upload_text(&c->cl, "soft-motion-b", b_text, true, &up), CLIENT_OK);
-    uint32_t four = 4;
-    assert_true(wait_status(c, strokes_done, &four, 40));
+    /* Once soft-motion-b runs, stop at the end of the stroke: at least one whole stroke of it. */
+    assert_true(wait_status(c, profile_running, "soft-motion-b", 40));
+    assert_int_equal(client_command(&c->cl, press_CMD_STOP, 0, false, NULL, &res), CLIENT_OK);
+    uint32_t two = 2;
+    assert_true(wait_status(c, strokes_done, &two, 40));
+    uint32_t strokes = c->cl.status.stroke_count;
     assert_string_equal(c->cl.status.active_profile, "soft-motion-b");
     assert_int_equal(c->cl.status.stats.frames_lost, 0);
     assert_int_equal(c->cl.status.n_alarms, 0);
@@ -427,6 +439,9 @@ static void test_runtime_lockstep_soft_motion_swap_at_tdc_and_rejected_upload(vo
                                  profile_event_cycle(c, 14, "soft-motion-b", &a));
          i++)
         client_sleep_ms(20);
+    print_message("soft-motion-b queued at cycle %llu, active at cycle %llu, stopped after %u "
+                  "strokes\n",
+                  q, a, strokes);
     assert_true(q > 0 && a > q);
     close_client(c);
     stop(&c->runtime); /* flushes and closes the CSV */
@@ -485,7 +500,7 @@ static void test_runtime_lockstep_soft_motion_swap_at_tdc_and_rejected_upload(vo
     for (size_t i = ia; i < n; i++)
         b_rows += rows[i].state == press_AXIS_SYNCHRONIZED_MOTION;
     assert_true(b_rows >= 3500);
-    assert_int_equal(rows[n - 1].strokes, 4);
+    assert_int_equal(rows[n - 1].strokes, strokes);
     free(rows);
     cam_fini(&cam_a);
     cam_fini(&cam_b);

@@ -10,13 +10,13 @@
  *               [--encoder-noise-counts N] [--ram-noise-nm N] [--mismatch-pct P]
  *               [--force-scale K] [--no-blank] [--scatter-pct P] [--seed N]
  *               [--initial-angle RAD] [--encoder-offset COUNTS] [--max-cycles N] [--quiet]
- *               [--wait waitset|listener]
+ *               [--wait listener|waitset]
  *
- * Lockstep waits for DriveOutputs on a waitset by default. --wait listener answers inside the
- * reader's data-available listener instead (on Cyclone's receive thread), which saves one thread
- * wake-up per exchange: measured 16x instead of 11-12x real time on the 2-vCPU test machine under
- * load. Everything the exchange touches then runs on that one thread; the main thread only waits
- * for a signal.
+ * Lockstep answers inside the DriveOutputs reader's data-available listener by default (on
+ * Cyclone's receive thread), which saves one thread wake-up per exchange against --wait waitset
+ * (measured 13-16x instead of 10-12x real time on the 2-vCPU test machine, press-runtime waiting
+ * on a waitset). Everything the exchange touches then runs on that one thread; the main thread only
+ * waits for a signal.
  *
  * Run-time fault injection: the PlantControl topic (press.idl). SIGINT/SIGTERM exit cleanly. */
 #include <errno.h>
@@ -83,8 +83,8 @@ static void usage(FILE *f)
                "  [--mismatch-pct P] [--force-scale K] [--no-blank] [--scatter-pct P] [--seed N]\n"
                "  [--pd-loss-cycles N] (override [drive] pd_loss_cycles)\n"
                "  [--initial-angle RAD] [--encoder-offset COUNTS] [--max-cycles N] [--quiet]\n"
-               "  [--wait waitset|listener]   lockstep: wake on a waitset (default) or answer\n"
-               "                              inside Cyclone's data-available listener\n");
+               "  [--wait listener|waitset]   lockstep: answer inside Cyclone's data-available\n"
+               "                              listener (default) or wake on a waitset\n");
 }
 
 static int num(const char *opt, const char *s, double lo, double hi, double *out)
@@ -106,7 +106,7 @@ static int parse(int argc, char **argv, opts_t *o)
     memset(o, 0, sizeof *o);
     o->press = "press-1";
     o->mode = "lockstep";
-    o->wait = "waitset";
+    o->wait = "listener";
     o->domain = -1;
     o->force_scale = 1.0;
     o->seed = 1;
@@ -595,10 +595,7 @@ int main(int argc, char **argv)
          * before a listener set later), after the writers it uses exist. */
         dds_listener_t *l = dds_create_listener(&sh);
         dds_lset_data_available(l, on_outputs);
-        dds_qos_t *q = pdds_qos(PDDS_DRIVE_OUTPUTS);
-        dds_entity_t tp = pdds_topic(sh.pp, PDDS_DRIVE_OUTPUTS);
-        sh.rd_out = tp < 0 ? tp : dds_create_reader(sh.pp, tp, q, l);
-        dds_delete_qos(q);
+        sh.rd_out = pdds_reader_listener(sh.pp, PDDS_DRIVE_OUTPUTS, l);
         dds_delete_listener(l);
     } else {
         sh.rd_out = pdds_reader(sh.pp, PDDS_DRIVE_OUTPUTS);

@@ -5,7 +5,8 @@
  *   press-runtime [--config FILE] [--press ID] [--domain N] [--mode lockstep|realtime]
  *                 [--state-dir DIR] [--record FILE.csv] [--profile FILE] [--period-us N]
  *                 [--cpu N] [--prio P] [--lockstep-timeout-ms N] [--watchdog-cycles N]
- *                 [--max-cycles N] [--quiet]
+ *                 [--max-cycles N] [--wait listener|waitset] [--lockstep-max-speed X]
+ *                 [--quiet]
  *
  * --state-dir: where accepted profiles are stored (DIR/profiles/NAME.json, written atomically)
  *   and the active one is named (DIR/active); both are reloaded at start. Default:
@@ -14,7 +15,12 @@
  *   --lockstep-timeout-ms, 200 ms, else a lost frame: generous, because a loaded machine delays
  *   an answer by a hundred milliseconds now and then; each lost frame costs that much time); time =
  * cycle x period; no cycle runs while the axis rests and nothing is asked of it, so a recording
- * depends only on the commands.
+ * depends only on the commands. --wait listener (default) runs the next cycle inside Cyclone's
+ * data-available callback of the plant's answer; --wait waitset wakes the cycle thread on a
+ * waitset instead (one thread wake-up more per exchange; the results are the same).
+ * --lockstep-max-speed X keeps the simulation at most X times faster than real time, for a person
+ * or a test acting on the moving press (an emergency stop during forming lands in the same phase
+ * of the stroke whatever the machine's speed; the recording does not change).
  * --mode realtime: clock_nanosleep(TIMER_ABSTIME) at the period (default [runtime] period_s, or
  *   --period-us), SCHED_FIFO at --prio (default 49) where permitted, mlockall, --cpu affinity.
  *   Feedback is fresh while the newest answer is at most 2 cycles old (the plant's clock is not
@@ -47,8 +53,8 @@ static void usage(FILE *f)
                "[--mode lockstep|realtime]\n"
                "  [--state-dir DIR] [--record FILE.csv] [--profile FILE] [--period-us N] "
                "[--cpu N]\n"
-               "  [--prio P] [--lockstep-timeout-ms N] [--watchdog-cycles N] [--max-cycles N] "
-               "[--quiet]\n");
+               "  [--prio P] [--lockstep-timeout-ms N] [--watchdog-cycles N] [--max-cycles N]\n"
+               "  [--wait listener|waitset] [--lockstep-max-speed X] [--quiet]\n");
 }
 
 static int num(const char *opt, const char *s, double lo, double hi, double *out)
@@ -70,6 +76,7 @@ static int parse(int argc, char **argv, shell_opts_t *o)
     memset(o, 0, sizeof *o);
     o->press = "press-1";
     o->mode = "lockstep";
+    o->wait = "listener";
     o->domain = -1;
     o->cpu = -1;
     o->prio = 49;
@@ -90,6 +97,8 @@ static int parse(int argc, char **argv, shell_opts_t *o)
             o->record = v;
         else if (!strcmp(a, "--profile") && v)
             o->profile = v;
+        else if (!strcmp(a, "--wait") && v)
+            o->wait = v;
         else if (!strcmp(a, "--domain"))
             r = num(a, v, 0, 230, &x), o->domain = (int)x;
         else if (!strcmp(a, "--period-us"))
@@ -100,6 +109,8 @@ static int parse(int argc, char **argv, shell_opts_t *o)
             r = num(a, v, 1, 98, &x), o->prio = (int)x;
         else if (!strcmp(a, "--lockstep-timeout-ms"))
             r = num(a, v, 1, 10000, &x), o->lockstep_timeout_ms = (long)x;
+        else if (!strcmp(a, "--lockstep-max-speed"))
+            r = num(a, v, 0, 1e6, &x), o->lockstep_max_speed = x;
         else if (!strcmp(a, "--watchdog-cycles"))
             r = num(a, v, 1, 1000, &x), o->watchdog_cycles = (unsigned)x;
         else if (!strcmp(a, "--max-cycles"))
@@ -120,6 +131,10 @@ static int parse(int argc, char **argv, shell_opts_t *o)
     }
     if (strcmp(o->mode, "lockstep") != 0 && strcmp(o->mode, "realtime") != 0) {
         fprintf(stderr, "press-runtime: --mode %s: expected lockstep or realtime\n", o->mode);
+        return -1;
+    }
+    if (strcmp(o->wait, "listener") != 0 && strcmp(o->wait, "waitset") != 0) {
+        fprintf(stderr, "press-runtime: --wait %s: expected listener or waitset\n", o->wait);
         return -1;
     }
     if (strlen(o->press) == 0 || strlen(o->press) > 32) {
@@ -154,7 +169,10 @@ static int open_dds(shell_t *sh)
                 dds_strretcode(sh->pp));
         return -1;
     }
-    sh->rd_in = pdds_reader(sh->pp, PDDS_DRIVE_INPUTS);
+    dds_listener_t *l = shell_rt_listener(sh);
+    sh->rd_in = pdds_reader_listener(sh->pp, PDDS_DRIVE_INPUTS, l);
+    if (l != NULL)
+        dds_delete_listener(l);
     sh->wr_out = pdds_writer(sh->pp, PDDS_DRIVE_OUTPUTS);
     sh->wr_state = pdds_writer(sh->pp, PDDS_PRESS_STATE);
     sh->wr_status = pdds_writer(sh->pp, PDDS_RUNTIME_STATUS);
@@ -210,6 +228,8 @@ int main(int argc, char **argv)
     hist_init(&sh.stats->latency);
     hist_init(&sh.stats->compute);
     hist_init(&sh.stats->exchange);
+    if (shell_rt_prepare(&sh) != 0)
+        goto err_dds;
     if (open_dds(&sh) != 0)
         goto err_dds;
     if (shell_store_open(&sh) != 0)
@@ -277,6 +297,7 @@ err_thread:
 err_dds:
     if (sh.pp > 0)
         dds_delete(sh.pp);
+    shell_rt_fini(&sh);
     free(sh.stats);
 err_stats:
     rt_fini(&sh.rt);

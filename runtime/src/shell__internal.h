@@ -18,11 +18,13 @@
 
 typedef struct shell_opts {
     const char *config, *press, *mode, *state_dir, *record, *profile;
+    const char *wait; /* lockstep: "listener" (default) or "waitset" */
     int domain;
     long period_us; /* 0: the config's */
     int cpu;        /* -1: no affinity */
     int prio;       /* SCHED_FIFO priority */
     long lockstep_timeout_ms;
+    double lockstep_max_speed;     /* lockstep: at most this many times real time (0: unlimited) */
     unsigned long long max_cycles; /* 0: unlimited (tests) */
     unsigned watchdog_cycles;      /* 0: the config's */
     int quiet;
@@ -45,6 +47,24 @@ typedef struct shell_profile {
     char path[1024];
 } shell_profile_t;
 
+/* Lockstep exchange, shared by the cycle thread and (with --wait listener) Cyclone's receive
+ * thread, which runs the next cycle inside the data-available callback as soon as the answer is
+ * in (one thread wake-up less per exchange). mu serialises every use of the core's cycle side. */
+#define SHELL_WRITE_RING 16
+typedef struct shell_lockstep {
+    pthread_mutex_t mu;
+    pthread_cond_t cv; /* CLOCK_MONOTONIC; signalled when the chain of cycles comes to rest */
+    int listener;
+    int waiting;        /* a frame is out and its answer not yet in */
+    uint64_t pending;   /* that frame's cycle */
+    int64_t sent_ns;    /* when it was (last) sent, monotonic */
+    int64_t spacing_ns; /* --lockstep-max-speed: the least time between two frames (0: none) */
+    press_DriveOutputs frame;
+    rt_drive_in_t in;
+    int have_in;
+    int64_t written[SHELL_WRITE_RING]; /* wall-clock ns at which cycle k's frame was written */
+} shell_lockstep_t;
+
 typedef struct shell {
     shell_opts_t o;
     cfg_press_t cfg;
@@ -53,6 +73,7 @@ typedef struct shell {
     int lockstep;
     atomic_int stop;
     pthread_t rt_thread;
+    shell_lockstep_t ls;
 
     dds_entity_t pp;
     dds_entity_t rd_in, wr_out; /* realtime thread */
@@ -73,6 +94,11 @@ typedef struct shell {
     unsigned long records_written;
 } shell_t;
 
+/* shell_rt.c: the lockstep exchange state (before the DDS entities: the DriveInputs reader is
+ * created with the listener shell_rt_listener() returns, NULL when there is none to attach). */
+int shell_rt_prepare(shell_t *sh);
+dds_listener_t *shell_rt_listener(shell_t *sh);
+void shell_rt_fini(shell_t *sh);
 /* shell_rt.c: starts the realtime thread (SCHED_FIFO when permitted, else normal priority with a
  * warning; affinity; prefaulted stack) and joins it. */
 int shell_rt_start(shell_t *sh);

@@ -58,9 +58,8 @@ static void from_dds(const press_DriveInputs *d, rt_drive_in_t *i)
 
 /* Wall-clock times (ns) at which the last cycles' outputs were written, by cycle: the exchange
  * time of an answer is its source timestamp (the plant's write, same host clock) minus these. */
-#define WRITE_RING 16
 typedef struct xchg {
-    int64_t written[WRITE_RING];
+    int64_t written[SHELL_WRITE_RING];
 } xchg_t;
 
 static int64_t wall_ns(void)
@@ -72,9 +71,10 @@ static int64_t wall_ns(void)
 
 /* Takes every DriveInputs sample waiting (non-blocking; fixed-size type, no allocation) and keeps
  * the newest of this press. Returns 1 when one was taken; *echo_hit when one answers `cycle`.
- * Each answer to one of the last WRITE_RING cycles adds its exchange time to the histogram. */
+ * Each answer to one of the last SHELL_WRITE_RING cycles adds its exchange time to the
+ * histogram (written: the write times by cycle, NULL for none). */
 static int take_inputs(shell_t *sh, rt_drive_in_t *in, uint64_t cycle, int *echo_hit,
-                       const xchg_t *x)
+                       const int64_t *written)
 {
     press_DriveInputs s;
     void *ptr = &s;
@@ -87,9 +87,10 @@ static int take_inputs(shell_t *sh, rt_drive_in_t *in, uint64_t cycle, int *echo
         got = 1;
         if (s.cycle_echo == cycle)
             *echo_hit = 1;
-        if (x != NULL && s.cycle_echo <= sh->rt.cycle && s.cycle_echo + WRITE_RING > sh->rt.cycle)
+        if (written != NULL && s.cycle_echo <= sh->rt.cycle &&
+            s.cycle_echo + SHELL_WRITE_RING > sh->rt.cycle)
             hist_add(&sh->stats->exchange,
-                     si.source_timestamp - x->written[s.cycle_echo % WRITE_RING]);
+                     si.source_timestamp - written[s.cycle_echo % SHELL_WRITE_RING]);
     }
     return got;
 }
@@ -105,69 +106,185 @@ static int plant_matched(shell_t *sh)
     return dds_get_publication_matched_status(sh->wr_out, &st) == 0 && st.current_count > 0;
 }
 
-/* Lockstep: write outputs k, wait (bounded) for the inputs with cycle_echo k; no answer in time
- * is a lost frame. While the core is quiescent no cycle runs (simulated time stands still; posted
- * profiles are taken by rt_idle), except to bring the link up with a matched plant (so that a
- * drive in Fault is reported at once); without a matched plant a cycle a command needs runs on
- * a 1 ms clock without waiting. */
-static void run_lockstep(shell_t *sh)
+/* ---- lockstep -------------------------------------------------------------------------------
+ * Write outputs k, wait (bounded) for the inputs with cycle_echo k; no answer in time is a lost
+ * frame. While the core is quiescent no cycle runs (simulated time stands still; posted profiles
+ * are taken by rt_idle), except to bring the link up with a matched plant (so that a drive in
+ * Fault is reported at once); without a matched plant a cycle a command needs runs on a 1 ms
+ * clock without waiting. With the listener, the answer's data-available callback runs the next
+ * cycle at once (ls_answered); the cycle thread then only starts the chain, notices its end and
+ * the answers that do not come. Everything below runs with ls->mu held. */
+
+int shell_rt_prepare(shell_t *sh)
+{
+    shell_lockstep_t *ls = &sh->ls;
+    memset(ls, 0, sizeof *ls);
+    ls->listener = sh->lockstep && strcmp(sh->o.wait, "listener") == 0;
+    if (sh->o.lockstep_max_speed > 0.0)
+        ls->spacing_ns = (int64_t)(sh->rt.period_s * 1e9 / sh->o.lockstep_max_speed);
+    pthread_condattr_t ca;
+    pthread_condattr_init(&ca);
+    pthread_condattr_setclock(&ca, CLOCK_MONOTONIC);
+    int e = pthread_mutex_init(&ls->mu, NULL);
+    if (e == 0 && (e = pthread_cond_init(&ls->cv, &ca)) != 0)
+        pthread_mutex_destroy(&ls->mu);
+    pthread_condattr_destroy(&ca);
+    if (e != 0)
+        fprintf(stderr, "press-runtime: lockstep: %s\n", strerror(e));
+    return e == 0 ? 0 : -1;
+}
+
+void shell_rt_fini(shell_t *sh)
+{
+    pthread_cond_destroy(&sh->ls.cv);
+    pthread_mutex_destroy(&sh->ls.mu);
+}
+
+/* May the chain of cycles run on (a matched plant, and something for the axis to do)? */
+static int ls_may_run(shell_t *sh)
+{
+    return !done(sh) && plant_matched(sh) && !(rt_quiescent(&sh->rt) && sh->rt.link_up);
+}
+
+/* --lockstep-max-speed: is it too early for the next frame? */
+static int ls_early(const shell_lockstep_t *ls)
+{
+    return ls->spacing_ns > 0 && now_ns() - ls->sent_ns < ls->spacing_ns;
+}
+
+/* Runs the next cycle and sends its frame. */
+static void ls_send(shell_t *sh, shell_lockstep_t *ls)
 {
     shell_stats_t *st = sh->stats;
-    dds_entity_t ws = dds_create_waitset(sh->pp);
-    dds_entity_t rc = dds_create_readcondition(sh->rd_in, DDS_ANY_STATE);
-    dds_waitset_attach(ws, rc, sh->rd_in);
-    rt_drive_in_t in;
-    memset(&in, 0, sizeof in);
-    int have_in = 0;
-    xchg_t x = {{0}};
+    int64_t t0 = now_ns();
+    rt_drive_out_t out;
+    rt_cycle(&sh->rt, ls->have_in ? &ls->in : NULL, &out);
+    int64_t t1 = now_ns();
+    hist_add(&st->compute, t1 - t0);
+    atomic_fetch_add_explicit(&st->cycles, 1, memory_order_relaxed);
+    to_dds(sh, &out, &ls->frame);
+    ls->written[out.cycle % SHELL_WRITE_RING] = wall_ns();
+    ls->pending = out.cycle;
+    ls->waiting = 1;
+    ls->sent_ns = t1;
+    dds_write(sh->wr_out, &ls->frame);
+}
+
+/* Takes the answers waiting; 1 when the awaited one is among them. */
+static int ls_take(shell_t *sh, shell_lockstep_t *ls)
+{
+    int hit = 0;
+    if (take_inputs(sh, &ls->in, ls->pending, &hit, ls->written))
+        ls->have_in = 1;
+    return ls->waiting && hit;
+}
+
+static void on_inputs(dds_entity_t rd, void *arg)
+{
+    shell_t *sh = arg;
+    shell_lockstep_t *ls = &sh->ls;
+    (void)rd;
+    pthread_mutex_lock(&ls->mu);
+    if (ls_take(sh, ls)) {
+        ls->waiting = 0;
+        if (ls_may_run(sh) && !ls_early(ls))
+            ls_send(sh, ls);
+        else
+            pthread_cond_signal(&ls->cv); /* the cycle thread takes over */
+    }
+    pthread_mutex_unlock(&ls->mu);
+}
+
+dds_listener_t *shell_rt_listener(shell_t *sh)
+{
+    if (!sh->ls.listener)
+        return NULL;
+    dds_listener_t *l = dds_create_listener(sh);
+    dds_lset_data_available(l, on_inputs);
+    return l;
+}
+
+static void ls_sleep_1ms(shell_lockstep_t *ls)
+{
+    pthread_mutex_unlock(&ls->mu);
+    struct timespec d = {0, 1000000L};
+    clock_nanosleep(CLOCK_MONOTONIC, 0, &d, NULL);
+    pthread_mutex_lock(&ls->mu);
+}
+
+/* Waits for the answer to the frame out (waitset or the listener's signal) until the deadline,
+ * at most 50 ms at a time (so that a stop is noticed). */
+static void ls_wait(shell_t *sh, shell_lockstep_t *ls, dds_entity_t ws, int64_t deadline)
+{
+    int64_t until = deadline < now_ns() + 50000000LL ? deadline : now_ns() + 50000000LL;
+    if (ls->listener) {
+        struct timespec ts = ts_of(until);
+        pthread_cond_timedwait(&ls->cv, &ls->mu, &ts);
+        return;
+    }
+    pthread_mutex_unlock(&ls->mu);
+    dds_waitset_wait(ws, NULL, 0, until - now_ns());
+    pthread_mutex_lock(&ls->mu);
+    if (ls_take(sh, ls))
+        ls->waiting = 0;
+}
+
+static void run_lockstep(shell_t *sh)
+{
+    shell_lockstep_t *ls = &sh->ls;
+    dds_entity_t ws = 0, rc = 0;
+    if (!ls->listener) {
+        ws = dds_create_waitset(sh->pp);
+        rc = dds_create_readcondition(sh->rd_in, DDS_ANY_STATE);
+        dds_waitset_attach(ws, rc, sh->rd_in);
+    }
     int64_t timeout_ns = sh->o.lockstep_timeout_ms * 1000000LL;
+    pthread_mutex_lock(&ls->mu);
     while (!done(sh)) {
+        if (ls->waiting) {
+            int64_t deadline = ls->sent_ns + (sh->rt.link_up ? timeout_ns : LINKUP_RESEND_NS);
+            if (now_ns() < deadline) {
+                ls_wait(sh, ls, ws, deadline);
+                if (!ls->waiting && ls_may_run(sh) && !ls_early(ls))
+                    ls_send(sh, ls); /* waitset: the answer is in */
+                continue;
+            }
+            /* Until the link is up, an unanswered frame is sent again rather than lost:
+             * discovery may not have finished in both directions, and the number of recorded
+             * cycles must not depend on how long it takes. */
+            if (!sh->rt.link_up && spsc_count(&sh->rt.cmds) == 0) {
+                ls->sent_ns = now_ns();
+                dds_write(sh->wr_out, &ls->frame);
+                continue;
+            }
+            ls->waiting = 0; /* a lost frame: the next cycle runs on the feedback it has */
+        }
         int matched = plant_matched(sh);
         if (rt_quiescent(&sh->rt) && !(matched && !sh->rt.link_up)) {
             rt_idle(&sh->rt);
-            struct timespec d = {0, 1000000L};
-            clock_nanosleep(CLOCK_MONOTONIC, 0, &d, NULL);
+            ls_sleep_1ms(ls);
             continue;
         }
-        int64_t t0 = now_ns();
-        rt_drive_out_t out;
-        rt_cycle(&sh->rt, have_in ? &in : NULL, &out);
-        int64_t t1 = now_ns();
-        hist_add(&st->compute, t1 - t0);
-        atomic_fetch_add_explicit(&st->cycles, 1, memory_order_relaxed);
-        press_DriveOutputs d;
-        to_dds(sh, &out, &d);
-        x.written[out.cycle % WRITE_RING] = wall_ns();
-        dds_write(sh->wr_out, &d);
+        if (ls_early(ls)) {
+            pthread_mutex_unlock(&ls->mu);
+            struct timespec ts = ts_of(ls->sent_ns + ls->spacing_ns);
+            clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL);
+            pthread_mutex_lock(&ls->mu);
+            continue;
+        }
+        ls_send(sh, ls);
         if (!matched) {
-            struct timespec p = {0, 1000000L};
-            clock_nanosleep(CLOCK_MONOTONIC, 0, &p, NULL);
-            (void)take_inputs(sh, &in, out.cycle, &(int){0}, NULL);
-            continue;
-        }
-        int hit = 0;
-        int64_t deadline = t1 + (sh->rt.link_up ? timeout_ns : LINKUP_RESEND_NS);
-        for (;;) {
-            if (take_inputs(sh, &in, out.cycle, &hit, &x))
-                have_in = 1;
-            if (hit || done(sh))
-                break;
-            int64_t left = deadline - now_ns();
-            if (left <= 0) {
-                /* Until the link is up, an unanswered frame is sent again rather than lost:
-                 * discovery may not have finished in both directions, and the number of
-                 * recorded cycles must not depend on how long it takes. */
-                if (sh->rt.link_up || spsc_count(&sh->rt.cmds) != 0)
-                    break;
-                dds_write(sh->wr_out, &d);
-                deadline = now_ns() + LINKUP_RESEND_NS;
-                continue;
-            }
-            dds_waitset_wait(ws, NULL, 0, left);
+            ls->waiting = 0;
+            ls_sleep_1ms(ls);
+            (void)take_inputs(sh, &ls->in, ls->pending, &(int){0}, NULL);
         }
     }
-    dds_delete(rc);
-    dds_delete(ws);
+    ls->waiting = 0;
+    pthread_mutex_unlock(&ls->mu);
+    if (!ls->listener) {
+        dds_delete(rc);
+        dds_delete(ws);
+    }
 }
 
 /* Realtime: absolute deadlines at the period; the newest inputs are taken at the start of each
@@ -196,7 +313,7 @@ static void run_realtime(shell_t *sh)
         }
         next += period;
         int hit = 0;
-        if (take_inputs(sh, &in, last_cycle, &hit, &x))
+        if (take_inputs(sh, &in, last_cycle, &hit, x.written))
             have_in = 1;
         int64_t t_taken = now_ns();
         if (t_taken - wake > atomic_load_explicit(&st->take_max_ns, memory_order_relaxed))
@@ -212,7 +329,7 @@ static void run_realtime(shell_t *sh)
         atomic_fetch_add_explicit(&st->cycles, 1, memory_order_relaxed);
         press_DriveOutputs d;
         to_dds(sh, &out, &d);
-        x.written[out.cycle % WRITE_RING] = wall_ns();
+        x.written[out.cycle % SHELL_WRITE_RING] = wall_ns();
         dds_write(sh->wr_out, &d);
         int64_t t_write = now_ns();
         if (t_write - t1 > atomic_load_explicit(&st->write_max_ns, memory_order_relaxed))
