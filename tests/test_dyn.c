@@ -190,6 +190,43 @@ static void test_dyn_forming_torque_peak_of_reference_force(void **state)
     assert_near(ph, 0.0164, 0.0002);
 }
 
+/* dyn_terms() gives from one sin/cos pair what the separate functions give, over a sweep of
+ * unwrapped angles through both dead centres and for a second, heavier mechanism without gravity.
+ * The two share their expressions, so they agree to rounding: 1e-12 relative, with a floor of
+ * 1e-15 of each term's size for the zero crossings of s, ds/dtheta, M' and G at the dead centres,
+ * where a relative bound means nothing. */
+static void assert_term(double combined, double separate, double size)
+{
+    assert_near(combined, separate, 1e-12 * fabs(separate) + 1e-15 * size);
+}
+
+static void test_dyn_terms_equal_the_separate_functions(void **state)
+{
+    (void)state;
+    dyn_params_t heavy = ref.mech;
+    heavy.m2_kg *= 1.7;
+    heavy.m3_kg *= 2.3;
+    heavy.I2_kgm2 *= 1.4;
+    heavy.g_m_s2 = 0.0;
+    const dyn_params_t *mechs[] = {&ref.mech, &heavy};
+    for (int m = 0; m < 2; m++) {
+        const dyn_params_t *p = mechs[m];
+        double r = p->kin.r_m, M0 = dyn_isys_eq8(p),
+               G0 = (p->m1_kg + p->m2_kg + p->m3_kg) * 9.81 * r;
+        for (int i = -3000; i <= 3000; i++) {
+            double th = 3.0 * M_PI * i / 3000.0; /* -3 pi .. 3 pi: TDC and BDC hit exactly */
+            dyn_terms_t t;
+            dyn_terms(p, th, &t);
+            assert_term(t.s_m, kin_s(&p->kin, th), r);
+            assert_term(t.ds_m_rad, kin_ds(&p->kin, th), r);
+            assert_term(t.M_kgm2, dyn_inertia(p, th), M0);
+            assert_term(t.dM_kgm2_rad, dyn_inertia_deriv(p, th), M0);
+            assert_term(t.G_Nm, dyn_gravity(p, th), G0);
+            assert_term(t.ds_m_rad * 1e5, dyn_force_torque(p, th, 1e5), 1e5 * r);
+        }
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -199,6 +236,7 @@ int main(void)
         cmocka_unit_test(test_dyn_inertia_derivative_and_gravity_match_numerical),
         cmocka_unit_test(test_dyn_reference_inertia_figures),
         cmocka_unit_test(test_dyn_forming_torque_peak_of_reference_force),
+        cmocka_unit_test(test_dyn_terms_equal_the_separate_functions),
     };
     return cmocka_run_group_tests(tests, load_ref, NULL);
 }

@@ -2,6 +2,8 @@
 
 #include <math.h>
 
+#include "kin__angle.h"
+
 const char *kin_strerror(kin_err_t e)
 {
     switch (e) {
@@ -15,21 +17,15 @@ const char *kin_strerror(kin_err_t e)
     return "unknown kinematics error";
 }
 
-/* q = sqrt(l^2 - r^2 sin^2 theta) = l cos(beta): the rod's vertical projection. */
-static double rod_q(const kin_params_t *p, double sn)
-{
-    return sqrt(p->l_m * p->l_m - p->r_m * p->r_m * sn * sn);
-}
-
 double kin_c(const kin_params_t *p, double theta)
 {
-    return p->r_m * cos(theta) / rod_q(p, sin(theta));
+    return p->r_m * cos(theta) / kin__rod_q(p, sin(theta));
 }
 
 double kin_s(const kin_params_t *p, double theta)
 {
-    /* y = r cos(theta) + l cos(beta) is the ram's distance below the crank axis; s = l + r - y. */
-    return p->l_m + p->r_m - p->r_m * cos(theta) - rod_q(p, sin(theta));
+    kin__angle_t a = kin__angle(p, theta);
+    return kin__s(p, &a);
 }
 
 /* With u = r^2 sin(theta) cos(theta) = (r^2/2) sin(2 theta) and q as above:
@@ -39,16 +35,15 @@ double kin_s(const kin_params_t *p, double theta)
  * with u' = r^2 cos(2 theta), u'' = -2 r^2 sin(2 theta). */
 double kin_ds(const kin_params_t *p, double theta)
 {
-    double sn = sin(theta), cs = cos(theta);
-    double q = rod_q(p, sn);
-    return p->r_m * sn + p->r_m * p->r_m * sn * cs / q;
+    kin__angle_t a = kin__angle(p, theta);
+    return kin__ds(p, &a);
 }
 
 double kin_d2s(const kin_params_t *p, double theta)
 {
     double sn = sin(theta), cs = cos(theta);
     double r2 = p->r_m * p->r_m;
-    double q = rod_q(p, sn);
+    double q = kin__rod_q(p, sn);
     double u = r2 * sn * cs, u1 = r2 * cos(2.0 * theta);
     return p->r_m * cs + u1 / q + u * u / (q * q * q);
 }
@@ -57,7 +52,7 @@ double kin_d3s(const kin_params_t *p, double theta)
 {
     double sn = sin(theta), cs = cos(theta);
     double r2 = p->r_m * p->r_m;
-    double q = rod_q(p, sn);
+    double q = kin__rod_q(p, sn);
     double q2 = q * q;
     double u = r2 * sn * cs, u1 = r2 * cos(2.0 * theta), u2 = -2.0 * r2 * sin(2.0 * theta);
     return -p->r_m * sn + u2 / q + 3.0 * u * u1 / (q2 * q) + 3.0 * u * u * u / (q2 * q2 * q);
@@ -79,10 +74,11 @@ kin_err_t kin_theta_from_s(const kin_params_t *p, double s_m, int branch, double
     /* One Newton step on s(theta) = s_m polishes acos's loss of precision near the dead centres,
      * where d(acos)/dx is unbounded; it is skipped where s' is too small to divide by. */
     for (int i = 0; i < 2; i++) {
-        double d = kin_ds(p, th);
+        kin__angle_t a = kin__angle(p, th);
+        double d = kin__ds(p, &a);
         if (fabs(d) < 1e-9)
             break;
-        double nt = th - (kin_s(p, th) - s_m) / d;
+        double nt = th - (kin__s(p, &a) - s_m) / d;
         if (nt >= 0.0 && nt <= M_PI)
             th = nt;
     }
@@ -94,15 +90,15 @@ void kin_ram_from_crank(const kin_params_t *p, double theta, double w, double al
                         double *s, double *v, double *a, double *j)
 {
     /* One sin/cos pair and one square root for all four (the cycle calls this every 1 ms). */
-    double sn = sin(theta), cs = cos(theta);
+    kin__angle_t g = kin__angle(p, theta);
+    double sn = g.sn, cs = g.cs, q = g.q, q2 = q * q;
     double r = p->r_m, r2 = r * r;
-    double q = rod_q(p, sn), q2 = q * q;
     double sn2 = 2.0 * sn * cs, cs2 = cs * cs - sn * sn; /* sin(2 theta), cos(2 theta) */
     double u = r2 * sn * cs, u1 = r2 * cs2, u2 = -2.0 * r2 * sn2;
-    double d1 = r * sn + u / q;
+    double d1 = kin__ds(p, &g);
     double d2 = r * cs + u1 / q + u * u / (q2 * q);
     if (s)
-        *s = p->l_m + r - r * cs - q;
+        *s = kin__s(p, &g);
     if (v)
         *v = d1 * w;
     if (a)

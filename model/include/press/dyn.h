@@ -47,6 +47,17 @@ double dyn_inertia_deriv(const dyn_params_t *p, double theta);
  * crank axis). */
 double dyn_gravity(const dyn_params_t *p, double theta);
 double dyn_potential(const dyn_params_t *p, double theta);
+/* Every per-angle term a simulation step needs, from one sin/cos pair and one square root (the
+ * plant evaluates them 16 times per 1 ms cycle). Each field equals what its separate function
+ * returns: kin_s, kin_ds, dyn_inertia, dyn_inertia_deriv, dyn_gravity. */
+typedef struct dyn_terms {
+    double s_m;         /* ram height s(theta), Eq. (1) */
+    double ds_m_rad;    /* ds/dtheta: the force's lever, Q = F ds/dtheta (Eq. 26-27) */
+    double M_kgm2;      /* M(theta) */
+    double dM_kgm2_rad; /* dM/dtheta */
+    double G_Nm;        /* G(theta) = dV/dtheta */
+} dyn_terms_t;
+void dyn_terms(const dyn_params_t *p, double theta, dyn_terms_t *t);
 /* Generalised force of a ram force F (upward positive) on the crank: Q = F ds/dtheta
  * = F r sin(theta) (1 + c), Eq. (26)-(27). */
 double dyn_force_torque(const dyn_params_t *p, double theta, double force_N);
