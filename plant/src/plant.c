@@ -200,12 +200,13 @@ typedef struct mech_terms {
     double M, dM, G, Fs; /* M(theta), M'(theta), G(theta), F ds/dtheta (Eq. 7, 26-27) */
 } mech_terms_t;
 
-static void mech_terms(const dyn_params_t *m, double th, double F, mech_terms_t *t)
+/* The terms at angle-terms d under ram force F. */
+static void mech_terms(const dyn_terms_t *d, double F, mech_terms_t *t)
 {
-    t->M = dyn_inertia(m, th);
-    t->dM = dyn_inertia_deriv(m, th);
-    t->G = dyn_gravity(m, th);
-    t->Fs = dyn_force_torque(m, th, F);
+    t->M = d->M_kgm2;
+    t->dM = d->dM_kgm2_rad;
+    t->G = d->G_Nm;
+    t->Fs = F * d->ds_m_rad;
 }
 
 /* Symplectic Euler in the generalised momentum p = (M + B) w (plant.h):
@@ -228,8 +229,10 @@ static double symplectic_step(const mech_terms_t *t, double B, double Q, double 
 void plant_mech_step(const dyn_params_t *m, double *theta, double *p, double tau_Nm, double force_N,
                      double dt_s)
 {
+    dyn_terms_t d;
+    dyn_terms(m, *theta, &d);
     mech_terms_t t;
-    mech_terms(m, *theta, force_N, &t);
+    mech_terms(&d, force_N, &t);
     (void)symplectic_step(&t, 0.0, tau_Nm, dt_s, theta, p);
 }
 
@@ -272,11 +275,13 @@ static double accel_motor_side(const plant_t *p, double w, double tau_m, double 
 static void mech_substep(plant_t *p, double tau_em, int brake)
 {
     const double dt = p->dt_s, n = p->ratio;
-    double s = kin_s(&p->mech_true.kin, p->theta_c);
-    p->force_N = workpiece_force(p, s);
+    /* One geometry evaluation: the height for the workpiece, then the terms under its force. */
+    dyn_terms_t d;
+    dyn_terms(&p->mech_true, p->theta_c, &d);
+    p->force_N = workpiece_force(p, d.s_m);
     double tau_b = brake ? -sgn(p->w_m) * p->brake_torque_Nm : 0.0;
     mech_terms_t t;
-    mech_terms(&p->mech_true, p->theta_c, p->force_N, &t);
+    mech_terms(&d, p->force_N, &t);
     if (!p->compliant) {
         double A = 0.0, B = 0.0, w_old = p->w_c, th_old = p->theta_c;
         train_branch(p, &t, w_old, tau_em + tau_b, &A, &B);
