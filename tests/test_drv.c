@@ -113,6 +113,56 @@ static void test_drv_motor_torque_inertia_and_round_trip(void **state)
     }
 }
 
+/* The power-flow branch drv_prep_crank_torque() reports: over its range of accelerations the
+ * crank torque is the straight line A - B al through the evaluated point (to 1e-9 of the torques
+ * involved: rounding is ~1e-15 of them), the range contains that point, and just past a finite
+ * end (1e-6 relative, far beyond the 1e-12 band the range is narrowed by) a stage's flow has
+ * turned, so B differs: by the efficiency's 4 % at least, checked at 0.1 %. At standstill the
+ * range is empty (the acceleration decides the flow). */
+static void test_drv_branch_is_linear_over_its_range_and_ends_where_the_flow_turns(void **state)
+{
+    (void)state;
+    drv_prep_t d;
+    drv_prep_init(&d, &ref.train);
+    const double ws[] = {-3.0, 0.5, 4.0, 0.0}, taus[] = {-200.0, -0.5, 0.3, 150.0};
+    const double als[] = {-40.0, -1.0, 0.0, 2.0, 30.0};
+    int ends = 0;
+    for (int i = 0; i < 4; i++)
+        for (int j = 0; j < 4; j++)
+            for (int k = 0; k < 5; k++) {
+                double w = ws[i], tm = taus[j], al = als[k];
+                drv_branch_t b;
+                double t0 = drv_prep_crank_torque(&d, w, al, tm, &b);
+                assert_near(t0, drv_crank_torque(&ref.train, w, al, tm), 1e-12 * fabs(t0));
+                if (w == 0.0) {
+                    assert_true(b.al_lo_rad_s2 > b.al_hi_rad_s2);
+                    continue;
+                }
+                if (b.al_lo_rad_s2 > b.al_hi_rad_s2)
+                    continue; /* the flow turns within rounding of al itself */
+                assert_true(b.al_lo_rad_s2 <= al && al <= b.al_hi_rad_s2);
+                double lo = fmax(b.al_lo_rad_s2, al - 50.0), hi = fmin(b.al_hi_rad_s2, al + 50.0);
+                for (int e = 0; e <= 4; e++) {
+                    double x = lo + (hi - lo) * e / 4.0;
+                    double line = t0 - b.inertia_kgm2 * (x - al);
+                    double tol = 1e-9 * (fabs(t0) + b.inertia_kgm2 * fabs(x - al) + 1.0);
+                    assert_near(drv_crank_torque(&ref.train, w, x, tm), line, tol);
+                }
+                const double end[2] = {b.al_lo_rad_s2, b.al_hi_rad_s2};
+                for (int e = 0; e < 2; e++) {
+                    if (!isfinite(end[e]))
+                        continue;
+                    double past = end[e] + (e ? 1.0 : -1.0) * 1e-6 * (1.0 + fabs(end[e]));
+                    drv_branch_t b2;
+                    (void)drv_prep_crank_torque(&d, w, past, tm, &b2);
+                    assert_true(fabs(b2.inertia_kgm2 - b.inertia_kgm2) > 1e-3 * b.inertia_kgm2);
+                    ends++;
+                }
+            }
+    print_message("%d finite range ends checked\n", ends);
+    assert_true(ends >= 10);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -122,6 +172,7 @@ int main(void)
         cmocka_unit_test(test_drv_rated_force_point_at_7_mm),
         cmocka_unit_test(test_drv_efficiency_follows_power_flow),
         cmocka_unit_test(test_drv_motor_torque_inertia_and_round_trip),
+        cmocka_unit_test(test_drv_branch_is_linear_over_its_range_and_ends_where_the_flow_turns),
     };
     return cmocka_run_group_tests(tests, load_ref, NULL);
 }

@@ -69,22 +69,87 @@ double drv_motor_torque(const drv_train_t *t, double w_crank, double al_crank, d
     return tau + t->motor.rotor_inertia_kgm2 * al + t->motor.viscous_Nms_rad * w;
 }
 
-double drv_crank_torque(const drv_train_t *t, double w_crank, double al_crank, double tau_motor)
+void drv_prep_init(drv_prep_t *d, const drv_train_t *t)
 {
-    double n = drv_ratio_total(t);
-    double w = w_crank * n, al = al_crank * n;
-    double tau = tau_motor - t->motor.rotor_inertia_kgm2 * al - t->motor.viscous_Nms_rad * w;
+    d->n_stages = t->n_stages;
+    d->ratio = drv_ratio_total(t);
+    d->rotor_kgm2 = t->motor.rotor_inertia_kgm2;
+    d->viscous_Nms = t->motor.viscous_Nms_rad;
+    double n = d->ratio;
     for (int k = 0; k < t->n_stages; k++) {
         const drv_stage_t *s = &t->stage[k];
-        tau -= s->inertia_kgm2 * al;
+        d->inertia_kgm2[k] = s->inertia_kgm2;
+        d->speed_ratio[k] = n;
+        d->motoring[k] = s->ratio * s->efficiency;
+        d->generating[k] = s->ratio / s->efficiency;
+        n /= s->ratio;
+    }
+}
+
+/* Relative rounding band around a stage torque's sign change: the torque at another
+ * acceleration of the branch differs from its value extrapolated along the branch by a few
+ * rounding errors of the magnitudes it is added up from (~1e-15 of them). */
+#define BRANCH_ROUNDING_BAND 1e-12
+
+/* Narrows [*lo, *hi] to the accelerations al + x over which tau - dtau x keeps the sign of tau by
+ * more than BRANCH_ROUNDING_BAND (size + |dtau x|); empties it when tau is within the band. */
+static void branch_narrow(double tau, double dtau, double size, double al, double *lo, double *hi)
+{
+    double margin = fabs(tau) - BRANCH_ROUNDING_BAND * size;
+    if (!(margin > 0.0)) {
+        *lo = INFINITY;
+        *hi = -INFINITY;
+        return;
+    }
+    if (dtau == 0.0)
+        return;
+    double reach = margin / (fabs(dtau) * (1.0 + BRANCH_ROUNDING_BAND));
+    if ((tau > 0.0) == (dtau > 0.0)) { /* a larger al drives tau towards zero */
+        if (al + reach < *hi)
+            *hi = al + reach;
+    } else if (al - reach > *lo) {
+        *lo = al - reach;
+    }
+}
+
+double drv_prep_crank_torque(const drv_prep_t *d, double w_crank, double al_crank, double tau_motor,
+                             drv_branch_t *b)
+{
+    double w = w_crank * d->ratio, al = al_crank * d->ratio;
+    double tau = tau_motor - d->rotor_kgm2 * al - d->viscous_Nms * w;
+    /* Along with tau: its slope in al_crank and the size of what it is added up from. */
+    double dtau = d->rotor_kgm2 * d->ratio;
+    double size = fabs(tau_motor) + fabs(d->viscous_Nms * w) + dtau * fabs(al_crank);
+    double lo = -INFINITY, hi = INFINITY;
+    if (w_crank == 0.0)
+        lo = INFINITY, hi = -INFINITY;
+    for (int k = 0; k < d->n_stages; k++) {
+        double nk = d->speed_ratio[k], J = d->inertia_kgm2[k];
+        w = w_crank * nk;
+        al = al_crank * nk;
+        tau -= J * al;
+        dtau += J * nk;
+        size += J * fabs(al);
+        branch_narrow(tau, dtau, size, al_crank, &lo, &hi);
         /* tau is what the stage's input shaft passes on; power flows to the load when it pushes
          * the way the shaft turns. */
-        tau =
-            motoring(tau, w, al) ? tau * s->ratio * s->efficiency : tau * s->ratio / s->efficiency;
-        w /= s->ratio;
-        al /= s->ratio;
+        double f = motoring(tau, w, al) ? d->motoring[k] : d->generating[k];
+        tau *= f;
+        dtau *= f;
+        size *= f;
     }
+    b->inertia_kgm2 = dtau;
+    b->al_lo_rad_s2 = lo;
+    b->al_hi_rad_s2 = hi;
     return tau;
+}
+
+double drv_crank_torque(const drv_train_t *t, double w_crank, double al_crank, double tau_motor)
+{
+    drv_prep_t d;
+    drv_branch_t b;
+    drv_prep_init(&d, t);
+    return drv_prep_crank_torque(&d, w_crank, al_crank, tau_motor, &b);
 }
 
 double drv_motor_rpm(const drv_train_t *t, double w_crank)

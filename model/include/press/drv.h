@@ -69,6 +69,36 @@ double drv_motor_torque(const drv_train_t *t, double w_crank, double al_crank, d
  * motor's electromagnetic torque is tau_motor and the train turns at (w, al). */
 double drv_crank_torque(const drv_train_t *t, double w_crank, double al_crank, double tau_motor);
 
+/* drv_crank_torque() with the train's constants worked out once, for a caller that evaluates it
+ * many times (the plant: a few times per sub-step). Filled by drv_prep_init (set-up only). */
+typedef struct drv_prep {
+    int n_stages;
+    double ratio;                        /* total: motor speed / crank speed */
+    double rotor_kgm2, viscous_Nms;      /* J_M and b at the motor shaft */
+    double inertia_kgm2[DRV_MAX_STAGES]; /* stage k's inertia at its input */
+    double speed_ratio[DRV_MAX_STAGES];  /* stage k's input speed / crank speed */
+    double motoring[DRV_MAX_STAGES];     /* ratio x efficiency: torque passed on, motoring */
+    double generating[DRV_MAX_STAGES];   /* ratio / efficiency: torque passed on, generating */
+} drv_prep_t;
+
+void drv_prep_init(drv_prep_t *d, const drv_train_t *t);
+
+/* drv_crank_torque's power-flow branch: while no stage changes its direction of power flow the
+ * crank torque is linear in the crank acceleration, torque = A - B al, B being the train's
+ * inertia as the crank sees it in that branch. drv_prep_crank_torque() gives it with the range of
+ * accelerations (same speed and motor torque) over which it holds beyond doubt: every stage's
+ * torque keeps its sign there by more than a rounding band. The range is empty at standstill,
+ * where the acceleration decides the flow. */
+typedef struct drv_branch {
+    double inertia_kgm2; /* B = -d torque / d al within the branch */
+    double al_lo_rad_s2; /* the branch holds for al_lo <= al <= al_hi */
+    double al_hi_rad_s2;
+} drv_branch_t;
+
+/* drv_crank_torque(), and its branch in *b. */
+double drv_prep_crank_torque(const drv_prep_t *d, double w_crank, double al_crank, double tau_motor,
+                             drv_branch_t *b);
+
 /* Motor speed (rpm) for a crank speed (rad/s) and back. */
 double drv_motor_rpm(const drv_train_t *t, double w_crank);
 double drv_crank_speed(const drv_train_t *t, double motor_rpm);
