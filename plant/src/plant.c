@@ -236,15 +236,37 @@ void plant_mech_step(const dyn_params_t *m, double *theta, double *p, double tau
     (void)symplectic_step(&t, 0.0, tau_Nm, dt_s, theta, p);
 }
 
+/* drv_crank_torque() of the plant's train. */
+static double crank_torque(const plant_t *p, double w, double al, double tau_m, drv_branch_t *br)
+{
+    return drv_prep_crank_torque(&p->train_prep, w, al, tau_m, br);
+}
+
 /* The rigid train's crank torque in its power-flow branch: drv_crank_torque(w, al, tau_m) =
- * A - B al. Newton on M al + M' w^2 / 2 + G - F s' = A - B al (from the last sub-step's al). */
+ * A - B al. Newton on M al + M' w^2 / 2 + G - F s' = A - B al (from the last sub-step's al), B
+ * from a secant over al .. al + 1. */
 static void train_branch(const plant_t *p, const mech_terms_t *t, double w, double tau_m, double *A,
                          double *B)
 {
     double h = 0.5 * t->dM * w * w + t->G - t->Fs, al = p->al_c;
+    drv_branch_t br;
+    double t0 = crank_torque(p, w, al, tau_m, &br);
+    /* Within one branch the torque is exactly linear in al, so Newton's first step lands on the
+     * solution and the next iterations give back the same A and B (to rounding). When the branch
+     * at al holds over all the loop below would look at (al .. al + 1 and next .. next + 1), that
+     * first step is the answer: one evaluation instead of four to six. */
+    double A1 = t0 + br.inertia_kgm2 * al;
+    double al1 = (A1 - h) / (t->M + br.inertia_kgm2);
+    double lo = al < al1 ? al : al1, hi = (al < al1 ? al1 : al) + 1.0;
+    if (lo >= br.al_lo_rad_s2 && hi <= br.al_hi_rad_s2) {
+        *A = A1;
+        *B = br.inertia_kgm2;
+        return;
+    }
     for (int it = 0; it < 3; it++) {
-        double t0 = drv_crank_torque(&p->cfg.train, w, al, tau_m);
-        *B = t0 - drv_crank_torque(&p->cfg.train, w, al + 1.0, tau_m);
+        if (it > 0)
+            t0 = crank_torque(p, w, al, tau_m, &br);
+        *B = t0 - crank_torque(p, w, al + 1.0, tau_m, &br);
         *A = t0 + *B * al;
         double next = (*A - h) / (t->M + *B);
         double d = next - al;
@@ -348,6 +370,7 @@ plant_err_t plant_init(plant_t *p, const plant_config_t *cfg)
     p->cfg = *cfg;
     apply_mismatch(p);
     p->ratio = drv_ratio_total(&cfg->train);
+    drv_prep_init(&p->train_prep, &cfg->train);
     p->dt_s = cfg->period_s / cfg->substeps;
     p->counts_per_rad = cfg->drive.encoder_counts_per_rev / (2.0 * M_PI);
     p->rad_per_count = 1.0 / p->counts_per_rad;

@@ -308,6 +308,7 @@ typedef struct plant {
     int wp_in_stroke;
     double force_N;
     uint64_t rng;
+    drv_prep_t train_prep; /* cfg.train's constants for the sub-steps' crank torque */
 } plant_t;
 
 /* Initialises the plant at rest at cfg->initial_crank_angle_rad, drive in Not ready to switch
