@@ -10,7 +10,7 @@ typedef struct geo {
     double c, dc;   /* c = dbeta/dtheta (Eq. 25), dc = dc/dtheta */
 } geo_t;
 
-static geo_t geo(const dyn_params_t *p, double theta)
+static inline geo_t geo(const dyn_params_t *p, double theta)
 {
     geo_t g;
     double r = p->kin.r_m, l = p->kin.l_m;
@@ -22,7 +22,7 @@ static geo_t geo(const dyn_params_t *p, double theta)
     return g;
 }
 
-static double inertia(const dyn_params_t *p, const geo_t *g)
+static inline double inertia(const dyn_params_t *p, const geo_t *g)
 {
     double r = p->kin.r_m, l = p->kin.l_m, sn = g->a.sn, cs = g->a.cs;
     double k2 = (l - p->l1_m) / l; /* (l - l')/l */
@@ -33,7 +33,7 @@ static double inertia(const dyn_params_t *p, const geo_t *g)
            p->m3_kg * r * r * sn * sn * a3 * a3;
 }
 
-static double inertia_deriv(const dyn_params_t *p, const geo_t *g)
+static inline double inertia_deriv(const dyn_params_t *p, const geo_t *g)
 {
     double r = p->kin.r_m, l = p->kin.l_m, sn = g->a.sn, cs = g->a.cs;
     double k2 = (l - p->l1_m) / l;
@@ -45,7 +45,7 @@ static double inertia_deriv(const dyn_params_t *p, const geo_t *g)
            p->m3_kg * r * r * (s2c * a3 * a3 + sn * sn * 2.0 * a3 * g->dc);
 }
 
-static double gravity(const dyn_params_t *p, const geo_t *g)
+static inline double gravity(const dyn_params_t *p, const geo_t *g)
 {
     double r = p->kin.r_m, l = p->kin.l_m;
     return p->g_m_s2 * r * g->a.sn *
@@ -91,12 +91,16 @@ double dyn_potential(const dyn_params_t *p, double theta)
 
 void dyn_terms(const dyn_params_t *p, double theta, dyn_terms_t *t)
 {
+    /* All into locals first: stores through t could alias p, which would keep the compiler from
+     * sharing the common subexpressions of the inlined terms. */
     geo_t g = geo(p, theta);
-    t->s_m = kin__s(&p->kin, &g.a);
-    t->ds_m_rad = kin__ds(&p->kin, &g.a);
-    t->M_kgm2 = inertia(p, &g);
-    t->dM_kgm2_rad = inertia_deriv(p, &g);
-    t->G_Nm = gravity(p, &g);
+    double s = kin__s(&p->kin, &g.a), ds = kin__ds(&p->kin, &g.a);
+    double M = inertia(p, &g), dM = inertia_deriv(p, &g), G = gravity(p, &g);
+    t->s_m = s;
+    t->ds_m_rad = ds;
+    t->M_kgm2 = M;
+    t->dM_kgm2_rad = dM;
+    t->G_Nm = G;
 }
 
 double dyn_force_torque(const dyn_params_t *p, double theta, double force_N)
