@@ -308,7 +308,8 @@ static void mech_substep(plant_t *p, double tau_em, int brake)
         double A = 0.0, B = 0.0, w_old = p->w_c, th_old = p->theta_c;
         train_branch(p, &t, w_old, tau_em + tau_b, &A, &B);
         /* A branch change changes the momentum's inertia: keep the speed continuous. */
-        p->p_c *= (t.M + B) / (t.M + p->B_c);
+        if (B != p->B_c)
+            p->p_c *= (t.M + B) / (t.M + p->B_c);
         p->B_c = B;
         double w = symplectic_step(&t, B, A, dt, &p->theta_c, &p->p_c);
         if (brake && (w_old == 0.0 || w_old * w <= 0.0)) {
@@ -372,6 +373,9 @@ plant_err_t plant_init(plant_t *p, const plant_config_t *cfg)
     p->ratio = drv_ratio_total(&cfg->train);
     drv_prep_init(&p->train_prep, &cfg->train);
     p->dt_s = cfg->period_s / cfg->substeps;
+    p->speed_limit_rad_s = cfg->drive.speed_limit_rpm / DRV_RPM_PER_RAD_S;
+    p->vel_ki_Nm_rad = cfg->drive.vel_kp_Nms / cfg->drive.vel_ti_s;
+    p->i2t_rate = p->dt_s / cfg->drive.i2t_time_constant_s;
     p->counts_per_rad = cfg->drive.encoder_counts_per_rev / (2.0 * M_PI);
     p->rad_per_count = 1.0 / p->counts_per_rad;
     p->torque_per_mille_Nm = cfg->train.motor.torque_rated_Nm / 1000.0;
@@ -488,7 +492,7 @@ static double velocity_pi(plant_t *p, double w_ref, double tau_ff, double tau_ma
     double u = d->vel_kp_Nms * e + p->vel_int + tau_ff;
     double sat = clamp(u, -tau_max_neg, tau_max_pos);
     if (sat == u || sgn(e) != sgn(u))
-        p->vel_int += d->vel_kp_Nms / d->vel_ti_s * e * p->dt_s;
+        p->vel_int += p->vel_ki_Nm_rad * e * p->dt_s;
     else
         p->limited = 1;
     return sat;
@@ -499,7 +503,7 @@ static double cascade(plant_t *p, double phi_fb)
 {
     const cfg_drive_t *d = &p->cfg.drive;
     const double rpc = p->rad_per_count, tpm = p->torque_per_mille_Nm;
-    double w_lim = d->speed_limit_rpm / DRV_RPM_PER_RAD_S;
+    double w_lim = p->speed_limit_rad_s;
     double env = plant_torque_envelope(&p->cfg, p->w_m);
     /* Motoring torque (same sign as the speed) is held to the envelope; braking to the limit. */
     double tmax_pos = p->w_m > 0.0 ? env : d->torque_limit_Nm;
@@ -644,7 +648,7 @@ void plant_step(plant_t *p, const plant_rx_t *rx, plant_tx_t *tx, plant_truth_t 
         if (fabs(p->w_m) > w_over)
             detect(p, PLANT_ERR_OVERSPEED);
         double q = p->tau_em / Trms;
-        p->i2t += p->dt_s / d->i2t_time_constant_s * (q * q - p->i2t);
+        p->i2t += p->i2t_rate * (q * q - p->i2t);
         if (p->i2t >= 1.0)
             detect(p, PLANT_ERR_I2T);
     }

@@ -309,6 +309,10 @@ typedef struct plant {
     double force_N;
     uint64_t rng;
     drv_prep_t train_prep; /* cfg.train's constants for the sub-steps' crank torque */
+    /* Sub-step constants of the drive (cfg.drive does not change after plant_init). */
+    double speed_limit_rad_s; /* speed_limit_rpm at the motor */
+    double vel_ki_Nm_rad;     /* velocity PI: kp / Ti */
+    double i2t_rate;          /* dt / i2t time constant */
 } plant_t;
 
 /* Initialises the plant at rest at cfg->initial_crank_angle_rad, drive in Not ready to switch
