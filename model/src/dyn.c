@@ -108,11 +108,16 @@ double dyn_force_torque(const dyn_params_t *p, double theta, double force_N)
     return force_N * kin_ds(&p->kin, theta);
 }
 
+double dyn_inverse_terms(const dyn_terms_t *t, double w, double al, double force_N)
+{
+    return t->M_kgm2 * al + 0.5 * t->dM_kgm2_rad * w * w + t->G_Nm - force_N * t->ds_m_rad;
+}
+
 double dyn_inverse(const dyn_params_t *p, double theta, double w, double al, double force_N)
 {
     dyn_terms_t t;
     dyn_terms(p, theta, &t);
-    return t.M_kgm2 * al + 0.5 * t.dM_kgm2_rad * w * w + t.G_Nm - force_N * t.ds_m_rad;
+    return dyn_inverse_terms(&t, w, al, force_N);
 }
 
 double dyn_forward(const dyn_params_t *p, double theta, double w, double tau_Nm, double force_N)

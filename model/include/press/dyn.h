@@ -63,6 +63,8 @@ void dyn_terms(const dyn_params_t *p, double theta, dyn_terms_t *t);
 double dyn_force_torque(const dyn_params_t *p, double theta, double force_N);
 /* Inverse dynamics: the crank torque tau needed for (theta, w, al) against force F, Eq. (7). */
 double dyn_inverse(const dyn_params_t *p, double theta, double w, double al, double force_N);
+/* The same from the terms at theta (dyn_terms), for a caller that has them already. */
+double dyn_inverse_terms(const dyn_terms_t *t, double w, double al, double force_N);
 /* Forward dynamics: crank acceleration under crank torque tau and force F. */
 double dyn_forward(const dyn_params_t *p, double theta, double w, double tau_Nm, double force_N);
 /* Total mechanical energy T + V (J). */
