@@ -36,6 +36,7 @@ void sup_init(sup_t *s, const cfg_press_t *cfg)
     s->missed_in_row = 0;
     s->sat_in_row = 0;
     s->force_last_N = 0.0;
+    drv_prep_init(&s->train, &cfg->train);
 }
 
 double sup_tonnage_limit(const sup_t *s, double height_m)
@@ -52,8 +53,10 @@ int sup_force_estimate(sup_t *s, double theta, double w, double al, double motor
                        double *force_N)
 {
     const cfg_press_t *c = s->cfg;
-    double ds = kin_ds(&c->mech.kin, theta);
-    if (kin_s(&c->mech.kin, theta) > SUP_FORCE_HEIGHT_FRACTION * cfg_stroke_m(c)) {
+    dyn_terms_t t; /* s, ds/dtheta and Eq. (7)'s terms from one evaluation of the geometry */
+    dyn_terms(&c->mech, theta, &t);
+    double ds = t.ds_m_rad;
+    if (t.s_m > SUP_FORCE_HEIGHT_FRACTION * cfg_stroke_m(c)) {
         s->force_last_N = 0.0;
         *force_N = 0.0;
         return 0;
@@ -63,8 +66,9 @@ int sup_force_estimate(sup_t *s, double theta, double w, double al, double motor
         return 0;
     }
     /* Eq. (7): tau = M al + M'/2 w^2 + G - F ds/dtheta, so F = (tau(F = 0) - tau) / ds. */
-    double tau_crank = drv_crank_torque(&c->train, w, al, motor_torque_Nm);
-    double tau_free = dyn_inverse(&c->mech, theta, w, al, 0.0);
+    drv_branch_t br;
+    double tau_crank = drv_prep_crank_torque(&s->train, w, al, motor_torque_Nm, &br);
+    double tau_free = dyn_inverse_terms(&t, w, al, 0.0);
     s->force_last_N = (tau_free - tau_crank) / ds;
     *force_N = s->force_last_N;
     return 1;

@@ -14,6 +14,7 @@
 #include <stddef.h>
 
 #include "press/cfg.h"
+#include "press/drv.h"
 
 /* X-macro: code, severity (0 info, 1 warning, 2 error), short name. Codes are stable (they go to
  * clients in Alarm.code and RuntimeStatus.active_alarms). */
@@ -87,6 +88,7 @@ typedef struct sup {
     unsigned missed_in_row;
     unsigned sat_in_row;
     double force_last_N;
+    drv_prep_t train; /* cfg->train's constants for the force estimate */
 } sup_t;
 
 /* Limits from the press config ([runtime], [drive]). */
