@@ -868,8 +868,13 @@ void rt_cycle(rt_t *rt, const rt_drive_in_t *in, rt_drive_out_t *out)
         rt->force_valid = sup_force_estimate(&rt->sup, rt->ref->mid.th, rt->ref->mid.w,
                                              rt->ref->mid.al, rt->tau_act, &rt->force_meas);
     /* Until homing has related the encoder to the crank, the ram command is unknown: the ram
-     * following error is not checked (the motor's is). */
-    double s_cmd = rt->angle_known ? kin_s(&rt->cfg.mech.kin, rt->ref->end.th) : rt->s_act;
+     * following error is not checked (the motor's is). The command's height and speed (for the
+     * record) come from one evaluation at its angle. */
+    const rt_sp_t *ref = &rt->ref->end;
+    double s_end, v_cmd;
+    kin_ram_from_crank(&rt->cfg.mech.kin, ref->th, ref->w, ref->al, 0.0, &s_end, &v_cmd, NULL,
+                       NULL);
+    double s_cmd = rt->angle_known ? s_end : rt->s_act;
     if (rt->fresh && rt->link_up && rt->state != PLC_ERROR_STOP) {
         sup_input_t si = {
             .motion = controlled,
@@ -916,9 +921,6 @@ void rt_cycle(rt_t *rt, const rt_drive_in_t *in, rt_drive_out_t *out)
     /* 9. State record for the non-realtime thread (SPSC ring; dropped and counted when full):
      *    the snapshot at t = k T, then the cycle's setpoints become the next cycle's "previous". */
     rt_record_t r;
-    double v_cmd;
-    const rt_sp_t *ref = &rt->ref->end;
-    kin_ram_from_crank(&rt->cfg.mech.kin, ref->th, ref->w, ref->al, 0.0, NULL, &v_cmd, NULL, NULL);
     r.cycle = rt->cycle;
     r.time_s = (double)rt->cycle * T;
     r.ram_height_cmd_m = s_cmd;
