@@ -147,19 +147,26 @@ double plant_crank_from_counts(const plant_t *p, int32_t counts, double theta_ne
 
 /* ---- Workpiece ----------------------------------------------------------------------------- */
 
-/* The scenario's force at height s: piecewise linear over decreasing heights, 0 outside. */
-static double force_curve(const plant_config_t *c, double s)
+/* The scenario's force at height s: piecewise linear over decreasing heights, 0 outside. *seg is
+ * the segment of the last call: the ram moves little per sub-step, so it is usually the one
+ * the binary search would find (the only lo with h[lo] >= s > h[lo + 1]) and the search is
+ * skipped. */
+static double force_curve(const plant_config_t *c, double s, int *seg)
 {
     int n = c->n_force;
     if (n < 2 || s > c->force_h_m[0] || s < c->force_h_m[n - 1])
         return 0.0;
-    int lo = 0, hi = n - 1; /* binary search: bounded work in the cycle */
-    while (hi - lo > 1) {
-        int mid = (lo + hi) / 2;
-        if (s <= c->force_h_m[mid])
-            lo = mid;
-        else
-            hi = mid;
+    int lo = *seg, hi = lo + 1;
+    if (!(lo >= 0 && hi < n && s <= c->force_h_m[lo] && s > c->force_h_m[hi])) {
+        lo = 0, hi = n - 1; /* binary search: bounded work in the cycle */
+        while (hi - lo > 1) {
+            int mid = (lo + hi) / 2;
+            if (s <= c->force_h_m[mid])
+                lo = mid;
+            else
+                hi = mid;
+        }
+        *seg = lo;
     }
     double u = (c->force_h_m[lo] - s) / (c->force_h_m[lo] - c->force_h_m[hi]);
     return c->force_N[lo] + u * (c->force_N[hi] - c->force_N[lo]);
@@ -186,7 +193,7 @@ static double workpiece_force(plant_t *p, double s)
     if (s <= p->wp_s_min) {
         double k = c->faults.no_blank ? 0.0 : c->faults.force_scale * p->wp_factor;
         p->wp_s_min = s;
-        p->wp_F_min = k * force_curve(c, s);
+        p->wp_F_min = k * force_curve(c, s, &p->wp_seg);
         return p->wp_F_min;
     }
     double F = p->wp_F_min - c->workpiece_stiffness_N_m * (s - p->wp_s_min);

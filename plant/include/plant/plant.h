@@ -313,6 +313,7 @@ typedef struct plant {
     double speed_limit_rad_s; /* speed_limit_rpm at the motor */
     double vel_ki_Nm_rad;     /* velocity PI: kp / Ti */
     double i2t_rate;          /* dt / i2t time constant */
+    int wp_seg;               /* force curve segment of the last lookup */
 } plant_t;
 
 /* Initialises the plant at rest at cfg->initial_crank_angle_rad, drive in Not ready to switch
