@@ -1,6 +1,7 @@
 #include "press/drv.h"
 
 #include <math.h>
+#include <stddef.h>
 
 double drv_ratio_range(const drv_train_t *t, int from, int to)
 {
@@ -128,9 +129,11 @@ double drv_prep_crank_torque(const drv_prep_t *d, double w_crank, double al_cran
         w = w_crank * nk;
         al = al_crank * nk;
         tau -= J * al;
-        dtau += J * nk;
-        size += J * fabs(al);
-        branch_narrow(tau, dtau, size, al_crank, &lo, &hi);
+        if (b != NULL) {
+            dtau += J * nk;
+            size += J * fabs(al);
+            branch_narrow(tau, dtau, size, al_crank, &lo, &hi);
+        }
         /* tau is what the stage's input shaft passes on; power flows to the load when it pushes
          * the way the shaft turns. */
         double f = motoring(tau, w, al) ? d->motoring[k] : d->generating[k];
@@ -138,6 +141,8 @@ double drv_prep_crank_torque(const drv_prep_t *d, double w_crank, double al_cran
         dtau *= f;
         size *= f;
     }
+    if (b == NULL)
+        return tau;
     b->inertia_kgm2 = dtau;
     b->al_lo_rad_s2 = lo;
     b->al_hi_rad_s2 = hi;
@@ -147,9 +152,8 @@ double drv_prep_crank_torque(const drv_prep_t *d, double w_crank, double al_cran
 double drv_crank_torque(const drv_train_t *t, double w_crank, double al_crank, double tau_motor)
 {
     drv_prep_t d;
-    drv_branch_t b;
     drv_prep_init(&d, t);
-    return drv_prep_crank_torque(&d, w_crank, al_crank, tau_motor, &b);
+    return drv_prep_crank_torque(&d, w_crank, al_crank, tau_motor, NULL);
 }
 
 double drv_motor_rpm(const drv_train_t *t, double w_crank)

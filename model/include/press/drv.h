@@ -95,7 +95,7 @@ typedef struct drv_branch {
     double al_hi_rad_s2;
 } drv_branch_t;
 
-/* drv_crank_torque(), and its branch in *b. */
+/* drv_crank_torque(), and its branch in *b (b may be NULL: the torque alone, cheaper). */
 double drv_prep_crank_torque(const drv_prep_t *d, double w_crank, double al_crank, double tau_motor,
                              drv_branch_t *b);
 
