@@ -243,7 +243,7 @@ void plant_mech_step(const dyn_params_t *m, double *theta, double *p, double tau
     (void)symplectic_step(&t, 0.0, tau_Nm, dt_s, theta, p);
 }
 
-/* drv_crank_torque() of the plant's train. */
+/* drv_crank_torque() of the plant's train; br (may be NULL) receives its branch. */
 static double crank_torque(const plant_t *p, double w, double al, double tau_m, drv_branch_t *br)
 {
     return drv_prep_crank_torque(&p->train_prep, w, al, tau_m, br);
@@ -272,8 +272,8 @@ static void train_branch(const plant_t *p, const mech_terms_t *t, double w, doub
     }
     for (int it = 0; it < 3; it++) {
         if (it > 0)
-            t0 = crank_torque(p, w, al, tau_m, &br);
-        *B = t0 - crank_torque(p, w, al + 1.0, tau_m, &br);
+            t0 = crank_torque(p, w, al, tau_m, NULL);
+        *B = t0 - crank_torque(p, w, al + 1.0, tau_m, NULL);
         *A = t0 + *B * al;
         double next = (*A - h) / (t->M + *B);
         double d = next - al;

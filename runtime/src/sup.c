@@ -66,8 +66,7 @@ int sup_force_estimate(sup_t *s, double theta, double w, double al, double motor
         return 0;
     }
     /* Eq. (7): tau = M al + M'/2 w^2 + G - F ds/dtheta, so F = (tau(F = 0) - tau) / ds. */
-    drv_branch_t br;
-    double tau_crank = drv_prep_crank_torque(&s->train, w, al, motor_torque_Nm, &br);
+    double tau_crank = drv_prep_crank_torque(&s->train, w, al, motor_torque_Nm, NULL);
     double tau_free = dyn_inverse_terms(&t, w, al, 0.0);
     s->force_last_N = (tau_free - tau_crank) / ds;
     *force_N = s->force_last_N;
