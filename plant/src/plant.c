@@ -207,7 +207,7 @@ typedef struct mech_terms {
     double M, dM, G, Fs; /* M(theta), M'(theta), G(theta), F ds/dtheta (Eq. 7, 26-27) */
 } mech_terms_t;
 
-/* The terms at angle-terms d under ram force F. */
+/* The mechanism's terms from the per-angle ones (dyn_terms) under ram force F. */
 static void mech_terms(const dyn_terms_t *d, double F, mech_terms_t *t)
 {
     t->M = d->M_kgm2;
@@ -261,7 +261,7 @@ static void train_branch(const plant_t *p, const mech_terms_t *t, double w, doub
     /* Within one branch the torque is exactly linear in al, so Newton's first step lands on the
      * solution and the next iterations give back the same A and B (to rounding). When the branch
      * at al holds over all the loop below would look at (al .. al + 1 and next .. next + 1), that
-     * first step is the answer: one evaluation instead of four to six. */
+     * first step is the answer: one evaluation instead of the loop's two to six (usually four). */
     double A1 = t0 + br.inertia_kgm2 * al;
     double al1 = (A1 - h) / (t->M + br.inertia_kgm2);
     double lo = al < al1 ? al : al1, hi = (al < al1 ? al1 : al) + 1.0;
