@@ -147,19 +147,26 @@ double plant_crank_from_counts(const plant_t *p, int32_t counts, double theta_ne
 
 /* ---- Workpiece ----------------------------------------------------------------------------- */
 
-/* The scenario's force at height s: piecewise linear over decreasing heights, 0 outside. */
-static double force_curve(const plant_config_t *c, double s)
+/* The scenario's force at height s: piecewise linear over decreasing heights, 0 outside. *seg is
+ * the segment of the last call: the ram moves little per sub-step, so it is usually the one
+ * the binary search would find (the only lo with h[lo] >= s > h[lo + 1]) and the search is
+ * skipped. */
+static double force_curve(const plant_config_t *c, double s, int *seg)
 {
     int n = c->n_force;
     if (n < 2 || s > c->force_h_m[0] || s < c->force_h_m[n - 1])
         return 0.0;
-    int lo = 0, hi = n - 1; /* binary search: bounded work in the cycle */
-    while (hi - lo > 1) {
-        int mid = (lo + hi) / 2;
-        if (s <= c->force_h_m[mid])
-            lo = mid;
-        else
-            hi = mid;
+    int lo = *seg, hi = lo + 1;
+    if (!(lo >= 0 && hi < n && s <= c->force_h_m[lo] && s > c->force_h_m[hi])) {
+        lo = 0, hi = n - 1; /* binary search: bounded work in the cycle */
+        while (hi - lo > 1) {
+            int mid = (lo + hi) / 2;
+            if (s <= c->force_h_m[mid])
+                lo = mid;
+            else
+                hi = mid;
+        }
+        *seg = lo;
     }
     double u = (c->force_h_m[lo] - s) / (c->force_h_m[lo] - c->force_h_m[hi]);
     return c->force_N[lo] + u * (c->force_N[hi] - c->force_N[lo]);
@@ -186,7 +193,7 @@ static double workpiece_force(plant_t *p, double s)
     if (s <= p->wp_s_min) {
         double k = c->faults.no_blank ? 0.0 : c->faults.force_scale * p->wp_factor;
         p->wp_s_min = s;
-        p->wp_F_min = k * force_curve(c, s);
+        p->wp_F_min = k * force_curve(c, s, &p->wp_seg);
         return p->wp_F_min;
     }
     double F = p->wp_F_min - c->workpiece_stiffness_N_m * (s - p->wp_s_min);
@@ -200,12 +207,13 @@ typedef struct mech_terms {
     double M, dM, G, Fs; /* M(theta), M'(theta), G(theta), F ds/dtheta (Eq. 7, 26-27) */
 } mech_terms_t;
 
-static void mech_terms(const dyn_params_t *m, double th, double F, mech_terms_t *t)
+/* The mechanism's terms from the per-angle ones (dyn_terms) under ram force F. */
+static void mech_terms(const dyn_terms_t *d, double F, mech_terms_t *t)
 {
-    t->M = dyn_inertia(m, th);
-    t->dM = dyn_inertia_deriv(m, th);
-    t->G = dyn_gravity(m, th);
-    t->Fs = dyn_force_torque(m, th, F);
+    t->M = d->M_kgm2;
+    t->dM = d->dM_kgm2_rad;
+    t->G = d->G_Nm;
+    t->Fs = F * d->ds_m_rad;
 }
 
 /* Symplectic Euler in the generalised momentum p = (M + B) w (plant.h):
@@ -228,20 +236,44 @@ static double symplectic_step(const mech_terms_t *t, double B, double Q, double 
 void plant_mech_step(const dyn_params_t *m, double *theta, double *p, double tau_Nm, double force_N,
                      double dt_s)
 {
+    dyn_terms_t d;
+    dyn_terms(m, *theta, &d);
     mech_terms_t t;
-    mech_terms(m, *theta, force_N, &t);
+    mech_terms(&d, force_N, &t);
     (void)symplectic_step(&t, 0.0, tau_Nm, dt_s, theta, p);
 }
 
+/* drv_crank_torque() of the plant's train; br (may be NULL) receives its branch. */
+static double crank_torque(const plant_t *p, double w, double al, double tau_m, drv_branch_t *br)
+{
+    return drv_prep_crank_torque(&p->train_prep, w, al, tau_m, br);
+}
+
 /* The rigid train's crank torque in its power-flow branch: drv_crank_torque(w, al, tau_m) =
- * A - B al. Newton on M al + M' w^2 / 2 + G - F s' = A - B al (from the last sub-step's al). */
+ * A - B al. Newton on M al + M' w^2 / 2 + G - F s' = A - B al (from the last sub-step's al), B
+ * from a secant over al .. al + 1. */
 static void train_branch(const plant_t *p, const mech_terms_t *t, double w, double tau_m, double *A,
                          double *B)
 {
     double h = 0.5 * t->dM * w * w + t->G - t->Fs, al = p->al_c;
+    drv_branch_t br;
+    double t0 = crank_torque(p, w, al, tau_m, &br);
+    /* Within one branch the torque is exactly linear in al, so Newton's first step lands on the
+     * solution and the next iterations give back the same A and B (to rounding). When the branch
+     * at al holds over all the loop below would look at (al .. al + 1 and next .. next + 1), that
+     * first step is the answer: one evaluation instead of the loop's two to six (usually four). */
+    double A1 = t0 + br.inertia_kgm2 * al;
+    double al1 = (A1 - h) / (t->M + br.inertia_kgm2);
+    double lo = al < al1 ? al : al1, hi = (al < al1 ? al1 : al) + 1.0;
+    if (lo >= br.al_lo_rad_s2 && hi <= br.al_hi_rad_s2) {
+        *A = A1;
+        *B = br.inertia_kgm2;
+        return;
+    }
     for (int it = 0; it < 3; it++) {
-        double t0 = drv_crank_torque(&p->cfg.train, w, al, tau_m);
-        *B = t0 - drv_crank_torque(&p->cfg.train, w, al + 1.0, tau_m);
+        if (it > 0)
+            t0 = crank_torque(p, w, al, tau_m, NULL);
+        *B = t0 - crank_torque(p, w, al + 1.0, tau_m, NULL);
         *A = t0 + *B * al;
         double next = (*A - h) / (t->M + *B);
         double d = next - al;
@@ -272,16 +304,19 @@ static double accel_motor_side(const plant_t *p, double w, double tau_m, double 
 static void mech_substep(plant_t *p, double tau_em, int brake)
 {
     const double dt = p->dt_s, n = p->ratio;
-    double s = kin_s(&p->mech_true.kin, p->theta_c);
-    p->force_N = workpiece_force(p, s);
+    /* One geometry evaluation: the height for the workpiece, then the terms under its force. */
+    dyn_terms_t d;
+    dyn_terms(&p->mech_true, p->theta_c, &d);
+    p->force_N = workpiece_force(p, d.s_m);
     double tau_b = brake ? -sgn(p->w_m) * p->brake_torque_Nm : 0.0;
     mech_terms_t t;
-    mech_terms(&p->mech_true, p->theta_c, p->force_N, &t);
+    mech_terms(&d, p->force_N, &t);
     if (!p->compliant) {
         double A = 0.0, B = 0.0, w_old = p->w_c, th_old = p->theta_c;
         train_branch(p, &t, w_old, tau_em + tau_b, &A, &B);
         /* A branch change changes the momentum's inertia: keep the speed continuous. */
-        p->p_c *= (t.M + B) / (t.M + p->B_c);
+        if (B != p->B_c)
+            p->p_c *= (t.M + B) / (t.M + p->B_c);
         p->B_c = B;
         double w = symplectic_step(&t, B, A, dt, &p->theta_c, &p->p_c);
         if (brake && (w_old == 0.0 || w_old * w <= 0.0)) {
@@ -343,7 +378,11 @@ plant_err_t plant_init(plant_t *p, const plant_config_t *cfg)
     p->cfg = *cfg;
     apply_mismatch(p);
     p->ratio = drv_ratio_total(&cfg->train);
+    drv_prep_init(&p->train_prep, &cfg->train);
     p->dt_s = cfg->period_s / cfg->substeps;
+    p->speed_limit_rad_s = cfg->drive.speed_limit_rpm / DRV_RPM_PER_RAD_S;
+    p->vel_ki_Nm_rad = cfg->drive.vel_kp_Nms / cfg->drive.vel_ti_s;
+    p->i2t_rate = p->dt_s / cfg->drive.i2t_time_constant_s;
     p->counts_per_rad = cfg->drive.encoder_counts_per_rev / (2.0 * M_PI);
     p->rad_per_count = 1.0 / p->counts_per_rad;
     p->torque_per_mille_Nm = cfg->train.motor.torque_rated_Nm / 1000.0;
@@ -460,7 +499,7 @@ static double velocity_pi(plant_t *p, double w_ref, double tau_ff, double tau_ma
     double u = d->vel_kp_Nms * e + p->vel_int + tau_ff;
     double sat = clamp(u, -tau_max_neg, tau_max_pos);
     if (sat == u || sgn(e) != sgn(u))
-        p->vel_int += d->vel_kp_Nms / d->vel_ti_s * e * p->dt_s;
+        p->vel_int += p->vel_ki_Nm_rad * e * p->dt_s;
     else
         p->limited = 1;
     return sat;
@@ -471,7 +510,7 @@ static double cascade(plant_t *p, double phi_fb)
 {
     const cfg_drive_t *d = &p->cfg.drive;
     const double rpc = p->rad_per_count, tpm = p->torque_per_mille_Nm;
-    double w_lim = d->speed_limit_rpm / DRV_RPM_PER_RAD_S;
+    double w_lim = p->speed_limit_rad_s;
     double env = plant_torque_envelope(&p->cfg, p->w_m);
     /* Motoring torque (same sign as the speed) is held to the envelope; braking to the limit. */
     double tmax_pos = p->w_m > 0.0 ? env : d->torque_limit_Nm;
@@ -616,7 +655,7 @@ void plant_step(plant_t *p, const plant_rx_t *rx, plant_tx_t *tx, plant_truth_t 
         if (fabs(p->w_m) > w_over)
             detect(p, PLANT_ERR_OVERSPEED);
         double q = p->tau_em / Trms;
-        p->i2t += p->dt_s / d->i2t_time_constant_s * (q * q - p->i2t);
+        p->i2t += p->i2t_rate * (q * q - p->i2t);
         if (p->i2t >= 1.0)
             detect(p, PLANT_ERR_I2T);
     }
