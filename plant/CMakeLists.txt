@@ -1,6 +1,6 @@
 # plantsim: the pure plant library (CiA 402 drive, motor, reducer, mechanism, workpiece); no DDS,
 # no clocks, no globals. press-plant: the thin process that runs it on DDS (lockstep or realtime).
-add_library(plantsim STATIC src/plant.c src/cia402.c)
+add_library(plantsim STATIC src/plant.c src/cia402.c src/sync.c)
 target_include_directories(plantsim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(plantsim PUBLIC pressmodel m)
 

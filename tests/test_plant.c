@@ -855,6 +855,61 @@ static void test_plant_runtime_mismatch_keeps_speed_continuous(void **state)
     assert_near(plant.w_c, w0, 0.01 * w0);
 }
 
+/* ---- Frame synchronisation (press-plant --mode realtime) --------------------------------------
+ */
+
+/* The drive runs one cycle per master frame: in order they run, a duplicate or a frame for a
+ * cycle the drive's clock gave up on is stale, skipped cycles run as missing first (at most
+ * PLANT_SYNC_MAX_CATCH_UP). A restarted master (new identity, counter from 0 again) is run from
+ * its first frame: judged against the old master's cycles its frames were all stale until its
+ * counter passed the old one (found by test_fault_runtime-killed: the restarted runtime's frames
+ * were dropped for 4.3 s, its watchdog lost the link while it walked the drive out of Fault). */
+static void test_plant_sync_runs_frames_in_order_and_follows_a_restarted_master(void **state)
+{
+    (void)state;
+    plant_sync_t s;
+    plant_sync_init(&s);
+    unsigned miss = 99;
+    const uint64_t A = 0x1111, B = 0x2222;
+    for (uint64_t c = 0; c < 5000; c++) {
+        assert_int_equal(plant_sync_frame(&s, c, A, &miss), PLANT_SYNC_RUN);
+        assert_int_equal(miss, 0);
+    }
+    assert_int_equal(plant_sync_frame(&s, 4999, A, &miss), PLANT_SYNC_STALE); /* duplicate */
+    /* The clock gives up on 5000 and 5001; their frames come late and are stale, 5002 runs. */
+    plant_sync_missing(&s);
+    plant_sync_missing(&s);
+    assert_int_equal(plant_sync_frame(&s, 5000, A, &miss), PLANT_SYNC_STALE);
+    assert_int_equal(plant_sync_frame(&s, 5001, A, &miss), PLANT_SYNC_STALE);
+    assert_int_equal(plant_sync_frame(&s, 5002, A, &miss), PLANT_SYNC_RUN);
+    assert_int_equal(miss, 0);
+    /* Frames 5003-5005 never arrived: three missing cycles before 5006; a long gap catches up
+     * at most PLANT_SYNC_MAX_CATCH_UP. */
+    assert_int_equal(plant_sync_frame(&s, 5006, A, &miss), PLANT_SYNC_RUN);
+    assert_int_equal(miss, 3);
+    assert_int_equal(plant_sync_frame(&s, 5100, A, &miss), PLANT_SYNC_RUN);
+    assert_int_equal(miss, PLANT_SYNC_MAX_CATCH_UP);
+    assert_int_equal(s.stale, 3);
+    /* The master dies; the drive's clock runs on for a while (slot 5100 + 4000). */
+    for (int k = 0; k < 4000; k++)
+        plant_sync_missing(&s);
+    /* A restarted master: every frame from its first runs. */
+    for (uint64_t c = 0; c < 100; c++) {
+        assert_int_equal(plant_sync_frame(&s, c, B, &miss), PLANT_SYNC_RUN);
+        assert_int_equal(miss, 0);
+    }
+    assert_int_equal(s.new_masters, 1);
+    assert_int_equal(plant_sync_frame(&s, 99, B, &miss), PLANT_SYNC_STALE);
+    /* The same identity with its counter far back (a master reset in place) is new too; a frame
+     * a little behind the last one is only late. */
+    assert_int_equal(plant_sync_frame(&s, 99 - PLANT_SYNC_RESTART_CYCLES + 1, B, &miss),
+                     PLANT_SYNC_STALE);
+    assert_int_equal(plant_sync_frame(&s, 10, B, &miss), PLANT_SYNC_RUN);
+    assert_int_equal(miss, 0);
+    assert_int_equal(s.new_masters, 2);
+    assert_int_equal(plant_sync_frame(&s, 11, B, &miss), PLANT_SYNC_RUN);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -880,6 +935,7 @@ int main(void)
         cmocka_unit_test(test_plant_compliant_train_twists_by_load_over_stiffness),
         cmocka_unit_test(test_plant_config_rejects_backlash_without_stiffness),
         cmocka_unit_test(test_plant_runtime_mismatch_keeps_speed_continuous),
+        cmocka_unit_test(test_plant_sync_runs_frames_in_order_and_follows_a_restarted_master),
     };
     return cmocka_run_group_tests(tests, setup, NULL);
 }

@@ -260,6 +260,160 @@ static void test_runtime_jog_moves_the_crank_by_the_asked_angle(void **state)
     free(s);
 }
 
+/* ---- A drive found in Fault: the restarted runtime's recovery ---------------------------------
+ */
+
+/* The link of a realtime cell: the plant's answer to cycle k reaches the runtime `late` cycles
+ * after the next cycle starts (0: in time, as in lockstep; 1: an answer to k - 2, which the
+ * realtime runtime still takes as fresh), or never (`lost`: the frame did not reach the drive,
+ * which runs the cycle on its extrapolated setpoint). Of the answers waiting at a cycle's start
+ * the runtime takes the newest, as press-runtime's take does. */
+typedef struct late_link {
+    rt_drive_in_t q[4];
+    uint64_t visible[4]; /* the first cycle that sees it */
+    int n;
+} late_link_t;
+
+static void step_link(sim_t *s, late_link_t *l, int late, int lost)
+{
+    uint64_t k = s->rt.cycle;
+    rt_cycle(&s->rt, s->have_in ? &s->in : NULL, &s->out);
+    sim_drain(s);
+    if (lost) {
+        plant_missing_frame(&s->plant, NULL, &s->truth);
+    } else {
+        plant_rx_t rx;
+        plant_tx_t tx;
+        sim_copy_out(&rx, &s->out);
+        plant_step(&s->plant, &rx, &tx, &s->truth);
+        assert_true(l->n < 4);
+        sim_copy_in(&l->q[l->n], &tx);
+        l->visible[l->n++] = k + 1 + (uint64_t)late;
+    }
+    int keep = 0;
+    for (int i = 0; i < l->n; i++) {
+        if (l->visible[i] <= k + 1) {
+            s->in = l->q[i];
+            s->have_in = 1;
+        } else {
+            l->q[keep] = l->q[i];
+            l->visible[keep++] = l->visible[i];
+        }
+    }
+    l->n = keep;
+}
+
+/* Runs until the record shows `st` (at most max cycles) with the answers of every cycle
+ * k % 7 == 3 one cycle late. Returns the cycles, or -1. */
+static int until_state_jittery(sim_t *s, late_link_t *l, plc_state_t st, int max)
+{
+    for (int i = 0; i < max; i++) {
+        step_link(s, l, s->rt.cycle % 7 == 3, 0);
+        if (s->last.axis_state == st)
+            return i + 1;
+    }
+    return -1;
+}
+
+static int cw_seen(const uint16_t *cw, int n, uint16_t want, int from)
+{
+    for (int i = from; i < n; i++)
+        if (cw[i] == want)
+            return i;
+    return -1;
+}
+
+/* A runtime that starts while the drive is in Fault (0x8130, process data lost: the runtime it
+ * replaces was killed): it reports the fault at once (alarm with the code, ErrorStop), leaves the
+ * drive in Fault until the operator resets, then sends the rising edge of bit 7 (0x00 then
+ * 0x80) and walks Switch on disabled -> Ready to switch on -> Switched on -> Operation enabled
+ * (0x06, 0x07, 0x0F) to a powered Standstill, homes and runs a stroke. The link is a realtime
+ * one (feedback up to 2 cycles old is fresh) with late answers and a double loss during the
+ * walk: none of it may trip the watchdog (3 in a row) or leave the drive in Fault. */
+static void test_runtime_restart_finds_the_drive_in_fault_and_recovers_on_reset(void **state)
+{
+    (void)state;
+    sim_t *s = calloc(1, sizeof *s);
+    assert_non_null(s);
+    sim_init_at(s, &cfg, -1.0, 0);
+    rt_set_feedback_age(&s->rt, 2, 0);
+    /* The drive faulted before this runtime's first frame: its own clock ran the fault reaction
+     * with no master. */
+    plant_raise_fault(&s->plant, PLANT_ERR_PD_LOSS);
+    for (int i = 0; i < 50; i++)
+        plant_missing_frame(&s->plant, NULL, &s->truth);
+    assert_int_equal(plant_state(&s->plant), PLANT_ST_FAULT);
+    rt_post_profile(&s->rt, sim_profile(&cfg, "soft-motion.json"));
+    late_link_t l = {0};
+    int lost = 0;
+    assert_true(until_state_jittery(s, &l, PLC_ERROR_STOP, 10) > 0);
+    const rt_event_t *a = NULL;
+    for (int i = 0; i < s->n_events; i++)
+        if (s->events[i].kind == RT_EV_ALARM && s->events[i].alarm == SUP_DRIVE_FAULT)
+            a = &s->events[i];
+    assert_non_null(a);
+    assert_int_equal((unsigned)a->value, PLANT_ERR_PD_LOSS);
+    /* No reset asked: the drive stays in Fault, the runtime in ErrorStop, bit 7 low. */
+    for (int i = 0; i < 200; i++) {
+        step_link(s, &l, 0, 0);
+        assert_int_equal(s->last.controlword & CIA402_CW_FAULT_RESET, 0);
+    }
+    assert_int_equal(s->last.axis_state, PLC_ERROR_STOP);
+    assert_int_equal(s->last.drive_state, CIA402_FAULT);
+    /* Reset, then power on: the controlwords of the walk, in order, with late and lost
+     * answers all along. */
+    enum { NCW = 400 };
+    uint16_t cw[NCW];
+    int n = 0;
+    rt_command_t c = {.cmd = PLC_CMD_RESET, .seq = 901};
+    assert_int_equal(rt_post_command(&s->rt, &c), 0);
+    c.cmd = PLC_CMD_POWER_ON;
+    c.seq = 902;
+    assert_int_equal(rt_post_command(&s->rt, &c), 0);
+    for (; n < NCW && s->last.axis_state != PLC_STANDSTILL; n++) {
+        /* Two frames in a row lost once the reset edge has gone out (placed clear of a late
+         * answer: a late one right after them would make three cycles without fresh feedback,
+         * a real watchdog trip). */
+        int edge = cw_seen(cw, n, CIA402_CW_FAULT_RESET, 0) >= 0;
+        int drop = (lost == 0 && edge && s->rt.cycle % 7 == 4) || lost == 1;
+        lost += drop;
+        step_link(s, &l, s->rt.cycle % 7 == 3, drop);
+        cw[n] = s->last.controlword;
+        assert_int_not_equal(s->last.axis_state, PLC_ERROR_STOP);
+    }
+    int accepted = 0;
+    for (int i = 0; i < s->n_events; i++)
+        accepted += s->events[i].kind == RT_EV_COMMAND && s->events[i].command.seq >= 901 &&
+                    s->events[i].reason == PLC_ACCEPTED;
+    assert_int_equal(accepted, 2);
+    assert_int_equal(lost, 2);
+    assert_int_equal(s->last.axis_state, PLC_STANDSTILL);
+    assert_int_equal(s->last.drive_state, CIA402_OPERATION_ENABLED);
+    assert_int_equal(s->last.alarms, 0);
+    int i_edge = cw_seen(cw, n, CIA402_CW_FAULT_RESET, 0);
+    assert_true(i_edge > 0 && cw[i_edge - 1] == CIA402_CW_DISABLE_VOLTAGE); /* the edge */
+    int i_sd = cw_seen(cw, n, CIA402_CW_SHUTDOWN, i_edge);
+    int i_so = cw_seen(cw, n, CIA402_CW_SWITCH_ON, i_sd);
+    int i_en = cw_seen(cw, n, CIA402_CW_ENABLE_OP, i_so);
+    assert_true(i_sd > i_edge && i_so > i_sd && i_en > i_so);
+    print_message("recovery walk: reset edge after %d cycles, shutdown %d, switch on %d, enable "
+                  "%d, Standstill after %d; %lu frames lost on the way\n",
+                  i_edge, i_sd, i_so, i_en, n, s->last.frames_lost);
+    /* Home and one stroke on the same jittery link. */
+    assert_int_equal(sim_cmd(s, PLC_CMD_HOME, 0, 0), PLC_ACCEPTED);
+    l.n = 0;
+    assert_true(until_state_jittery(s, &l, PLC_STANDSTILL, 20000) > 0);
+    assert_true(s->last.homed);
+    assert_int_equal(sim_cmd(s, PLC_CMD_START, 1, 0), PLC_ACCEPTED);
+    l.n = 0;
+    assert_true(until_state_jittery(s, &l, PLC_SYNCHRONIZED_MOTION, 5000) > 0);
+    assert_true(until_state_jittery(s, &l, PLC_STANDSTILL, 8000) > 0);
+    assert_int_equal(s->last.stroke_count, 1);
+    assert_int_equal(s->last.alarms, 0);
+    sim_fini(s);
+    free(s);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -270,6 +424,7 @@ int main(void)
         cmocka_unit_test(test_runtime_stop_ends_the_run_at_tdc),
         cmocka_unit_test(test_runtime_drive_fault_is_error_stop_and_reset_clears_it),
         cmocka_unit_test(test_runtime_jog_moves_the_crank_by_the_asked_angle),
+        cmocka_unit_test(test_runtime_restart_finds_the_drive_in_fault_and_recovers_on_reset),
     };
     return cmocka_run_group_tests(tests, setup, NULL);
 }

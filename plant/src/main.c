@@ -251,9 +251,10 @@ typedef struct shell {
     dds_entity_t pp, rd_out, rd_ctl, wr_in, wr_truth;
     uint32_t last_ctl_seq;
     int have_ctl;
-    atomic_int finished;    /* listener mode: max cycles reached */
-    unsigned long overruns; /* realtime: the plant itself woke more than a period late */
-    unsigned long stale;    /* realtime: frames for a cycle already given up on */
+    atomic_int finished;       /* listener mode: max cycles reached */
+    unsigned long overruns;    /* realtime: the plant itself woke more than a period late */
+    unsigned long stale;       /* realtime: frames for a cycle already given up on */
+    unsigned long new_masters; /* realtime: frames from a master other than the last one's */
 } shell_t;
 
 static void to_rx(const press_DriveOutputs *s, plant_rx_t *rx)
@@ -389,8 +390,9 @@ static void exchange(shell_t *sh, const plant_rx_t *rx)
     flush_delayed(sh);
 }
 
-/* Takes the newest DriveOutputs of this press; returns 1 when one was taken. */
-static int take_outputs(shell_t *sh, press_DriveOutputs *out)
+/* Takes the newest DriveOutputs of this press; returns 1 when one was taken, with the identity
+ * of the writer (the master) that sent it in *master. */
+static int take_outputs(shell_t *sh, press_DriveOutputs *out, uint64_t *master)
 {
     press_DriveOutputs s;
     void *ptr = &s;
@@ -399,6 +401,7 @@ static int take_outputs(shell_t *sh, press_DriveOutputs *out)
     while (dds_take(sh->rd_out, &ptr, &si, 1, 1) > 0) {
         if (si.valid_data && strcmp(s.press_id, sh->o->press) == 0) {
             *out = s;
+            *master = si.publication_handle;
             got = 1;
         }
     }
@@ -469,25 +472,24 @@ static int64_t mono_ns(void)
 
 /* Realtime, synchronised to the frames like an EtherCAT slave: each DriveOutputs frame that
  * arrives runs one cycle and is answered at once, so the plant's simulated cycles stay aligned
- * with the master's cycle numbers. The drive's own clock only notices frames that do not come:
- * when no frame has arrived two periods after the previous cycle, that master cycle counts as
- * lost and runs with the extrapolated setpoint (plant_missing_frame), and each further period
- * without a frame loses one more (pd_loss_cycles of them in a row quick-stop the drive). A frame
- * for a cycle already given up on is stale and dropped (it re-arms the deadline: the master is
- * alive); a frame that skips cycles runs the
- * skipped ones as missing first. A wake-up of the plant itself more than a period past its
- * deadline (the machine stalled this process, not the master) is a plant overrun: the deadline
- * is re-armed instead of inventing lost frames. Of several frames waiting, the newest counts. */
-#define RT_MAX_CATCH_UP 8
-
+ * with the master's cycle numbers (plant_sync_frame in plant.h decides which frames run). The
+ * drive's own clock only notices frames that do not come: when no frame has arrived two periods
+ * after the previous cycle, that master cycle counts as lost and runs with the extrapolated
+ * setpoint (plant_missing_frame), and each further period without a frame loses one more
+ * (pd_loss_cycles of them in a row quick-stop the drive). A stale frame (for a cycle already
+ * given up on) is dropped but re-arms the deadline: the master is alive. A frame from a new
+ * master (a restarted runtime counts its cycles from 0 again) is run at once. A wake-up of the
+ * plant itself more than a period past its deadline (the machine stalled this process, not the
+ * master) is a plant overrun: the deadline is re-armed instead of inventing lost frames. Of
+ * several frames waiting, the newest counts. */
 static void run_realtime(shell_t *sh)
 {
     const int64_t period = (int64_t)llround(sh->plant->cfg.period_s * 1e9);
     dds_entity_t ws = dds_create_waitset(sh->pp);
     dds_entity_t rc = dds_create_readcondition(sh->rd_out, DDS_ANY_STATE);
     dds_waitset_attach(ws, rc, sh->rd_out);
-    uint64_t slot = 0; /* the last master cycle simulated (answered or given up on) */
-    int have = 0;
+    plant_sync_t sync;
+    plant_sync_init(&sync);
     int64_t deadline = mono_ns() + 2 * period; /* the drive's cycle runs with no master too */
     while (!done(sh)) {
         int64_t now = mono_ns();
@@ -496,37 +498,31 @@ static void run_realtime(shell_t *sh)
         now = mono_ns();
         press_DriveOutputs s;
         memset(&s, 0, sizeof s);
-        if (take_outputs(sh, &s)) {
-            if (have && s.cycle <= slot) {
-                /* Its slot was given up on (it ran extrapolated), or a duplicate: the master is
-                 * alive, so the next frame is awaited from now. */
-                sh->stale++;
-                deadline = mono_ns() + 2 * period;
-            } else {
-                for (uint64_t k = 0; have && s.cycle > slot + 1 && k < RT_MAX_CATCH_UP; k++) {
+        uint64_t master = 0;
+        unsigned n_missing = 0;
+        if (take_outputs(sh, &s, &master)) {
+            if (plant_sync_frame(&sync, s.cycle, master, &n_missing) == PLANT_SYNC_RUN) {
+                for (unsigned k = 0; k < n_missing; k++)
                     exchange(sh, NULL); /* cycles the master sent that never arrived */
-                    slot++;
-                }
                 plant_rx_t rx;
                 to_rx(&s, &rx);
                 exchange(sh, &rx);
-                slot = s.cycle;
-                have = 1;
-                deadline = mono_ns() + 2 * period;
             }
+            deadline = mono_ns() + 2 * period;
         } else if (now >= deadline) {
             if (now - deadline > period) {
                 sh->overruns++;
                 deadline = now + period;
             } else {
                 exchange(sh, NULL);
-                if (have)
-                    slot++; /* before the first frame there is no master cycle to give up on */
+                plant_sync_missing(&sync);
                 deadline += period;
             }
         }
         poll_control(sh);
     }
+    sh->stale = sync.stale;
+    sh->new_masters = sync.new_masters;
     dds_delete(rc);
     dds_delete(ws);
 }
@@ -623,9 +619,9 @@ int main(int argc, char **argv)
     if (!o.quiet)
         fprintf(stderr,
                 "press-plant: %s: %llu cycles, %u frames missed, %lu dropped, %lu delayed, "
-                "%lu stale, %lu plant overruns, state %s, error 0x%04X\n",
+                "%lu stale, %lu plant overruns, %lu new masters, state %s, error 0x%04X\n",
                 o.press, (unsigned long long)plant.cycles, (unsigned)plant.frames_missed,
-                sh.link.dropped, sh.link.delayed, sh.stale, sh.overruns,
+                sh.link.dropped, sh.link.delayed, sh.stale, sh.overruns, sh.new_masters,
                 plant_cia402_state_name(plant.state), (unsigned)plant.error_code);
     rc = 0;
 err_entities:

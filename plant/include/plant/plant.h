@@ -353,4 +353,41 @@ uint64_t plant_rng_next(uint64_t *state);
 /* Peak motoring torque available at motor speed w (rad/s) from the envelope above. */
 double plant_torque_envelope(const plant_config_t *c, double w_motor_rad_s);
 
+/* ---- Frame synchronisation (realtime shell) -------------------------------------------------
+ * A drive on its own clock that runs one cycle per master frame, like an EtherCAT slave: the
+ * shell (press-plant --mode realtime) keeps the clock; these functions decide, frame by frame,
+ * which master cycles the drive has simulated. slot is the last master cycle run (with its frame,
+ * or given up on and run extrapolated when the frame did not come in time). A frame for a cycle
+ * after slot is run (the cycles it skips first run as missing, at most PLANT_SYNC_MAX_CATCH_UP);
+ * a frame for slot or earlier is stale (late, or a duplicate) and is dropped. A frame from
+ * another master than the last one (a restarted runtime: new identity, its cycle counter from 0
+ * again), or far behind the last frame run, is a new master: the drive aligns to it at once,
+ * keeping its own state (a fault it latched stays until that master resets it). Pure and
+ * realtime-safe: no clocks, no allocation. */
+#define PLANT_SYNC_MAX_CATCH_UP 8
+/* A frame this many cycles or more behind the last frame run cannot be a late one (the drive
+ * gives up on a frame after two periods): the master's counter started again. */
+#define PLANT_SYNC_RESTART_CYCLES 64
+
+typedef struct plant_sync {
+    uint64_t slot;       /* the last master cycle simulated */
+    uint64_t last_frame; /* the cycle of the last frame run */
+    uint64_t master;     /* identity of the master that sent it (e.g. the DDS writer) */
+    int have;            /* a frame has been run */
+    unsigned long stale, new_masters;
+} plant_sync_t;
+
+typedef enum plant_sync_verdict {
+    PLANT_SYNC_RUN,  /* run *n_missing cycles as missing, then this frame */
+    PLANT_SYNC_STALE /* drop the frame (its cycle was run already) */
+} plant_sync_verdict_t;
+
+void plant_sync_init(plant_sync_t *s);
+/* A frame for master cycle `cycle` from master `master_id` arrived. realtime-safe. */
+plant_sync_verdict_t plant_sync_frame(plant_sync_t *s, uint64_t cycle, uint64_t master_id,
+                                      unsigned *n_missing);
+/* The drive's clock gave up on the next master cycle (no frame in time): it runs as missing.
+ * realtime-safe. */
+void plant_sync_missing(plant_sync_t *s);
+
 #endif
