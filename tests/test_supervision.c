@@ -5,6 +5,7 @@
 #include "press_test.h"
 
 #include "press/ff.h"
+#include "press/kin.h"
 #include "test_runtime_sim.h"
 
 static cfg_press_t cfg;
@@ -127,6 +128,45 @@ static void test_sup_force_estimate_inverts_the_feedforward(void **state)
     assert_near(F, F_last, 0.0);
     assert_int_equal(sup_force_estimate(&s, -2.8, 1.0, 0.0, 100.0, &F), 0);
     assert_near(F, 0.0, 0.0);
+}
+
+/* Near BDC the estimate stops where a motor-torque error of 1 % of the drive's limit (4 Nm)
+ * would read as more than 5 % of the nominal force (24.5 kN): at |ds/dtheta| = 7.8e-3 m/rad on
+ * the reference press, not at the old 1e-3 m/rad, where that error read as 192 kN. Just above
+ * the bound the error stays within 5 %; below it the last estimate is held. */
+static void test_sup_force_estimate_stops_where_torque_errors_blow_up_near_bdc(void **state)
+{
+    (void)state;
+    sup_t s;
+    sup_init(&s, &cfg);
+    const kin_params_t *k = &cfg.mech.kin;
+    double ds_min = s.lim.force_ds_min_m;
+    print_message("force estimate bound |ds/dtheta| >= %.2e m/rad\n", ds_min);
+    assert_true(ds_min > 7e-3 && ds_min < 9e-3);
+    double dtau = SUP_FORCE_TORQUE_ERR_RATIO * cfg.drive.torque_limit_Nm;
+    /* The crank angle where ds/dtheta = ds_min (approaching BDC, theta < 0), by bisection. */
+    double lo = -0.5, hi = -1e-6;
+    for (int i = 0; i < 60; i++) {
+        double mid = 0.5 * (lo + hi);
+        if (fabs(kin_ds(k, mid)) > ds_min)
+            lo = mid;
+        else
+            hi = mid;
+    }
+    double F;
+    ff_load_t ld;
+    const double F_true = 100e3;
+    ff_eval(&cfg, lo * 1.0001, 0.0, 0.0, F_true, &ld); /* just above the bound */
+    assert_int_equal(sup_force_estimate(&s, lo * 1.0001, 0.0, 0.0, ld.motor_torque_Nm + dtau, &F),
+                     1);
+    assert_true(fabs(F - F_true) <= SUP_FORCE_ERR_RATIO * cfg.nominal_force_N);
+    double F_held = F;
+    double th_in = lo * 0.5; /* inside the bound: ds/dtheta about half of it */
+    print_message("ram height at the bound %.3f mm; inside it at %.3f mm the estimate is held\n",
+                  kin_s(k, lo) * 1e3, kin_s(k, th_in) * 1e3);
+    ff_eval(&cfg, th_in, 0.0, 0.0, F_true, &ld);
+    assert_int_equal(sup_force_estimate(&s, th_in, 0.0, 0.0, ld.motor_torque_Nm + dtau, &F), 0);
+    assert_near(F, F_held, 0.0);
 }
 
 static void test_sup_messages_name_value_limit_and_height(void **state)
@@ -288,7 +328,7 @@ static void test_sup_force_estimate_follows_the_plants_true_force(void **state)
                   w.err_max * 1e-3, w.F_max * 1e-3);
     /* The estimate comes from the drive's mean torque over the last cycle, the truth is the
      * force at its end: the force changes by up to about 1 kN per cycle on the steep flanks of
-     * Fig. 2, and the estimate is cut off within SUP_FORCE_DS_MIN of BDC. 2 % of the peak. */
+     * Fig. 2, and the estimate is cut off near BDC (lim.force_ds_min_m). 2 % of the peak. */
     assert_true(w.F_max > 260e3);
     assert_true(w.err_max < 0.02 * w.F_max);
     sim_fini(s);
@@ -331,6 +371,63 @@ static void test_sup_watchdog_trips_on_the_third_missing_frame_not_before(void *
     free(s);
 }
 
+/* Frames lost on the way to a drive that runs only the frames it gets (the realtime runtime
+ * against a frame-driven drive, test_fault_hostile-realtime): the runtime's setpoint moves on
+ * for n cycles, the drive then sees the newest one at once and its position loop catches up at
+ * the torque limit. That torque is no ram force: on the way down at 80 mm, with no workpiece
+ * yet, the estimate must not trip the tonnage envelope (it did: 221 kN against 193 kN at
+ * 77 mm in the cell, here from n = 1 on). Every n from 1 to 6. The estimate resumes once the
+ * drive has followed its setpoints again for force_settle_cycles (20). */
+static void test_sup_tonnage_ignores_the_catch_up_after_frames_the_drive_never_saw(void **state)
+{
+    (void)state;
+    for (int n = 1; n <= 6; n++) {
+        /* The subject is the tonnage estimate: the watchdog is widened, and so is the ram's
+         * following-error window, because the catch-up is a real following error of n cycles
+         * of travel (0.45 mm a cycle here: the ram moves at 0.45 m/s). */
+        cfg_press_t c = cfg;
+        c.runtime.watchdog_cycles = 50;
+        c.runtime.fe_window_ram_m = 0.01;
+        sim_t *s = sim_running(&c, 1);
+        while (!(s->last.axis_state == PLC_SYNCHRONIZED_MOTION && s->last.ram_height_act_m < 0.08))
+            sim_step(s);
+        /* n cycles whose frames the drive never got: the runtime keeps the last answer. */
+        for (int k = 0; k < n; k++) {
+            rt_cycle(&s->rt, &s->in, &s->out);
+            sim_drain(s);
+        }
+        double tau_max = 0.0;
+        for (int k = 0; k < 5; k++) {
+            sim_step(s);
+            tau_max = fmax(tau_max, fabs(s->last.motor_torque_act_Nm));
+        }
+        print_message("%d frames skipped at %.1f mm: drive torque up to %.0f Nm\n", n,
+                      s->last.ram_height_act_m * 1e3, tau_max);
+        /* To the end of the stroke, or to the trip the catch-up causes by itself: from two
+         * frames on, the drive stays at its torque limit for five cycles and more (torque
+         * saturation is a real trip; the press did not follow). Never a tonnage trip. */
+        int done = sim_until_state(s, PLC_STANDSTILL, 8000);
+        for (int i = 0; i < s->n_events; i++)
+            if (s->events[i].kind == RT_EV_ALARM && s->events[i].active) {
+                char msg[256];
+                sup_format(msg, sizeof msg, s->events[i].alarm, s->events[i].value,
+                           s->events[i].limit, s->events[i].height_m);
+                print_message("  alarm at cycle %llu: %s\n", (unsigned long long)s->events[i].cycle,
+                              msg);
+                assert_int_equal(s->events[i].alarm, SUP_TORQUE_SAT);
+                assert_true(n >= 2);
+            }
+        assert_null(find_alarm(s, SUP_TONNAGE));
+        if (n == 1) {
+            assert_true(done > 0);
+            assert_int_equal(s->last.alarms, 0);
+            assert_int_equal(s->last.stroke_count, 1);
+        }
+        sim_fini(s);
+        free(s);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -338,11 +435,13 @@ int main(void)
         cmocka_unit_test(test_sup_torque_saturation_needs_cycles_in_a_row),
         cmocka_unit_test(test_sup_watchdog_tolerates_fewer_misses_than_configured),
         cmocka_unit_test(test_sup_force_estimate_inverts_the_feedforward),
+        cmocka_unit_test(test_sup_force_estimate_stops_where_torque_errors_blow_up_near_bdc),
         cmocka_unit_test(test_sup_messages_name_value_limit_and_height),
         cmocka_unit_test(test_sup_ram_following_error_stops_in_the_crossing_cycle),
         cmocka_unit_test(test_sup_tonnage_envelope_stops_within_one_cycle_of_the_crossing),
         cmocka_unit_test(test_sup_force_estimate_follows_the_plants_true_force),
         cmocka_unit_test(test_sup_watchdog_trips_on_the_third_missing_frame_not_before),
+        cmocka_unit_test(test_sup_tonnage_ignores_the_catch_up_after_frames_the_drive_never_saw),
     };
     return cmocka_run_group_tests(tests, setup, NULL);
 }

@@ -55,6 +55,10 @@ rt_err_t rt_init(rt_t *rt, const cfg_press_t *cfg, double period_s)
     rt->motion = RT_M_NONE;
     rt->feedback_age = 1;
     rt->ref = &rt->hist[RT_HIST - 1];
+    double kp = cfg->drive.pos_kp_1_s;
+    rt->force_settle_cycles =
+        kp > 0 ? (unsigned)ceil(RT_FORCE_SETTLE_TC / (kp * rt->period_s) - 1e-9) : RT_HIST;
+    rt->force_settle = rt->force_settle_cycles;
     return RT_OK;
 }
 
@@ -693,6 +697,21 @@ void rt_cycle(rt_t *rt, const rt_drive_in_t *in, rt_drive_out_t *out)
     rt->fresh = in != NULL && in->cycle_echo < rt->cycle &&
                 in->cycle_echo + rt->feedback_age >= rt->cycle &&
                 (!rt->have_echo || in->cycle_echo > rt->last_echo || rt->feedback_reuse);
+    /* Did the drive run every setpoint since the last fresh answer, one drive cycle per master
+     * cycle and none of them extrapolated? Not when frames were lost on the way to it (it ran
+     * missing cycles: frames_missed grew) or when it ran only the newest of several (its clock
+     * advanced less than the echo: the reference jumped by the cycles it never saw). */
+    int followed = 0;
+    if (rt->fresh && rt->have_echo && rt->link_up) {
+        uint64_t d_echo = in->cycle_echo - rt->last_echo;
+        double d_drive = (double)(in->drive_time_ns - rt->in.drive_time_ns) * 1e-9 / T;
+        followed = in->frames_missed == rt->in.frames_missed && d_echo >= 1 &&
+                   fabs(d_drive - (double)d_echo) < 0.5;
+    }
+    if (rt->fresh && !followed)
+        rt->force_settle = rt->force_settle_cycles;
+    else if (rt->fresh && rt->force_settle > 0)
+        rt->force_settle--;
     if (rt->fresh) {
         rt->last_echo = in->cycle_echo;
         rt->have_echo = 1;
@@ -861,10 +880,17 @@ void rt_cycle(rt_t *rt, const rt_drive_in_t *in, rt_drive_out_t *out)
 
     /* 7. Supervision: following errors (ram encoder, motor), torque saturation, tonnage envelope
      *    against ram height, overspeed. A trip is ErrorStop with a quick stop in this cycle. */
+    /* The force (Eq. 7 solved for F) is the crank torque the motion with the commanded speed
+     *    and acceleration does not explain. That holds while the drive follows those setpoints:
+     *    not in the cycles after it skipped or extrapolated some (force_settle), where its
+     *    torque is the position loop catching up, e.g. 400 Nm at the limit after four frames
+     *    that never reached it (test_fault_hostile-realtime: 221 kN at 77 mm, no workpiece).
+     *    Meanwhile the estimate holds its last value and the tonnage is not checked; torque
+     *    saturation and the following errors are. */
     int controlled =
         rt->motion != RT_M_NONE && rt->ref->controlled && ds == CIA402_OPERATION_ENABLED;
     rt->force_valid = 0;
-    if (controlled && rt->fresh && rt->angle_known)
+    if (controlled && rt->fresh && rt->angle_known && rt->force_settle == 0)
         rt->force_valid = sup_force_estimate(&rt->sup, rt->ref->mid.th, rt->ref->mid.w,
                                              rt->ref->mid.al, rt->tau_act, &rt->force_meas);
     /* Until homing has related the encoder to the crank, the ram command is unknown: the ram

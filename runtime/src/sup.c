@@ -33,6 +33,14 @@ void sup_init(sup_t *s, const cfg_press_t *cfg)
     s->lim.tonnage_ratio = cfg->runtime.tonnage_limit_ratio;
     s->lim.tonnage_flat_N = 0.0;
     s->lim.watchdog_cycles = (unsigned)cfg->runtime.watchdog_cycles;
+    /* The crank torque of a motor-torque error (drv_crank_torque is affine in the motor torque
+     * at a given speed and acceleration) over the force error allowed. */
+    double dq = fabs(drv_crank_torque(&cfg->train, 0.0, 0.0,
+                                      SUP_FORCE_TORQUE_ERR_RATIO * cfg->drive.torque_limit_Nm) -
+                     drv_crank_torque(&cfg->train, 0.0, 0.0, 0.0));
+    double ds_min =
+        cfg->nominal_force_N > 0 ? dq / (SUP_FORCE_ERR_RATIO * cfg->nominal_force_N) : 0;
+    s->lim.force_ds_min_m = ds_min > SUP_FORCE_DS_MIN ? ds_min : SUP_FORCE_DS_MIN;
     s->missed_in_row = 0;
     s->sat_in_row = 0;
     s->force_last_N = 0.0;
@@ -58,7 +66,7 @@ int sup_force_estimate(sup_t *s, double theta, double w, double al, double motor
         *force_N = 0.0;
         return 0;
     }
-    if (fabs(ds) < SUP_FORCE_DS_MIN) {
+    if (fabs(ds) < s->lim.force_ds_min_m) {
         *force_N = s->force_last_N;
         return 0;
     }

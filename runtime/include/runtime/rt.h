@@ -46,6 +46,9 @@
 #define RT_HOME_TOL_M       2e-4 /* homing: ram encoder against the kinematics after the probe */
 #define RT_AT_START_RAD     1e-4 /* crank within this of the profile start: no move needed */
 #define RT_STANDSTILL_RAD_S 1e-3 /* crank speed below this is standstill */
+/* The force estimate waits this many position-loop time constants (1 / [drive] pos_kp_1_s)
+ * after the drive skipped or extrapolated a setpoint (see phase 7 of rt.c). */
+#define RT_FORCE_SETTLE_TC 4.0
 
 /* DriveOutputs / DriveInputs of press.idl without the key (same fields, same units). */
 typedef struct rt_drive_out {
@@ -218,6 +221,9 @@ typedef struct rt {
     /* Measurements at t = k T. */
     double th_act, w_act, s_act, tau_act, fe_motor_rad, force_meas;
     int force_valid;
+    /* The force estimate needs a drive that ran every setpoint: cycles left until it is used
+     * again after one that did not, and that wait (from the config). */
+    unsigned force_settle, force_settle_cycles;
 
     /* Setpoints of this cycle: end = at (k+1) T (the target), mid = at (k + 1/2) T. */
     rt_sp_t sp_end, sp_mid;

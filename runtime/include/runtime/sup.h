@@ -45,9 +45,17 @@ int sup_alarm_severity(sup_alarm_t a); /* 0 info, 1 warning, 2 error */
 #define SUP_TORQUE_SAT_CYCLES 5
 /* Fraction of the drive's torque limit that counts as saturated. */
 #define SUP_TORQUE_SAT_RATIO 0.98
-/* Below this |ds/dtheta| (m/rad, about 0.6 deg from BDC) the force estimate keeps its last value:
- * F = Q / (ds/dtheta) loses all precision at the dead centre. */
-#define SUP_FORCE_DS_MIN 1e-3
+/* Near BDC F = Q / (ds/dtheta) amplifies every error of the crank torque Q without bound. The
+ * estimate is made only where a motor-torque error of SUP_FORCE_TORQUE_ERR_RATIO of the drive's
+ * torque limit (the friction and efficiency the model gets wrong, the drive's torque filter and
+ * per-mille resolution) reads as at most SUP_FORCE_ERR_RATIO of the nominal force; below that
+ * |ds/dtheta| (sup_limits_t.force_ds_min_m, never below SUP_FORCE_DS_MIN) it keeps its last
+ * value. Reference press: 1 % of 400 Nm is 192 Nm at the crank, 5 % of 490 kN is 24.5 kN, so
+ * 7.8e-3 m/rad: the last 0.27 mm of ram travel above BDC (the old fixed 1e-3 m/rad, 0.6 deg,
+ * read one per-mille count of torque, 0.06 Nm, as 3 kN there). */
+#define SUP_FORCE_TORQUE_ERR_RATIO 0.01
+#define SUP_FORCE_ERR_RATIO        0.05
+#define SUP_FORCE_DS_MIN           1e-3
 /* The force is estimated (and the tonnage envelope watched) in the lower part of the stroke
  * only, below this fraction of it: that is where work is done, and towards TDC ds/dtheta falls
  * so that a torque disturbance of a few Nm would read as hundreds of kN. */
@@ -60,6 +68,7 @@ typedef struct sup_limits {
     double overspeed_rad_s; /* crank speed */
     double tonnage_ratio;   /* envelope = min(ratio x capacity(h), nominal force) */
     double tonnage_flat_N;  /* 0, or a profile's flat limit (taken when lower) */
+    double force_ds_min_m;  /* |ds/dtheta| below which the force is not estimated (m/rad) */
     unsigned watchdog_cycles;
 } sup_limits_t;
 
@@ -97,9 +106,10 @@ double sup_tonnage_limit(const sup_t *s, double height_m);
 
 /* Ram force from the drive's torque: the crank torque the motor delivers (drv_crank_torque)
  * minus what the motion needs without force (Eq. 7 with F = 0), over ds/dtheta. theta is the
- * actual crank angle, w and al the commanded crank speed and acceleration (smooth). Returns 0
- * and the last estimate in *F when |ds/dtheta| < SUP_FORCE_DS_MIN, 0 and *F = 0 above
- * SUP_FORCE_HEIGHT_FRACTION of the stroke, else 1. */
+ * actual crank angle, w and al the commanded crank speed and acceleration (smooth: the caller
+ * must only ask while the drive follows the command, see rt.c). Returns 0 and the last estimate
+ * in *F when |ds/dtheta| < lim.force_ds_min_m, 0 and *F = 0 above SUP_FORCE_HEIGHT_FRACTION of
+ * the stroke, else 1. */
 int sup_force_estimate(sup_t *s, double theta, double w, double al, double motor_torque_Nm,
                        double *force_N);
 
