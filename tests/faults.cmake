@@ -75,11 +75,14 @@ foreach(sc plant-killed plant-killed-lockstep runtime-killed frame-loss overload
   set_tests_properties(test_fault_${sc} PROPERTIES TIMEOUT 240 RUN_SERIAL TRUE
                        ENVIRONMENT "PRESS_SOURCE_DIR=${PRESS_SOURCE_DIR}")
 endforeach()
-# The scenarios with both processes on 1 kHz clocks do not hold on a kernel without PREEMPT_RT
-# yet (single stalls of several milliseconds trip the 3-cycle watchdog and the 5-cycle
-# process-data loss during set-up or recovery; the torque-based force estimate near BDC trips
-# the tonnage envelope on late feedback). They carry the label `realtime`, which `make test`
-# leaves out (so CI stays a verdict on the product, not on the machine's jitter) and
-# `make test-realtime` runs.
+# The scenarios with both processes on 1 kHz clocks run with the link thresholds for the kernel
+# (fx_rt_limits: on one without PREEMPT_RT the widened ones press-cell uses, runtime watchdog 50
+# and drive process-data loss 60 cycles, and the checks against those). They do not hold reliably
+# on the shared 2-vCPU development VM yet: plant-killed passed 11 of 12 runs (10 in a row alone,
+# 1 beside bench_cycle; it failed in a full-suite run), runtime-killed 5 of 6; both failures were
+# the 50-cycle watchdog and the drive's 60-cycle loss tripping in the recovery's homing after a
+# stall (longest exchange 87 ms). hostile-realtime loses 3.5-4.7 % of the frames during the
+# hostile input (bound 1 %). They keep the label `realtime`, which `make test` leaves out and
+# `make test-realtime` runs (tests/faults/README-faults.md, "Realtime").
 set_tests_properties(test_fault_plant-killed test_fault_runtime-killed test_fault_hostile-realtime
                      PROPERTIES LABELS realtime)

@@ -149,7 +149,21 @@ static double wrap_pi(double a)
 
 static int plant_killed(fx_t *fx, const char *mode)
 {
-    start_cell(fx, mode, NULL, "profiles/soft-motion.json");
+    /* Lockstep: the config's watchdog (3 cycles), issue 10's figure. Realtime: the thresholds
+     * for the kernel (fx_rt_limits: widened on one without PREEMPT_RT, where the recovery's
+     * homing and stroke would otherwise trip on scheduling stalls); detection is checked
+     * against the watchdog the runtime was given. */
+    int rt = strcmp(mode, "realtime") == 0;
+    fx_rt_limits_t lim = {.watchdog_cycles = (unsigned)fx->cfg.runtime.watchdog_cycles};
+    if (rt)
+        fx_rt_limits(fx, &lim);
+    const char *pargs[] = {"--pd-loss-cycles", lim.pd_loss_arg, NULL};
+    const char *rargs[] = {"--watchdog-cycles", lim.watchdog_arg, NULL};
+    start_plant(fx, mode, rt ? pargs : NULL);
+    start_runtime(fx, mode, "runtime.csv", rt ? rargs : NULL);
+    fx_client(fx, 15.0);
+    fx_upload(fx, "profiles/soft-motion.json", true);
+    fx_power_home(fx);
     fx_cmd(fx, press_CMD_START, 0, true, NULL, true, NULL);
     /* Mid-stroke: in the approach, well before the touch (stroke phase 0.05-0.12 of 3 s). */
     double phase[2] = {0.05, 0.12};
@@ -182,10 +196,13 @@ static int plant_killed(fx_t *fx, const char *mode)
     long det = (long)alarm_cycle - fresh;
     long ia = fx_record_find(&r, alarm_cycle);
     FX_CHECK(fx, ia >= 0, "alarm cycle %llu not in the record", alarm_cycle);
+    long wd = (long)lim.watchdog_cycles;
     printf("measured: plant-killed (%s): last fresh feedback cycle %ld, watchdog alarm cycle "
-           "%llu: detected after %ld cycles (limit 3); record axis at the alarm %d\n",
-           mode, fresh, alarm_cycle, det, r.axis[ia]);
-    fx_defer(fx, det >= 1 && det <= 3, "watchdog detection took %ld cycles (limit 3)", det);
+           "%llu: detected after %ld cycles (watchdog %ld); record axis at the alarm %d\n",
+           mode, fresh, alarm_cycle, det, wd, r.axis[ia]);
+    /* The watchdog counts the cycles without fresh feedback after the last fresh one: it trips
+     * on the wd-th, neither earlier (a trip before the limit would be a false one) nor later. */
+    fx_defer(fx, det == wd, "watchdog detection took %ld cycles (watchdog %ld)", det, wd);
     FX_CHECK(fx, r.axis[ia] == press_AXIS_ERROR_STOP,
              "the record of the alarm cycle shows axis %d, not ErrorStop", r.axis[ia]);
     fx_record_free(&r);
@@ -194,7 +211,9 @@ static int plant_killed(fx_t *fx, const char *mode)
      * resets, homes and runs. */
     char ang[32];
     snprintf(ang, sizeof ang, "%.6f", wrap_pi(last_angle));
-    const char *again[] = {"--initial-angle", ang, NULL};
+    const char *again[] = {"--initial-angle", ang, "--pd-loss-cycles", lim.pd_loss_arg, NULL};
+    if (!rt)
+        again[2] = NULL;
     start_plant(fx, mode, again);
     pid_t rt_pid = fx->runtime;
     if (strcmp(mode, "lockstep") == 0) {
@@ -237,15 +256,18 @@ static bool status_has_fault(const press_RuntimeStatus *s, const void *arg)
 
 static int runtime_killed(fx_t *fx)
 {
+    /* What is tested is the drive's loss detection (after the pd_loss_cycles it was given), its
+     * quick stop, and the restart. On a kernel without PREEMPT_RT both thresholds are the
+     * widened ones press-cell uses there (fx_rt_limits), because single stalls of several
+     * milliseconds on such a machine would trip the 5-cycle loss detection and the 3-cycle
+     * watchdog during the set-up or the recovery without any fault. */
+    fx_rt_limits_t lim;
+    fx_rt_limits(fx, &lim);
     /* No blank: the stopping distance is then the drive's ramp alone (a forming force would
      * shorten it). */
-    const char *pargs[] = {"--no-blank", NULL};
+    const char *pargs[] = {"--no-blank", "--pd-loss-cycles", lim.pd_loss_arg, NULL};
     start_plant(fx, "realtime", pargs);
-    /* What is tested is the drive's loss detection ([drive] pd_loss_cycles) and the restart; the
-     * runtime's own watchdog is plant-killed's subject. It is widened to 50 cycles here, as
-     * press-cell does in realtime mode on a kernel without PREEMPT_RT, because single stalls of
-     * several milliseconds on this machine would trip the 3-cycle one during the set-up. */
-    const char *rargs[] = {"--watchdog-cycles", "50", NULL};
+    const char *rargs[] = {"--watchdog-cycles", lim.watchdog_arg, NULL};
     start_runtime(fx, "realtime", "runtime.csv", rargs);
     fx_client(fx, 15.0);
     fx_upload(fx, "profiles/soft-motion.json", false);
@@ -300,7 +322,7 @@ static int runtime_killed(fx_t *fx)
     const press_DriveInputs *dz = FX_AT(&fx->in, press_DriveInputs, i_fault);
     long missed = (long)dr->frames_missed - (long)df->frames_missed;
     long cycles = (long)((dr->drive_time_ns - df->drive_time_ns) / 1000000ull);
-    int pd_loss = (int)fx->cfg.drive.pd_loss_cycles;
+    int pd_loss = (int)lim.pd_loss_cycles;
     printf("measured: runtime-killed: drive fault reaction after %ld missed frames (%ld cycles "
            "after the last fresh one; pd_loss_cycles %d), error 0x%04X\n",
            missed, cycles, pd_loss, (unsigned)dz->error_code);

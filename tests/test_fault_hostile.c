@@ -326,20 +326,31 @@ static bool file_same(fx_t *fx, const char *stored, const char *source_rel)
 int fault_hostile(fx_t *fx, const char *mode);
 int fault_hostile(fx_t *fx, const char *mode)
 {
-    /* lockstep: plant and runtime in lockstep; realtime: the runtime on its clock, the plant
-     * answering every frame as it comes. */
+    /* lockstep: plant and runtime in lockstep; realtime: both on their 1 kHz clocks, the plant
+     * answering every frame as it comes and running the cycles whose frames do not come
+     * extrapolated, as a drive does. (A plant in lockstep behind a realtime runtime stops its
+     * simulated time whenever it is not scheduled: the frames pile up in the KEEP_LAST 1 reader,
+     * it then runs only the newest, and its position loop catches the skipped cycles up at the
+     * torque limit in one, a following error and torque saturation of the simulation's own.) */
     int rt = strcmp(mode, "realtime") == 0;
+    /* The runtime's watchdog is not this test's subject: in realtime, the one for the kernel
+     * (fx_rt_limits: widened as press-cell does on a kernel without PREEMPT_RT). */
+    fx_rt_limits_t lim = {.watchdog_cycles = (unsigned)fx->cfg.runtime.watchdog_cycles};
+    if (rt)
+        fx_rt_limits(fx, &lim);
+    else
+        snprintf(lim.watchdog_arg, sizeof lim.watchdog_arg, "%u", lim.watchdog_cycles);
     char state[1024], rec[1024];
     fx_path(fx, "state", state, sizeof state);
     fx_path(fx, "runtime.csv", rec, sizeof rec);
     fx->plant = fx_spawn(fx, "plant", "press-plant",
-                         (const char *[]){"--mode", "lockstep", "--quiet", NULL});
+                         rt ? (const char *[]){"--mode", "realtime", "--quiet", "--pd-loss-cycles",
+                                               lim.pd_loss_arg, NULL}
+                            : (const char *[]){"--mode", "lockstep", "--quiet", NULL});
     fx->runtime = fx_spawn(fx, "runtime", "press-runtime",
                            (const char *[]){"--mode", rt ? "realtime" : "lockstep", "--state-dir",
-                                            state, "--record", rec, "--quiet",
-                                            /* not this test's subject: widened as press-cell
-                                             * does on a kernel without PREEMPT_RT */
-                                            "--watchdog-cycles", rt ? "50" : "3", NULL});
+                                            state, "--record", rec, "--quiet", "--watchdog-cycles",
+                                            lim.watchdog_arg, NULL});
     fx_client(fx, 15.0);
     fx_upload(fx, "profiles/crank.json", false);
     fx_upload(fx, "profiles/soft-motion.json", true);
@@ -376,6 +387,14 @@ int fault_hostile(fx_t *fx, const char *mode)
     pace_sample(&h.pace, fx);
     double t1 = fx_now_s();
     fx_sleep_ms(300);
+    /* In realtime the hostile input takes about 1.5 s of the 3 s stroke: the phase is watched
+     * on until it spans 4 s of cycles, so that a stroke must have ended in it. */
+    for (double t_end = fx_now_s() + 15.0; rt && fx_now_s() < t_end; fx_sleep_ms(50)) {
+        client_poll_status(&fx->cl);
+        if ((double)(fx->cl.status.stats.cycles - s0.stats.cycles) * fx->cfg.runtime.period_s >=
+            4.0)
+            break;
+    }
     client_poll_status(&fx->cl);
     press_RuntimeStatus s1 = fx->cl.status;
 

@@ -388,6 +388,33 @@ void fx_fini(fx_t *fx)
     close(fx->domain_fd);
 }
 
+/* ---- realtime thresholds ------------------------------------------------------------------- */
+
+#define FX_RT_WATCHDOG_CYCLES 50u /* = CELL_RT_WATCHDOG_CYCLES (cli/press_cell.c) */
+#define FX_RT_PD_LOSS_CYCLES  60u /* = CELL_RT_PD_LOSS_CYCLES */
+
+void fx_rt_limits(fx_t *fx, fx_rt_limits_t *l)
+{
+    int v = 0;
+    FILE *f = fopen("/sys/kernel/realtime", "r");
+    if (f != NULL) {
+        if (fscanf(f, "%d", &v) != 1)
+            v = 0;
+        fclose(f);
+    }
+    l->widened = v != 1;
+    l->watchdog_cycles =
+        l->widened ? FX_RT_WATCHDOG_CYCLES : (unsigned)fx->cfg.runtime.watchdog_cycles;
+    l->pd_loss_cycles = l->widened ? FX_RT_PD_LOSS_CYCLES : (unsigned)fx->cfg.drive.pd_loss_cycles;
+    snprintf(l->watchdog_arg, sizeof l->watchdog_arg, "%u", l->watchdog_cycles);
+    snprintf(l->pd_loss_arg, sizeof l->pd_loss_arg, "%u", l->pd_loss_cycles);
+    printf("  realtime thresholds: runtime watchdog %u cycles, drive process-data loss %u cycles "
+           "(%s)\n",
+           l->watchdog_cycles, l->pd_loss_cycles,
+           l->widened ? "widened as press-cell does: the kernel is not PREEMPT_RT"
+                      : "the config's: PREEMPT_RT kernel");
+}
+
 /* ---- client -------------------------------------------------------------------------------- */
 
 void fx_client(fx_t *fx, double timeout_s)

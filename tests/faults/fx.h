@@ -100,6 +100,19 @@ void fx_kill(fx_t *fx, pid_t pid);
 int fx_stop(fx_t *fx, pid_t pid);
 bool fx_alive(pid_t pid);
 
+/* The link thresholds of a realtime scenario (both processes on 1 kHz clocks). On a PREEMPT_RT
+ * kernel (/sys/kernel/realtime reads 1) the config's ([runtime] watchdog_cycles, [drive]
+ * pd_loss_cycles); on any other kernel the widened ones press-cell chooses there
+ * (cli/press_cell.c: CELL_RT_WATCHDOG_CYCLES 50, CELL_RT_PD_LOSS_CYCLES 60), because single
+ * scheduling stalls of several milliseconds would trip the 3- and 5-cycle ones without any
+ * fault. A scenario passes the arguments to the processes and checks against the figures. */
+typedef struct fx_rt_limits {
+    bool widened;
+    unsigned watchdog_cycles, pd_loss_cycles;
+    char watchdog_arg[16], pd_loss_arg[16]; /* for --watchdog-cycles, --pd-loss-cycles */
+} fx_rt_limits_t;
+void fx_rt_limits(fx_t *fx, fx_rt_limits_t *l);
+
 /* Opens the client (once the runtime is up) and waits for its first RuntimeStatus. */
 void fx_client(fx_t *fx, double timeout_s);
 /* Sends a command; fails the test unless accepted (or refused, when want_accept is false). The
