@@ -87,11 +87,7 @@ client_rc_t client_init(client_t *c, const client_config_t *cfg)
     if (cfg->state_depth > 0) {
         /* A deeper history than the topic's KEEP_LAST 1 lets a recorder take bursts without
          * losing samples; history is the reader's own affair, so it still matches. */
-        dds_entity_t tp = pdds_topic(c->pp, PDDS_PRESS_STATE);
-        dds_qos_t *q = pdds_qos(PDDS_PRESS_STATE);
-        dds_qset_history(q, DDS_HISTORY_KEEP_LAST, cfg->state_depth);
-        c->rd_state = tp < 0 ? tp : dds_create_reader(c->pp, tp, q, NULL);
-        dds_delete_qos(q);
+        c->rd_state = pdds_reader_depth(c->pp, PDDS_PRESS_STATE, cfg->state_depth);
         if (c->rd_state < 0)
             goto err_entities;
     }

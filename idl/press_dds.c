@@ -187,20 +187,32 @@ dds_entity_t pdds_topic(dds_entity_t pp, pdds_topic_t t)
     return tp;
 }
 
-dds_entity_t pdds_reader_listener(dds_entity_t pp, pdds_topic_t t, const dds_listener_t *l)
+static dds_entity_t reader(dds_entity_t pp, pdds_topic_t t, const dds_listener_t *l, int depth)
 {
     dds_entity_t tp = pdds_topic(pp, t);
     if (tp < 0)
         return tp;
     dds_qos_t *q = pdds_qos(t);
+    if (depth > 0)
+        dds_qset_history(q, DDS_HISTORY_KEEP_LAST, depth);
     dds_entity_t rd = dds_create_reader(pp, tp, q, l);
     dds_delete_qos(q);
     return rd;
 }
 
+dds_entity_t pdds_reader_listener(dds_entity_t pp, pdds_topic_t t, const dds_listener_t *l)
+{
+    return reader(pp, t, l, 0);
+}
+
+dds_entity_t pdds_reader_depth(dds_entity_t pp, pdds_topic_t t, int depth)
+{
+    return reader(pp, t, NULL, depth);
+}
+
 dds_entity_t pdds_reader(dds_entity_t pp, pdds_topic_t t)
 {
-    return pdds_reader_listener(pp, t, NULL);
+    return reader(pp, t, NULL, 0);
 }
 
 dds_entity_t pdds_writer(dds_entity_t pp, pdds_topic_t t)

@@ -48,6 +48,9 @@ dds_entity_t pdds_reader(dds_entity_t pp, pdds_topic_t t);
 /* The same with a listener (NULL: none), attached at creation: Cyclone 0.10.2 fires no
  * data-available callback for data that arrived before a listener set later. */
 dds_entity_t pdds_reader_listener(dds_entity_t pp, pdds_topic_t t, const dds_listener_t *l);
+/* A reader that keeps the last `depth` samples per instance instead of the topic's history (the
+ * history is the reader's own affair: it matches the same writers). */
+dds_entity_t pdds_reader_depth(dds_entity_t pp, pdds_topic_t t, int depth);
 dds_entity_t pdds_writer(dds_entity_t pp, pdds_topic_t t);
 
 /* Reserves a DDS domain id in [first, last] that no other process on this machine holds, by

@@ -77,12 +77,16 @@ foreach(sc plant-killed plant-killed-lockstep runtime-killed frame-loss overload
 endforeach()
 # The scenarios with both processes on 1 kHz clocks run with the link thresholds for the kernel
 # (fx_rt_limits: on one without PREEMPT_RT the widened ones press-cell uses, runtime watchdog 50
-# and drive process-data loss 60 cycles, and the checks against those). They do not hold reliably
-# on the shared 2-vCPU development VM yet: plant-killed passed 11 of 12 runs (10 in a row alone,
-# 1 beside bench_cycle; it failed in a full-suite run), runtime-killed 5 of 6; both failures were
-# the 50-cycle watchdog and the drive's 60-cycle loss tripping in the recovery's homing after a
-# stall (longest exchange 87 ms). hostile-realtime loses 3.5-4.7 % of the frames during the
-# hostile input (bound 1 %). They keep the label `realtime`, which `make test` leaves out and
-# `make test-realtime` runs (tests/faults/README-faults.md, "Realtime").
-set_tests_properties(test_fault_plant-killed test_fault_runtime-killed test_fault_hostile-realtime
+# and drive process-data loss 60 cycles, and the checks against those). runtime-killed holds on the
+# shared 2-vCPU VM since the runtime runs the cycles of a stall's periods (cycle numbers stay the
+# periods') and the plant runs every frame that arrived during its own stall in order (9 of 9
+# runs, 5 of them beside bench_cycle loading a core): it is in `make test`, as issue 10 item 2
+# needs (it can only be tried on clocks: in lockstep time stops with the master). plant-killed
+# (realtime) passed 8 of 9 (the failure: a torque-saturation trip in the recovery beside
+# bench_cycle); its detection-in-3-cycles and recovery are in `make test` as
+# test_fault_plant-killed-lockstep. hostile-realtime loses 1-2 % of the frames during a flood of
+# 8 MiB uploads (bound 1 %): the uploads share Cyclone's receive thread with the process data.
+# Those two keep the label `realtime`, which `make test` leaves out and `make test-realtime`
+# runs (tests/faults/README-faults.md, "Realtime").
+set_tests_properties(test_fault_plant-killed test_fault_hostile-realtime
                      PROPERTIES LABELS realtime)

@@ -390,22 +390,22 @@ static void exchange(shell_t *sh, const plant_rx_t *rx)
     flush_delayed(sh);
 }
 
-/* Takes the newest DriveOutputs of this press; returns 1 when one was taken, with the identity
- * of the writer (the master) that sent it in *master. */
+/* Takes the oldest DriveOutputs of this press waiting (realtime keeps several, in order);
+ * returns 1 when one was taken, with the identity of the writer (the master) that sent it in
+ * *master. */
 static int take_outputs(shell_t *sh, press_DriveOutputs *out, uint64_t *master)
 {
     press_DriveOutputs s;
     void *ptr = &s;
     dds_sample_info_t si;
-    int got = 0;
     while (dds_take(sh->rd_out, &ptr, &si, 1, 1) > 0) {
         if (si.valid_data && strcmp(s.press_id, sh->o->press) == 0) {
             *out = s;
             *master = si.publication_handle;
-            got = 1;
+            return 1;
         }
     }
-    return got;
+    return 0;
 }
 
 static int done(const shell_t *sh)
@@ -480,8 +480,11 @@ static int64_t mono_ns(void)
  * given up on) is dropped but re-arms the deadline: the master is alive. A frame from a new
  * master (a restarted runtime counts its cycles from 0 again) is run at once. A wake-up of the
  * plant itself more than a period past its deadline (the machine stalled this process, not the
- * master) is a plant overrun: the deadline is re-armed instead of inventing lost frames. Of
- * several frames waiting, the newest counts. */
+ * master) is a plant overrun: the deadline is re-armed instead of inventing lost frames, and
+ * the frames that arrived meanwhile (the reader keeps RT_FRAME_DEPTH of them) run in order, each
+ * one cycle: the stall of the simulator is not one of the drive, whose physics must not jump to
+ * the newest setpoint at the torque limit. */
+#define RT_FRAME_DEPTH 64
 static void run_realtime(shell_t *sh)
 {
     const int64_t period = (int64_t)llround(sh->plant->cfg.period_s * 1e9);
@@ -500,7 +503,9 @@ static void run_realtime(shell_t *sh)
         memset(&s, 0, sizeof s);
         uint64_t master = 0;
         unsigned n_missing = 0;
-        if (take_outputs(sh, &s, &master)) {
+        int got = 0;
+        while (!done(sh) && take_outputs(sh, &s, &master)) {
+            got = 1;
             if (plant_sync_frame(&sync, s.cycle, master, &n_missing) == PLANT_SYNC_RUN) {
                 for (unsigned k = 0; k < n_missing; k++)
                     exchange(sh, NULL); /* cycles the master sent that never arrived */
@@ -508,6 +513,8 @@ static void run_realtime(shell_t *sh)
                 to_rx(&s, &rx);
                 exchange(sh, &rx);
             }
+        }
+        if (got) {
             deadline = mono_ns() + 2 * period;
         } else if (now >= deadline) {
             if (now - deadline > period) {
@@ -594,7 +601,8 @@ int main(int argc, char **argv)
         sh.rd_out = pdds_reader_listener(sh.pp, PDDS_DRIVE_OUTPUTS, l);
         dds_delete_listener(l);
     } else {
-        sh.rd_out = pdds_reader(sh.pp, PDDS_DRIVE_OUTPUTS);
+        sh.rd_out = rt ? pdds_reader_depth(sh.pp, PDDS_DRIVE_OUTPUTS, RT_FRAME_DEPTH)
+                       : pdds_reader(sh.pp, PDDS_DRIVE_OUTPUTS);
     }
     if (sh.rd_out < 0 || sh.rd_ctl < 0 || sh.wr_in < 0 || sh.wr_truth < 0) {
         fprintf(stderr, "press-plant: readers/writers: %s\n",

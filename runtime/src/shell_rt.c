@@ -10,7 +10,9 @@
 #include "shell__internal.h"
 
 #define PREFAULT_STACK_BYTES (256 * 1024)
-#define LINKUP_RESEND_NS     20000000LL /* lockstep, link not up yet: send the frame again */
+/* Realtime: the cycles run at most after a stall (the widest watchdog, without PREEMPT_RT: 50) */
+#define RT_MAX_CATCH_UP  100
+#define LINKUP_RESEND_NS 20000000LL /* lockstep, link not up yet: send the frame again */
 
 static int64_t now_ns(void)
 {
@@ -288,8 +290,9 @@ static void run_lockstep(shell_t *sh)
 }
 
 /* Realtime: absolute deadlines at the period; the newest inputs are taken at the start of each
- * cycle. Overrun policy: a wake-up later than one whole period skips to the next period boundary
- * (no burst of catch-up cycles) and counts the periods missed as overruns. */
+ * cycle. Overrun policy: a wake-up later than one whole period counts the periods missed as
+ * overruns, runs their cycles at once without sending frames (lost frames to both sides; at most
+ * RT_MAX_CATCH_UP) and goes on at the next period boundary. */
 static void run_realtime(shell_t *sh)
 {
     shell_stats_t *st = sh->stats;
@@ -310,6 +313,16 @@ static void run_realtime(shell_t *sh)
             int64_t missed = (wake - next) / period;
             atomic_fetch_add_explicit(&st->overruns, (unsigned long)missed, memory_order_relaxed);
             next += missed * period;
+            /* The drive's clock ran on through the periods missed (it ran them on extrapolated
+             * setpoints, as lost frames): their cycles run now, without frames, so that the cycle
+             * numbers stay those of the periods, as on a distributed clock, and the motion stays
+             * on its time path. Otherwise every later frame would name a cycle the drive has
+             * already run, and be stale to it. */
+            for (int64_t k = 0; k < missed && k < RT_MAX_CATCH_UP; k++) {
+                rt_drive_out_t skipped;
+                rt_cycle(&sh->rt, have_in ? &in : NULL, &skipped);
+                atomic_fetch_add_explicit(&st->cycles, 1, memory_order_relaxed);
+            }
         }
         next += period;
         int hit = 0;

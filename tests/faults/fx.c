@@ -251,10 +251,7 @@ static void log_init(fx_log_t *l, size_t size)
  * between two passes. */
 static dds_entity_t deep_reader(fx_t *fx, pdds_topic_t t, int depth)
 {
-    dds_qos_t *q = pdds_qos(t);
-    dds_qset_history(q, DDS_HISTORY_KEEP_LAST, depth);
-    dds_entity_t rd = dds_create_reader(fx->pp, pdds_topic(fx->pp, t), q, NULL);
-    dds_delete_qos(q);
+    dds_entity_t rd = pdds_reader_depth(fx->pp, t, depth);
     FX_CHECK(fx, rd > 0, "observer reader %s: %s", pdds_topic_name(t), dds_strretcode(rd));
     return rd;
 }
