@@ -43,5 +43,8 @@ cJSON *press_json_status(const press_RuntimeStatus *s, const char *axis_state_na
     add_num(st, "compute_p99_us", s->stats.compute_p99_us);
     add_num(st, "exchange_p50_us", s->stats.exchange_p50_us);
     add_num(st, "exchange_p99_us", s->stats.exchange_p99_us);
+    add_num(st, "latency_p999_us", s->stats.latency_p999_us);
+    cJSON_AddNumberToObject(st, "wakeups", (double)s->stats.wakeups);
+    cJSON_AddNumberToObject(st, "late_wakeups", (double)s->stats.late_wakeups);
     return o;
 }

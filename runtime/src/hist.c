@@ -44,6 +44,14 @@ double hist_max_us(hist_t *h)
     return (double)atomic_load_explicit(&h->max_ns, memory_order_relaxed) / 1000.0;
 }
 
+uint64_t hist_count_from(hist_t *h, int us)
+{
+    uint64_t n = 0;
+    for (int i = us < 0 ? 0 : us; i <= HIST_MAX_US; i++)
+        n += atomic_load_explicit(&h->bins[i], memory_order_relaxed);
+    return n;
+}
+
 uint64_t hist_count(hist_t *h)
 {
     return atomic_load_explicit(&h->count, memory_order_relaxed);

@@ -4,6 +4,7 @@
  * --record CSV. Everything here may allocate and block; none of it runs on the realtime thread. */
 #include <dirent.h>
 #include <errno.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -642,6 +643,10 @@ void shell_nrt_status(shell_t *sh)
     s.stats.compute_p99_us = hist_quantile_us(&st->compute, 0.99);
     s.stats.exchange_p50_us = hist_quantile_us(&st->exchange, 0.50);
     s.stats.exchange_p99_us = hist_quantile_us(&st->exchange, 0.99);
+    s.stats.latency_p999_us = hist_quantile_us(&st->latency, 0.999);
+    s.stats.wakeups = hist_count(&st->latency);
+    /* Later than one period: in the bins from the period's microseconds on (bin i is [i, i+1)). */
+    s.stats.late_wakeups = hist_count_from(&st->latency, (int)lround(sh->rt.period_s * 1e6));
     dds_write(sh->wr_status, &s);
     if (sh->record != NULL)
         fflush(sh->record);

@@ -50,6 +50,7 @@ UP_WIN_S=3  # idle and upload windows
 if [ $QUICK = 1 ]; then WAKE_REPS=2 WAKE_S=5 EXCH_S=4 PERF_S=3 HMI_REPS=2 HMI_S=5 UP_WIN_S=1; fi
 PERIOD_US=1000
 PRIO=49     # press-runtime's default SCHED_FIFO priority; cyclictest gets the same
+RT_KERNEL=$(cat /sys/kernel/realtime 2>/dev/null || echo 0) # 1 on a PREEMPT_RT kernel
 CPU=1       # the runtime's realtime thread and cyclictest both pinned here
 [ "$(nproc)" -ge 2 ] || CPU=0
 PRESS=press-1
@@ -128,12 +129,21 @@ session_start() { # name domain mode [runtime args...]
     local name=$1 dom=$2 mode=$3
     shift 3
     rm -rf "$RAW/$name.state"
-    "$BIN/press-plant" --domain "$dom" --mode "$mode" --press $PRESS --quiet \
+    # Realtime windows measure latency, not the link supervision: on a kernel without PREEMPT_RT
+    # they run with press-cell's widened thresholds, so that every window is of a stroking press
+    # (a 3-cycle watchdog trip would leave some windows in ErrorStop, others not).
+    local pl_extra=() rt_extra=()
+    if [ "$mode" = realtime ] && [ "$RT_KERNEL" != 1 ]; then
+        pl_extra=(--pd-loss-cycles 60)
+        rt_extra=(--watchdog-cycles 50)
+    fi
+    "$BIN/press-plant" --domain "$dom" --mode "$mode" --press $PRESS --quiet "${pl_extra[@]}" \
         >"$RAW/$name.plant.log" 2>&1 &
     PL_PID=$!
     PIDS+=("$PL_PID")
     "$BIN/press-runtime" --domain "$dom" --mode "$mode" --press $PRESS \
-        --state-dir "$RAW/$name.state" --profile "$PROFILE" "$@" >"$RAW/$name.runtime.log" 2>&1 &
+        --state-dir "$RAW/$name.state" --profile "$PROFILE" "${rt_extra[@]}" "$@" \
+        >"$RAW/$name.runtime.log" 2>&1 &
     RT_PID=$!
     PIDS+=("$RT_PID")
     wait_status "$dom" 10 || log "$name: no RuntimeStatus within 10 s"
@@ -324,23 +334,30 @@ ws_load() { # clients seconds -> RAW/<file> (JSON line when the load client prin
         ' "$SRC/tests/hmi/wsclient.js" "$1" "$2" "$WS_PORT"
     fi
 }
+# The HMI side (bridge, WebSocket clients, subscribers) runs on the other core than the cycle, as
+# on a controller whose realtime core is kept for the cycle (with one core only: unpinned).
+HMI_PIN= HMI_CPU=
+if [ "$(nproc)" -ge 2 ]; then HMI_CPU=$((CPU == 0 ? 1 : 0)) HMI_PIN="taskset -c $HMI_CPU"; fi
 hmi_window() { # name kind(ws|sub) load(0|N)
     local name=$1 kind=$2 n=$3 lp=() p
     session_start "$name" "$D_HMI" realtime --prio $PRIO --cpu $CPU --period-us $PERIOD_US
     BR_PID=
     if [ "$kind" = ws ]; then
-        "$BIN/press-hmi-bridge" --domain "$D_HMI" --press $PRESS --listen "127.0.0.1:$WS_PORT" \
-            >"$RAW/$name.bridge.log" 2>&1 &
+        $HMI_PIN "$BIN/press-hmi-bridge" --domain "$D_HMI" --press $PRESS \
+            --listen "127.0.0.1:$WS_PORT" >"$RAW/$name.bridge.log" 2>&1 &
         BR_PID=$!
         PIDS+=("$BR_PID")
         sleep 1
         if [ "$n" -gt 0 ]; then
-            ws_load "$n" "$HMI_S" >"$RAW/$name.load.json" 2>"$RAW/$name.load.err" &
+            (
+                [ -n "$HMI_CPU" ] && taskset -pc "$HMI_CPU" $BASHPID >/dev/null # node inherits it
+                ws_load "$n" "$HMI_S"
+            ) >"$RAW/$name.load.json" 2>"$RAW/$name.load.err" &
             lp+=($!)
         fi
     elif [ "$n" -gt 0 ]; then
         for i in $(seq "$n"); do
-            "$BIN/bench_sub" --domain "$D_HMI" --press $PRESS --seconds "$HMI_S" \
+            $HMI_PIN "$BIN/bench_sub" --domain "$D_HMI" --press $PRESS --seconds "$HMI_S" \
                 >"$RAW/$name.sub$i.json" 2>&1 &
             lp+=($!)
         done
@@ -396,7 +413,7 @@ jq -n \
     --arg commit "$(git -C "$SRC" rev-parse --short HEAD 2>/dev/null || echo unknown)" \
     --argjson quick $QUICK --argjson wake_s $WAKE_S --argjson hmi_s $HMI_S --argjson prio $PRIO \
     --argjson wake_reps $WAKE_REPS --argjson hmi_reps $HMI_REPS --argjson up_win_s $UP_WIN_S \
-    --argjson cpu_pin $CPU --argjson period_us $PERIOD_US \
+    --argjson cpu_pin $CPU --argjson period_us $PERIOD_US --argjson rt_kernel "$RT_KERNEL" \
     --argjson rtw "$(jlist "$RAW"/wake_rt*.status.json)" --argjson ctw "$(jlist "$RAW"/wake_ct*.json)" \
     --argjson perf1 "$(jf "$RAW/perf1.json")" --argjson perf2 "$(jf "$RAW/perf2.json")" \
     --argjson exch "$(jf "$RAW/exch.status.json")" --argjson exspeed "$(jf "$RAW/exch.speed.json")" \

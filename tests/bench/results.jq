@@ -17,7 +17,8 @@ def cmp(x; f): if x == null then null else (x | f) end;
 def rt_wake: if . == null or .stats == null then null else
     {cycles: .stats.cycles, p50_us: .stats.latency_p50_us, p99_us: .stats.latency_p99_us,
      p999_us: (.stats.latency_p999_us // null), max_us: .stats.latency_max_us,
-     late_share: (if .stats.cycles > 0 then .stats.overruns / .stats.cycles else null end),
+     late_share: (if (.stats.wakeups // 0) > 0 then .stats.late_wakeups / .stats.wakeups
+                  else null end),
      overruns: .stats.overruns, frames_lost: .stats.frames_lost,
      compute_p50_us: .stats.compute_p50_us, compute_p99_us: .stats.compute_p99_us,
      axis_state: .axis_state, homed: .homed, stroke_count: .stroke_count,
@@ -58,6 +59,8 @@ def wake_summary: {p50_us: agg("p50_us"), p99_us: agg("p99_us"), p999_us: agg("p
   settings: {period_us: $period_us, sched_fifo_priority: $prio, cpu: $cpu_pin,
              wake_window_s: $wake_s, wake_pairs: $wake_reps, hmi_window_s: $hmi_s,
              hmi_rounds: $hmi_reps, upload_window_s: $up_win_s,
+             realtime_link_thresholds: (if $rt_kernel == 1 then "the config's (PREEMPT_RT kernel)"
+                                        else "runtime --watchdog-cycles 50, plant --pd-loss-cycles 60 (no PREEMPT_RT, as press-cell)" end),
              aggregation: "median over the windows of each condition"},
   wakeup: {
     method: "A/B/A/B: press-runtime --mode realtime (with press-plant realtime, powered and stroking when the commands are accepted) for one window, then cyclictest -m -p PRIO -i PERIOD -a CPU -h 20000 for the same time; quantiles are 1 us bin upper edges",
@@ -103,8 +106,7 @@ def wake_summary: {p50_us: agg("p50_us"), p99_us: agg("p99_us"), p999_us: agg("p
                             "bench_sub (each)": $subs_rss, "bench_upload": ($up.vmhwm_kB // null),
                             "bench_cycle": ($cycle.vmhwm_kB // null)}),
   missing: [
-    (if $rws.p999_us == null then "press-runtime wake-up p99.9: RuntimeStatus.stats (CycleStats) has p50, p99 and max only, and press-runtime has no statistics dump" else empty end),
-    "press-runtime share of cycles later than one period: taken as overruns / cycles (CycleStats has no late-cycle count); an upper bound",
+    (if $rws.p999_us == null then "press-runtime wake-up p99.9: no latency_p999_us in the realtime sessions' RuntimeStatus" else empty end),
     (if $rws.p50_us == null then "press-runtime wake-up: no RuntimeStatus from the realtime sessions" else empty end),
     (if $ex.p50_us == null then "exchange: no RuntimeStatus from the lockstep session" else empty end),
     (if $ipc_rt == null then "callgrind: no instruction total" else empty end),

@@ -24,5 +24,7 @@ void hist_add(hist_t *h, int64_t ns);
 double hist_quantile_us(hist_t *h, double q);
 double hist_max_us(hist_t *h);
 uint64_t hist_count(hist_t *h);
+/* The samples of `us` microseconds or more. */
+uint64_t hist_count_from(hist_t *h, int us);
 
 #endif
