@@ -89,8 +89,11 @@ static int take_inputs(shell_t *sh, rt_drive_in_t *in, uint64_t cycle, int *echo
         got = 1;
         if (s.cycle_echo == cycle)
             *echo_hit = 1;
+        /* Only an answer to a frame this process wrote (not to a dead predecessor's cycle, nor
+         * to a cycle run without a frame after a stall: their slots hold 0). */
         if (written != NULL && s.cycle_echo <= sh->rt.cycle &&
-            s.cycle_echo + SHELL_WRITE_RING > sh->rt.cycle)
+            s.cycle_echo + SHELL_WRITE_RING > sh->rt.cycle &&
+            written[s.cycle_echo % SHELL_WRITE_RING] != 0)
             hist_add(&sh->stats->exchange,
                      si.source_timestamp - written[s.cycle_echo % SHELL_WRITE_RING]);
     }
@@ -321,6 +324,7 @@ static void run_realtime(shell_t *sh)
             for (int64_t k = 0; k < missed && k < RT_MAX_CATCH_UP; k++) {
                 rt_drive_out_t skipped;
                 rt_cycle(&sh->rt, have_in ? &in : NULL, &skipped);
+                x.written[skipped.cycle % SHELL_WRITE_RING] = 0;
                 atomic_fetch_add_explicit(&st->cycles, 1, memory_order_relaxed);
             }
         }

@@ -47,7 +47,8 @@ PERF_S=8    # each ddsperf window (2)
 HMI_REPS=4  # rounds of the four HMI conditions
 HMI_S=10    # each HMI / subscriber window
 UP_WIN_S=3  # idle and upload windows
-if [ $QUICK = 1 ]; then WAKE_REPS=2 WAKE_S=5 EXCH_S=4 PERF_S=3 HMI_REPS=2 HMI_S=5 UP_WIN_S=1; fi
+UP_REPS=5   # idle/upload window pairs
+if [ $QUICK = 1 ]; then WAKE_REPS=2 WAKE_S=5 EXCH_S=4 PERF_S=3 HMI_REPS=2 HMI_S=5 UP_WIN_S=1 UP_REPS=2; fi
 PERIOD_US=1000
 PRIO=49     # press-runtime's default SCHED_FIFO priority; cyclictest gets the same
 RT_KERNEL=$(cat /sys/kernel/realtime 2>/dev/null || echo 0) # 1 on a PREEMPT_RT kernel
@@ -238,7 +239,7 @@ if [ $REPORT_ONLY = 1 ] && [ -f "$RAW/settings.sh" ]; then
     . "$RAW/settings.sh" # the windows the raw outputs were taken with
 fi
 measure() {
-declare -p QUICK WAKE_REPS WAKE_S EXCH_S PERF_S HMI_REPS HMI_S UP_WIN_S >"$RAW/settings.sh"
+declare -p QUICK WAKE_REPS WAKE_S EXCH_S PERF_S HMI_REPS HMI_S UP_WIN_S UP_REPS >"$RAW/settings.sh"
 log "output in $OUT; domains ${DOMAINS[*]}; windows: wake ${WAKE_S}s x$((2 * WAKE_REPS)), hmi ${HMI_S}s x$((4 * HMI_REPS))"
 
 # ---- 3, 4: cycle cost and in-process simulation speed (no DDS) -------------------------------
@@ -303,9 +304,25 @@ log "upload: a 10,000-point table to press-runtime in realtime mode"
 "$BIN/bench_cycle" --write-table "$RAW/bench-10k.json" >"$RAW/table.json" 2>"$RAW/table.err"
 session_start up "$D_UP" realtime --prio $PRIO --cpu $CPU --period-us $PERIOD_US
 sleep 1
-"$BIN/bench_upload" --domain "$D_UP" --press $PRESS --window-s $UP_WIN_S "$RAW/bench-10k.json" \
-    >"$RAW/upload.json" 2>"$RAW/upload.err" || true
-[ -s "$RAW/upload.json" ] || echo '{}' >"$RAW/upload.json"
+# UP_REPS idle/upload window pairs, each upload under a new name (overruns on this machine come in
+# bursts at any time: one pair says little). upload.json: the median time, the summed counts.
+for i in $(seq "$UP_REPS"); do
+    sed "s/\"name\": \"bench-10k\"/\"name\": \"bench-10k-$i\"/" "$RAW/bench-10k.json" \
+        >"$RAW/bench-10k-$i.json"
+    "$BIN/bench_upload" --domain "$D_UP" --press $PRESS --window-s $UP_WIN_S \
+        "$RAW/bench-10k-$i.json" >"$RAW/upload$i.json" 2>"$RAW/upload$i.err" || true
+    [ -s "$RAW/upload$i.json" ] || echo '{}' >"$RAW/upload$i.json"
+done
+jq -s '{result: (map(.result) | unique | join(",")), accepted: all(.accepted == true),
+        name: "bench-10k-1..\(length)", pairs: length,
+        upload_ms: (map(.upload_ms // empty) | sort | if length > 0 then .[length / 2 | floor]
+                    else null end),
+        upload_ms_max: (map(.upload_ms // empty) | max),
+        idle_overruns: (map(.idle_overruns // 0) | add), idle_cycles: (map(.idle_cycles // 0) | add),
+        upload_overruns: (map(.upload_overruns // 0) | add),
+        upload_cycles: (map(.upload_cycles // 0) | add),
+        vmhwm_kB: (map(.vmhwm_kB // 0) | max), runs: .}' "$RAW"/upload[0-9]*.json \
+    >"$RAW/upload.json" 2>/dev/null || echo '{}' >"$RAW/upload.json"
 # The whole pressctl process (DDS discovery included), under another name so it is uploaded anew.
 sed 's/"name": "bench-10k"/"name": "bench-10k-ctl"/' "$RAW/bench-10k.json" >"$RAW/bench-10k-ctl.json"
 ts=$(date +%s.%N)
