@@ -79,7 +79,7 @@ endforeach()
 # (fx_rt_limits: on one without PREEMPT_RT the widened ones press-cell uses, runtime watchdog 50
 # and drive process-data loss 60 cycles, and the checks against those). runtime-killed holds on the
 # shared 2-vCPU VM since the runtime runs the cycles of a stall's periods (cycle numbers stay the
-# periods') and the plant runs every frame that arrived during its own stall in order (9 of 9
+# periods') and the plant runs every frame that arrived during its own stall in order (19 of 19
 # runs, 5 of them beside bench_cycle loading a core): it is in `make test`, as issue 10 item 2
 # needs (it can only be tried on clocks: in lockstep time stops with the master). plant-killed
 # (realtime) passed 8 of 9 (the failure: a torque-saturation trip in the recovery beside

@@ -887,10 +887,11 @@ static void test_plant_sync_runs_frames_in_order_and_follows_a_restarted_master(
      * at most PLANT_SYNC_MAX_CATCH_UP. */
     assert_int_equal(plant_sync_frame(&s, 5006, A, &miss), PLANT_SYNC_RUN);
     assert_int_equal(miss, 3);
-    assert_int_equal(plant_sync_frame(&s, 5100, A, &miss), PLANT_SYNC_RUN);
+    assert_int_equal(plant_sync_frame(&s, 5106 + PLANT_SYNC_MAX_CATCH_UP + 10, A, &miss),
+                     PLANT_SYNC_RUN);
     assert_int_equal(miss, PLANT_SYNC_MAX_CATCH_UP);
     assert_int_equal(s.stale, 3);
-    /* The master dies; the drive's clock runs on for a while (slot 5100 + 4000). */
+    /* The master dies; the drive's clock runs on for a while (4000 cycles more). */
     for (int k = 0; k < 4000; k++)
         plant_sync_missing(&s);
     /* A restarted master: every frame from its first runs. */

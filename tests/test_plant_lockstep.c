@@ -135,11 +135,13 @@ static int exchange(master_t *m, int timeout_ms)
     }
 }
 
-/* Exchanges with retries: a best-effort sample may be lost on loopback (rarely). */
+/* Exchanges with retries: a best-effort sample may be lost on loopback (rarely). Each attempt
+ * waits up to 3 s: a retry is a new cycle the plant also runs, so a retry after a merely late
+ * answer (a loaded machine, seen at 0.5 s) would make the plant's cycle count run ahead. */
 static void exchange_ok(master_t *m)
 {
     for (int attempt = 0; attempt < 5; attempt++)
-        if (exchange(m, 500))
+        if (exchange(m, 3000))
             return;
     fail_msg("no DriveInputs for cycle %llu", (unsigned long long)m->cycle);
 }

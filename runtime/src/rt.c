@@ -57,7 +57,7 @@ rt_err_t rt_init(rt_t *rt, const cfg_press_t *cfg, double period_s)
     rt->ref = &rt->hist[RT_HIST - 1];
     double kp = cfg->drive.pos_kp_1_s;
     rt->force_settle_cycles =
-        kp > 0 ? (unsigned)ceil(RT_FORCE_SETTLE_TC / (kp * rt->period_s) - 1e-9) : RT_HIST;
+        kp > 0 ? (unsigned)ceil(RT_FORCE_SETTLE_TC / (kp * rt->period_s) - 1e-9) : 8u;
     rt->force_settle = rt->force_settle_cycles;
     return RT_OK;
 }

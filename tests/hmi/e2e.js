@@ -42,7 +42,10 @@ async function main() {
   try {
     procs.push(await startAndWait(path.join(BIN, 'press-plant'), [...common, '--mode', MODE, '--profile', VALID],
       /press-plant: .* on domain/, { name: 'press-plant' }));
-    procs.push(await startAndWait(path.join(BIN, 'press-runtime'), [...common, '--mode', MODE, '--state-dir', path.join(out, 'state')],
+    // A page watched by a person (and by this test, every 100 ms) needs a press that moves at a
+    // watchable pace: lockstep at most 2 x real time (unpaced it runs some 20 x).
+    const pace = MODE === 'lockstep' ? ['--lockstep-max-speed', '2'] : [];
+    procs.push(await startAndWait(path.join(BIN, 'press-runtime'), [...common, '--mode', MODE, ...pace, '--state-dir', path.join(out, 'state')],
       /press-runtime: .* on domain/, { name: 'press-runtime' }));
     const bridge = await startBridge(path.join(BIN, 'press-hmi-bridge'), domain);
     procs.push(bridge);

@@ -370,7 +370,11 @@ double plant_torque_envelope(const plant_config_t *c, double w_motor_rad_s);
  * again), or far behind the last frame run, is a new master: the drive aligns to it at once,
  * keeping its own state (a fault it latched stays until that master resets it). Pure and
  * realtime-safe: no clocks, no allocation. */
-#define PLANT_SYNC_MAX_CATCH_UP 8
+/* As many as the master runs without frames after a stall of its own (press-runtime's
+ * RT_MAX_CATCH_UP): fewer, and the setpoint of the first frame after it would be the remaining
+ * cycles ahead of the drive, which its position loop then catches up at the torque limit (a ram
+ * following error of 0.67 mm, a torque saturation, seen after 20-21 cycles without frames). */
+#define PLANT_SYNC_MAX_CATCH_UP 100
 /* A frame this many cycles or more behind the last frame run cannot be a late one (the drive
  * gives up on a frame after two periods): the master's counter started again. */
 #define PLANT_SYNC_RESTART_CYCLES 64

@@ -176,7 +176,9 @@ typedef struct rt_sp {
     double th, w, al;
 } rt_sp_t;
 
-#define RT_HIST        8  /* cycles of sent setpoints kept for late feedback */
+/* Cycles of sent setpoints kept for late feedback, and through a realtime stall (the shell runs
+ * up to 100 cycles without frames then). */
+#define RT_HIST        128
 #define RT_CALM_CYCLES 20 /* at rest this long before the core counts as quiescent */
 
 /* What one cycle sent: its target, its mid-cycle state and offsets. */
