@@ -182,6 +182,11 @@ static void test_sup_messages_name_value_limit_and_height(void **state)
     sup_format(buf, sizeof buf, SUP_WATCHDOG, 3, 3, 0.1);
     assert_string_equal(buf, "drive feedback missing (watchdog): 3 cycles in a row without fresh "
                              "feedback (limit 3)");
+    /* A trip on the drive's internal-limit bit may have a measured torque below the limit: the
+     * message says both ways of being saturated, not "45.9 Nm at or above 392 Nm". */
+    sup_format(buf, sizeof buf, SUP_TORQUE_SAT, 45.9, 392.0, 0.2);
+    assert_string_equal(buf, "motor torque saturated: 45.9 Nm measured; at or above 392.0 Nm or at "
+                             "the drive's internal limit for 5 cycles at ram height 200.000 mm");
 }
 
 /* ---- trips in the running cycle ------------------------------------------------------------ */

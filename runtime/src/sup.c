@@ -148,7 +148,11 @@ size_t sup_format(char *buf, size_t n, sup_alarm_t a, double value, double limit
                      sup_alarm_name(a), value, limit, hmm);
         break;
     case SUP_TORQUE_SAT:
-        k = snprintf(buf, n, "%s: %.1f Nm at or above %.1f Nm for %d cycles at ram height %.3f mm",
+        /* The trip counts cycles at or above the limit or with the drive's internal-limit bit
+         * (statusword bit 11) set: the torque measured last may be below the limit. */
+        k = snprintf(buf, n,
+                     "%s: %.1f Nm measured; at or above %.1f Nm or at the drive's internal limit "
+                     "for %d cycles at ram height %.3f mm",
                      sup_alarm_name(a), value, limit, SUP_TORQUE_SAT_CYCLES, hmm);
         break;
     case SUP_TONNAGE:
