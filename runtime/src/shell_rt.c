@@ -117,7 +117,7 @@ static int plant_matched(shell_t *sh)
  * are taken by rt_idle), except to bring the link up with a matched plant (so that a drive in
  * Fault is reported at once); without a matched plant a cycle a command needs runs on a 1 ms
  * clock without waiting. With the listener, the answer's data-available callback runs the next
- * cycle at once (ls_answered); the cycle thread then only starts the chain, notices its end and
+ * cycle at once (on_inputs); the cycle thread then only starts the chain, notices its end and
  * the answers that do not come. Everything below runs with ls->mu held. */
 
 int shell_rt_prepare(shell_t *sh)
