@@ -69,6 +69,13 @@ static void init_bare(plant_t *p)
     assert_int_equal(plant_init(p, &c), PLANT_OK);
 }
 
+/* The bare press, enabled in `mode` holding its position. */
+static void enable_bare(plant_rx_t *rx, uint8_t mode, plant_tx_t *tx, plant_truth_t *tr)
+{
+    init_bare(&plant);
+    enable(&plant, rx, mode, tx, tr);
+}
+
 /* ---- Enable sequence ------------------------------------------------------------------------ */
 
 static void test_plant_enables_through_the_cia402_sequence(void **state)
@@ -145,8 +152,7 @@ static void test_plant_position_step_is_first_order_without_overshoot(void **sta
     plant_rx_t rx;
     plant_tx_t tx;
     plant_truth_t tr;
-    init_bare(&plant);
-    enable(&plant, &rx, PLANT_MODE_CSP, &tx, &tr);
+    enable_bare(&rx, PLANT_MODE_CSP, &tx, &tr);
     const double x_step = 0.05;
     double x0 = tr.motor_angle_rad;
     rx.target_position = tx.position_actual + (int32_t)lround(x_step * cps(&plant));
@@ -352,8 +358,7 @@ static void test_plant_following_error_window_faults(void **state)
     plant_rx_t rx;
     plant_tx_t tx;
     plant_truth_t tr;
-    init_bare(&plant);
-    enable(&plant, &rx, PLANT_MODE_CSP, &tx, &tr);
+    enable_bare(&rx, PLANT_MODE_CSP, &tx, &tr);
     rx.target_position += (int32_t)lround(4.0 * M_PI * cps(&plant));
     step(&plant, &rx, &tx, &tr);
     assert_int_equal(SW_STATE(tx.statusword, 0x4F), 0x0F);
@@ -439,6 +444,38 @@ static void test_plant_i2t_overload_faults_at_the_thermal_time(void **state)
     assert_int_equal(plant_state(&plant), PLANT_ST_SWITCH_ON_DISABLED);
 }
 
+/* CSP at 100 counts a cycle; one frame is missing, the next one comes with a target that
+ * repeats the extrapolated one (a master whose setpoint lagged by that cycle), then three frames
+ * are missing: the drive extrapolates them with the master's last one-cycle increment (100
+ * counts, from the two frames in a row before), not with the correction the first frame after
+ * the gap carried (0 here), which would hold the axis and leave a jump of 300 counts. */
+static void test_plant_extrapolates_missing_frames_with_the_masters_speed(void **state)
+{
+    (void)state;
+    plant_rx_t rx;
+    plant_tx_t tx;
+    plant_truth_t tr;
+    enable_bare(&rx, PLANT_MODE_CSP, &tx, &tr);
+    const int32_t d = 100;
+    for (int k = 0; k < 20; k++) {
+        rx.target_position += d;
+        step(&plant, &rx, &tx, &tr);
+    }
+    const double d_rad = d / cps(&plant);
+    double r0 = plant.p_ref_end;
+    plant_missing_frame(&plant, &tx, &tr);
+    assert_near(plant.p_ref_end - r0, d_rad, 1e-9);
+    /* The frame after the gap: the target the drive extrapolated to, no further. */
+    rx.target_position += d;
+    step(&plant, &rx, &tx, &tr);
+    assert_near(plant.p_ref_end - r0, d_rad, 1e-9);
+    r0 = plant.p_ref_end;
+    for (int k = 1; k <= 3; k++) {
+        plant_missing_frame(&plant, &tx, &tr);
+        assert_near(plant.p_ref_end - r0, k * d_rad, 1e-9);
+    }
+}
+
 /* Moving at 200 rad/s (1910 rpm) in CSV, the outputs stop arriving: after pd_loss_cycles (5)
  * missing frames the drive quick-stops on the ramp and then faults with 0x8130. The stopping
  * distance from the ramp's start matches w0^2 / (2 a) within 3 % (the velocity loop lags the
@@ -484,8 +521,7 @@ static void test_plant_fault_reset_needs_a_rising_edge(void **state)
     plant_rx_t rx;
     plant_tx_t tx;
     plant_truth_t tr;
-    init_bare(&plant);
-    enable(&plant, &rx, PLANT_MODE_CSP, &tx, &tr);
+    enable_bare(&rx, PLANT_MODE_CSP, &tx, &tr);
     rx.controlword = 0x8F; /* bit 7 high while enabled: ignored outside Fault */
     step(&plant, &rx, &tx, &tr);
     assert_int_equal(plant_state(&plant), PLANT_ST_OPERATION_ENABLED);
@@ -923,6 +959,7 @@ int main(void)
         cmocka_unit_test(test_plant_following_error_window_faults),
         cmocka_unit_test(test_plant_overspeed_faults_and_ramps_down),
         cmocka_unit_test(test_plant_i2t_overload_faults_at_the_thermal_time),
+        cmocka_unit_test(test_plant_extrapolates_missing_frames_with_the_masters_speed),
         cmocka_unit_test(test_plant_process_data_loss_quick_stops_then_faults),
         cmocka_unit_test(test_plant_fault_reset_needs_a_rising_edge),
         cmocka_unit_test(test_plant_quick_stop_ramps_to_switch_on_disabled),

@@ -485,6 +485,7 @@ static void set_state(plant_t *p, plant_cia402_state_t next)
         /* Bumpless: the reference starts at the actual position. */
         p->p_ref_prev = p->p_ref_end = p->p_ref = p->phi_m;
         p->last_target_step = 0.0;
+        p->ref_was_fresh = 0;
         p->vel_int = powered(old) ? p->vel_int : 0.0;
     }
     p->state = next;
@@ -569,6 +570,7 @@ static void update_reference(plant_t *p, int fresh)
     if (p->state != PLANT_ST_OPERATION_ENABLED || p->mode != PLANT_MODE_CSP) {
         p->p_ref_prev = p->p_ref_end = p->p_ref = p->phi_m; /* track: bumpless switch to CSP */
         p->last_target_step = 0.0;
+        p->ref_was_fresh = 0;
         return;
     }
     p->p_ref_prev = p->p_ref_end;
@@ -576,7 +578,13 @@ static void update_reference(plant_t *p, int fresh)
         p->p_ref_end = motor_from_counts(p, p->rx.target_position, p->p_ref_end);
     else
         p->p_ref_end += p->last_target_step; /* extrapolate over a missing frame */
-    p->last_target_step = p->p_ref_end - p->p_ref_prev;
+    /* Only two frames in a row give the master's speed: the first frame after missing ones
+     * carries the correction of the extrapolation as well (0 when it overshot by a step), and
+     * extrapolating the next gap with that would hold the axis back, or stop it, and leave a
+     * jump for its position loop to catch up at the torque limit. */
+    if (fresh && p->ref_was_fresh)
+        p->last_target_step = p->p_ref_end - p->p_ref_prev;
+    p->ref_was_fresh = fresh;
 }
 
 static uint16_t statusword(const plant_t *p, double fe_rad)

@@ -286,7 +286,8 @@ typedef struct plant {
     double p_ref_prev;       /* reference position at the cycle's start (motor rad) */
     double p_ref_end;        /* target of the current cycle (motor rad) */
     double p_ref;            /* interpolated reference, motor rad */
-    double last_target_step; /* last increment, for extrapolation over missing frames */
+    double last_target_step; /* the master's last one-cycle increment (between two frames of
+                              * consecutive cycles), for extrapolation over missing frames */
     int32_t last_target_counts;
     int have_target;
     double vel_int; /* velocity PI integral (Nm) */
@@ -314,6 +315,7 @@ typedef struct plant {
     double vel_ki_Nm_rad;     /* velocity PI: kp / Ti */
     double i2t_rate;          /* dt / i2t time constant */
     int wp_seg;               /* force curve segment of the last lookup */
+    int ref_was_fresh;        /* the last cycle's target came in a frame (not extrapolated) */
 } plant_t;
 
 /* Initialises the plant at rest at cfg->initial_crank_angle_rad, drive in Not ready to switch
