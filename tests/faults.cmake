@@ -82,9 +82,8 @@ endforeach()
 # periods') and the plant runs every frame that arrived during its own stall in order (19 of 19
 # runs, 5 of them beside bench_cycle loading a core): it is in `make test`, as issue 10 item 2
 # needs (it can only be tried on clocks: in lockstep time stops with the master). plant-killed
-# (realtime) passed 8 of 9 (the failure: a torque-saturation trip in the recovery beside
-# bench_cycle); its detection-in-3-cycles and recovery are in `make test` as
-# test_fault_plant-killed-lockstep. hostile-realtime loses 1-2 % of the frames during a flood of
+# (realtime) passed 9 of 9 since the drive's catch-up was fixed (8 of 9 before); its
+# detection-in-3-cycles and recovery are in `make test` as test_fault_plant-killed-lockstep. hostile-realtime loses 1-2 % of the frames during a flood of
 # 8 MiB uploads (bound 1 %): the uploads share Cyclone's receive thread with the process data.
 # Those two keep the label `realtime`, which `make test` leaves out and `make test-realtime`
 # runs (tests/faults/README-faults.md, "Realtime").
