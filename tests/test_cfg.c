@@ -186,6 +186,25 @@ static void test_cfg_file_errors_name_the_path(void **state)
     unlink(path);
 }
 
+/* Command-line values: a finite number in the range and nothing else; the message names the
+ * option, the value and the range. */
+static void test_cfg_option_number_takes_a_number_in_range_and_names_what_is_wrong(void **state)
+{
+    (void)state;
+    char err[128];
+    double x = -1.0;
+    assert_int_equal(cfg_option_number("--drop-pct", "2.5", 0, 100, &x, err, sizeof err), 0);
+    assert_true(x == 2.5);
+    assert_int_equal(cfg_option_number("--drop-pct", "150", 0, 100, &x, err, sizeof err), -1);
+    assert_string_equal(err, "--drop-pct 150: expected a number in [0, 100]");
+    assert_true(x == 2.5); /* unchanged */
+    assert_int_equal(cfg_option_number("--cpu", NULL, 0, 1023, &x, err, sizeof err), -1);
+    assert_string_equal(err, "--cpu (missing): expected a number in [0, 1023]");
+    static const char *const wrong[] = {"", "1x", "nan", "inf", "1e999", "-0.5"};
+    for (size_t i = 0; i < sizeof wrong / sizeof wrong[0]; i++)
+        assert_int_equal(cfg_option_number("--seed", wrong[i], 0, 1e15, &x, err, sizeof err), -1);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -194,6 +213,7 @@ int main(void)
         cmocka_unit_test(test_cfg_every_rule_has_a_named_error),
         cmocka_unit_test(test_cfg_reports_every_problem),
         cmocka_unit_test(test_cfg_file_errors_name_the_path),
+        cmocka_unit_test(test_cfg_option_number_takes_a_number_in_range_and_names_what_is_wrong),
     };
     return cmocka_run_group_tests(tests, load_text, free_text);
 }

@@ -103,6 +103,21 @@ typedef struct parse_ctx {
 } parse_ctx_t;
 
 /* A finite number and nothing else ("12", "0.5e-3"; not "", "1x", "nan", "inf"). */
+static int parse_number(const char *v, double *out);
+
+int cfg_option_number(const char *opt, const char *s, double lo, double hi, double *out, char *err,
+                      size_t errlen)
+{
+    double v = 0.0;
+    if (s == NULL || parse_number(s, &v) != 0 || !(v >= lo && v <= hi)) {
+        snprintf(err, errlen, "%s %s: expected a number in [%g, %g]", opt,
+                 s != NULL ? s : "(missing)", lo, hi);
+        return -1;
+    }
+    *out = v;
+    return 0;
+}
+
 static int parse_number(const char *v, double *out)
 {
     char *end = NULL;

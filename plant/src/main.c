@@ -19,7 +19,6 @@
  * waits for a signal.
  *
  * Run-time fault injection: the PlantControl topic (press.idl). SIGINT/SIGTERM exit cleanly. */
-#include <errno.h>
 #include <math.h>
 #include <pthread.h>
 #include <sched.h>
@@ -89,16 +88,11 @@ static void usage(FILE *f)
 
 static int num(const char *opt, const char *s, double lo, double hi, double *out)
 {
-    char *end = NULL;
-    errno = 0;
-    double v = strtod(s != NULL ? s : "", &end);
-    if (s == NULL || end == s || *end != '\0' || errno != 0 || !(v >= lo && v <= hi)) {
-        fprintf(stderr, "press-plant: %s %s: expected a number in [%g, %g]\n", opt,
-                s != NULL ? s : "(missing)", lo, hi);
-        return -1;
-    }
-    *out = v;
-    return 0;
+    char err[256];
+    int r = cfg_option_number(opt, s, lo, hi, out, err, sizeof err);
+    if (r != 0)
+        fprintf(stderr, "press-plant: %s\n", err);
+    return r;
 }
 
 static int parse(int argc, char **argv, opts_t *o)

@@ -28,7 +28,6 @@
  *   and, with the axis powered, are a fault. The wake-up latency, compute time and exchange
  *   time go to RuntimeStatus; the exit line also gives the feedback age histogram.
  * SIGINT/SIGTERM stop it cleanly. Exit codes: 0 ok, 1 start-up failed, 2 bad options. */
-#include <errno.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -59,16 +58,11 @@ static void usage(FILE *f)
 
 static int num(const char *opt, const char *s, double lo, double hi, double *out)
 {
-    char *end = NULL;
-    errno = 0;
-    double v = strtod(s != NULL ? s : "", &end);
-    if (s == NULL || end == s || *end != '\0' || errno != 0 || !(v >= lo && v <= hi)) {
-        fprintf(stderr, "press-runtime: %s %s: expected a number in [%g, %g]\n", opt,
-                s != NULL ? s : "(missing)", lo, hi);
-        return -1;
-    }
-    *out = v;
-    return 0;
+    char err[256];
+    int r = cfg_option_number(opt, s, lo, hi, out, err, sizeof err);
+    if (r != 0)
+        fprintf(stderr, "press-runtime: %s\n", err);
+    return r;
 }
 
 static int parse(int argc, char **argv, shell_opts_t *o)

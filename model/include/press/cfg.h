@@ -77,6 +77,12 @@ int cfg_load(const char *path, cfg_press_t *out, diag_t *diag);
 /* The reference press's file: $PRESS_CONFIG, else config/press-50t.ini of the source tree. */
 const char *cfg_default_path(void);
 
+/* A command-line value that overrides or selects a setting: a finite number in [lo, hi] and
+ * nothing else (the same rule as a config value). Returns 0, or -1 with "OPT VALUE: expected a
+ * number in [lo, hi]" in err (s NULL: "(missing)"). For every program's option parser. */
+int cfg_option_number(const char *opt, const char *s, double lo, double hi, double *out, char *err,
+                      size_t errlen);
+
 /* Derived figures. */
 double cfg_stroke_m(const cfg_press_t *c);        /* 2 r */
 double cfg_crank_speed_max(const cfg_press_t *c); /* rad/s, from the motor's max speed */
