@@ -186,3 +186,53 @@ void proc_tail_log(const proc_t *p, int lines)
         fprintf(stderr, "    %s%s", l, l[strlen(l) - 1] == '\n' ? "" : "\n");
     }
 }
+
+/* ---- placement ----------------------------------------------------------------------------- */
+
+/* Idle time (idle + iowait, in USER_HZ ticks) of CPU `cpu` in /proc/stat text, or -1. */
+static long long stat_idle(const char *stat, int cpu)
+{
+    char key[24];
+    int k = snprintf(key, sizeof key, "cpu%d ", cpu);
+    for (const char *l = stat; l != NULL && *l != '\0';) {
+        if (strncmp(l, key, (size_t)k) == 0) {
+            unsigned long long v[5] = {0};
+            if (sscanf(l + k, "%llu %llu %llu %llu %llu", &v[0], &v[1], &v[2], &v[3], &v[4]) != 5)
+                return -1;
+            return (long long)(v[3] + v[4]);
+        }
+        l = strchr(l, '\n');
+        if (l != NULL)
+            l++;
+    }
+    return -1;
+}
+
+int proc_cpu_idlest(const char *before, const char *after, const cpu_set_t *allowed)
+{
+    int best = -1;
+    long long best_idle = -1;
+    for (int c = 0; c < CPU_SETSIZE; c++) {
+        if (!CPU_ISSET((size_t)c, allowed))
+            continue;
+        long long a = stat_idle(before, c), b = stat_idle(after, c);
+        if (a < 0 || b < a)
+            continue;
+        if (b - a > best_idle) {
+            best_idle = b - a;
+            best = c;
+        }
+    }
+    return best;
+}
+
+int proc_read_stat(char *buf, size_t n)
+{
+    FILE *f = fopen("/proc/stat", "r");
+    if (f == NULL)
+        return -1;
+    size_t got = fread(buf, 1, n - 1, f);
+    fclose(f);
+    buf[got] = '\0';
+    return got > 0 ? 0 : -1;
+}

@@ -11,6 +11,7 @@
 #ifndef PRESS_CELL_PROC_H
 #define PRESS_CELL_PROC_H
 
+#include <sched.h>
 #include <stdbool.h>
 #include <stddef.h>
 #include <sys/types.h>
@@ -44,5 +45,14 @@ int proc_self_dir(char *buf, size_t n);
 
 /* Prints the last `lines` lines of the child's log to stderr, indented. */
 void proc_tail_log(const proc_t *p, int lines);
+
+/* Lockstep placement: the exchange is one chain of work handed from process to process, so both
+ * ends on one CPU save a wake-up across CPUs per hand-over. The CPU to use is the idlest one in
+ * *allowed: the one that spent the most time idle (idle + iowait) between two /proc/stat
+ * snapshots `before` and `after` (their text). Returns -1 when no allowed CPU appears in both. */
+int proc_cpu_idlest(const char *before, const char *after, const cpu_set_t *allowed);
+
+/* Reads /proc/stat into buf (NUL-terminated). Returns 0, or -1 when it cannot be read. */
+int proc_read_stat(char *buf, size_t n);
 
 #endif

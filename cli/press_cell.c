@@ -77,6 +77,7 @@ typedef struct cell_opts {
     const char *mode;
     const char *out;
     const char *listen;
+    const char *cpu; /* lockstep: "auto" (default), "none" or a CPU number */
     unsigned long strokes;
     bool live, hmi, demo;
     int domain;
@@ -94,6 +95,8 @@ typedef struct cell {
     char csv_path[600];
     char profile_name[65];
     int domain, domain_fd;
+    int cpu;          /* lockstep: the CPU of the exchange (-1: where the kernel puts it) */
+    char cpu_arg[16]; /* its --cpu value for the children */
     proc_t child[CHILD_COUNT];
     bool up; /* discovery done: a child ending now is a crash (4), not a start failure */
     client_t cl;
@@ -128,7 +131,7 @@ static void usage(FILE *f)
         f,
         "usage: press-cell [--config FILE] [--profile FILE] [--strokes N | --live]\n"
         "                  [--mode lockstep|realtime] [--out DIR] [--hmi [--listen ADDR]]\n"
-        "                  [--domain N] [--press ID] [--timeout S] [--demo]\n"
+        "                  [--domain N] [--press ID] [--timeout S] [--demo] [--cpu auto|none|N]\n"
         "                  [--plant-arg ARG]... [--runtime-arg ARG]...\n"
         "\n"
         "Runs the press cell: press-plant, press-runtime and with --hmi press-hmi-bridge (from\n"
@@ -150,6 +153,10 @@ static void usage(FILE *f)
         "  --domain N       DDS domain (default: a free one, reserved for this run)\n"
         "  --timeout S      discovery, answer and progress timeout (default 20 s)\n"
         "  --demo           3 soft-motion strokes in lockstep and a table beside the paper\n"
+        "  --cpu C          lockstep: the CPU press-runtime and press-plant run the exchange on\n"
+        "                   (one CPU: no wake-up across CPUs per frame); auto (default) takes\n"
+        "                   the idlest allowed CPU when there are two or more, none leaves it\n"
+        "                   to the kernel; the runtime's clients and recording use the others\n"
         "  --plant-arg ARG, --runtime-arg ARG  pass ARG on to that child (repeatable)\n"
         "\n"
         "exit codes:\n",
@@ -166,6 +173,7 @@ static int parse_opts(int argc, char **argv, cell_opts_t *o)
     o->press_id = "press-1";
     o->mode = "lockstep";
     o->listen = "127.0.0.1:8080";
+    o->cpu = "auto";
     o->strokes = 3;
     o->domain = -1;
     o->timeout_s = 20;
@@ -178,7 +186,7 @@ static int parse_opts(int argc, char **argv, cell_opts_t *o)
                      strcmp(a, "--out") == 0 || strcmp(a, "--listen") == 0 ||
                      strcmp(a, "--strokes") == 0 || strcmp(a, "--domain") == 0 ||
                      strcmp(a, "--timeout") == 0 || strcmp(a, "--plant-arg") == 0 ||
-                     strcmp(a, "--runtime-arg") == 0;
+                     strcmp(a, "--runtime-arg") == 0 || strcmp(a, "--cpu") == 0;
         if (takes && v == NULL) {
             fprintf(stderr, "press-cell: %s needs a value\n", a);
             return CELL_EUSAGE;
@@ -197,6 +205,16 @@ static int parse_opts(int argc, char **argv, cell_opts_t *o)
             o->out = argv[++i];
         } else if (strcmp(a, "--listen") == 0) {
             o->listen = argv[++i];
+        } else if (strcmp(a, "--cpu") == 0) {
+            o->cpu = argv[++i];
+            errno = 0;
+            long n = strtol(o->cpu, &end, 10);
+            if (strcmp(o->cpu, "auto") != 0 && strcmp(o->cpu, "none") != 0 &&
+                (end == o->cpu || *end != '\0' || errno || n < 0 || n >= CPU_SETSIZE)) {
+                fprintf(stderr, "press-cell: --cpu %s: auto, none or a CPU number in [0, %d]\n",
+                        o->cpu, CPU_SETSIZE - 1);
+                return CELL_EUSAGE;
+            }
         } else if (strcmp(a, "--mode") == 0) {
             o->mode = argv[++i];
             if (strcmp(o->mode, "lockstep") != 0 && strcmp(o->mode, "realtime") != 0) {
@@ -247,6 +265,11 @@ static int parse_opts(int argc, char **argv, cell_opts_t *o)
     }
     if (o->live && strokes_given) {
         fprintf(stderr, "press-cell: --strokes N or --live, not both\n");
+        return CELL_EUSAGE;
+    }
+    if (strcmp(o->mode, "lockstep") != 0 && strcmp(o->cpu, "auto") != 0) {
+        fprintf(stderr, "press-cell: --cpu is for lockstep (in realtime mode --runtime-arg --cpu "
+                        "--runtime-arg N pins the runtime's cycle thread)\n");
         return CELL_EUSAGE;
     }
     if (o->demo && (o->live || strcmp(o->mode, "lockstep") != 0)) {
@@ -329,8 +352,12 @@ static int start_children(cell_t *c, bool plant_only)
 {
     char state_dir[600];
     snprintf(state_dir, sizeof state_dir, "%s/state", c->out_dir);
-    const char *plant[20] = {"--profile", c->o.profile};
+    const char *plant[24] = {"--profile", c->o.profile};
     int np = 2;
+    if (c->cpu >= 0) {
+        plant[np++] = "--cpu";
+        plant[np++] = c->cpu_arg;
+    }
     bool widen = strcmp(c->o.mode, "realtime") == 0 && !kernel_is_rt();
     if (widen) {
         plant[np++] = "--pd-loss-cycles";
@@ -338,8 +365,12 @@ static int start_children(cell_t *c, bool plant_only)
     }
     for (int i = 0; i < c->o.n_plant_args; i++)
         plant[np++] = c->o.plant_args[i];
-    const char *rt[24] = {"--record", c->csv_path, "--state-dir", state_dir};
+    const char *rt[28] = {"--record", c->csv_path, "--state-dir", state_dir};
     int nr = 4;
+    if (c->cpu >= 0) {
+        rt[nr++] = "--cpu";
+        rt[nr++] = c->cpu_arg;
+    }
     if (strcmp(c->o.mode, "lockstep") == 0) {
         /* Lockstep is for reproducible runs: on a loaded machine the simulation should slow
          * down, not count a slow answer as a lost frame (that would make two runs differ). */
@@ -666,6 +697,39 @@ static int wait_for_plant(cell_t *c)
     return rc;
 }
 
+/* Lockstep: the CPU both children run the exchange on (--cpu; see cell_proc.h). auto takes the
+ * idlest of the CPUs press-cell may use over 50 ms, none (or a single CPU) leaves it to the
+ * kernel. */
+static int choose_cpu(cell_t *c)
+{
+    c->cpu = -1;
+    if (strcmp(c->o.mode, "lockstep") != 0 || strcmp(c->o.cpu, "none") == 0)
+        return CELL_OK;
+    cpu_set_t allowed;
+    if (sched_getaffinity(0, sizeof allowed, &allowed) != 0)
+        return CELL_OK; /* placement is an optimisation: without the set, the kernel's */
+    if (strcmp(c->o.cpu, "auto") != 0) {
+        int n = atoi(c->o.cpu);
+        if (!CPU_ISSET((size_t)n, &allowed)) {
+            char list[256];
+            fprintf(stderr, "press-cell: --cpu %d: not one of the CPUs this process may use (%s)\n",
+                    n, pdds_cpu_list(&allowed, list, sizeof list));
+            return CELL_EUSAGE;
+        }
+        c->cpu = n;
+    } else if (CPU_COUNT(&allowed) >= 2) {
+        static char before[1 << 16], after[1 << 16];
+        if (proc_read_stat(before, sizeof before) == 0) {
+            client_sleep_ms(50);
+            if (proc_read_stat(after, sizeof after) == 0)
+                c->cpu = proc_cpu_idlest(before, after, &allowed);
+        }
+    }
+    if (c->cpu >= 0)
+        snprintf(c->cpu_arg, sizeof c->cpu_arg, "%d", c->cpu);
+    return CELL_OK;
+}
+
 static int bring_up(cell_t *c)
 {
     int rc = start_children(c, true);
@@ -833,6 +897,8 @@ int main(int argc, char **argv)
         return CELL_ESTART;
     }
     c.progress_tty = isatty(STDERR_FILENO);
+    if ((rc = choose_cpu(&c)) != CELL_OK)
+        return rc;
 
     struct sigaction sa;
     memset(&sa, 0, sizeof sa);
@@ -844,6 +910,8 @@ int main(int argc, char **argv)
 
     printf("press-cell: %s, %s, %s on DDS domain %d, output in %s\n", c.o.profile, c.o.mode,
            c.o.live ? "live" : "counted strokes", c.domain, c.out_dir);
+    if (c.cpu >= 0)
+        printf("press-cell: press-runtime and press-plant exchange on CPU %d\n", c.cpu);
     if (c.o.hmi)
         printf("press-cell: web HMI at http://%s/\n", c.o.listen);
     fflush(stdout);

@@ -1,5 +1,6 @@
 #include "press_dds.h"
 
+#include <errno.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -288,4 +289,61 @@ dds_return_t pdds_wait_matched_reader(dds_entity_t reader, uint32_t min_writers,
         sleep_ms(5);
     }
     return DDS_RETCODE_TIMEOUT;
+}
+
+/* ---- thread placement ---------------------------------------------------------------------- */
+
+const char *pdds_cpu_list(const cpu_set_t *set, char *buf, size_t n)
+{
+    size_t len = 0;
+    buf[0] = '\0';
+    for (int c = 0; c < CPU_SETSIZE; c++) {
+        if (!CPU_ISSET((size_t)c, set))
+            continue;
+        int last = c;
+        while (last + 1 < CPU_SETSIZE && CPU_ISSET((size_t)(last + 1), set))
+            last++;
+        int w = last > c ? snprintf(buf + len, n - len, "%s%d-%d", len ? "," : "", c, last)
+                         : snprintf(buf + len, n - len, "%s%d", len ? "," : "", c);
+        if (w < 0 || (size_t)w >= n - len)
+            break; /* truncated: what fits */
+        len += (size_t)w;
+        c = last;
+    }
+    return buf;
+}
+
+int pdds_pin_threads(const char *prog, int cpu, cpu_set_t *others)
+{
+    cpu_set_t allowed;
+    CPU_ZERO(others);
+    if (sched_getaffinity(0, sizeof allowed, &allowed) != 0) {
+        fprintf(stderr, "%s: --cpu %d: %s\n", prog, cpu, strerror(errno));
+        return -1;
+    }
+    if (cpu < 0 || cpu >= CPU_SETSIZE || !CPU_ISSET((size_t)cpu, &allowed)) {
+        char list[256];
+        fprintf(stderr, "%s: --cpu %d: not one of the CPUs this process may use (%s)\n", prog, cpu,
+                pdds_cpu_list(&allowed, list, sizeof list));
+        return -1;
+    }
+    cpu_set_t one;
+    CPU_ZERO(&one);
+    CPU_SET((size_t)cpu, &one);
+    if (sched_setaffinity(0, sizeof one, &one) != 0) {
+        fprintf(stderr, "%s: --cpu %d: %s\n", prog, cpu, strerror(errno));
+        return -1;
+    }
+    *others = allowed;
+    CPU_CLR((size_t)cpu, others);
+    return 0;
+}
+
+void pdds_move_thread(const char *prog, const cpu_set_t *set)
+{
+    if (CPU_COUNT(set) == 0)
+        return;
+    if (sched_setaffinity(0, sizeof *set, set) != 0)
+        fprintf(stderr, "%s: warning: moving the main thread off the cycle's CPU: %s\n", prog,
+                strerror(errno));
 }

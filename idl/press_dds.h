@@ -5,6 +5,8 @@
 #define PRESS_DDS_H
 
 #include <dds/dds.h>
+#include <sched.h>
+
 #include "press.h"
 
 typedef enum pdds_topic {
@@ -59,6 +61,18 @@ dds_entity_t pdds_writer(dds_entity_t pp, pdds_topic_t t);
  * Returns the id (and the lock's fd in *lock_fd) or -1 when all are taken. This is how press-cell
  * and the integration tests give every run its own domain. */
 int pdds_domain_reserve(int first, int last, int *lock_fd);
+
+/* Where the DDS threads run. Cyclone 0.10.2 has no affinity setting; the threads it creates
+ * inherit the affinity of the thread that creates the participant. pdds_pin_threads() pins the
+ * calling thread to `cpu` (call it before the participant: the receive thread, on which a
+ * listener runs the lockstep exchange, is then on `cpu` too) and puts into *others the CPUs the
+ * process may use besides it (empty on a one-CPU machine). It fails, with a message on stderr
+ * that names `prog`, the CPU and the CPUs allowed, when `cpu` is not among those. */
+int pdds_pin_threads(const char *prog, int cpu, cpu_set_t *others);
+/* Moves the calling thread to the CPUs in *set (nothing when it is empty). */
+void pdds_move_thread(const char *prog, const cpu_set_t *set);
+/* The CPUs in *set as a list ("0-3,6"), for messages; returns buf. */
+const char *pdds_cpu_list(const cpu_set_t *set, char *buf, size_t n);
 
 /* Copies a C string into a bounded IDL string field (char[n]), always terminated. */
 void pdds_strlcpy(char *dst, const char *src, size_t n);

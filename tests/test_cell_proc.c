@@ -145,6 +145,56 @@ static void test_proc_leaves_nothing_of_a_child_group_behind(void **state)
     assert_false(alive((pid_t)grandchild));
 }
 
+/* Two /proc/stat snapshots: idle + iowait grew by 50 on cpu0, 90 on cpu1, 200 on cpu10 (the
+ * aggregate "cpu" line and cpu10 must not be read as cpu0 or cpu1). */
+static const char *stat_before = "cpu  100 0 100 1000 10 0 0 0 0 0\n"
+                                 "cpu0 50 0 50 500 5 0 0 0 0 0\n"
+                                 "cpu1 50 0 50 500 5 0 0 0 0 0\n"
+                                 "cpu10 1 0 1 100 0 0 0 0 0 0\n"
+                                 "intr 12345\n";
+static const char *stat_after = "cpu  400 0 100 1160 20 0 0 0 0 0\n"
+                                "cpu0 100 0 50 540 15 0 0 0 0 0\n"
+                                "cpu1 60 0 50 590 5 0 0 0 0 0\n"
+                                "cpu10 1 0 1 300 0 0 0 0 0 0\n"
+                                "intr 12399\n";
+
+static void test_proc_cpu_idlest_picks_the_cpu_idle_longest(void **state)
+{
+    (void)state;
+    cpu_set_t s;
+    CPU_ZERO(&s);
+    CPU_SET(0, &s);
+    CPU_SET(1, &s);
+    assert_int_equal(proc_cpu_idlest(stat_before, stat_after, &s), 1);
+    CPU_SET(10, &s);
+    assert_int_equal(proc_cpu_idlest(stat_before, stat_after, &s), 10);
+    CPU_ZERO(&s);
+    CPU_SET(0, &s); /* only the allowed ones count */
+    assert_int_equal(proc_cpu_idlest(stat_before, stat_after, &s), 0);
+    CPU_ZERO(&s);
+    CPU_SET(5, &s); /* in neither snapshot */
+    assert_int_equal(proc_cpu_idlest(stat_before, stat_after, &s), -1);
+    CPU_SET(1, &s);
+    assert_int_equal(proc_cpu_idlest(stat_before, stat_after, &s), 1);
+    /* counters that went backwards (a CPU taken offline and back) are not a choice */
+    CPU_ZERO(&s);
+    CPU_SET(0, &s);
+    CPU_SET(1, &s);
+    assert_int_equal(proc_cpu_idlest(stat_after, stat_before, &s), -1);
+}
+
+static void test_proc_read_stat_has_this_machines_cpus(void **state)
+{
+    (void)state;
+    static char buf[1 << 16];
+    assert_int_equal(proc_read_stat(buf, sizeof buf), 0);
+    cpu_set_t allowed;
+    assert_int_equal(sched_getaffinity(0, sizeof allowed, &allowed), 0);
+    int c = proc_cpu_idlest(buf, buf, &allowed); /* zero idle everywhere: the first allowed */
+    assert_true(c >= 0);
+    assert_true(CPU_ISSET((size_t)c, &allowed));
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -153,6 +203,8 @@ int main(void)
         cmocka_unit_test(test_proc_stop_kills_a_child_that_ignores_sigterm),
         cmocka_unit_test(test_proc_stop_lets_a_polite_child_exit_on_sigterm),
         cmocka_unit_test(test_proc_leaves_nothing_of_a_child_group_behind),
+        cmocka_unit_test(test_proc_cpu_idlest_picks_the_cpu_idle_longest),
+        cmocka_unit_test(test_proc_read_stat_has_this_machines_cpus),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -10,13 +10,16 @@
  *               [--encoder-noise-counts N] [--ram-noise-nm N] [--mismatch-pct P]
  *               [--force-scale K] [--no-blank] [--scatter-pct P] [--seed N]
  *               [--initial-angle RAD] [--encoder-offset COUNTS] [--max-cycles N] [--quiet]
- *               [--wait listener|waitset]
+ *               [--wait listener|waitset] [--cpu N]
  *
  * Lockstep answers inside the DriveOutputs reader's data-available listener by default (on
  * Cyclone's receive thread), which saves one thread wake-up per exchange against --wait waitset
  * (measured 13-16x instead of 10-12x real time on the 2-vCPU test machine, press-runtime waiting
  * on a waitset). Everything the exchange touches then runs on that one thread; the main thread only
  * waits for a signal.
+ *
+ * --cpu N puts every thread on CPU N (pinned before the participant, whose threads inherit it):
+ * with press-runtime --cpu N in lockstep the exchange then stays on one CPU (press-cell).
  *
  * Run-time fault injection: the PlantControl topic (press.idl). SIGINT/SIGTERM exit cleanly. */
 #include <math.h>
@@ -39,6 +42,7 @@
 typedef struct opts {
     const char *config, *press, *profile, *mode, *wait;
     int domain, quiet, no_blank;
+    int cpu; /* -1: where the kernel puts it */
     double drop_pct, delay_pct, encoder_noise, ram_noise, mismatch_pct, force_scale, scatter_pct;
     double pd_loss_cycles; /* 0: the config's [drive] pd_loss_cycles */
     double initial_angle;
@@ -83,7 +87,8 @@ static void usage(FILE *f)
                "  [--pd-loss-cycles N] (override [drive] pd_loss_cycles)\n"
                "  [--initial-angle RAD] [--encoder-offset COUNTS] [--max-cycles N] [--quiet]\n"
                "  [--wait listener|waitset]   lockstep: answer inside Cyclone's data-available\n"
-               "                              listener (default) or wake on a waitset\n");
+               "                              listener (default) or wake on a waitset\n"
+               "  [--cpu N]                   every thread of the process on CPU N\n");
 }
 
 static int num(const char *opt, const char *s, double lo, double hi, double *out)
@@ -102,6 +107,7 @@ static int parse(int argc, char **argv, opts_t *o)
     o->mode = "lockstep";
     o->wait = "listener";
     o->domain = -1;
+    o->cpu = -1;
     o->force_scale = 1.0;
     o->seed = 1;
     for (int i = 1; i < argc; i++) {
@@ -120,6 +126,8 @@ static int parse(int argc, char **argv, opts_t *o)
             o->wait = v;
         else if (!strcmp(a, "--domain"))
             r = num(a, v, 0, 230, &x), o->domain = (int)x;
+        else if (!strcmp(a, "--cpu"))
+            r = num(a, v, 0, 1023, &x), o->cpu = (int)x;
         else if (!strcmp(a, "--drop-pct"))
             r = num(a, v, 0, 100, &o->drop_pct);
         else if (!strcmp(a, "--delay-pct"))
@@ -577,6 +585,9 @@ int main(int argc, char **argv)
     sh.link.rng = o.seed ^ 0xA5A5A5A5u;
     int domain = pdds_domain_from_env(o.domain);
     int rc = 1;
+    cpu_set_t others;
+    if (o.cpu >= 0 && pdds_pin_threads("press-plant", o.cpu, &others) != 0)
+        goto err_pp;
     sh.pp = rt ? pdds_participant_rt(domain, PLANT_RECV_PRIO) : pdds_participant(domain);
     if (sh.pp < 0) {
         fprintf(stderr, "press-plant: participant on domain %d: %s\n", domain,

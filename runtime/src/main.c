@@ -27,6 +27,10 @@
  *   ours); [runtime] watchdog_cycles (or --watchdog-cycles) stale cycles in a row lose the link
  *   and, with the axis powered, are a fault. The wake-up latency, compute time and exchange
  *   time go to RuntimeStatus; the exit line also gives the feedback age histogram.
+ * --cpu N: the CPU the cycle runs on. Realtime: the cycle thread. Lockstep: the cycle runs in
+ *   DDS's receive thread (--wait listener), so every DDS thread and the cycle thread go to N and
+ *   the main thread (clients, recording) to the other CPUs; with press-plant --cpu N on the same
+ *   CPU the exchange then needs no wake-up across CPUs (press-cell does this by default).
  * SIGINT/SIGTERM stop it cleanly. Exit codes: 0 ok, 1 start-up failed, 2 bad options. */
 #include <signal.h>
 #include <stdio.h>
@@ -224,6 +228,13 @@ int main(int argc, char **argv)
     hist_init(&sh.stats->exchange);
     if (shell_rt_prepare(&sh) != 0)
         goto err_dds;
+    /* Lockstep --cpu: the cycle runs in DDS's receive thread, so DDS's threads go to the CPU
+     * with the cycle thread (pinned before the participant creates them); the main thread moves
+     * to the other CPUs once the cycle thread is started. */
+    cpu_set_t nrt_cpus;
+    CPU_ZERO(&nrt_cpus);
+    if (sh.lockstep && sh.o.cpu >= 0 && pdds_pin_threads("press-runtime", sh.o.cpu, &nrt_cpus) != 0)
+        goto err_dds;
     if (open_dds(&sh) != 0)
         goto err_dds;
     if (shell_store_open(&sh) != 0)
@@ -244,6 +255,7 @@ int main(int argc, char **argv)
 
     if (shell_rt_start(&sh) != 0)
         goto err_thread;
+    pdds_move_thread("press-runtime", &nrt_cpus);
     struct timespec next;
     clock_gettime(CLOCK_MONOTONIC, &next);
     while (!atomic_load(&sh.stop)) {
