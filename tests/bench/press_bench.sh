@@ -12,7 +12,8 @@
 #    same QoS (best effort, keep last 1) and the same loopback config, before and after;
 #  3 cycle cost: bench_cycle (the core against plantsim, no DDS): instructions per cycle under
 #    callgrind and us per cycle p50/p99;
-#  4 simulation speed in lockstep: over DDS (press-cell's summary.json, and the lockstep session
+#  4 simulation speed in lockstep: over DDS (press-cell's summary.json, with the exchange on one
+#    CPU as press-cell places it by default and with --cpu none; and the lockstep session
 #    of item 2) and in-process (bench_cycle);
 #  5 profile upload: a 10,000-point table to accepted (bench_upload, and the whole pressctl upload
 #    process) against the runtime in realtime mode; overruns in an idle and in the upload window;
@@ -40,8 +41,8 @@ done
 [ -n "$BIN" ] && [ -n "$SRC" ] && [ -n "$OUT" ] || { echo "press_bench: --bin, --src and --out are needed" >&2; exit 2; }
 
 # Windows (s) and repetitions. The whole run takes about 6 min on 2 cores; --quick about 2.
-WAKE_REPS=3 # A/B pairs of wake-up windows
-WAKE_S=15   # each wake-up window
+WAKE_REPS=5 # A/B pairs of wake-up windows
+WAKE_S=12   # each wake-up window
 EXCH_S=10   # lockstep session (exchange, speed over DDS)
 PERF_S=8    # each ddsperf window (2)
 HMI_REPS=4  # rounds of the four HMI conditions
@@ -294,10 +295,13 @@ session_stop exch "$D_EXCH"
 log "exchange: ddsperf again, ${PERF_S}s"
 ddsperf_run perf2 "$D_EXCH" "$PERF_S"
 
-log "simulation speed over DDS: press-cell --mode lockstep --strokes 3"
+log "simulation speed over DDS: press-cell --mode lockstep --strokes 3 (exchange on one CPU, its default)"
 /usr/bin/time -f '%M' -o "$RAW/cell.maxrss" "$BIN/press-cell" --mode lockstep --strokes 3 \
     --domain "$D_CELL" --out "$RAW/cell" >"$RAW/cell.log" 2>&1
 echo $? >"$RAW/cell.rc"
+log "simulation speed over DDS: press-cell --mode lockstep --strokes 3 --cpu none (placed by the kernel)"
+"$BIN/press-cell" --mode lockstep --strokes 3 --cpu none --domain "$D_CELL" --out "$RAW/cell-none" \
+    >"$RAW/cell-none.log" 2>&1
 
 # ---- 5: profile upload against the realtime runtime -----------------------------------------
 log "upload: a 10,000-point table to press-runtime in realtime mode"
@@ -437,6 +441,7 @@ jq -n \
     --argjson cycle "$(jf "$RAW/cycle.json")" \
     --argjson cg_rt "$(jf "$RAW/callgrind.rt.sum.json")" --argjson cg_pl "$(jf "$RAW/callgrind.plant.sum.json")" \
     --argjson cell "$(jf "$RAW/cell/summary.json")" --argjson cell_rc "$(cat "$RAW/cell.rc")" \
+    --argjson cell_none "$(jf "$RAW/cell-none/summary.json")" \
     --argjson cell_rss "$(cat "$RAW/cell.maxrss" 2>/dev/null | tail -1 | grep -E '^[0-9]+$' || echo null)" \
     --argjson up "$(jf "$RAW/upload.json")" --argjson upctl "$(jf "$RAW/pressctl-upload.json")" \
     --argjson upctl_rss "$(cat "$RAW/pressctl.maxrss" 2>/dev/null | tail -1 | grep -E '^[0-9]+$' || echo null)" \

@@ -85,6 +85,7 @@ def wake_summary: {p50_us: agg("p50_us"), p99_us: agg("p99_us"), p999_us: agg("p
     instructions_per_cycle: $ipc_rt, plant_instructions_per_cycle: $ipc_pl,
     bench_cycle: $cycle, runtime_compute_p99_us_realtime: $rt_compute_p99},
   sim_speed: {over_dds_press_cell: ($cell.sim_speed_factor // null), press_cell_rc: $cell_rc,
+              over_dds_press_cell_cpu_none: ($cell_none.sim_speed_factor // null),
               press_cell_summary: $cell, over_dds_lockstep_session: ($exspeed.sim_speed_factor // null),
               in_process: ($cycle.sim_speed_factor // null)},
   upload: {points: 10000, table: $table, bench_upload: $up, pressctl_upload: $upctl,
