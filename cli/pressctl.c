@@ -17,7 +17,7 @@ static void usage(FILE *f)
         "                          validate profiles against the press\n"
         "  upload FILE             upload a profile to a running press-runtime\n"
         "  cmd power-on|power-off|home|start [--strokes N|--continuous]|stop|halt|\n"
-        "      quick-stop|estop|reset|select NAME\n"
+        "      quick-stop|estop|reset|select NAME|reset-stats (the cycle's timing statistics)\n"
         "  status [--json]         the runtime's status\n"
         "  watch                   live terminal view at 10 Hz\n"
         "  record --seconds S --out FILE.csv\n"

@@ -39,7 +39,7 @@ static void usage(FILE *f)
     fprintf(f,
             "usage: pressctl upload FILE [--activate]\n"
             "       pressctl cmd power-on|power-off|home|start [--strokes N|--continuous]|stop|\n"
-            "                    halt|quick-stop|estop|reset|select NAME\n"
+            "                    halt|quick-stop|estop|reset|select NAME|reset-stats\n"
             "       pressctl status [--json]\n"
             "       pressctl watch [--seconds S]\n"
             "       pressctl record --seconds S --out FILE.csv\n"

@@ -37,6 +37,7 @@ static void test_bridge_parses_every_command_name(void **state)
         {"{\"command\":\"quick-stop\"}", press_CMD_QUICK_STOP, 0, false},
         {"{\"command\":\"estop\"}", press_CMD_ESTOP, 0, false},
         {"{\"command\":\"reset\"}  \n", press_CMD_RESET, 0, false},
+        {"{\"command\":\"reset-stats\"}", press_CMD_RESET_STATS, 0, false},
     };
     for (size_t i = 0; i < sizeof rows / sizeof rows[0]; i++) {
         bridge_cmd_t c;

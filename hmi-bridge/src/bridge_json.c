@@ -24,8 +24,8 @@ const char *bridge_strerror(bridge_err_t e)
 
 /* Command names on the HTTP API, in press_CommandKind order. */
 static const char *const command_names[] = {
-    "power-on", "power-off",  "home",  "start", "stop",
-    "halt",     "quick-stop", "estop", "reset", "select",
+    "power-on",   "power-off", "home",  "start",  "stop",        "halt",
+    "quick-stop", "estop",     "reset", "select", "reset-stats",
 };
 #define N_COMMANDS (sizeof command_names / sizeof command_names[0])
 
@@ -139,7 +139,7 @@ bridge_err_t bridge_parse_command(const char *body, size_t len, bridge_cmd_t *ou
     if (k == N_COMMANDS) {
         snprintf(msg, msg_len,
                  "unknown command '%.40s' (known: power-on, power-off, home, start, stop, halt, "
-                 "quick-stop, estop, reset, select)",
+                 "quick-stop, estop, reset, select, reset-stats)",
                  cmd->valuestring);
         goto out;
     }

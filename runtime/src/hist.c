@@ -22,9 +22,21 @@ void hist_add(hist_t *h, int64_t ns)
         atomic_store_explicit(&h->max_ns, (uint64_t)ns, memory_order_relaxed);
 }
 
+void hist_reset(hist_t *h)
+{
+    atomic_store_explicit(&h->count, 0, memory_order_relaxed);
+    for (int i = 0; i <= HIST_MAX_US; i++)
+        atomic_store_explicit(&h->bins[i], 0, memory_order_relaxed);
+    atomic_store_explicit(&h->max_ns, 0, memory_order_relaxed);
+}
+
 double hist_quantile_us(hist_t *h, double q)
 {
-    uint64_t n = atomic_load_explicit(&h->count, memory_order_relaxed);
+    /* The total of the bins as read, not `count`: a quantile stays one of the bins it was read
+     * from while the writer adds or resets. */
+    uint64_t n = 0;
+    for (int i = 0; i <= HIST_MAX_US; i++)
+        n += atomic_load_explicit(&h->bins[i], memory_order_relaxed);
     if (n == 0)
         return 0.0;
     uint64_t want = (uint64_t)(q * (double)n);

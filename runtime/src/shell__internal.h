@@ -39,8 +39,14 @@ typedef struct shell_stats {
     _Atomic long long write_max_ns, take_max_ns; /* the two DDS calls of the realtime cycle */
     _Atomic unsigned long echo_age[8]; /* realtime: cycles by age of the newest feedback (7+) */
     _Atomic unsigned long long cycles;
-    _Atomic int rt_sched; /* 1: SCHED_FIFO */
+    _Atomic int rt_sched;        /* 1: SCHED_FIFO */
+    _Atomic int reset_requested; /* set by the main thread (reset-stats), done by the cycle */
 } shell_stats_t;
+
+/* On the thread that runs the cycle, after the cycle's frame is out: when a reset was asked
+ * for, clears the timing statistics above (three histograms of 80 KB each: tens of
+ * microseconds, once per request, outside the compute time and before the next wake-up). */
+void shell_stats_reset_if_requested(shell_stats_t *st);
 
 typedef struct shell_profile {
     char name[CAM_NAME_LEN];

@@ -348,19 +348,26 @@ static void publish_state(shell_t *sh, const rt_record_t *r)
     dds_write(sh->wr_state, &s);
 }
 
-static void publish_result(shell_t *sh, const rt_command_t *c, int accepted, const char *reason,
-                           plc_state_t st)
+static void publish_result_kind(shell_t *sh, press_CommandKind kind, const rt_command_t *c,
+                                int accepted, const char *reason, plc_state_t st)
 {
     press_CommandResult r;
     memset(&r, 0, sizeof r);
     pdds_strlcpy(r.press_id, sh->o.press, sizeof r.press_id);
     pdds_strlcpy(r.client_id, c->client_id, sizeof r.client_id);
     r.seq = c->seq;
-    r.kind = (press_CommandKind)(c->cmd < PLC_CMD_JOG ? c->cmd : PLC_CMD_SELECT);
+    r.kind = kind;
     r.accepted = accepted != 0;
     pdds_strlcpy(r.reason, reason, sizeof r.reason);
     r.axis_state = (press_AxisState)st;
     dds_write(sh->wr_result, &r);
+}
+
+static void publish_result(shell_t *sh, const rt_command_t *c, int accepted, const char *reason,
+                           plc_state_t st)
+{
+    publish_result_kind(sh, (press_CommandKind)(c->cmd < PLC_CMD_JOG ? c->cmd : PLC_CMD_SELECT), c,
+                        accepted, reason, st);
 }
 
 /* An Alarm sample for event e with the given code: key, sequence, cycle, severity. */
@@ -468,11 +475,20 @@ static void on_command(shell_t *sh, const press_PressCommand *pc)
     c.continuous = pc->continuous;
     char reason[256];
     plc_state_t st = sh->have_last ? sh->last.axis_state : PLC_DISABLED;
-    if ((unsigned)pc->kind > (unsigned)press_CMD_SELECT) {
+    if ((unsigned)pc->kind > (unsigned)press_CMD_RESET_STATS) {
         c.cmd = PLC_CMD_SELECT;
         snprintf(reason, sizeof reason, "unknown command kind %d (known: 0 to %d)", (int)pc->kind,
-                 (int)press_CMD_SELECT);
+                 (int)press_CMD_RESET_STATS);
         publish_result(sh, &c, 0, reason, st);
+        return;
+    }
+    if (pc->kind == press_CMD_RESET_STATS) {
+        /* Not for the axis: the cycle clears its statistics after its next frame. */
+        atomic_store(&sh->stats->reset_requested, 1);
+        publish_result_kind(sh, press_CMD_RESET_STATS, &c, 1,
+                            "reset-stats accepted: the cycle's timing statistics (latency, "
+                            "compute, exchange, overruns) restart from its next cycle",
+                            st);
         return;
     }
     c.cmd = (plc_cmd_t)pc->kind;

@@ -173,6 +173,7 @@ static void ls_send(shell_t *sh, shell_lockstep_t *ls)
     ls->waiting = 1;
     ls->sent_ns = t1;
     dds_write(sh->wr_out, &ls->frame);
+    shell_stats_reset_if_requested(st);
 }
 
 /* Takes the answers waiting; 1 when the awaited one is among them. */
@@ -352,7 +353,22 @@ static void run_realtime(shell_t *sh)
         if (t_write - t1 > atomic_load_explicit(&st->write_max_ns, memory_order_relaxed))
             atomic_store_explicit(&st->write_max_ns, t_write - t1, memory_order_relaxed);
         last_cycle = out.cycle;
+        shell_stats_reset_if_requested(st);
     }
+}
+
+void shell_stats_reset_if_requested(shell_stats_t *st)
+{
+    if (!atomic_exchange_explicit(&st->reset_requested, 0, memory_order_acquire))
+        return;
+    hist_reset(&st->latency);
+    hist_reset(&st->compute);
+    hist_reset(&st->exchange);
+    atomic_store_explicit(&st->overruns, 0, memory_order_relaxed);
+    atomic_store_explicit(&st->write_max_ns, 0, memory_order_relaxed);
+    atomic_store_explicit(&st->take_max_ns, 0, memory_order_relaxed);
+    for (int i = 0; i < 8; i++)
+        atomic_store_explicit(&st->echo_age[i], 0, memory_order_relaxed);
 }
 
 static void *rt_main(void *arg)

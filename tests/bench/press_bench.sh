@@ -45,8 +45,8 @@ WAKE_REPS=5 # A/B pairs of wake-up windows
 WAKE_S=12   # each wake-up window
 EXCH_S=10   # lockstep session (exchange, speed over DDS)
 PERF_S=8    # each ddsperf window (2)
-HMI_REPS=4  # rounds of the four HMI conditions
-HMI_S=10    # each HMI / subscriber window
+HMI_REPS=6  # rounds of the four HMI conditions (one session each)
+HMI_S=8     # each HMI / subscriber window
 UP_WIN_S=3  # idle and upload windows
 UP_REPS=5   # idle/upload window pairs
 if [ $QUICK = 1 ]; then WAKE_REPS=2 WAKE_S=5 EXCH_S=4 PERF_S=3 HMI_REPS=2 HMI_S=5 UP_WIN_S=1 UP_REPS=2; fi
@@ -193,6 +193,24 @@ session_stop() { # name domain
     stop_pid "$PL_PID"
 }
 
+# Starts a measuring window in a session: waits (up to timeout_s) for the press to stroke, then
+# `pressctl cmd reset-stats`, so that the runtime's statistics cover the window alone, not the
+# start-up, homing and the way to the profile's start. Logs when the press did not get there.
+window_begin() { # name domain timeout_s
+    local i
+    for i in $(seq $(($3 * 10))); do
+        [ "$(axis_state "$2")" = SynchronizedMotion ] && break
+        sleep 0.1
+    done
+    [ "$(axis_state "$2")" = SynchronizedMotion ] || log "$1: not stroking when the window began"
+    "$BIN/pressctl" cmd reset-stats --domain "$2" --press $PRESS >>"$RAW/$1.motion.log" 2>&1 ||
+        log "$1: reset-stats refused or unanswered"
+}
+# Writes RAW/name.status.json: the RuntimeStatus at the end of a window.
+window_end() { # name domain
+    status_json "$2" >"$RAW/$1.status.json" || echo '{}' >"$RAW/$1.status.json"
+}
+
 # cyclictest histogram -> JSON (quantiles as the upper edge of their 1 us bin, as press-runtime's
 # histogram reports them).
 cyclictest_json() { # histogram file
@@ -265,7 +283,8 @@ fi
 for rep in $(seq $WAKE_REPS); do
     log "wake-up A$rep: press-runtime realtime (prio $PRIO, cpu $CPU) + press-plant, ${WAKE_S}s"
     session_start wake_rt$rep "$D_WAKE" realtime --prio $PRIO --cpu $CPU --period-us $PERIOD_US
-    session_motion wake_rt$rep "$D_WAKE" $((WAKE_S - 2))
+    session_motion wake_rt$rep "$D_WAKE" 20
+    window_begin wake_rt$rep "$D_WAKE" 20
     sleep "$WAKE_S"
     session_stop wake_rt$rep "$D_WAKE"
     log "wake-up B$rep: cyclictest -m -p $PRIO -i $PERIOD_US -a $CPU, ${WAKE_S}s"
@@ -359,45 +378,52 @@ ws_load() { # clients seconds -> RAW/<file> (JSON line when the load client prin
 # on a controller whose realtime core is kept for the cycle (with one core only: unpinned).
 HMI_PIN= HMI_CPU=
 if [ "$(nproc)" -ge 2 ]; then HMI_CPU=$((CPU == 0 ? 1 : 0)) HMI_PIN="taskset -c $HMI_CPU"; fi
-hmi_window() { # name kind(ws|sub) load(0|N)
-    local name=$1 kind=$2 n=$3 lp=() p
-    session_start "$name" "$D_HMI" realtime --prio $PRIO --cpu $CPU --period-us $PERIOD_US
-    BR_PID=
-    if [ "$kind" = ws ]; then
-        $HMI_PIN "$BIN/press-hmi-bridge" --domain "$D_HMI" --press $PRESS \
-            --listen "127.0.0.1:$WS_PORT" >"$RAW/$name.bridge.log" 2>&1 &
-        BR_PID=$!
-        PIDS+=("$BR_PID")
-        sleep 1
-        if [ "$n" -gt 0 ]; then
+# One realtime session per round, stroking, with the bridge up; in it four windows, each begun
+# with reset-stats once its load is connected: the conditions differ by the load alone, not by
+# where a new session's threads happened to land (sessions differ by more than 10 % here).
+hmi_round() { # rep
+    local rep=$1 sess=hmi_$1 p lp
+    session_start "$sess" "$D_HMI" realtime --prio $PRIO --cpu $CPU --period-us $PERIOD_US
+    $HMI_PIN "$BIN/press-hmi-bridge" --domain "$D_HMI" --press $PRESS \
+        --listen "127.0.0.1:$WS_PORT" >"$RAW/$sess.bridge.log" 2>&1 &
+    BR_PID=$!
+    PIDS+=("$BR_PID")
+    session_motion "$sess" "$D_HMI" 20
+    local order="ws0 ws20 sub0 sub10"
+    [ $((rep % 2)) = 0 ] && order="ws20 ws0 sub10 sub0" # loaded first in every other round
+    for w in $order; do
+        local name=hmi_${w}_$rep n=${w//[a-z]/}
+        lp=()
+        log "hmi $rep: ${w%%[0-9]*} load $n, ${HMI_S}s"
+        if [ "$n" -gt 0 ] && [ "${w%%[0-9]*}" = ws ]; then
             (
                 [ -n "$HMI_CPU" ] && taskset -pc "$HMI_CPU" $BASHPID >/dev/null # node inherits it
-                ws_load "$n" "$HMI_S"
+                ws_load "$n" $((HMI_S + 5))
             ) >"$RAW/$name.load.json" 2>"$RAW/$name.load.err" &
             lp+=($!)
+        elif [ "$n" -gt 0 ]; then
+            for i in $(seq "$n"); do
+                $HMI_PIN "$BIN/bench_sub" --domain "$D_HMI" --press $PRESS --seconds $((HMI_S + 5)) \
+                    >"$RAW/$name.sub$i.json" 2>&1 &
+                lp+=($!)
+            done
         fi
-    elif [ "$n" -gt 0 ]; then
-        for i in $(seq "$n"); do
-            $HMI_PIN "$BIN/bench_sub" --domain "$D_HMI" --press $PRESS --seconds "$HMI_S" \
-                >"$RAW/$name.sub$i.json" 2>&1 &
-            lp+=($!)
-        done
-    fi
-    PIDS+=("${lp[@]}")
-    sleep "$HMI_S"
-    for p in "${lp[@]}"; do wait "$p" 2>/dev/null; done
-    local br=null
-    [ -n "$BR_PID" ] && br=$(vmhwm "$BR_PID")
-    session_stop "$name" "$D_HMI"
-    [ -n "$BR_PID" ] && stop_pid "$BR_PID"
-    jq --argjson br "$br" '. + {"press-hmi-bridge": $br}' "$RAW/$name.mem.json" >"$RAW/$name.mem2.json"
-    mv "$RAW/$name.mem2.json" "$RAW/$name.mem.json"
+        PIDS+=("${lp[@]}")
+        sleep 2 # connected, matched
+        window_begin "$name" "$D_HMI" 20
+        sleep "$HMI_S"
+        window_end "$name" "$D_HMI"
+        for p in "${lp[@]}"; do wait "$p" 2>/dev/null; done
+    done
+    local br
+    br=$(vmhwm "$BR_PID")
+    session_stop "$sess" "$D_HMI"
+    stop_pid "$BR_PID"
+    jq --argjson br "$br" '. + {"press-hmi-bridge": $br}' "$RAW/$sess.mem.json" >"$RAW/$sess.mem2.json"
+    mv "$RAW/$sess.mem2.json" "$RAW/$sess.mem.json"
 }
 for rep in $(seq $HMI_REPS); do
-    log "hmi $rep: bridge + 0 WebSocket clients, ${HMI_S}s";  hmi_window hmi_ws0_$rep ws 0
-    log "hmi $rep: bridge + 20 WebSocket clients, ${HMI_S}s"; hmi_window hmi_ws20_$rep ws 20
-    log "hmi $rep: 0 extra PressState subscribers, ${HMI_S}s"; hmi_window hmi_sub0_$rep sub 0
-    log "hmi $rep: 10 extra PressState subscribers, ${HMI_S}s"; hmi_window hmi_sub10_$rep sub 10
+    hmi_round "$rep"
 done
 
 }

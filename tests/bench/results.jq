@@ -63,7 +63,7 @@ def wake_summary: {p50_us: agg("p50_us"), p99_us: agg("p99_us"), p999_us: agg("p
                                         else "runtime --watchdog-cycles 50, plant --pd-loss-cycles 60 (no PREEMPT_RT, as press-cell)" end),
              aggregation: "median over the windows of each condition"},
   wakeup: {
-    method: "A/B/A/B: press-runtime --mode realtime (with press-plant realtime, powered and stroking when the commands are accepted) for one window, then cyclictest -m -p PRIO -i PERIOD -a CPU -h 20000 for the same time; quantiles are 1 us bin upper edges",
+    method: "A/B/A/B: press-runtime --mode realtime (with press-plant realtime) started, powered, homed and stroking, then reset-stats and one window of the stroking press, then cyclictest -m -p PRIO -i PERIOD -a CPU -h 20000 for the same time; quantiles are 1 us bin upper edges",
     runtime_runs: $rtw, cyclictest_runs: $ctw, runtime: $rws, cyclictest: $cws,
     ratio: {p50: ratio($rws.p50_us; $cws.p50_us), p99: ratio($rws.p99_us; $cws.p99_us),
             p999: ratio($rws.p999_us; $cws.p999_us), max: ratio($rws.max_us; $cws.max_us),
@@ -98,7 +98,8 @@ def wake_summary: {p50_us: agg("p50_us"), p99_us: agg("p99_us"), p999_us: agg("p
   profile: $prof,
   plant: {cycle_p50_us: ($cycle.plant_p50_us // null), cycle_p99_us: ($cycle.plant_p99_us // null),
           instructions_per_cycle: $ipc_pl},
-  hmi: {ws0: $w0, ws20: $w20, ws_load: $wsload, sub0: $s0, sub10: $s10,
+  hmi: {method: "one realtime session per round (stroking, bridge up), four windows in it (0 / 20 WebSocket clients, 0 / 10 PressState subscribers; loaded first in every other round), each begun with reset-stats once its load is connected; median over the rounds",
+        ws0: $w0, ws20: $w20, ws_load: $wsload, sub0: $s0, sub10: $s10,
         latency_p99_us: {ws0: $w0p, ws20: $w20p, sub0: $s0p, sub10: $s10p},
         compute_p99_us: {ws0: $w0c, ws20: $w20c, sub0: $s0c, sub10: $s10c},
         change: {ws: change($w0p; $w20p), sub: change($s0p; $s10p),

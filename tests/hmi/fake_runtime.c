@@ -86,7 +86,7 @@ static bool apply(fake_t *f, const press_PressCommand *c, char *reason, size_t n
 {
     reason[0] = '\0';
     if (f->axis == press_AXIS_ERROR_STOP && c->kind != press_CMD_RESET &&
-        c->kind != press_CMD_ESTOP) {
+        c->kind != press_CMD_ESTOP && c->kind != press_CMD_RESET_STATS) {
         snprintf(reason, n, "axis in ERROR_STOP: reset first");
         return false;
     }
@@ -155,6 +155,8 @@ static bool apply(fake_t *f, const press_PressCommand *c, char *reason, size_t n
             return false;
         }
         pdds_strlcpy(f->queued, c->name, sizeof f->queued);
+        return true;
+    case press_CMD_RESET_STATS: /* as the runtime: not an axis command, in any state */
         return true;
     }
     snprintf(reason, n, "unknown command kind %d", (int)c->kind);

@@ -2,8 +2,9 @@
  * realtime thread fills and a non-realtime thread reads for p50/p99/max. Counters are relaxed
  * atomics: a reader sees a consistent-enough snapshot without stopping the writer.
  *
- * hist_init() is set-up only; hist_add(): realtime-safe: no allocation, no locks, no I/O;
- * hist_quantile_us(), hist_max_us(): any thread. */
+ * hist_init() is set-up only; hist_add(), hist_reset(): realtime-safe, by the writer: no
+ * allocation, no locks, no I/O; hist_quantile_us(), hist_max_us(): any thread (a quantile read
+ * during a reset is one of what was there or what is left). */
 #ifndef RUNTIME_HIST_H
 #define RUNTIME_HIST_H
 
@@ -20,6 +21,8 @@ typedef struct hist {
 
 void hist_init(hist_t *h);
 void hist_add(hist_t *h, int64_t ns);
+/* Empties the histogram (the writer's thread; relaxed stores: 20,001 bins, some microseconds). */
+void hist_reset(hist_t *h);
 /* The q-quantile (0..1) in us (bin upper edge); 0 when empty. */
 double hist_quantile_us(hist_t *h, double q);
 double hist_max_us(hist_t *h);
