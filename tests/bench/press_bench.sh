@@ -150,45 +150,34 @@ session_start() { # name domain mode [runtime args...]
     PIDS+=("$RT_PID")
     wait_status "$dom" 10 || log "$name: no RuntimeStatus within 10 s"
 }
-# Best effort: power on, home, continuous strokes (in the background; the window runs meanwhile).
-# A watchdog trip on the way (ErrorStop) is reset and the sequence tried again, up to 3 times
-# within timeout_s. The state is polled once a second, so the client adds little load. Writes the
-# answers to RAW/name.motion.log.
-session_motion() { # name domain timeout_s
-    local name=$1 dom=$2 to=$3
-    (
-        c() { "$BIN/pressctl" cmd "$@" --domain "$dom" --press $PRESS; }
-        end=$((SECONDS + to))
-        for attempt in 1 2 3; do
-            [ $SECONDS -lt $end ] || break
-            echo "attempt $attempt"
-            [ "$(axis_state "$dom")" = ErrorStop ] && c reset
-            c power-on || { sleep 1; continue; }
-            sleep 0.5
-            c home || { sleep 1; continue; }
-            while [ $SECONDS -lt $end ]; do
-                sleep 1
-                st=$(status_json "$dom") || continue
-                state=$(jq -r .axis_state <<<"$st")
-                if [ "$state" = Standstill ] && [ "$(jq -r .homed <<<"$st")" = true ]; then
-                    c start --continuous && exit 0
-                    break
-                fi
-                [ "$state" = ErrorStop ] && break
-            done
-        done
-    ) >"$RAW/$name.motion.log" 2>&1 &
-    MOTION_PID=$!
-    PIDS+=("$MOTION_PID")
+# Brings the press to continuous strokes from whatever state it is in (ErrorStop: reset;
+# Disabled: power on; Standstill: home, then start), waiting in between, up to timeout_s. The
+# state is polled twice a second, so the client adds little load. Commands and answers go to
+# RAW/name.motion.log. Returns 1 when the press is not stroking by then.
+ensure_stroking() { # name domain timeout_s
+    local name=$1 dom=$2 end=$((SECONDS + $3)) st state
+    c() { "$BIN/pressctl" cmd "$@" --domain "$dom" --press $PRESS --timeout 15; }
+    while [ $SECONDS -lt $end ]; do
+        st=$(status_json "$dom") || { sleep 0.5; continue; }
+        state=$(jq -r .axis_state <<<"$st")
+        case "$state" in
+        SynchronizedMotion) return 0 ;;
+        ErrorStop) c reset ;;
+        Disabled) c power-on ;;
+        Standstill) if [ "$(jq -r .homed <<<"$st")" = true ]; then c start --continuous; else c home; fi ;;
+        esac >>"$RAW/$name.motion.log" 2>&1 # Homing, DiscreteMotion, Stopping: wait
+        sleep 0.5
+    done
+    return 1
 }
-# Stops the session; writes RAW/name.status.json (the last RuntimeStatus) and name.mem.json.
+# Stops the session; writes RAW/name.mem.json and, unless a window_end wrote it already,
+# RAW/name.status.json (the last RuntimeStatus).
 session_stop() { # name domain
     local name=$1 dom=$2
-    status_json "$dom" >"$RAW/$name.status.json" || echo '{}' >"$RAW/$name.status.json"
+    [ -s "$RAW/$name.status.json" ] ||
+        status_json "$dom" >"$RAW/$name.status.json" || echo '{}' >"$RAW/$name.status.json"
     jq -n --argjson rt "$(vmhwm $RT_PID)" --argjson pl "$(vmhwm $PL_PID)" \
         '{"press-runtime": $rt, "press-plant": $pl}' >"$RAW/$name.mem.json"
-    [ -n "${MOTION_PID:-}" ] && stop_pid "$MOTION_PID"
-    MOTION_PID=
     stop_pid "$RT_PID"
     stop_pid "$PL_PID"
 }
@@ -196,19 +185,27 @@ session_stop() { # name domain
 # Starts a measuring window in a session: waits (up to timeout_s) for the press to stroke, then
 # `pressctl cmd reset-stats`, so that the runtime's statistics cover the window alone, not the
 # start-up, homing and the way to the profile's start. Logs when the press did not get there.
+# A window whose press was not stroking, or whose reset went unanswered, is kept in raw/ and
+# results.json but left out of the medians (window_reset false, or another axis state).
 window_begin() { # name domain timeout_s
-    local i
-    for i in $(seq $(($3 * 10))); do
-        [ "$(axis_state "$2")" = SynchronizedMotion ] && break
-        sleep 0.1
+    ensure_stroking "$1" "$2" "$3" || log "$1: not stroking when the window began"
+    WINDOW_RESET=false
+    local try
+    for try in 1 2; do
+        if "$BIN/pressctl" cmd reset-stats --domain "$2" --press $PRESS --timeout 15 \
+            >>"$RAW/$1.motion.log" 2>&1; then
+            WINDOW_RESET=true
+            return 0
+        fi
     done
-    [ "$(axis_state "$2")" = SynchronizedMotion ] || log "$1: not stroking when the window began"
-    "$BIN/pressctl" cmd reset-stats --domain "$2" --press $PRESS >>"$RAW/$1.motion.log" 2>&1 ||
-        log "$1: reset-stats refused or unanswered"
+    log "$1: reset-stats refused or unanswered"
 }
-# Writes RAW/name.status.json: the RuntimeStatus at the end of a window.
+# Writes RAW/name.status.json: the RuntimeStatus at the end of a window, with window_reset.
 window_end() { # name domain
-    status_json "$2" >"$RAW/$1.status.json" || echo '{}' >"$RAW/$1.status.json"
+    local st
+    st=$(status_json "$2") || st='{}'
+    jq --argjson r "$WINDOW_RESET" '. + {window_reset: $r}' <<<"$st" >"$RAW/$1.status.json" ||
+        echo '{}' >"$RAW/$1.status.json"
 }
 
 # cyclictest histogram -> JSON (quantiles as the upper edge of their 1 us bin, as press-runtime's
@@ -283,9 +280,9 @@ fi
 for rep in $(seq $WAKE_REPS); do
     log "wake-up A$rep: press-runtime realtime (prio $PRIO, cpu $CPU) + press-plant, ${WAKE_S}s"
     session_start wake_rt$rep "$D_WAKE" realtime --prio $PRIO --cpu $CPU --period-us $PERIOD_US
-    session_motion wake_rt$rep "$D_WAKE" 20
-    window_begin wake_rt$rep "$D_WAKE" 20
+    window_begin wake_rt$rep "$D_WAKE" 30
     sleep "$WAKE_S"
+    window_end wake_rt$rep "$D_WAKE"
     session_stop wake_rt$rep "$D_WAKE"
     log "wake-up B$rep: cyclictest -m -p $PRIO -i $PERIOD_US -a $CPU, ${WAKE_S}s"
     cyclictest -m -q -p $PRIO -i $PERIOD_US -a $CPU -l $((WAKE_S * 1000000 / PERIOD_US)) -h 20000 \
@@ -298,8 +295,7 @@ log "exchange: ddsperf ping/pong best effort, ${PERF_S}s"
 ddsperf_run perf1 "$D_EXCH" "$PERF_S"
 log "exchange: press-runtime + press-plant lockstep, continuous strokes, ${EXCH_S}s"
 session_start exch "$D_EXCH" lockstep
-session_motion exch "$D_EXCH" 20
-for i in $(seq 200); do [ "$(axis_state "$D_EXCH")" = SynchronizedMotion ] && break; sleep 0.1; done
+ensure_stroking exch "$D_EXCH" 30 || log "exch: not stroking"
 s0=$(status_json "$D_EXCH") || s0='{}'
 t0=$(date +%s.%N)
 sleep "$EXCH_S"
@@ -314,13 +310,17 @@ session_stop exch "$D_EXCH"
 log "exchange: ddsperf again, ${PERF_S}s"
 ddsperf_run perf2 "$D_EXCH" "$PERF_S"
 
-log "simulation speed over DDS: press-cell --mode lockstep --strokes 3 (exchange on one CPU, its default)"
-/usr/bin/time -f '%M' -o "$RAW/cell.maxrss" "$BIN/press-cell" --mode lockstep --strokes 3 \
-    --domain "$D_CELL" --out "$RAW/cell" >"$RAW/cell.log" 2>&1
-echo $? >"$RAW/cell.rc"
-log "simulation speed over DDS: press-cell --mode lockstep --strokes 3 --cpu none (placed by the kernel)"
-"$BIN/press-cell" --mode lockstep --strokes 3 --cpu none --domain "$D_CELL" --out "$RAW/cell-none" \
-    >"$RAW/cell-none.log" 2>&1
+# Three alternated pairs of 10 strokes: press-cell as it places the exchange by default (one CPU)
+# and with --cpu none; a 3-stroke run lasts half a second, which the host's noise moves by 20 %.
+for i in 1 2 3; do
+    log "simulation speed over DDS $i: press-cell --mode lockstep --strokes 10 (exchange on one CPU, its default)"
+    /usr/bin/time -f '%M' -o "$RAW/cell$i.maxrss" "$BIN/press-cell" --mode lockstep --strokes 10 \
+        --domain "$D_CELL" --out "$RAW/cell$i" >"$RAW/cell$i.log" 2>&1
+    echo $? >"$RAW/cell$i.rc"
+    log "simulation speed over DDS $i: press-cell --mode lockstep --strokes 10 --cpu none (placed by the kernel)"
+    "$BIN/press-cell" --mode lockstep --strokes 10 --cpu none --domain "$D_CELL" \
+        --out "$RAW/cell-none$i" >"$RAW/cell-none$i.log" 2>&1
+done
 
 # ---- 5: profile upload against the realtime runtime -----------------------------------------
 log "upload: a 10,000-point table to press-runtime in realtime mode"
@@ -388,7 +388,6 @@ hmi_round() { # rep
         --listen "127.0.0.1:$WS_PORT" >"$RAW/$sess.bridge.log" 2>&1 &
     BR_PID=$!
     PIDS+=("$BR_PID")
-    session_motion "$sess" "$D_HMI" 20
     local order="ws0 ws20 sub0 sub10"
     [ $((rep % 2)) = 0 ] && order="ws20 ws0 sub10 sub0" # loaded first in every other round
     for w in $order; do
@@ -466,9 +465,10 @@ jq -n \
     --argjson exch "$(jf "$RAW/exch.status.json")" --argjson exspeed "$(jf "$RAW/exch.speed.json")" \
     --argjson cycle "$(jf "$RAW/cycle.json")" \
     --argjson cg_rt "$(jf "$RAW/callgrind.rt.sum.json")" --argjson cg_pl "$(jf "$RAW/callgrind.plant.sum.json")" \
-    --argjson cell "$(jf "$RAW/cell/summary.json")" --argjson cell_rc "$(cat "$RAW/cell.rc")" \
-    --argjson cell_none "$(jf "$RAW/cell-none/summary.json")" \
-    --argjson cell_rss "$(cat "$RAW/cell.maxrss" 2>/dev/null | tail -1 | grep -E '^[0-9]+$' || echo null)" \
+    --argjson cells "$(jlist "$RAW"/cell[0-9]/summary.json)" \
+    --argjson cell_rcs "[$(cat "$RAW"/cell[0-9].rc 2>/dev/null | paste -sd, -)]" \
+    --argjson cells_none "$(jlist "$RAW"/cell-none[0-9]/summary.json)" \
+    --argjson cell_rss "$(cat "$RAW"/cell[0-9].maxrss 2>/dev/null | grep -E '^[0-9]+$' | sort -n | tail -1 | grep . || echo null)" \
     --argjson up "$(jf "$RAW/upload.json")" --argjson upctl "$(jf "$RAW/pressctl-upload.json")" \
     --argjson upctl_rss "$(cat "$RAW/pressctl.maxrss" 2>/dev/null | tail -1 | grep -E '^[0-9]+$' || echo null)" \
     --argjson upst "$(jf "$RAW/up.status.json")" --argjson table "$(jf "$RAW/table.json")" \

@@ -22,7 +22,10 @@ def rt_wake: if . == null or .stats == null then null else
      overruns: .stats.overruns, frames_lost: .stats.frames_lost,
      compute_p50_us: .stats.compute_p50_us, compute_p99_us: .stats.compute_p99_us,
      axis_state: .axis_state, homed: .homed, stroke_count: .stroke_count,
-     active_alarms: .active_alarms} end;
+     active_alarms: .active_alarms, window_reset: (.window_reset // null)} end;
+# The windows a median is taken over: of a stroking press whose statistics were reset at the
+# window's start (the bench logs the others; they stay in the lists).
+def used: map(select(. != null and .axis_state == "SynchronizedMotion" and .window_reset != false));
 def agg(k): map(select(. != null) | .[k]) | median;
 def wake_summary: {p50_us: agg("p50_us"), p99_us: agg("p99_us"), p999_us: agg("p999_us"),
                    max_us: (map(.max_us) | map(select(. != null)) | max),
@@ -30,7 +33,7 @@ def wake_summary: {p50_us: agg("p50_us"), p99_us: agg("p99_us"), p999_us: agg("p
 
 ($rtw | map(rt_wake)) as $rtw
 | $ctw
-| ($rtw | map(select(. != null)) | wake_summary) as $rws
+| ($rtw | used | wake_summary) as $rws
 | ($ctw | map(select(. != null)) | wake_summary) as $cws
 | ([$perf1, $perf2] | map(select(. != null))) as $perf
 | {rtt_p50_us: ($perf | map(.rtt_p50_us) | mean), rtt_p99_us: ($perf | map(.rtt_p99_us) | mean)}
@@ -40,13 +43,13 @@ def wake_summary: {p50_us: agg("p50_us"), p99_us: agg("p99_us"), p999_us: agg("p
 | ($ws0 | map(rt_wake)) as $w0 | ($ws20 | map(rt_wake)) as $w20
 | ($sub0 | map(rt_wake)) as $s0 | ($sub10 | map(rt_wake)) as $s10
 | def change(a; b): if a == null or b == null or a == 0 then null else (b - a) / a end;
-  ($w0 | agg("p99_us")) as $w0p | ($w20 | agg("p99_us")) as $w20p
-| ($s0 | agg("p99_us")) as $s0p | ($s10 | agg("p99_us")) as $s10p
-| ($w0 | agg("compute_p99_us")) as $w0c | ($w20 | agg("compute_p99_us")) as $w20c
-| ($s0 | agg("compute_p99_us")) as $s0c | ($s10 | agg("compute_p99_us")) as $s10c
+  ($w0 | used | agg("p99_us")) as $w0p | ($w20 | used | agg("p99_us")) as $w20p
+| ($s0 | used | agg("p99_us")) as $s0p | ($s10 | used | agg("p99_us")) as $s10p
+| ($w0 | used | agg("compute_p99_us")) as $w0c | ($w20 | used | agg("compute_p99_us")) as $w20c
+| ($s0 | used | agg("compute_p99_us")) as $s0c | ($s10 | used | agg("compute_p99_us")) as $s10c
 | ($rtw + $w0 + $w20 + $s0 + $s10 + [$upst | rt_wake] | map(select(. != null and .max_us != null)))
   as $all_rt
-| ($rtw | agg("compute_p99_us")) as $rt_compute_p99
+| ($rtw | used | agg("compute_p99_us")) as $rt_compute_p99
 | (if $cg_rt.instructions == null then null else $cg_rt.instructions / $cg_rt.cycles end) as $ipc_rt
 | (if $cg_pl.instructions == null then null else $cg_pl.instructions / $cg_pl.cycles end) as $ipc_pl
 | ($mem | map(to_entries) | add // [] | group_by(.key)
@@ -65,6 +68,7 @@ def wake_summary: {p50_us: agg("p50_us"), p99_us: agg("p99_us"), p999_us: agg("p
   wakeup: {
     method: "A/B/A/B: press-runtime --mode realtime (with press-plant realtime) started, powered, homed and stroking, then reset-stats and one window of the stroking press, then cyclictest -m -p PRIO -i PERIOD -a CPU -h 20000 for the same time; quantiles are 1 us bin upper edges",
     runtime_runs: $rtw, cyclictest_runs: $ctw, runtime: $rws, cyclictest: $cws,
+    runtime_windows_used: ($rtw | used | length),
     ratio: {p50: ratio($rws.p50_us; $cws.p50_us), p99: ratio($rws.p99_us; $cws.p99_us),
             p999: ratio($rws.p999_us; $cws.p999_us), max: ratio($rws.max_us; $cws.max_us),
             late_share: ratio($rws.late_share; $cws.late_share)},
@@ -84,9 +88,12 @@ def wake_summary: {p50_us: agg("p50_us"), p99_us: agg("p99_us"), p999_us: agg("p
     method: "bench_cycle: rt_cycle() (all phases) against plantsim in-process, no DDS, soft-motion continuous strokes; callgrind collects only inside the call over 2000 cycles",
     instructions_per_cycle: $ipc_rt, plant_instructions_per_cycle: $ipc_pl,
     bench_cycle: $cycle, runtime_compute_p99_us_realtime: $rt_compute_p99},
-  sim_speed: {over_dds_press_cell: ($cell.sim_speed_factor // null), press_cell_rc: $cell_rc,
-              over_dds_press_cell_cpu_none: ($cell_none.sim_speed_factor // null),
-              press_cell_summary: $cell, over_dds_lockstep_session: ($exspeed.sim_speed_factor // null),
+  sim_speed: {method: "press-cell --mode lockstep --strokes 10, three runs with its default placement (the exchange on one CPU) alternated with three --cpu none; median of each",
+              over_dds_press_cell: ($cells | map(.sim_speed_factor? // null) | median),
+              over_dds_press_cell_runs: ($cells | map(.sim_speed_factor? // null)), press_cell_rc: $cell_rcs,
+              over_dds_press_cell_cpu_none: ($cells_none | map(.sim_speed_factor? // null) | median),
+              over_dds_press_cell_cpu_none_runs: ($cells_none | map(.sim_speed_factor? // null)),
+              press_cell_summaries: $cells, over_dds_lockstep_session: ($exspeed.sim_speed_factor // null),
               in_process: ($cycle.sim_speed_factor // null)},
   upload: {points: 10000, table: $table, bench_upload: $up, pressctl_upload: $upctl,
            runtime_state: ($upst.axis_state // null),
@@ -99,6 +106,9 @@ def wake_summary: {p50_us: agg("p50_us"), p99_us: agg("p99_us"), p999_us: agg("p
   plant: {cycle_p50_us: ($cycle.plant_p50_us // null), cycle_p99_us: ($cycle.plant_p99_us // null),
           instructions_per_cycle: $ipc_pl},
   hmi: {method: "one realtime session per round (stroking, bridge up), four windows in it (0 / 20 WebSocket clients, 0 / 10 PressState subscribers; loaded first in every other round), each begun with reset-stats once its load is connected; median over the rounds",
+        windows_used: {ws0: ($w0 | used | length), ws20: ($w20 | used | length),
+                       sub0: ($s0 | used | length), sub10: ($s10 | used | length),
+                       of: ($w0 | length)},
         ws0: $w0, ws20: $w20, ws_load: $wsload, sub0: $s0, sub10: $s10,
         latency_p99_us: {ws0: $w0p, ws20: $w20p, sub0: $s0p, sub10: $s10p},
         compute_p99_us: {ws0: $w0c, ws20: $w20c, sub0: $s0c, sub10: $s10c},
@@ -112,7 +122,7 @@ def wake_summary: {p50_us: agg("p50_us"), p99_us: agg("p99_us"), p999_us: agg("p
     (if $rws.p50_us == null then "press-runtime wake-up: no RuntimeStatus from the realtime sessions" else empty end),
     (if $ex.p50_us == null then "exchange: no RuntimeStatus from the lockstep session" else empty end),
     (if $ipc_rt == null then "callgrind: no instruction total" else empty end),
-    (if ($cell.sim_speed_factor // null) == null then "press-cell lockstep summary: no sim_speed_factor (exit code \($cell_rc))" else empty end),
+    (if ($cells | map(.sim_speed_factor? // null) | median) == null then "press-cell lockstep summaries: no sim_speed_factor (exit codes \($cell_rcs))" else empty end),
     (if ($up.accepted // null) == null then "upload: bench_upload gave no result" else empty end)
   ]
 }

@@ -34,7 +34,8 @@ def row(a; b; c; d; e; g; h): "| \(a) | \(b) | \(c) | \(d) | \(e) | \(g) | \(h) 
   + ($r.memory_vmhwm_kB | to_entries | map(row("7"; "peak RSS \(.key) (MB)"; (if .value == null then null else .value / 1024 end | f(1)); ""; ""; ""; "")))
   + ["",
      "Machine: \($r.machine.nproc) cores, \($r.machine.cpu), kernel \($r.machine.kernel) (\($r.machine.preempt)); commit \($r.machine.commit); \($r.machine.date)\(if $r.machine.quick then " (--quick)" else "" end)",
-     "Runtime state in the wake-up windows: \($w.runtime_runs | map(if . == null then "none" else "\(.axis_state) (strokes \(.stroke_count), alarms \(.active_alarms))" end) | join("; "))",
+     "Runtime state in the wake-up windows: \($w.runtime_runs | map(if . == null then "none" else "\(.axis_state) (alarms \(.active_alarms))\(if .window_reset == false then ", not reset" else "" end)" end) | join("; ")); \($w.runtime_windows_used) of \($w.runtime_runs | length) in the medians",
+     "HMI windows in the medians (stroking, statistics reset at the start): \($r.hmi.windows_used | "0 / 20 WebSocket clients \(.ws0) / \(.ws20), 0 / 10 subscribers \(.sub0) / \(.sub10), of \(.of) rounds")",
      "Reproduce: \($r.machine.command)"]
   + (if ($r.missing | length) > 0 then ["", "Not measured or approximated:"] + ($r.missing | map("- " + .)) else [] end)
 | .[]
