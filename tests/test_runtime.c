@@ -414,6 +414,61 @@ static void test_runtime_restart_finds_the_drive_in_fault_and_recovers_on_reset(
     free(s);
 }
 
+/* The realtime link's worst ordinary case for the following-error check: frame k does not reach
+ * the drive in time, so the drive's clock runs its cycle k on the extrapolated setpoint and sends
+ * its inputs again with the echo of k-1, while the drive's own answer to k-1 was delivered too
+ * late for the master to take it first. The master then holds an answer echoing k-1 whose
+ * values were sampled one drive cycle later (drive_time_ns says so). Compared with what cycle
+ * k-1 sent, the ram is one cycle of motion ahead (0.3-0.7 mm at full speed: more than the 0.5 mm
+ * window, a false trip); compared with the cycle the values belong to, it is on the path. */
+static void test_runtime_compares_extrapolated_feedback_with_the_cycle_it_belongs_to(void **state)
+{
+    (void)state;
+    sim_t *s = calloc(1, sizeof *s);
+    assert_non_null(s);
+    sim_init_at(s, &cfg, -M_PI, 0);
+    rt_set_feedback_age(&s->rt, 2, 0);
+    rt_post_profile(&s->rt, sim_profile(&cfg, "soft-motion.json"));
+    sim_power_and_home(s);
+    assert_int_equal(sim_cmd(s, PLC_CMD_START, 0, 1), PLC_ACCEPTED);
+    /* Into the stroke, where the ram moves fast. */
+    int n = 0;
+    while (n < 5000 &&
+           !(s->last.axis_state == PLC_SYNCHRONIZED_MOTION && fabs(s->last.ram_speed_m_s) > 0.3)) {
+        sim_step(s);
+        n++;
+    }
+    assert_true(fabs(s->last.ram_speed_m_s) > 0.3);
+    double v = fabs(s->last.ram_speed_m_s), fe_before = fabs(s->last.following_error_m);
+    /* Cycle k-1: the drive runs it and answers, but the answer is late: cycle k runs without it. */
+    sim_step(s); /* rt cycle k-1 with the answer to k-2; the plant runs k-1: s->in echoes k-1 */
+    rt_drive_in_t answer_k1 = s->in;
+    rt_cycle(&s->rt, NULL, &s->out); /* cycle k: no fresh answer yet; frame k is lost */
+    sim_drain(s);
+    plant_tx_t tx;
+    plant_missing_frame(&s->plant, &tx, &s->truth); /* the drive extrapolates its cycle k */
+    sim_copy_in(&s->in, &tx);
+    assert_int_equal(s->in.cycle_echo, answer_k1.cycle_echo);   /* echoes k-1 again ... */
+    assert_true(s->in.drive_time_ns > answer_k1.drive_time_ns); /* ... sampled a cycle later */
+    unsigned long lost0 = s->last.frames_lost;
+    sim_step(s); /* cycle k+1 takes that answer: fresh (new echo, 2 cycles old) */
+    double fe = fabs(s->last.following_error_m);
+    print_message("extrapolated answer at %.3f m/s: ram following error %.2f um (before %.2f um; "
+                  "one cycle of motion is %.1f um)\n",
+                  v, fe * 1e6, fe_before * 1e6, v * 1e3 * 1e3 * cfg.runtime.period_s);
+    assert_true(s->last.frames_lost >= lost0);
+    /* On the path: within 10 % of one cycle's motion (the extrapolation's own error is the
+     * setpoint's second difference, micrometres), not a whole cycle behind. */
+    assert_true(fe < 0.1 * v * cfg.runtime.period_s);
+    assert_int_equal(s->last.alarms, 0);
+    /* And the run goes on without an alarm. */
+    sim_run(s, 500);
+    assert_int_equal(s->last.axis_state, PLC_SYNCHRONIZED_MOTION);
+    assert_int_equal(s->last.alarms, 0);
+    sim_fini(s);
+    free(s);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -425,6 +480,7 @@ int main(void)
         cmocka_unit_test(test_runtime_drive_fault_is_error_stop_and_reset_clears_it),
         cmocka_unit_test(test_runtime_jog_moves_the_crank_by_the_asked_angle),
         cmocka_unit_test(test_runtime_restart_finds_the_drive_in_fault_and_recovers_on_reset),
+        cmocka_unit_test(test_runtime_compares_extrapolated_feedback_with_the_cycle_it_belongs_to),
     };
     return cmocka_run_group_tests(tests, setup, NULL);
 }

@@ -702,11 +702,17 @@ void rt_cycle(rt_t *rt, const rt_drive_in_t *in, rt_drive_out_t *out)
      * missing cycles: frames_missed grew) or when it ran only the newest of several (its clock
      * advanced less than the echo: the reference jumped by the cycles it never saw). */
     int followed = 0;
+    uint64_t ahead = 0; /* drive cycles the answer's values were sampled after its echo */
     if (rt->fresh && rt->have_echo && rt->link_up) {
         uint64_t d_echo = in->cycle_echo - rt->last_echo;
         double d_drive = (double)(in->drive_time_ns - rt->in.drive_time_ns) * 1e-9 / T;
         followed = in->frames_missed == rt->in.frames_missed && d_echo >= 1 &&
                    fabs(d_drive - (double)d_echo) < 0.5;
+        /* More drive cycles than echoes: the drive's clock ran cycles past the echoed one on
+         * its extrapolated setpoint (frames that did not come in time) and sampled these values
+         * at the end of the last of them. */
+        if (d_drive - (double)d_echo > 0.5)
+            ahead = (uint64_t)llround(d_drive - (double)d_echo);
     }
     if (rt->fresh && !followed)
         rt->force_settle = rt->force_settle_cycles;
@@ -716,14 +722,17 @@ void rt_cycle(rt_t *rt, const rt_drive_in_t *in, rt_drive_out_t *out)
         rt->last_echo = in->cycle_echo;
         rt->have_echo = 1;
     }
-    /* The setpoints the feedback in hand answers: this answer's cycle, or while no fresh one
-     * came the last answered cycle (so that command and actual in the record and in the checks
-     * always belong to the same cycle), or the last cycle when that is too old to be kept. */
+    /* The setpoints the feedback in hand belongs to: this answer's cycle (or, when the drive
+     * sampled it `ahead` cycles later, that cycle: an actual is compared with the command of the
+     * instant it was taken, as on distributed clocks), or while no fresh one came the last
+     * answered cycle (so that command and actual in the record and in the checks always belong
+     * to the same cycle), or the last cycle when that is too old to be kept. */
     uint64_t ref_cycle = rt->cycle - 1;
     if (rt->fresh)
-        ref_cycle = in->cycle_echo;
-    else if (rt->have_echo && rt->last_echo + RT_HIST > rt->cycle)
-        ref_cycle = rt->last_echo;
+        ref_cycle = rt->last_ref =
+            in->cycle_echo + ahead < rt->cycle ? in->cycle_echo + ahead : rt->cycle - 1;
+    else if (rt->have_echo && rt->last_ref + RT_HIST > rt->cycle)
+        ref_cycle = rt->last_ref;
     rt->ref = &rt->hist[ref_cycle % RT_HIST];
     /* Only fresh feedback is used: an answer to an old cycle (a late or duplicated frame) or
      * to a cycle this master never sent (another master on the bus) changes nothing. */

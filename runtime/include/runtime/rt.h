@@ -235,6 +235,7 @@ typedef struct rt {
     rt_hist_t hist[RT_HIST];
     const rt_hist_t *ref; /* the entry the current feedback answers */
     uint64_t last_echo;
+    uint64_t last_ref; /* the cycle the values in hand (in) were sampled at: last_echo + ahead */
     int have_echo;
     unsigned feedback_age; /* feedback answering cycle k - age or later is fresh (>= 1) */
     int feedback_reuse;    /* the same answer may count as fresh in two cycles */
