@@ -31,6 +31,7 @@ typedef struct master {
     press_DriveOutputs out;
     press_DriveInputs in;
     press_PlantTruth truth;
+    unsigned late; /* answers that came after exchange() had given up on their cycle */
 } master_t;
 
 static master_t M;
@@ -106,7 +107,8 @@ static void master_close(master_t *m)
 }
 
 /* One lockstep exchange: writes DriveOutputs(cycle) and waits up to timeout_ms for the
- * DriveInputs that echoes it. Returns 1 when answered. */
+ * DriveInputs that echoes it. Returns 1 when answered; an answer to an earlier cycle that comes
+ * meanwhile (one given up on: slow, not dropped) is counted in m->late. */
 static int exchange(master_t *m, int timeout_ms)
 {
     m->out.cycle = ++m->cycle;
@@ -118,6 +120,8 @@ static int exchange(master_t *m, int timeout_ms)
         void *ptr = &s;
         dds_sample_info_t si;
         while (dds_take(m->rd, &ptr, &si, 1, 1) > 0) {
+            if (si.valid_data && strcmp(s.press_id, PRESS_ID) == 0 && s.cycle_echo < m->cycle)
+                m->late++;
             if (si.valid_data && strcmp(s.press_id, PRESS_ID) == 0 && s.cycle_echo == m->cycle) {
                 m->in = s;
                 press_PlantTruth t;
@@ -256,14 +260,17 @@ static void test_plant_lockstep_drops_frames_by_option(void **state)
     unsigned extra = 0;
     while (!exchange(m, 50))
         extra++;
-    print_message("drop 30 %%: %u of 300 unanswered, frames_missed %u\n", unanswered,
-                  (unsigned)m->in.frames_missed);
+    /* Answers that came after their 50 ms (a loaded machine) arrive before the last one (the
+     * plant answers in cycle order): they were slow, not dropped. */
+    unsigned never = unanswered + extra - m->late;
+    print_message("drop 30 %%: %u of 300 unanswered in 50 ms (%u of them answered late), "
+                  "frames_missed %u\n",
+                  unanswered + extra, m->late, (unsigned)m->in.frames_missed);
     assert_true(unanswered >= 50 && unanswered <= 130);
-    /* Every drop is an unanswered exchange; an exchange can also go unanswered because a
-     * best-effort sample was lost or the answer came after the 50 ms wait (rare on loopback):
-     * allow 3 of those. */
-    assert_true(m->in.frames_missed <= unanswered + extra);
-    assert_true(m->in.frames_missed + 3 >= unanswered + extra);
+    /* Every drop is an exchange never answered; one can also go unanswered because a
+     * best-effort sample was lost (rare on loopback): allow 3 of those. */
+    assert_true(m->in.frames_missed <= never);
+    assert_true(m->in.frames_missed + 3 >= never);
     master_close(m);
 }
 
