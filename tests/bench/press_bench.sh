@@ -40,7 +40,7 @@ while [ $# -gt 0 ]; do
 done
 [ -n "$BIN" ] && [ -n "$SRC" ] && [ -n "$OUT" ] || { echo "press_bench: --bin, --src and --out are needed" >&2; exit 2; }
 
-# Windows (s) and repetitions. The whole run takes about 6 min on 2 cores; --quick about 2.
+# Windows (s) and repetitions. The whole run takes about 9 min on 2 cores; --quick about 2.5.
 WAKE_REPS=5 # A/B pairs of wake-up windows
 WAKE_S=12   # each wake-up window
 EXCH_S=10   # lockstep session (exchange, speed over DDS)
