@@ -359,7 +359,9 @@ static void run_realtime(shell_t *sh)
 
 void shell_stats_reset_if_requested(shell_stats_t *st)
 {
-    if (!atomic_exchange_explicit(&st->reset_requested, 0, memory_order_acquire))
+    /* A plain load each cycle; the read-modify-write only when a reset was asked for. */
+    if (!atomic_load_explicit(&st->reset_requested, memory_order_relaxed) ||
+        !atomic_exchange_explicit(&st->reset_requested, 0, memory_order_acquire))
         return;
     hist_reset(&st->latency);
     hist_reset(&st->compute);
