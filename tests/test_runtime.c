@@ -450,13 +450,11 @@ static void test_runtime_compares_extrapolated_feedback_with_the_cycle_it_belong
     sim_copy_in(&s->in, &tx);
     assert_int_equal(s->in.cycle_echo, answer_k1.cycle_echo);   /* echoes k-1 again ... */
     assert_true(s->in.drive_time_ns > answer_k1.drive_time_ns); /* ... sampled a cycle later */
-    unsigned long lost0 = s->last.frames_lost;
     sim_step(s); /* cycle k+1 takes that answer: fresh (new echo, 2 cycles old) */
     double fe = fabs(s->last.following_error_m);
     print_message("extrapolated answer at %.3f m/s: ram following error %.2f um (before %.2f um; "
                   "one cycle of motion is %.1f um)\n",
                   v, fe * 1e6, fe_before * 1e6, v * 1e3 * 1e3 * cfg.runtime.period_s);
-    assert_true(s->last.frames_lost >= lost0);
     /* On the path: within 10 % of one cycle's motion (the extrapolation's own error is the
      * setpoint's second difference, micrometres), not a whole cycle behind. */
     assert_true(fe < 0.1 * v * cfg.runtime.period_s);
