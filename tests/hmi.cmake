@@ -4,6 +4,7 @@
 #                      runtime (tests/hmi/fake_runtime.c), bad input included
 #   hmi_page           headless Chromium (playwright-core): the page against the bridge and the
 #                      fake runtime: two browsers, buttons, upload result, reconnect
+#   hmi_rebind         headless Chromium at a DNS-rebound name (--host-resolver-rules): refused
 #   hmi_e2e_browser    headless Chromium against the real cell (press-plant, press-runtime,
 #                      press-hmi-bridge); skipped (77) while those programs are not built
 # The browser tests need Debian's chromium and hmi-bridge/web/node_modules (.ci/install-deps).
@@ -12,6 +13,8 @@ find_program(NODE_EXE node)
 add_executable(fake_runtime ${CMAKE_CURRENT_SOURCE_DIR}/hmi/fake_runtime.c)
 target_link_libraries(fake_runtime PRIVATE press_dds PkgConfig::CJSON m)
 add_executable(stall_client ${CMAKE_CURRENT_SOURCE_DIR}/hmi/stall_client.c)
+add_executable(slow_client ${CMAKE_CURRENT_SOURCE_DIR}/hmi/slow_client.c)
+target_link_libraries(slow_client PRIVATE PkgConfig::CJSON)
 
 press_unit_test(test_bridge_json test_bridge_json.c)
 target_link_libraries(test_bridge_json PRIVATE bridge_core)
@@ -21,6 +24,7 @@ if(NODE_EXE)
     "BRIDGE_BIN=$<TARGET_FILE:press-hmi-bridge>"
     "FAKE_BIN=$<TARGET_FILE:fake_runtime>"
     "STALL_BIN=$<TARGET_FILE:stall_client>"
+    "SLOW_BIN=$<TARGET_FILE:slow_client>"
     "PRESS_BIN_DIR=${CMAKE_BINARY_DIR}/bin"
     "PRESS_SOURCE_DIR=${PRESS_SOURCE_DIR}"
     "HMI_ARTIFACTS=${CMAKE_BINARY_DIR}/artifacts")
@@ -28,10 +32,12 @@ if(NODE_EXE)
     COMMAND ${NODE_EXE} --test --test-reporter=spec ${CMAKE_CURRENT_SOURCE_DIR}/hmi/protocol.test.js)
   add_test(NAME hmi_page
     COMMAND ${NODE_EXE} --test --test-reporter=spec ${CMAKE_CURRENT_SOURCE_DIR}/hmi/page.test.js)
+  add_test(NAME hmi_rebind
+    COMMAND ${NODE_EXE} --test --test-reporter=spec ${CMAKE_CURRENT_SOURCE_DIR}/hmi/rebind.test.js)
   add_test(NAME hmi_e2e_browser COMMAND ${NODE_EXE} ${CMAKE_CURRENT_SOURCE_DIR}/hmi/e2e.js)
-  set_tests_properties(hmi_protocol hmi_page hmi_e2e_browser PROPERTIES
+  set_tests_properties(hmi_protocol hmi_page hmi_rebind hmi_e2e_browser PROPERTIES
     ENVIRONMENT "${HMI_TEST_ENV}" TIMEOUT 120)
   set_tests_properties(hmi_e2e_browser PROPERTIES SKIP_RETURN_CODE 77)
   # Each browser test starts Chromium (heavy on 2 cores): never two at once.
-  set_tests_properties(hmi_page hmi_e2e_browser PROPERTIES RESOURCE_LOCK hmi_browser)
+  set_tests_properties(hmi_page hmi_rebind hmi_e2e_browser PROPERTIES RESOURCE_LOCK hmi_browser)
 endif()

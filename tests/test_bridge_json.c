@@ -248,10 +248,70 @@ static void test_bridge_capacity_envelope_is_the_lower_of_torque_and_rated_force
     cJSON_Delete(o);
 }
 
+static void test_bridge_refuses_control_characters_in_json_strings(void **state)
+{
+    (void)state;
+    char msg[256];
+    bridge_cmd_t c;
+    /* cJSON would have cut "halt\u0000x" to "halt". */
+    assert_int_equal(parse("{\"command\":\"halt\\u0000x\"}", &c, msg), BRIDGE_E_INPUT);
+    assert_non_null(strstr(msg, "control character (\\u0000)"));
+    static const char *const bad[] = {
+        "{\"a\":\"\\u001f\"}", "{\"a\":\"\\n\"}",  "{\"a\":\"\\u007F\"}",
+        "{\"a\":\"\\u0085\"}", "{\"a\":\"x\ty\"}", "{\"a\":\"\xc2\x85\"}",
+    };
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++)
+        assert_false(bridge_json_text_ok(bad[i], strlen(bad[i]), msg, sizeof msg));
+    static const char nul[] = "{\"a\":1}\0";
+    assert_false(bridge_json_text_ok(nul, sizeof nul - 1, msg, sizeof msg));
+    /* White space between tokens, escaped quotes and backslashes, and other escapes pass. */
+    static const char *const good[] = {
+        "{\n\t\"a\" : \"b\\\"c\\\\\",\r\n \"d\": \"\\u00e9\\/\"}",
+        "{\"a\":\"\xc3\xa9\"}",
+    };
+    for (size_t i = 0; i < sizeof good / sizeof good[0]; i++)
+        assert_true(bridge_json_text_ok(good[i], strlen(good[i]), msg, sizeof msg));
+}
+
+static void test_bridge_guard_accepts_only_its_own_names(void **state)
+{
+    (void)state;
+    bridge_guard_t g;
+    char msg[300];
+    static const char allow[1][BRIDGE_ORIGIN_LEN] = {"http://press-hmi.local:8088"};
+    assert_int_equal(bridge_guard_init(&g, "127.0.0.1:0", 8080, allow, 1, msg, sizeof msg),
+                     BRIDGE_OK);
+    assert_true(bridge_guard_host_ok(&g, "127.0.0.1:8080", msg, sizeof msg));
+    assert_true(bridge_guard_host_ok(&g, "localhost:8080", msg, sizeof msg));
+    assert_true(bridge_guard_host_ok(&g, "[::1]:8080", msg, sizeof msg));
+    assert_true(bridge_guard_host_ok(&g, "press-hmi.local:8088", msg, sizeof msg));
+    assert_false(bridge_guard_host_ok(&g, "press-hmi.attacker.example:8080", msg, sizeof msg));
+    assert_non_null(strstr(msg, "is not this bridge"));
+    assert_false(bridge_guard_host_ok(&g, "127.0.0.1:8081", msg, sizeof msg));
+    assert_false(bridge_guard_host_ok(&g, "10.0.0.2:8080", msg, sizeof msg));
+    assert_false(bridge_guard_host_ok(&g, NULL, msg, sizeof msg));
+    assert_true(bridge_guard_origin_ok(&g, NULL, msg, sizeof msg));
+    assert_true(bridge_guard_origin_ok(&g, "http://127.0.0.1:8080", msg, sizeof msg));
+    assert_true(bridge_guard_origin_ok(&g, "http://press-hmi.local:8088", msg, sizeof msg));
+    assert_false(
+        bridge_guard_origin_ok(&g, "http://press-hmi.attacker.example:8080", msg, sizeof msg));
+    assert_false(bridge_guard_origin_ok(&g, "null", msg, sizeof msg));
+    /* Every address: any IP literal with the port, still no names. */
+    assert_int_equal(bridge_guard_init(&g, "0.0.0.0:8080", 8080, NULL, 0, msg, sizeof msg),
+                     BRIDGE_OK);
+    assert_true(bridge_guard_host_ok(&g, "10.0.0.2:8080", msg, sizeof msg));
+    assert_false(bridge_guard_host_ok(&g, "press.example:8080", msg, sizeof msg));
+    static const char bad[1][BRIDGE_ORIGIN_LEN] = {"press-hmi.local"};
+    assert_int_equal(bridge_guard_init(&g, "127.0.0.1:0", 8080, bad, 1, msg, sizeof msg),
+                     BRIDGE_E_USAGE);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_bridge_parses_every_command_name),
+        cmocka_unit_test(test_bridge_refuses_control_characters_in_json_strings),
+        cmocka_unit_test(test_bridge_guard_accepts_only_its_own_names),
         cmocka_unit_test(test_bridge_refuses_bad_commands_with_a_message),
         cmocka_unit_test(test_bridge_takes_profile_name_from_query_then_body),
         cmocka_unit_test(test_bridge_refuses_profile_over_the_format_limit),

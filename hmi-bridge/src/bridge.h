@@ -35,11 +35,13 @@
 #define BRIDGE_MAX_CLIENTS_LIMIT 256      /* upper bound of --max-clients */
 #define BRIDGE_MAX_STROKES       1000000u /* "strokes" of a start command */
 
-#define BRIDGE_TRACE_LEN       1024 /* PressState points kept for the plots (>= 5 s at 200 Hz) */
-#define BRIDGE_TRACE_PER_FRAME 64   /* at most this many new points in one WebSocket frame */
-#define BRIDGE_ALARMS_KEPT     16   /* recent Alarm events kept and streamed */
-#define BRIDGE_REASONS_MAX     4096 /* ProfileStatus.reasons kept per status (truncated) */
-#define BRIDGE_PENDING_MAX     16   /* commands and uploads waiting for the runtime at once */
+#define BRIDGE_TRACE_LEN   1024 /* PressState points kept for the plots (>= 5 s at 200 Hz) */
+#define BRIDGE_ALARMS_KEPT 16   /* recent Alarm events kept and streamed */
+#define BRIDGE_REASONS_MAX 4096 /* ProfileStatus.reasons kept per status (truncated) */
+#define BRIDGE_PENDING_MAX 16   /* commands and uploads waiting for the runtime at once */
+
+#define BRIDGE_ORIGIN_LEN       256 /* one --allow-origin entry, bytes */
+#define BRIDGE_ALLOW_ORIGIN_MAX 8   /* --allow-origin entries */
 
 /* One error enum for the bridge, with a string for every code (bridge_strerror). */
 #define BRIDGE_ERRORS(X)                                                                           \
@@ -72,7 +74,36 @@ typedef struct bridge_config {
     int max_clients;        /* WebSocket clients at once */
     int cmd_timeout_ms;     /* runtime answer to a command */
     int upload_timeout_ms;  /* runtime answer to an upload (validation takes longer) */
+    char allow_origin[BRIDGE_ALLOW_ORIGIN_MAX][BRIDGE_ORIGIN_LEN]; /* --allow-origin */
+    int n_allow_origin;
+    int max_conn_per_addr; /* connections at once from one client address */
 } bridge_config_t;
+
+/* ---- Host, Origin and text checks (bridge_guard.c: pure, no I/O) ---------------------------- */
+
+typedef struct bridge_guard {
+    int port;              /* the bound port */
+    bool any_address;      /* listening on every address */
+    char listen_host[128]; /* the listen address's host (an IP literal or a name) */
+    int n_allow;
+    char allow[BRIDGE_ALLOW_ORIGIN_MAX][BRIDGE_ORIGIN_LEN];      /* exact Origin strings */
+    char allow_host[BRIDGE_ALLOW_ORIGIN_MAX][BRIDGE_ORIGIN_LEN]; /* their hosts */
+    int allow_port[BRIDGE_ALLOW_ORIGIN_MAX];
+} bridge_guard_t;
+
+/* Builds the rules from civetweb's listening address, the bound port and the --allow-origin
+ * entries (scheme://host[:port]). BRIDGE_E_USAGE with a message when an entry is malformed. */
+bridge_err_t bridge_guard_init(bridge_guard_t *g, const char *listen, int port,
+                               const char (*allow)[BRIDGE_ORIGIN_LEN], int n_allow, char *msg,
+                               size_t msg_len);
+/* Whether a request's Host header names this bridge (see bridge_guard.c); a message if not. */
+bool bridge_guard_host_ok(const bridge_guard_t *g, const char *host_header, char *msg,
+                          size_t msg_len);
+/* Whether an Origin header (NULL: none) may act on this bridge; a message if not. */
+bool bridge_guard_origin_ok(const bridge_guard_t *g, const char *origin, char *msg, size_t msg_len);
+/* Whether a JSON text is free of NUL bytes and of control characters in its strings (raw or
+ * escaped, C0, DEL and C1); a message naming the first one if not. */
+bool bridge_json_text_ok(const char *text, size_t len, char *msg, size_t msg_len);
 
 /* ---- Latest view of the press (bridge_dds.c fills it, everyone else copies it) -------------- */
 
@@ -169,6 +200,13 @@ void bridge_dds_fini(bridge_dds_t *d);
 int bridge_dds_snapshot(bridge_dds_t *d, bridge_view_t *out, bridge_trace_point_t *points,
                         int max_points, uint64_t *trace_from);
 
+/* Copies up to max_points trace points from *trace_from on, oldest first, and advances it (a
+ * per-client cursor). *lost: points the ring overwrote before this client read them. */
+int bridge_dds_trace(bridge_dds_t *d, bridge_trace_point_t *points, int max_points,
+                     uint64_t *trace_from, uint64_t *lost);
+/* Points written in all (the cursor of the newest point + 1). */
+uint64_t bridge_dds_trace_head(bridge_dds_t *d);
+
 /* Sends a PressCommand and waits for the CommandResult with the same client_id and seq.
  * BRIDGE_E_NO_RUNTIME / BRIDGE_E_TIMEOUT when nothing answers within timeout_ms; BRIDGE_E_BUSY
  * when BRIDGE_PENDING_MAX requests already wait. */
@@ -209,6 +247,9 @@ int bridge_ws_message(const char *data, size_t len, struct cJSON **reply, char *
 /* JSON of a view (state, status, alarms, last profile status, ages), the trace points given,
  * and the command result / profile status of a request. */
 struct cJSON *bridge_view_json(const bridge_view_t *v, const bridge_trace_point_t *pts, int n_pts);
+/* The trace rows [cycle, t_s, h_cmd_m, h_act_m, tau_ff_Nm, tau_act_Nm, force_est_N, force_act_N,
+ * force_h_m], oldest first, as a JSON array. */
+struct cJSON *bridge_trace_json(const bridge_trace_point_t *pts, int n_pts);
 struct cJSON *bridge_profile_json(const bridge_profile_rec_t *p);
 struct cJSON *bridge_cmd_result_json(const bridge_cmd_t *cmd, const bridge_cmd_result_t *r);
 
@@ -239,6 +280,9 @@ typedef struct bridge_client {
     pthread_cond_t wake;
     bridge_frame_t *pending; /* the newest unsent frame, or NULL */
     uint64_t sent, dropped;
+    uint64_t trace_from; /* this client's trace cursor (bridge_dds_trace): a dropped frame's
+                          * points go out with the next frame written */
+    uint64_t trace_sent, trace_lost;
     struct bridge_stream *stream;
 } bridge_client_t;
 
@@ -251,18 +295,96 @@ typedef struct bridge_stream {
     uint64_t rejected, frames;
     pthread_t thread;
     bool running;
+    bool stopping;   /* the connections' readers end (bridge_stream_stop_readers) */
+    int listen_port; /* the bound port, to find a connection's socket */
     double started_s;
 } bridge_stream_t;
 
 bridge_err_t bridge_stream_init(bridge_stream_t *s, bridge_dds_t *dds, const bridge_config_t *cfg);
 void bridge_stream_fini(bridge_stream_t *s);
-/* Registers /ws on the civetweb context. */
-void bridge_stream_attach(bridge_stream_t *s, struct mg_context *ctx);
+/* Registers /ws on the civetweb context listening on listen_port. */
+void bridge_stream_attach(bridge_stream_t *s, struct mg_context *ctx, int listen_port);
+/* Makes every connection's reader end within 200 ms (before mg_stop, which waits for them). */
+void bridge_stream_stop_readers(bridge_stream_t *s);
+
+/* ---- WebSocket framing (bridge_ws.c) ------------------------------------------------------- */
+
+#define BRIDGE_WS_IDLE_MS 5000  /* a silent client gets a ping after this */
+#define BRIDGE_WS_PINGS   3     /* unanswered pings before the connection is closed */
+#define BRIDGE_WS_SNDBUF  65536 /* SO_SNDBUF of a WebSocket connection, bytes */
+
+typedef struct bridge_ws_frame {
+    bool fin, masked;
+    unsigned rsv, opcode;
+    uint64_t length; /* as the header declares it */
+    unsigned char mask[4];
+} bridge_ws_frame_t;
+
+enum {
+    BRIDGE_WS_FRAME = 1,       /* a frame and its payload were read */
+    BRIDGE_WS_TOO_LONG = 2,    /* the header declares more than max: nothing of it was read */
+    BRIDGE_WS_IDLE = 3,        /* nothing arrived within idle_ms */
+    BRIDGE_WS_PEER_CLOSED = 0, /* end of file, an error, or a frame cut off */
+    BRIDGE_WS_STOPPING = -1,   /* *stop was set */
+};
+
+void bridge_sha1(const void *data, size_t len, unsigned char out[20]);
+/* Sec-WebSocket-Accept for a Sec-WebSocket-Key (RFC 6455 4.2.2); false if the key is too long. */
+bool bridge_ws_accept_key(const char *client_key, char out[29]);
+/* Parses a frame header from n bytes: its length in bytes, or 0 when more bytes are needed. */
+int bridge_ws_parse_header(const unsigned char *b, size_t n, bridge_ws_frame_t *f);
+/* Reads one client frame from fd into payload (at most max bytes), unmasked. Waits up to
+ * idle_ms for a frame to begin. Returns one of the BRIDGE_WS_ codes above. */
+int bridge_ws_read_frame(int fd, bridge_ws_frame_t *f, char *payload, size_t max, int idle_ms,
+                         const bool *stop);
+/* After a close frame: FIN, then drops what the peer still sends (at most 64 KiB, ms). */
+void bridge_ws_discard(int fd, int ms);
 /* Counters for /api/status: open clients, rejected connections, frames built, and per-client
  * sent/dropped sums. */
 struct cJSON *bridge_stream_json(bridge_stream_t *s);
 
+/* ---- Connections per client address (bridge_conn.c) ---------------------------------------- */
+
+#define BRIDGE_CONN_ACTIVE_MAX 1024 /* connections that have sent a request head, tracked */
+
+typedef struct bridge_conn_peer {
+    char addr[48]; /* civetweb's remote_addr text ("" = free entry) */
+    int port;
+} bridge_conn_peer_t;
+
+typedef struct bridge_conns {
+    pthread_mutex_t lock;   /* guards the counters and the active set */
+    pthread_mutex_t police; /* one bridge_conns_police at a time */
+    int max_per_addr;
+    int listen_port;  /* the bound port: accepted connections have it as their local port */
+    uint64_t refused; /* connections shut down before their head (over the limit) */
+    int n_active;
+    bridge_conn_peer_t active[BRIDGE_CONN_ACTIVE_MAX]; /* heads received, not closed yet */
+} bridge_conns_t;
+
+void bridge_conns_init(bridge_conns_t *t, int max_per_addr);
+void bridge_conns_fini(bridge_conns_t *t);
+/* Shuts down, for every client address with more than max_per_addr connections to listen_port,
+ * the ones that have not sent a request head, newest first, down to the limit. Returns how
+ * many. */
+int bridge_conns_police(bridge_conns_t *t);
+/* A request head arrived on remote_addr:port (begin_request) / the connection closed. */
+void bridge_conns_active(bridge_conns_t *t, const char *addr, int port);
+void bridge_conns_closed(bridge_conns_t *t, const char *addr, int port);
+/* This process's socket accepted on listen_port whose peer is addr:port, or -1. */
+int bridge_conns_fd(int listen_port, const char *addr, int port);
+/* civetweb's init_connection and connection_close callbacks. */
+int bridge_conn_on_init(const struct mg_connection *conn, void **conn_data);
+void bridge_conn_on_close(const struct mg_connection *conn);
+
 /* ---- HTTP server (bridge_http.c) ------------------------------------------------------------ */
+
+/* A request head must arrive whole within this time (civetweb's request_timeout_ms, a total
+ * for the head, not renewed by each byte); each read of a body or write of an answer is bounded
+ * by it too. The whole body of a command or an upload must arrive within its own deadline. */
+#define BRIDGE_REQUEST_TIMEOUT_MS 5000
+#define BRIDGE_CMD_BODY_S         5.0  /* a command body, whole */
+#define BRIDGE_UPLOAD_BODY_S      30.0 /* a profile upload (1 MiB at most), whole */
 
 typedef struct bridge_http {
     const bridge_config_t *cfg;
@@ -272,6 +394,9 @@ typedef struct bridge_http {
     char *capacity_text; /* GET /api/capacity, built once */
     struct mg_context *ctx;
     int port;
+    bridge_guard_t guard; /* Host and Origin rules, set once the port is bound */
+    bridge_conns_t conns; /* connections per client address */
+    volatile int guard_ready;
 } bridge_http_t;
 
 bridge_err_t bridge_http_init(bridge_http_t *h, const bridge_config_t *cfg, bridge_dds_t *dds,

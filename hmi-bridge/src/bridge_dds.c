@@ -320,6 +320,34 @@ int bridge_dds_snapshot(bridge_dds_t *d, bridge_view_t *out, bridge_trace_point_
     return n;
 }
 
+int bridge_dds_trace(bridge_dds_t *d, bridge_trace_point_t *points, int max_points,
+                     uint64_t *trace_from, uint64_t *lost)
+{
+    int n = 0;
+    pthread_mutex_lock(&d->lock);
+    uint64_t from = *trace_from;
+    *lost = 0;
+    /* Oldest first, so that a client behind catches up in order; only points the ring has
+     * overwritten are lost (counted, for the page to break its line there). */
+    if (d->trace_head - from > BRIDGE_TRACE_LEN) {
+        *lost = d->trace_head - BRIDGE_TRACE_LEN - from;
+        from = d->trace_head - BRIDGE_TRACE_LEN;
+    }
+    for (; from < d->trace_head && n < max_points; from++)
+        points[n++] = d->trace[from % BRIDGE_TRACE_LEN];
+    *trace_from = from;
+    pthread_mutex_unlock(&d->lock);
+    return n;
+}
+
+uint64_t bridge_dds_trace_head(bridge_dds_t *d)
+{
+    pthread_mutex_lock(&d->lock);
+    uint64_t h = d->trace_head;
+    pthread_mutex_unlock(&d->lock);
+    return h;
+}
+
 /* Absolute CLOCK_MONOTONIC deadline timeout_ms from now. */
 static struct timespec deadline_after(int timeout_ms)
 {

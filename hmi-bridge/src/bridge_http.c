@@ -62,17 +62,6 @@ static int send_error(struct mg_connection *conn, int status, const char *fmt, .
     return send_json(conn, status, o);
 }
 
-/* Same-origin rule for requests that act (see bridge_stream.c). */
-static bool origin_ok(const struct mg_connection *conn)
-{
-    const char *origin = mg_get_header(conn, "Origin");
-    const char *host = mg_get_header(conn, "Host");
-    if (origin == NULL)
-        return true;
-    const char *o = strstr(origin, "://");
-    return host != NULL && o != NULL && strcmp(o + 3, host) == 0;
-}
-
 static bool is_method(const struct mg_connection *conn, const char *m)
 {
     return strcmp(mg_get_request_info(conn)->request_method, m) == 0;
@@ -86,9 +75,6 @@ static int check_request(struct mg_connection *conn, const char *method)
         return send_error(conn, 405, "%s %s: use %s", mg_get_request_info(conn)->request_method,
                           mg_get_request_info(conn)->local_uri, method);
     }
-    if (!origin_ok(conn))
-        return send_error(conn, 403, "cross-origin request refused (Origin %s)",
-                          mg_get_header(conn, "Origin"));
     if (strcmp(method, "POST") == 0) {
         const char *ct = mg_get_header(conn, "Content-Type");
         if (ct == NULL || strncmp(ct, "application/json", 16) != 0)
@@ -101,9 +87,10 @@ static int check_request(struct mg_connection *conn, const char *method)
 /* Reads the request body into a new NUL-terminated buffer. A body over `limit` is refused with
  * 413 (read and discarded up to 4 x limit so the client sees the answer, then the connection is
  * closed). Returns 0 and the body, or the status already sent. */
-static int read_body(struct mg_connection *conn, size_t limit, const char *what, char **out,
-                     size_t *len)
+static int read_body(struct mg_connection *conn, size_t limit, double deadline_s, const char *what,
+                     char **out, size_t *len)
 {
+    double t_end = bridge_now_s() + deadline_s;
     *out = NULL;
     *len = 0;
     long long declared = mg_get_request_info(conn)->content_length;
@@ -120,6 +107,13 @@ static int read_body(struct mg_connection *conn, size_t limit, const char *what,
             if (declared < 0 && mg_read(conn, &extra, 1) > 0)
                 over = true;
             break;
+        }
+        if (bridge_now_s() > t_end) {
+            free(buf);
+            mg_disable_connection_keep_alive(conn);
+            return send_error(conn, 408,
+                              "%s: the body did not arrive within %.0f s (%zu bytes came)", what,
+                              deadline_s, n);
         }
         int r = mg_read(conn, buf + n, cap - n);
         if (r <= 0)
@@ -177,7 +171,14 @@ static int h_status(struct mg_connection *conn, void *cbdata)
     cJSON_AddStringToObject(o, "press_id", h->cfg->press_id);
     cJSON_AddNumberToObject(o, "domain", h->cfg->domain);
     cJSON_AddStringToObject(o, "client_id", h->dds->client_id);
-    cJSON_AddItemToObject(o, "bridge", bridge_stream_json(h->stream));
+    cJSON *b = bridge_stream_json(h->stream);
+    pthread_mutex_lock(&h->conns.lock);
+    cJSON *cn = cJSON_AddObjectToObject(b, "connections");
+    cJSON_AddNumberToObject(cn, "active", h->conns.n_active);
+    cJSON_AddNumberToObject(cn, "refused", (double)h->conns.refused);
+    cJSON_AddNumberToObject(cn, "max_per_addr", h->conns.max_per_addr);
+    pthread_mutex_unlock(&h->conns.lock);
+    cJSON_AddItemToObject(o, "bridge", b);
     return send_json(conn, 200, o);
 }
 
@@ -199,7 +200,7 @@ static int h_command(struct mg_connection *conn, void *cbdata)
         return rc;
     char *body;
     size_t len;
-    if ((rc = read_body(conn, BRIDGE_CMD_BODY_MAX, "command", &body, &len)) != 0)
+    if ((rc = read_body(conn, BRIDGE_CMD_BODY_MAX, BRIDGE_CMD_BODY_S, "command", &body, &len)) != 0)
         return rc;
     bridge_cmd_t cmd;
     char msg[256];
@@ -232,7 +233,8 @@ static int h_profile(struct mg_connection *conn, void *cbdata)
     }
     char *body;
     size_t len;
-    if ((rc = read_body(conn, BRIDGE_UPLOAD_MAX, "profile", &body, &len)) != 0)
+    if ((rc = read_body(conn, BRIDGE_UPLOAD_MAX, BRIDGE_UPLOAD_BODY_S, "profile", &body, &len)) !=
+        0)
         return rc;
     char name[65], msg[256];
     bridge_err_t e = bridge_check_profile(body, len, qname, name, msg, sizeof msg);
@@ -270,6 +272,8 @@ static const struct {
     {"/index.html", "index.html", "text/html; charset=utf-8"},
     {"/app.js", "app.js", "text/javascript; charset=utf-8"},
     {"/style.css", "style.css", "text/css; charset=utf-8"},
+    {"/favicon.svg", "favicon.svg", "image/svg+xml"},
+    {"/favicon.ico", "favicon.svg", "image/svg+xml"}, /* asked for by browsers without a link */
     {"/vendor/uPlot.iife.min.js", "node_modules/uplot/dist/uPlot.iife.min.js",
      "text/javascript; charset=utf-8"},
     {"/vendor/uPlot.min.css", "node_modules/uplot/dist/uPlot.min.css", "text/css; charset=utf-8"},
@@ -296,6 +300,42 @@ static int h_static(struct mg_connection *conn, void *cbdata)
         return 200;
     }
     return send_error(conn, 404, "%s: not found", uri);
+}
+
+/* Sends a JSON error as a raw response and closes the connection: also right for a WebSocket
+ * upgrade request, on which civetweb's error helpers send nothing. */
+static int refuse_raw(struct mg_connection *conn, int status, const char *reason, const char *msg)
+{
+    cJSON *o = cJSON_CreateObject();
+    cJSON_AddStringToObject(o, "error", msg);
+    cJSON_AddNumberToObject(o, "status", status);
+    char *body = cJSON_PrintUnformatted(o);
+    cJSON_Delete(o);
+    mg_printf(conn,
+              "HTTP/1.1 %d %s\r\nContent-Type: application/json\r\nCache-Control: no-store\r\n"
+              "Content-Length: %zu\r\nConnection: close\r\n\r\n%s",
+              status, reason, body != NULL ? strlen(body) : 0, body != NULL ? body : "");
+    cJSON_free(body);
+    mg_disable_connection_keep_alive(conn);
+    return status;
+}
+
+/* Every request, the WebSocket handshake included, passes here first: its Host must name this
+ * bridge and its Origin (when a browser sent one) must be allowed (bridge_guard.c: DNS
+ * rebinding). Returns 0 to go on, else the status already sent. */
+static int begin_request(struct mg_connection *conn)
+{
+    bridge_http_t *h = mg_get_user_data(mg_get_context(conn));
+    char msg[300];
+    if (!__atomic_load_n(&h->guard_ready, __ATOMIC_ACQUIRE))
+        return refuse_raw(conn, 503, "Service Unavailable", "the bridge is starting");
+    const struct mg_request_info *ri = mg_get_request_info(conn);
+    bridge_conns_active(&h->conns, ri->remote_addr, ri->remote_port);
+    if (!bridge_guard_host_ok(&h->guard, mg_get_header(conn, "Host"), msg, sizeof msg))
+        return refuse_raw(conn, 403, "Forbidden", msg);
+    if (!bridge_guard_origin_ok(&h->guard, mg_get_header(conn, "Origin"), msg, sizeof msg))
+        return refuse_raw(conn, 403, "Forbidden", msg);
+    return 0;
 }
 
 static int log_message(const struct mg_connection *conn, const char *message)
@@ -329,27 +369,30 @@ bridge_err_t bridge_http_init(bridge_http_t *h, const bridge_config_t *cfg, brid
     if (h->capacity_text == NULL)
         return BRIDGE_E_NOMEM;
 
-    char threads[16];
-    /* Each WebSocket holds a worker for its whole life; HTTP requests need some more. */
-    snprintf(threads, sizeof threads, "%d", cfg->max_clients + 16);
+    char threads[16], req_timeout[16];
+    /* Each WebSocket holds a worker for its whole life; one client address holds at most
+     * max_conn_per_addr more (bridge_conn.c); 16 more serve the API whatever those do. */
+    snprintf(threads, sizeof threads, "%d", cfg->max_clients + cfg->max_conn_per_addr + 16);
+    snprintf(req_timeout, sizeof req_timeout, "%d", BRIDGE_REQUEST_TIMEOUT_MS);
+    bridge_conns_init(&h->conns, cfg->max_conn_per_addr);
     /* No HTTP keep-alive: the API is low-rate, and a client reusing a connection that the
      * server's idle timeout is closing gets a reset (seen as "fetch failed" in the tests).
-     * A WebSocket client silent for 5 s gets a ping (browsers answer it), so that a dead
-     * peer's connection fails and frees its slot instead of holding it. */
+     * WebSocket pings are bridge_stream.c's (BRIDGE_WS_IDLE_MS). */
     // clang-format off
     const char *options[] = {
         "listening_ports", cfg->listen,
         "num_threads", threads,
-        "request_timeout_ms", "10000",
+        "request_timeout_ms", req_timeout,
         "enable_keep_alive", "no",
-        "websocket_timeout_ms", "5000",
-        "enable_websocket_ping_pong", "yes",
         NULL, NULL,
     };
     // clang-format on
     struct mg_callbacks cb;
     memset(&cb, 0, sizeof cb);
     cb.log_message = log_message;
+    cb.begin_request = begin_request;
+    cb.init_connection = bridge_conn_on_init;
+    cb.connection_close = bridge_conn_on_close;
     mg_init_library(0);
     h->ctx = mg_start(&cb, h, options);
     if (h->ctx == NULL) {
@@ -358,28 +401,40 @@ bridge_err_t bridge_http_init(bridge_http_t *h, const bridge_config_t *cfg, brid
         cJSON_free(h->capacity_text);
         h->capacity_text = NULL;
         mg_exit_library();
+        bridge_conns_fini(&h->conns);
         return BRIDGE_E_HTTP;
     }
     mg_set_request_handler(h->ctx, "/api/status", h_status, h);
     mg_set_request_handler(h->ctx, "/api/capacity", h_capacity, h);
     mg_set_request_handler(h->ctx, "/api/command", h_command, h);
     mg_set_request_handler(h->ctx, "/api/profile", h_profile, h);
-    bridge_stream_attach(stream, h->ctx);
-    mg_set_request_handler(h->ctx, "/", h_static, h);
-
     struct mg_server_port ports[4];
     memset(ports, 0, sizeof ports);
     int n = mg_get_server_ports(h->ctx, 4, ports);
     h->port = n > 0 ? ports[0].port : -1;
+    bridge_stream_attach(stream, h->ctx, h->port);
+    mg_set_request_handler(h->ctx, "/", h_static, h);
+    h->conns.listen_port = h->port;
+    char msg[300];
+    if (bridge_guard_init(&h->guard, cfg->listen, h->port,
+                          (const char(*)[BRIDGE_ORIGIN_LEN])cfg->allow_origin, cfg->n_allow_origin,
+                          msg, sizeof msg) != BRIDGE_OK) {
+        fprintf(stderr, "press-hmi-bridge: %s\n", msg);
+        bridge_http_fini(h);
+        return BRIDGE_E_USAGE;
+    }
+    __atomic_store_n(&h->guard_ready, 1, __ATOMIC_RELEASE);
     return BRIDGE_OK;
 }
 
 void bridge_http_fini(bridge_http_t *h)
 {
     if (h->ctx != NULL) {
+        bridge_stream_stop_readers(h->stream); /* mg_stop waits for their worker threads */
         mg_stop(h->ctx);
         h->ctx = NULL;
         mg_exit_library();
+        bridge_conns_fini(&h->conns);
     }
     cJSON_free(h->capacity_text);
     h->capacity_text = NULL;

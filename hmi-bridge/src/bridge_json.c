@@ -81,6 +81,9 @@ static bool valid_name(const char *s, char *msg, size_t msg_len)
 /* Parses `len` bytes as one JSON value (the body need not be NUL-terminated). */
 static cJSON *parse_bytes(const char *body, size_t len, char *msg, size_t msg_len)
 {
+    /* Before cJSON, which would cut a string at an escaped NUL (bridge_guard.c). */
+    if (!bridge_json_text_ok(body, len, msg, msg_len))
+        return NULL;
     const char *end = NULL;
     cJSON *root = cJSON_ParseWithLengthOpts(body, len, &end, false);
     if (root == NULL) {
@@ -374,21 +377,26 @@ cJSON *bridge_view_json(const bridge_view_t *v, const bridge_trace_point_t *pts,
 
     /* Trace: columns [cycle, t_s, h_cmd_m, h_act_m, tau_ff_Nm, tau_act_Nm, force_est_N,
      * force_act_N, force_h_m], one row per point, oldest first. */
-    if (pts != NULL) {
-        cJSON *tr = cJSON_AddArrayToObject(o, "trace");
-        for (int i = 0; i < n_pts; i++) {
-            const bridge_trace_point_t *p = &pts[i];
-            double row[9] = {(double)p->cycle, p->t_s,         p->h_cmd_m,
-                             p->h_act_m,       p->tau_ff_Nm,   p->tau_act_Nm,
-                             p->force_est_N,   p->force_act_N, p->force_h_m};
-            cJSON *r = cJSON_CreateArray();
-            for (int j = 0; j < 9; j++)
-                cJSON_AddItemToArray(r, isfinite(row[j]) ? cJSON_CreateNumber(row[j])
-                                                         : cJSON_CreateNull());
-            cJSON_AddItemToArray(tr, r);
-        }
-    }
+    if (pts != NULL)
+        cJSON_AddItemToObject(o, "trace", bridge_trace_json(pts, n_pts));
     return o;
+}
+
+cJSON *bridge_trace_json(const bridge_trace_point_t *pts, int n_pts)
+{
+    cJSON *tr = cJSON_CreateArray();
+    for (int i = 0; i < n_pts; i++) {
+        const bridge_trace_point_t *p = &pts[i];
+        double row[9] = {(double)p->cycle, p->t_s,         p->h_cmd_m,
+                         p->h_act_m,       p->tau_ff_Nm,   p->tau_act_Nm,
+                         p->force_est_N,   p->force_act_N, p->force_h_m};
+        cJSON *r = cJSON_CreateArray();
+        for (int j = 0; j < 9; j++)
+            cJSON_AddItemToArray(r, isfinite(row[j]) ? cJSON_CreateNumber(row[j])
+                                                     : cJSON_CreateNull());
+        cJSON_AddItemToArray(tr, r);
+    }
+    return tr;
 }
 
 cJSON *bridge_cmd_result_json(const bridge_cmd_t *cmd, const bridge_cmd_result_t *r)

@@ -17,7 +17,8 @@ static void usage(FILE *f)
             "usage: press-hmi-bridge [--config FILE] [--press ID] [--domain N]\n"
             "                        [--listen ADDR:PORT] [--web-root DIR] [--rate-hz HZ]\n"
             "                        [--max-clients N] [--cmd-timeout-ms MS]\n"
-            "                        [--upload-timeout-ms MS]\n"
+            "                        [--upload-timeout-ms MS] [--allow-origin URL]...\n"
+            "                        [--max-conn-per-addr N]\n"
             "\n"
             "  --config FILE       press configuration (default $PRESS_CONFIG or "
             "config/press-50t.ini)\n"
@@ -28,8 +29,14 @@ static void usage(FILE *f)
             "  --rate-hz HZ        WebSocket snapshots per second, 20..200 (default 30)\n"
             "  --max-clients N     WebSocket clients at once, 1..%d (default 32)\n"
             "  --cmd-timeout-ms MS    wait for a CommandResult (default 2000)\n"
-            "  --upload-timeout-ms MS wait for a ProfileStatus (default 10000)\n",
-            BRIDGE_MAX_CLIENTS_LIMIT);
+            "  --upload-timeout-ms MS wait for a ProfileStatus (default 10000)\n"
+            "  --allow-origin URL  also accept this origin (scheme://host[:port], e.g.\n"
+            "                      http://press-hmi.local:8080) and its host in Host headers;\n"
+            "                      repeatable, at most %d. Without it only the listen address\n"
+            "                      (and localhost on loopback) is accepted: DNS rebinding\n"
+            "  --max-conn-per-addr N  connections at once from one client address, 1..256\n"
+            "                      (default 16); more are closed at once\n",
+            BRIDGE_MAX_CLIENTS_LIMIT, BRIDGE_ALLOW_ORIGIN_MAX);
 }
 
 static bool parse_int(const char *s, long lo, long hi, int *out)
@@ -57,6 +64,7 @@ static bridge_err_t parse_args(int argc, char **argv, bridge_config_t *c)
     c->max_clients = 32;
     c->cmd_timeout_ms = 2000;
     c->upload_timeout_ms = 10000;
+    c->max_conn_per_addr = 16;
     int domain = -1;
 
     for (int i = 1; i < argc; i++) {
@@ -93,6 +101,12 @@ static bridge_err_t parse_args(int argc, char **argv, bridge_config_t *c)
             ok = parse_int(v, 10, 600000, &c->cmd_timeout_ms);
         else if (strcmp(a, "--upload-timeout-ms") == 0)
             ok = parse_int(v, 10, 600000, &c->upload_timeout_ms);
+        else if (strcmp(a, "--allow-origin") == 0) {
+            ok = c->n_allow_origin < BRIDGE_ALLOW_ORIGIN_MAX && strlen(v) < BRIDGE_ORIGIN_LEN;
+            if (ok)
+                pdds_strlcpy(c->allow_origin[c->n_allow_origin++], v, BRIDGE_ORIGIN_LEN);
+        } else if (strcmp(a, "--max-conn-per-addr") == 0)
+            ok = parse_int(v, 1, 256, &c->max_conn_per_addr);
         else {
             fprintf(stderr, "press-hmi-bridge: unknown option '%s'\n", a);
             usage(stderr);
@@ -103,6 +117,15 @@ static bridge_err_t parse_args(int argc, char **argv, bridge_config_t *c)
             return BRIDGE_E_USAGE;
         }
         i++;
+    }
+    /* The --allow-origin entries and the listen address are checked now (usage error), the
+     * rules are built again once the port is bound. */
+    static bridge_guard_t probe;
+    char msg[300];
+    if (bridge_guard_init(&probe, c->listen, 1, (const char(*)[BRIDGE_ORIGIN_LEN])c->allow_origin,
+                          c->n_allow_origin, msg, sizeof msg) != BRIDGE_OK) {
+        fprintf(stderr, "press-hmi-bridge: %s\n", msg);
+        return BRIDGE_E_USAGE;
     }
     c->domain = pdds_domain_from_env(domain);
     return BRIDGE_OK;

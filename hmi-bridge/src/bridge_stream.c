@@ -2,16 +2,23 @@
  * tick and offers it to every client; each client has one pending-frame slot and a sender
  * thread. A frame that arrives before the previous one was written replaces it (counted as
  * dropped): a slow client costs at most one frame being written plus one pending, whatever its
- * speed, and never delays the others.
+ * speed, and never delays the others. The trace points are not in the shared frame: each
+ * client has its own cursor into the bridge's trace ring, and its sender adds every point since
+ * that cursor to the frame it writes, so a dropped frame drops no point (only a client more
+ * than the ring, BRIDGE_TRACE_LEN points, behind loses the oldest, reported as trace_lost).
  *
  * Client-to-bridge messages are JSON text ({"op": "ping"}); binary, fragmented, oversized or
  * malformed messages close the connection with a reason (RFC 6455 codes 1003, 1009, 1007), and
  * clients above --max-clients are closed with 1013 and a reason. Nothing a client sends reaches
- * DDS. */
+ * DDS. The handshake and the reading of client frames are the bridge's own (bridge_ws.c: a
+ * frame's length is refused from its header): civetweb's connect handler runs the connection on
+ * its worker thread for the connection's life; writes go through civetweb. */
 #include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
+#include <sys/socket.h>
 #include <time.h>
 
 #include <cjson/cJSON.h>
@@ -82,10 +89,42 @@ static void offer(bridge_client_t *c, bridge_frame_t *f)
     pthread_mutex_unlock(&c->lock);
 }
 
+/* The frame f with this client's trace spliced in before its closing brace:
+ * ...,"trace":[rows since the client's cursor],"trace_lost":n}. Returns a new text (free()) or
+ * NULL. */
+static char *with_trace(bridge_client_t *c, const bridge_frame_t *f, bridge_trace_point_t *pts,
+                        size_t *len)
+{
+    uint64_t lost = 0;
+    int n = bridge_dds_trace(c->stream->dds, pts, BRIDGE_TRACE_LEN, &c->trace_from, &lost);
+    cJSON *tr = bridge_trace_json(pts, n);
+    char *rows = cJSON_PrintUnformatted(tr);
+    cJSON_Delete(tr);
+    if (rows == NULL || f->len < 2 || f->text[f->len - 1] != '}') {
+        cJSON_free(rows);
+        return NULL;
+    }
+    size_t rl = strlen(rows), cap = f->len + rl + 64;
+    char *out = malloc(cap);
+    if (out != NULL) {
+        memcpy(out, f->text, f->len - 1);
+        int k = snprintf(out + f->len - 1, cap - (f->len - 1), ",\"trace\":%s,\"trace_lost\":%llu}",
+                         rows, (unsigned long long)lost);
+        *len = f->len - 1 + (size_t)k;
+    }
+    cJSON_free(rows);
+    pthread_mutex_lock(&c->lock);
+    c->trace_sent += (uint64_t)n;
+    c->trace_lost += lost;
+    pthread_mutex_unlock(&c->lock);
+    return out;
+}
+
 static void *sender_thread(void *arg)
 {
     bridge_client_t *c = arg;
     bridge_stream_t *s = c->stream;
+    bridge_trace_point_t *pts = malloc(BRIDGE_TRACE_LEN * sizeof *pts);
 
     cJSON *hello = cJSON_CreateObject();
     cJSON_AddStringToObject(hello, "type", "hello");
@@ -107,10 +146,14 @@ static void *sender_thread(void *arg)
         c->pending = NULL;
         bool failed = c->write_failed;
         pthread_mutex_unlock(&c->lock);
-        /* Blocks while this client's socket is full; the broadcast thread meanwhile replaces
-         * the pending frame instead of queueing. */
+        /* The trace is this client's: every point since its cursor, whatever frames were
+         * dropped before this one. Blocks while this client's socket is full; the broadcast
+         * thread meanwhile replaces the pending frame instead of queueing. */
+        size_t len = 0;
+        char *text = failed || pts == NULL ? NULL : with_trace(c, f, pts, &len);
         int w =
-            failed ? -1 : mg_websocket_write(c->conn, MG_WEBSOCKET_OPCODE_TEXT, f->text, f->len);
+            text == NULL ? -1 : mg_websocket_write(c->conn, MG_WEBSOCKET_OPCODE_TEXT, text, len);
+        free(text);
         frame_unref(f);
         pthread_mutex_lock(&c->lock);
         if (w > 0)
@@ -119,55 +162,15 @@ static void *sender_thread(void *arg)
             c->write_failed = true;
     }
     pthread_mutex_unlock(&c->lock);
+    free(pts);
     return NULL;
 }
 
-/* ---- civetweb callbacks ---------------------------------------------------------------------- */
+/* ---- the connection: handshake, reader loop, close ------------------------------------------ */
 
-/* Same-origin check: a page from another site must not drive the press through the operator's
- * browser. Requests without Origin (non-browser clients) pass. */
-static bool origin_ok(const struct mg_connection *conn)
+/* Takes a free slot for conn and starts its sender, or NULL when every slot is taken. */
+static bridge_client_t *open_slot(bridge_stream_t *s, struct mg_connection *conn)
 {
-    const char *origin = mg_get_header(conn, "Origin");
-    const char *host = mg_get_header(conn, "Host");
-    if (origin == NULL)
-        return true;
-    if (host == NULL)
-        return false;
-    const char *o = strstr(origin, "://");
-    return o != NULL && strcmp(o + 3, host) == 0;
-}
-
-static int on_connect(const struct mg_connection *conn, void *cbdata)
-{
-    (void)cbdata;
-    if (origin_ok(conn))
-        return 0;
-    /* Refused before the handshake, so a plain HTTP answer can still be sent (civetweb's
-     * mg_send_http_error sends nothing on a WebSocket request, hence the raw response). */
-    char msg[160];
-    snprintf(msg, sizeof msg, "cross-origin WebSocket refused (Origin %.100s)",
-             mg_get_header(conn, "Origin"));
-    cJSON *o = cJSON_CreateObject();
-    cJSON_AddStringToObject(o, "error", msg);
-    cJSON_AddNumberToObject(o, "status", 403);
-    char *body = cJSON_PrintUnformatted(o);
-    cJSON_Delete(o);
-    if (body != NULL) {
-        mg_printf((struct mg_connection *)conn,
-                  "HTTP/1.1 403 Forbidden\r\nContent-Type: application/json\r\n"
-                  "Content-Length: %zu\r\nConnection: close\r\n\r\n%s",
-                  strlen(body), body);
-        cJSON_free(body);
-    }
-    return 1;
-}
-
-/* The slot is taken once the handshake has succeeded: from here on civetweb always calls the
- * close handler, which frees it. */
-static void on_ready(struct mg_connection *conn, void *cbdata)
-{
-    bridge_stream_t *s = cbdata;
     bridge_client_t *c = NULL;
     pthread_mutex_lock(&s->lock);
     for (int i = 0; i < s->cfg->max_clients; i++) {
@@ -176,8 +179,11 @@ static void on_ready(struct mg_connection *conn, void *cbdata)
             c->state = BRIDGE_SLOT_OPEN;
             c->conn = conn;
             c->pending = NULL;
-            c->sent = c->dropped = 0;
+            c->sent = c->dropped = c->trace_sent = c->trace_lost = 0;
             c->write_failed = c->sender_started = false;
+            /* A new client gets the whole ring first (the last seconds of the plots). */
+            uint64_t head = bridge_dds_trace_head(s->dds);
+            c->trace_from = head > BRIDGE_TRACE_LEN ? head - BRIDGE_TRACE_LEN : 0;
             s->n_open++;
             break;
         }
@@ -185,72 +191,11 @@ static void on_ready(struct mg_connection *conn, void *cbdata)
     if (c == NULL)
         s->rejected++;
     pthread_mutex_unlock(&s->lock);
-    mg_set_user_connection_data(conn, c);
-    if (c == NULL) {
-        char reason[120];
-        snprintf(reason, sizeof reason, "too many clients: the limit is %d (--max-clients)",
-                 s->cfg->max_clients);
-        ws_close(conn, 1013, reason);
-        return;
-    }
-    if (pthread_create(&c->sender, NULL, sender_thread, c) == 0)
-        c->sender_started = true;
-    else
-        ws_close(conn, 1011, "bridge could not start a sender thread");
+    return c;
 }
 
-static int on_data(struct mg_connection *conn, int bits, char *data, size_t len, void *cbdata)
+static void close_slot(bridge_stream_t *s, bridge_client_t *c)
 {
-    (void)cbdata;
-    bridge_client_t *c = mg_get_user_connection_data(conn);
-    int opcode = bits & 0x0f;
-    bool fin = (bits & 0x80) != 0;
-    if (opcode == MG_WEBSOCKET_OPCODE_CONNECTION_CLOSE)
-        return 0;
-    if (c == NULL)
-        return 0; /* a rejected client: its close is on the way */
-    if (opcode == MG_WEBSOCKET_OPCODE_PING) {
-        mg_websocket_write(conn, MG_WEBSOCKET_OPCODE_PONG, data, len);
-        return 1;
-    }
-    if (opcode == MG_WEBSOCKET_OPCODE_PONG)
-        return 1;
-    if (!fin || opcode == MG_WEBSOCKET_OPCODE_CONTINUATION) {
-        ws_close(conn, 1003, "fragmented messages are not accepted");
-        return 0;
-    }
-    if (opcode == MG_WEBSOCKET_OPCODE_BINARY) {
-        ws_close(conn, 1003, "binary frames are not accepted: send JSON text");
-        return 0;
-    }
-    if (opcode != MG_WEBSOCKET_OPCODE_TEXT) {
-        ws_close(conn, 1002, "unknown WebSocket opcode");
-        return 0;
-    }
-    if (len > BRIDGE_WS_MSG_MAX) {
-        char reason[120];
-        snprintf(reason, sizeof reason, "message of %zu bytes exceeds the limit of %u bytes", len,
-                 BRIDGE_WS_MSG_MAX);
-        ws_close(conn, 1009, reason);
-        return 0;
-    }
-    cJSON *reply = NULL;
-    char msg[120];
-    if (!bridge_ws_message(data, len, &reply, msg, sizeof msg)) {
-        ws_close(conn, 1007, msg);
-        return 0;
-    }
-    ws_send_json(conn, reply);
-    cJSON_Delete(reply);
-    return 1;
-}
-
-static void on_close(const struct mg_connection *conn, void *cbdata)
-{
-    bridge_stream_t *s = cbdata;
-    bridge_client_t *c = mg_get_user_connection_data(conn);
-    if (c == NULL)
-        return;
     pthread_mutex_lock(&s->lock);
     pthread_mutex_lock(&c->lock);
     c->state = BRIDGE_SLOT_CLOSING; /* the broadcast thread offers no more frames */
@@ -268,14 +213,160 @@ static void on_close(const struct mg_connection *conn, void *cbdata)
     pthread_mutex_unlock(&s->lock);
 }
 
+/* One client frame, already unmasked. Returns false when the connection must close (the close
+ * frame already sent). */
+static bool on_frame(struct mg_connection *conn, const bridge_ws_frame_t *f, char *data)
+{
+    size_t len = (size_t)f->length;
+    if (f->opcode == MG_WEBSOCKET_OPCODE_CONNECTION_CLOSE) {
+        ws_close(conn, 1000, "closed by the client");
+        return false;
+    }
+    if (f->opcode == MG_WEBSOCKET_OPCODE_PING) {
+        mg_websocket_write(conn, MG_WEBSOCKET_OPCODE_PONG, data, len);
+        return true;
+    }
+    if (f->opcode == MG_WEBSOCKET_OPCODE_PONG)
+        return true;
+    if (!f->masked || f->rsv != 0) {
+        ws_close(conn, 1002, f->masked ? "reserved bits set" : "client frames must be masked");
+        return false;
+    }
+    if (!f->fin || f->opcode == MG_WEBSOCKET_OPCODE_CONTINUATION) {
+        ws_close(conn, 1003, "fragmented messages are not accepted");
+        return false;
+    }
+    if (f->opcode == MG_WEBSOCKET_OPCODE_BINARY) {
+        ws_close(conn, 1003, "binary frames are not accepted: send JSON text");
+        return false;
+    }
+    if (f->opcode != MG_WEBSOCKET_OPCODE_TEXT) {
+        ws_close(conn, 1002, "unknown WebSocket opcode");
+        return false;
+    }
+    cJSON *reply = NULL;
+    char msg[120];
+    if (!bridge_ws_message(data, len, &reply, msg, sizeof msg)) {
+        ws_close(conn, 1007, msg);
+        return false;
+    }
+    ws_send_json(conn, reply);
+    cJSON_Delete(reply);
+    return true;
+}
+
+/* civetweb's WebSocket connect handler, called on the worker thread before its handshake, once
+ * civetweb has checked the version and the key: the bridge answers the handshake itself, runs
+ * the connection to its end here, and returns 1 so that civetweb does not run its own reader
+ * and closes the connection. */
+static int h_ws(const struct mg_connection *cconn, void *cbdata)
+{
+    bridge_stream_t *s = cbdata;
+    struct mg_connection *conn = (struct mg_connection *)cconn; /* it is this thread's */
+    const struct mg_request_info *ri = mg_get_request_info(conn);
+    const char *up = mg_get_header(conn, "Upgrade");
+    const char *key = mg_get_header(conn, "Sec-WebSocket-Key");
+    const char *ver = mg_get_header(conn, "Sec-WebSocket-Version");
+    char accept[29];
+    if (strcmp(ri->request_method, "GET") != 0 || up == NULL || strcasecmp(up, "websocket") != 0 ||
+        key == NULL || !bridge_ws_accept_key(key, accept)) {
+        mg_printf(conn,
+                  "HTTP/1.1 400 Bad Request\r\nContent-Length: 0\r\nConnection: close\r\n\r\n");
+        return 1;
+    }
+    if (ver == NULL || strcmp(ver, "13") != 0) {
+        mg_printf(conn, "HTTP/1.1 426 Upgrade Required\r\nSec-WebSocket-Version: 13\r\n"
+                        "Content-Length: 0\r\nConnection: close\r\n\r\n");
+        return 1;
+    }
+    int fd = ri->is_ssl ? -1 : bridge_conns_fd(s->listen_port, ri->remote_addr, ri->remote_port);
+    if (fd < 0) {
+        const char *why = ri->is_ssl ? "WebSocket over TLS is not served by this reader"
+                                     : "the connection's socket was not found";
+        mg_printf(conn,
+                  "HTTP/1.1 501 Not Implemented\r\nContent-Type: text/plain\r\n"
+                  "Content-Length: %zu\r\nConnection: close\r\n\r\n%s",
+                  strlen(why), why);
+        return 1;
+    }
+    /* Bounded kernel memory and backlog per client: a slow client's socket holds about
+     * BRIDGE_WS_SNDBUF bytes (the kernel doubles it) instead of the default growth to 4 MB, so
+     * its frames are dropped (and their trace points sent with the next one) within a few
+     * frames instead of arriving seconds late. */
+    int sndbuf = BRIDGE_WS_SNDBUF;
+    setsockopt(fd, SOL_SOCKET, SO_SNDBUF, &sndbuf, sizeof sndbuf);
+    mg_printf(conn,
+              "HTTP/1.1 101 Switching Protocols\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
+              "Sec-WebSocket-Accept: %s\r\n\r\n",
+              accept);
+
+    bridge_client_t *c = open_slot(s, conn);
+    if (c == NULL) {
+        char reason[120];
+        snprintf(reason, sizeof reason, "too many clients: the limit is %d (--max-clients)",
+                 s->cfg->max_clients);
+        ws_close(conn, 1013, reason);
+        bridge_ws_discard(fd, 1000);
+        return 1;
+    }
+    if (pthread_create(&c->sender, NULL, sender_thread, c) == 0)
+        c->sender_started = true;
+    else
+        ws_close(conn, 1011, "bridge could not start a sender thread");
+
+    /* A client silent for BRIDGE_WS_IDLE_MS gets a ping (browsers answer it); after
+     * BRIDGE_WS_PINGS unanswered ones the connection is closed, so a dead peer frees its slot. */
+    char *payload = malloc(BRIDGE_WS_MSG_MAX);
+    int unanswered = 0;
+    bool discard = false;
+    while (payload != NULL && c->sender_started) {
+        bridge_ws_frame_t f;
+        int r = bridge_ws_read_frame(fd, &f, payload, BRIDGE_WS_MSG_MAX, BRIDGE_WS_IDLE_MS,
+                                     &s->stopping);
+        if (r == BRIDGE_WS_IDLE) {
+            if (++unanswered > BRIDGE_WS_PINGS) {
+                ws_close(conn, 1001, "no answer to pings");
+                break;
+            }
+            mg_websocket_write(conn, MG_WEBSOCKET_OPCODE_PING, "", 0);
+            continue;
+        }
+        if (r != BRIDGE_WS_FRAME && r != BRIDGE_WS_TOO_LONG) {
+            if (r == BRIDGE_WS_STOPPING)
+                ws_close(conn, 1001, "the bridge is stopping");
+            break;
+        }
+        unanswered = 0;
+        if (r == BRIDGE_WS_TOO_LONG) {
+            char reason[120];
+            snprintf(reason, sizeof reason,
+                     "message of %llu bytes exceeds the limit of %u bytes (refused from its "
+                     "header)",
+                     (unsigned long long)f.length, BRIDGE_WS_MSG_MAX);
+            ws_close(conn, 1009, reason);
+            discard = true;
+            break;
+        }
+        if (!on_frame(conn, &f, payload)) {
+            discard = true;
+            break;
+        }
+    }
+    free(payload);
+    if (discard)
+        bridge_ws_discard(fd, 1000);
+    /* A sender blocked on a full socket fails at once instead of at its write timeout. */
+    shutdown(fd, SHUT_RDWR);
+    close_slot(s, c);
+    return 1;
+}
+
 /* ---- broadcast thread ------------------------------------------------------------------------ */
 
 static void *broadcast_thread(void *arg)
 {
     bridge_stream_t *s = arg;
     static bridge_view_t view; /* one broadcast thread; too large for a small stack */
-    static bridge_trace_point_t pts[BRIDGE_TRACE_PER_FRAME];
-    uint64_t trace_from = 0;
     const long long period_ns = (long long)(1e9 / s->cfg->rate_hz);
     struct timespec next;
     clock_gettime(CLOCK_MONOTONIC, &next);
@@ -286,13 +377,14 @@ static void *broadcast_thread(void *arg)
         next.tv_nsec = (long)(ns % 1000000000LL);
         clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, NULL);
 
-        int n = bridge_dds_snapshot(s->dds, &view, pts, BRIDGE_TRACE_PER_FRAME, &trace_from);
+        /* The trace is added per client by its sender (with_trace). */
+        bridge_dds_snapshot(s->dds, &view, NULL, 0, NULL);
         pthread_mutex_lock(&s->lock);
         int open = s->n_open;
         pthread_mutex_unlock(&s->lock);
         if (open == 0)
             continue;
-        cJSON *o = bridge_view_json(&view, pts, n);
+        cJSON *o = bridge_view_json(&view, NULL, 0);
         cJSON_AddNumberToObject(o, "seq", (double)++seq);
         cJSON_AddNumberToObject(o, "clients", open);
         char *text = cJSON_PrintUnformatted(o);
@@ -357,9 +449,15 @@ void bridge_stream_fini(bridge_stream_t *s)
     s->clients = NULL;
 }
 
-void bridge_stream_attach(bridge_stream_t *s, struct mg_context *ctx)
+void bridge_stream_attach(bridge_stream_t *s, struct mg_context *ctx, int listen_port)
 {
-    mg_set_websocket_handler(ctx, "/ws", on_connect, on_ready, on_data, on_close, s);
+    s->listen_port = listen_port;
+    mg_set_websocket_handler(ctx, "/ws", h_ws, NULL, NULL, NULL, s);
+}
+
+void bridge_stream_stop_readers(bridge_stream_t *s)
+{
+    __atomic_store_n(&s->stopping, true, __ATOMIC_RELEASE);
 }
 
 cJSON *bridge_stream_json(bridge_stream_t *s)
@@ -377,6 +475,8 @@ cJSON *bridge_stream_json(bridge_stream_t *s)
         cJSON_AddNumberToObject(e, "client", i);
         cJSON_AddNumberToObject(e, "sent", (double)c->sent);
         cJSON_AddNumberToObject(e, "dropped", (double)c->dropped);
+        cJSON_AddNumberToObject(e, "trace_sent", (double)c->trace_sent);
+        cJSON_AddNumberToObject(e, "trace_lost", (double)c->trace_lost);
         sent += c->sent;
         dropped += c->dropped;
         pthread_mutex_unlock(&c->lock);

@@ -18,11 +18,13 @@ function playwright() {
 }
 
 // Resolves with {context, close()}: a persistent context on a new empty profile folder.
-async function launch() {
+// extraArgs go to Chromium after the flags above (e.g. --host-resolver-rules=...); viewport
+// defaults to 1280x1400.
+async function launch(extraArgs = [], viewport = { width: 1280, height: 1400 }) {
   const { chromium } = playwright();
   const dir = fs.mkdtempSync(path.join(os.tmpdir(), 'hmi-chromium-'));
   const context = await chromium.launchPersistentContext(dir, {
-    executablePath: CHROMIUM, headless: true, args: FLAGS, viewport: { width: 1280, height: 1400 },
+    executablePath: CHROMIUM, headless: true, args: [...FLAGS, ...extraArgs], viewport,
   });
   return {
     context,
@@ -38,6 +40,10 @@ async function open(context, url) {
   const page = await context.newPage();
   page.errors = [];
   page.on('pageerror', (e) => page.errors.push(String(e)));
+  // Console errors (a missing favicon is one on every load) are kept apart: a bridge that a
+  // test stops also logs WebSocket errors there.
+  page.consoleErrors = [];
+  page.on('console', (m) => { if (m.type() === 'error') page.consoleErrors.push(`${m.text()} ${JSON.stringify(m.location())}`); });
   await page.goto(url);
   return page;
 }

@@ -42,6 +42,8 @@ test('both pages connect and show the live runtime', async () => {
     // uPlot drew its canvases; the tonnage note comes from /api/capacity.
     assert.equal(await p.locator('#plot-height canvas').count() > 0, true);
     await p.locator('#tonnage-note', { hasText: 'press-50t' }).waitFor({ timeout: 5000 });
+    // No console error on load (the favicon was a 404 on every load).
+    assert.deepEqual(p.consoleErrors, []);
   }
   const s = await (await fetch(url + 'api/status')).json();
   assert.ok(s.bridge.clients >= 2, `${s.bridge.clients} WebSocket clients`);

@@ -5,12 +5,14 @@
 const { test, before, after } = require('node:test');
 const assert = require('node:assert/strict');
 const fs = require('node:fs');
+const net = require('node:net');
 const { WsClient } = require('./wsclient');
 const { startFakeRuntime, startBridge, startAndWait, stop, until } = require('./procs');
 
 const BRIDGE = process.env.BRIDGE_BIN;
 const FAKE = process.env.FAKE_BIN;
 const STALL = process.env.STALL_BIN;
+const SLOW = process.env.SLOW_BIN;
 const PROF_MAX_FILE_BYTES = 1024 * 1024; // model/include/press/profile.h
 
 let fake, bridge, base;
@@ -59,7 +61,7 @@ test('serves the page and the uPlot files, and nothing else of the web folder', 
   assert.equal(page.status, 200);
   assert.match(page.type, /text\/html/);
   assert.match(page.text, /<script src="\/vendor\/uPlot\.iife\.min\.js">/);
-  for (const p of ['/app.js', '/style.css', '/vendor/uPlot.iife.min.js', '/vendor/uPlot.min.css']) {
+  for (const p of ['/app.js', '/style.css', '/vendor/uPlot.iife.min.js', '/vendor/uPlot.min.css', '/favicon.svg', '/favicon.ico']) {
     assert.equal((await api(p)).status, 200, p);
   }
   for (const p of ['/package.json', '/node_modules/uplot/package.json', '/../config/press-50t.ini', '/nope']) {
@@ -166,6 +168,11 @@ test('bad commands get a 4xx with a message and never reach DDS', async () => {
     [{ body: '"start"' }, 400, /JSON object/],
     [{ body: '{"command":"start"}', type: 'text/plain' }, 415, /application\/json/],
     [{ body: '{"command":"start"}', headers: { Origin: 'http://evil.example' } }, 403, /cross-origin/],
+    // cJSON would decode \u0000 into a NUL that ends the string: this arrived as "halt".
+    [{ body: '{"command":"halt\\u0000x"}' }, 400, /control character \(\\u0000\)/],
+    [{ body: '{"command":"halt\\u0007"}' }, 400, /control character/],
+    [{ body: '{"command":"select","name":"a\\nb"}' }, 400, /control character/],
+    [{ body: '{"command":"halt","x":"\u0085"}' }, 400, /control character 0x85/],
     [{ body: JSON.stringify({ command: 'start', pad: 'x'.repeat(5000) }) }, 413, /limit of 4096 bytes/],
     [{ method: 'GET', body: undefined }, 405, /use POST/],
   ];
@@ -175,6 +182,67 @@ test('bad commands get a 4xx with a message and never reach DDS', async () => {
     assert.match(r.json.error, re);
   }
   assert.equal(await settled(), before, 'the fake runtime received nothing');
+});
+
+// A raw HTTP/1.1 request with any Host header (fetch does not let a test set Host). Resolves
+// with {status, json}.
+function rawRequest(port, { method = 'GET', path = '/', host, headers = {}, body = '' }) {
+  return new Promise((resolve, reject) => {
+    const sock = net.connect(port, '127.0.0.1');
+    let data = '';
+    sock.on('connect', () => {
+      const h = { Host: host, ...headers, 'Content-Length': Buffer.byteLength(body), Connection: 'close' };
+      sock.end(`${method} ${path} HTTP/1.1\r\n` + Object.entries(h).map(([k, v]) => `${k}: ${v}\r\n`).join('') + `\r\n${body}`);
+    });
+    sock.on('data', (d) => { data += d; });
+    sock.on('error', reject);
+    sock.on('close', () => {
+      const m = data.match(/^HTTP\/1\.1 (\d+)/);
+      const b = data.slice(data.indexOf('\r\n\r\n') + 4);
+      let json = null;
+      try { json = JSON.parse(b); } catch { /* not JSON */ }
+      resolve({ status: m ? Number(m[1]) : 0, json, text: data });
+    });
+  });
+}
+
+test('a Host that is not this bridge is refused (DNS rebinding), for HTTP and the WebSocket', async () => {
+  const port = bridge.port;
+  const before = await settled();
+  const evil = `press-hmi.attacker.example:${port}`;
+  // The rebinding page: its Origin equals its own Host, both the attacker's name.
+  for (const [method, path, body] of [['POST', '/api/command', '{"command":"halt"}'], ['GET', '/api/status', ''], ['GET', '/', '']]) {
+    const r = await rawRequest(port, { method, path, host: evil, body, headers: { Origin: `http://${evil}`, 'Content-Type': 'application/json' } });
+    assert.equal(r.status, 403, `${method} ${path}: ${r.text.slice(0, 200)}`);
+    assert.match(r.json.error, /Host 'press-hmi\.attacker\.example:\d+' is not this bridge/);
+  }
+  const ws = await WsClient.connect(port, { headers: { Origin: `http://${evil}` }, hostHeader: evil }).then(() => 'open', (e) => e.message);
+  assert.match(ws, /handshake refused: HTTP\/1\.1 403/);
+  // The bridge's own names pass: the listen address, and localhost on a loopback listener.
+  for (const host of [`127.0.0.1:${port}`, `localhost:${port}`]) {
+    const r = await rawRequest(port, { path: '/api/status', host, headers: { Origin: `http://${host}` } });
+    assert.equal(r.status, 200, `${host}: ${r.text.slice(0, 200)}`);
+  }
+  // The right name on the wrong port is somebody else's page.
+  assert.equal((await rawRequest(port, { path: '/api/status', host: `127.0.0.1:${port + 1}` })).status, 403);
+  assert.equal(await settled(), before, 'the fake runtime received nothing');
+});
+
+test('--allow-origin admits exactly the names listed', async () => {
+  const b = await startBridge(BRIDGE, fake.domain, ['--allow-origin', 'http://press-hmi.local:8088']);
+  try {
+    let r = await rawRequest(b.port, { path: '/api/status', host: 'press-hmi.local:8088', headers: { Origin: 'http://press-hmi.local:8088' } });
+    assert.equal(r.status, 200, r.text.slice(0, 200));
+    r = await rawRequest(b.port, { path: '/api/status', host: `127.0.0.1:${b.port}`, headers: { Origin: 'http://press-hmi.local:9999' } });
+    assert.equal(r.status, 403);
+    assert.match(r.json.error, /cross-origin request refused/);
+  } finally {
+    await stop(b.child);
+  }
+  // A malformed entry is a usage error (exit 2) naming the entry.
+  const bad = await startAndWait(BRIDGE, ['--allow-origin', 'press-hmi.local', '--listen', '127.0.0.1:0'], /allow-origin 'press-hmi\.local' is not/, { name: 'bridge-bad' });
+  await new Promise((r) => (bad.child.exited ? r() : bad.child.once('exit', r)));
+  assert.equal(bad.child.exited.code, 2);
 });
 
 test('uploads return the runtime validation result', async () => {
@@ -292,6 +360,135 @@ test('a stalled client loses frames instead of growing memory, and does not slow
     normal.close();
     await stop(stalled.child);
   } finally {
+    await stop(b.child);
+  }
+});
+
+test('a slow client loses frames but no trace point: each client reads the trace from its own cursor', async () => {
+  // 200 Hz of ~6.5 kB frames (the fake's 16 long alarms) is ~1.3 MB/s; the slow client reads
+  // 100 kB/s through a 4 KiB receive buffer, so the bridge drops most of its frames.
+  const b = await startBridge(BRIDGE, fake.domain, ['--rate-hz', '200']);
+  try {
+    const fast = await WsClient.connect(b.port);
+    const fastCycles = [];
+    fast.on('message', (t) => { const m = JSON.parse(t); if (m.type === 'state') for (const r of m.trace) fastCycles.push(r[0]); });
+    const slow = await startAndWait(SLOW, [String(b.port), '6', '100000'], /slow_client: connected/, { name: 'slow_client' });
+    const exited = new Promise((r) => (slow.child.exited ? r() : slow.child.once('exit', r)));
+    await new Promise((r) => setTimeout(r, 4500));
+    const per = (await (await fetch(`http://127.0.0.1:${b.port}/api/status`)).json()).bridge.per_client;
+    await exited;
+    fast.close();
+    const res = JSON.parse(slow.child.log.find((l) => l.startsWith('{"frames"')));
+    const slowStat = per.reduce((a, c) => (c.sent < a.sent ? c : a));
+    const c = res.cycles;
+    assert.ok(slowStat.dropped > 100, `the slow client must lose frames for this test to mean anything: ${JSON.stringify(slowStat)}`);
+    assert.ok(c.length > 100, `${c.length} trace rows at the slow client`);
+    for (let i = 1; i < c.length; i++) assert.ok(c[i] > c[i - 1], `rows in order, no repeat: ${c[i - 1]} then ${c[i]}`);
+    // Every point the fast client got in the slow client's span reached the slow one too.
+    const have = new Set(c);
+    const span = fastCycles.filter((x) => x >= c[0] && x <= c[c.length - 1]);
+    const missing = span.filter((x) => !have.has(x));
+    console.log(`# slow client: ${res.frames} frames, ${slowStat.dropped} dropped, ${c.length} trace rows, ` +
+      `${missing.length} of the fast client's ${span.length} rows in its span missing, trace_lost ${res.trace_lost}`);
+    assert.equal(missing.length, 0, `missing cycles at the slow client: ${missing.slice(0, 10).join(', ')}...`);
+    assert.equal(res.trace_lost, 0);
+    assert.ok(span.length > 100, `${span.length} rows of the fast client in the slow client's span`);
+  } finally {
+    await stop(b.child);
+  }
+});
+
+test('16 MiB WebSocket frames are refused from their header: the bridge RSS does not grow', async () => {
+  const N = 30;
+  // One test address opens them all: the per-address limit is raised for it.
+  const b = await startBridge(BRIDGE, fake.domain, ['--max-clients', String(N + 2), '--max-conn-per-addr', String(2 * N)]);
+  try {
+    const rss = () => Number(fs.readFileSync(`/proc/${b.child.pid}/status`, 'utf8').match(/VmRSS:\s+(\d+)/)[1]);
+    // Warm-up: N ordinary clients at once (their sender threads and malloc arenas), then closed.
+    const warm = await Promise.all(Array.from({ length: N }, () => WsClient.connect(b.port)));
+    await Promise.all(warm.map((c) => c.next((m) => m.type === 'state')));
+    for (const c of warm) c.close();
+    await until(async () => (await (await fetch(`http://127.0.0.1:${b.port}/api/status`)).json()).bridge.clients === 0, 5000, 50, 'warm-up clients gone');
+    const rss0 = rss();
+    // N clients at once, each declaring a 16 MiB text frame. Half of them send the payload
+    // right behind the header (the memory attack); the other half send the header alone and
+    // wait: the bridge must refuse from the header, so their close arrives with no payload sent
+    // (the old bridge waited for the payload, and then read it whole).
+    const FRAME = 16 * 1024 * 1024;
+    const payload = Buffer.alloc(FRAME, 0x61);
+    const clients = await Promise.all(Array.from({ length: N }, () => WsClient.connect(b.port)));
+    for (const c of clients) c.on('error', () => {}); // the bridge may reset them mid-payload
+    const closes = clients.map((c) => c.closedWithin(20000));
+    clients.forEach((c, i) => {
+      c.sendFrame(1, Buffer.alloc(0), { declaredLength: FRAME });
+      if (i % 2 === 0) c.sock.write(payload);
+    });
+    const res = await Promise.all(closes);
+    await new Promise((r) => setTimeout(r, 500));
+    const grown = rss() - rss0;
+    console.log(`# ${N} frames of 16 MiB declared (${N / 2} with their payload): bridge RSS ${rss0} -> ${rss0 + grown} kB; ` +
+      `closes ${JSON.stringify(res.map((r) => r.code))}`);
+    res.forEach((r, i) => {
+      if (i % 2 === 1) {
+        assert.equal(r.code, 1009, JSON.stringify(r));
+        assert.match(r.reason, /message of 16777216 bytes exceeds the limit of 4096 bytes \(refused from its header\)/);
+      } else {
+        // With the payload streaming in, the close frame may be lost under the reset that
+        // closing a socket with unread data sends: 1009 or a reset (1006), never acceptance.
+        assert.ok(r.code === 1009 || r.code === 1006, JSON.stringify(r));
+      }
+    });
+    // One 16 MiB frame read whole would be 16384 kB on its own (the old bridge: +64 MB after
+    // five, +330 MB after 30): the payloads were never buffered.
+    assert.ok(grown < 16384, `bridge RSS grew by ${grown} kB`);
+    // The bridge still serves a client normally.
+    const ok = await WsClient.connect(b.port);
+    await ok.next((m) => m.type === 'state');
+    ok.close();
+    for (const c of clients) c.destroy();
+  } finally {
+    await stop(b.child);
+  }
+});
+
+test('half-sent requests from one address do not hold the workers: POST /api/command is answered', async () => {
+  // The default pool: 32 WebSocket clients; the old bridge had 48 workers in all, and 48
+  // half-sent heads held every one of them until civetweb's 10 s request timeout.
+  const b = await startBridge(BRIDGE, fake.domain);
+  const socks = [];
+  let trickle;
+  try {
+    for (let i = 0; i < 48; i++) {
+      const s = net.connect({ port: b.port, host: '127.0.0.1', localAddress: '127.0.0.2' });
+      s.on('error', () => {});
+      s.on('close', () => { s.closedAt = Date.now(); });
+      s.write(`GET /api/status HTTP/1.1\r\nHost: 127.0.0.1:${b.port}\r\n`);
+      socks.push(s);
+    }
+    // One more header line every 0.5 s: the head never ends.
+    trickle = setInterval(() => { for (const s of socks) if (!s.destroyed) s.write('X-Slow: 1\r\n'); }, 500);
+    await new Promise((r) => setTimeout(r, 500));
+    const t0 = Date.now();
+    const r = await fetch(`http://127.0.0.1:${b.port}/api/command`, {
+      method: 'POST', headers: { 'Content-Type': 'application/json' }, body: '{"command":"reset-stats"}',
+      signal: AbortSignal.timeout(30000),
+    });
+    const dt = Date.now() - t0;
+    const openAtAnswer = socks.filter((s) => !s.closedAt).length;
+    assert.equal(r.status, 200, await r.text());
+    // Answered while the 16 half-sent heads this address may hold still held their workers
+    // (they end at the 5 s head deadline): the answer did not wait for them. The other 32 were
+    // shut down at once, counted as refused.
+    const st = (await (await fetch(`http://127.0.0.1:${b.port}/api/status`)).json()).bridge.connections;
+    console.log(`# command answered in ${dt} ms with ${openAtAnswer} half-sent heads open; ${JSON.stringify(st)}`);
+    assert.equal(openAtAnswer, 16, `${openAtAnswer} half-sent connections open when the command was answered after ${dt} ms`);
+    assert.equal(st.refused, 32);
+    assert.equal(st.max_per_addr, 16);
+    // The head deadline is a total: the trickled heads end although each line came in time.
+    await until(() => socks.every((s) => s.closedAt), 15000, 100, 'half-sent heads closed by the head deadline');
+  } finally {
+    clearInterval(trickle);
+    for (const s of socks) s.destroy();
     await stop(b.child);
   }
 });

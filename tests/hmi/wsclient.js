@@ -9,7 +9,7 @@ const { EventEmitter } = require('node:events');
 class WsClient extends EventEmitter {
   // Connects and completes the handshake; resolves with the client. Events: 'message' (text),
   // 'close' ({code, reason}), 'frame' ({opcode, payload}).
-  static connect(port, { path = '/ws', host = '127.0.0.1', headers = {}, timeoutMs = 5000 } = {}) {
+  static connect(port, { path = '/ws', host = '127.0.0.1', hostHeader, headers = {}, timeoutMs = 5000 } = {}) {
     return new Promise((resolve, reject) => {
       const c = new WsClient();
       const sock = net.connect(port, host);
@@ -20,7 +20,7 @@ class WsClient extends EventEmitter {
       let open = false, ready = false;
       sock.on('connect', () => {
         const extra = Object.entries(headers).map(([k, v]) => `${k}: ${v}\r\n`).join('');
-        sock.write(`GET ${path} HTTP/1.1\r\nHost: ${host}:${port}\r\nUpgrade: websocket\r\n` +
+        sock.write(`GET ${path} HTTP/1.1\r\nHost: ${hostHeader || `${host}:${port}`}\r\nUpgrade: websocket\r\n` +
                    `Connection: Upgrade\r\nSec-WebSocket-Key: ${key}\r\n` +
                    `Sec-WebSocket-Version: 13\r\n${extra}\r\n`);
       });
