@@ -275,21 +275,9 @@ client_rc_t client_upload_file(client_t *c, const char *path, bool activate,
     return rc;
 }
 
-static const char *const axis_names[] = {
-    [press_AXIS_DISABLED] = "Disabled",
-    [press_AXIS_STANDSTILL] = "Standstill",
-    [press_AXIS_HOMING] = "Homing",
-    [press_AXIS_DISCRETE_MOTION] = "DiscreteMotion",
-    [press_AXIS_SYNCHRONIZED_MOTION] = "SynchronizedMotion",
-    [press_AXIS_STOPPING] = "Stopping",
-    [press_AXIS_ERROR_STOP] = "ErrorStop",
-};
-
 const char *client_axis_state_str(press_AxisState s)
 {
-    if ((unsigned)s >= sizeof axis_names / sizeof axis_names[0])
-        return "Unknown";
-    return axis_names[s];
+    return pdds_axis_state_name(s); /* one spelling for pressctl, press-cell and the HMI */
 }
 
 static const char *const cmd_words[] = {

@@ -347,3 +347,19 @@ void pdds_move_thread(const char *prog, const cpu_set_t *set)
         fprintf(stderr, "%s: warning: moving the main thread off the cycle's CPU: %s\n", prog,
                 strerror(errno));
 }
+
+const char *pdds_axis_state_name(press_AxisState s)
+{
+    static const char *const names[] = {
+        [press_AXIS_DISABLED] = "Disabled",
+        [press_AXIS_STANDSTILL] = "Standstill",
+        [press_AXIS_HOMING] = "Homing",
+        [press_AXIS_DISCRETE_MOTION] = "DiscreteMotion",
+        [press_AXIS_SYNCHRONIZED_MOTION] = "SynchronizedMotion",
+        [press_AXIS_STOPPING] = "Stopping",
+        [press_AXIS_ERROR_STOP] = "ErrorStop",
+    };
+    if ((unsigned)s >= sizeof names / sizeof names[0] || names[s] == NULL)
+        return "Unknown";
+    return names[s];
+}

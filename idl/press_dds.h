@@ -41,6 +41,11 @@ dds_entity_t pdds_participant_rt(int domain_id, int recv_prio);
 
 /* The topic's name and descriptor, and a new QoS object for it (caller deletes it). */
 const char *pdds_topic_name(pdds_topic_t t);
+
+/* The PLCopen name of an axis state (Disabled, Standstill, Homing, DiscreteMotion,
+ * SynchronizedMotion, Stopping, ErrorStop; "Unknown" otherwise): the one spelling used by
+ * pressctl, press-cell, the HMI bridge's JSON and the page. */
+const char *pdds_axis_state_name(press_AxisState s);
 const dds_topic_descriptor_t *pdds_descriptor(pdds_topic_t t);
 dds_qos_t *pdds_qos(pdds_topic_t t);
 

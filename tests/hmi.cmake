@@ -4,6 +4,7 @@
 #                      runtime (tests/hmi/fake_runtime.c), bad input included
 #   hmi_page           headless Chromium (playwright-core): the page against the bridge and the
 #                      fake runtime: two browsers, buttons, upload result, reconnect
+#   hmi_operator       headless Chromium at 1366x768: readouts, layout, 44 px buttons, stale values
 #   hmi_rebind         headless Chromium at a DNS-rebound name (--host-resolver-rules): refused
 #   hmi_e2e_browser    headless Chromium against the real cell (press-plant, press-runtime,
 #                      press-hmi-bridge); skipped (77) while those programs are not built
@@ -32,12 +33,17 @@ if(NODE_EXE)
     COMMAND ${NODE_EXE} --test --test-reporter=spec ${CMAKE_CURRENT_SOURCE_DIR}/hmi/protocol.test.js)
   add_test(NAME hmi_page
     COMMAND ${NODE_EXE} --test --test-reporter=spec ${CMAKE_CURRENT_SOURCE_DIR}/hmi/page.test.js)
+  add_test(NAME hmi_operator
+    COMMAND ${NODE_EXE} --test --test-reporter=spec ${CMAKE_CURRENT_SOURCE_DIR}/hmi/operator.test.js)
   add_test(NAME hmi_rebind
     COMMAND ${NODE_EXE} --test --test-reporter=spec ${CMAKE_CURRENT_SOURCE_DIR}/hmi/rebind.test.js)
   add_test(NAME hmi_e2e_browser COMMAND ${NODE_EXE} ${CMAKE_CURRENT_SOURCE_DIR}/hmi/e2e.js)
-  set_tests_properties(hmi_protocol hmi_page hmi_rebind hmi_e2e_browser PROPERTIES
+  set_tests_properties(hmi_protocol hmi_page hmi_operator hmi_rebind hmi_e2e_browser PROPERTIES
     ENVIRONMENT "${HMI_TEST_ENV}" TIMEOUT 120)
+  # A headless Chromium start takes 20-70 s on this shared 2-core VM (load 15-35): the browser
+  # tests get more time before ctest kills them (a kill limit, not a figure any test asserts).
+  set_tests_properties(hmi_page hmi_operator hmi_rebind hmi_e2e_browser PROPERTIES TIMEOUT 400)
   set_tests_properties(hmi_e2e_browser PROPERTIES SKIP_RETURN_CODE 77)
   # Each browser test starts Chromium (heavy on 2 cores): never two at once.
-  set_tests_properties(hmi_page hmi_rebind hmi_e2e_browser PROPERTIES RESOURCE_LOCK hmi_browser)
+  set_tests_properties(hmi_page hmi_operator hmi_rebind hmi_e2e_browser PROPERTIES RESOURCE_LOCK hmi_browser)
 endif()

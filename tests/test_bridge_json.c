@@ -177,7 +177,7 @@ static void test_bridge_view_json_keeps_recent_alarms_in_order_and_nulls_nonfini
         .cycle = 7, .t_s = 0.007, .h_act_m = 0.1, .force_act_N = NAN, .force_h_m = 0.05};
     cJSON *o = bridge_view_json(&v, &pt, 1);
     cJSON *st = cJSON_GetObjectItem(o, "state");
-    assert_string_equal(cJSON_GetObjectItem(st, "axis_state")->valuestring, "ERROR_STOP");
+    assert_string_equal(cJSON_GetObjectItem(st, "axis_state")->valuestring, "ErrorStop");
     assert_true(cJSON_IsNull(cJSON_GetObjectItem(st, "force_est_N")));
     assert_true(cJSON_IsNull(cJSON_GetObjectItem(o, "status")));
     cJSON *recent = cJSON_GetObjectItem(cJSON_GetObjectItem(o, "alarms"), "recent");

@@ -77,6 +77,7 @@ typedef struct bridge_config {
     char allow_origin[BRIDGE_ALLOW_ORIGIN_MAX][BRIDGE_ORIGIN_LEN]; /* --allow-origin */
     int n_allow_origin;
     int max_conn_per_addr; /* connections at once from one client address */
+    int state_timeout_ms;  /* wait for the state an accepted command leads to */
 } bridge_config_t;
 
 /* ---- Host, Origin and text checks (bridge_guard.c: pure, no I/O) ---------------------------- */
@@ -218,6 +219,22 @@ bridge_err_t bridge_dds_command(bridge_dds_t *d, const bridge_cmd_t *cmd, int ti
 bridge_err_t bridge_dds_upload(bridge_dds_t *d, const char *name, const char *text, bool activate,
                                int timeout_ms, bridge_profile_rec_t *out);
 
+/* ---- The state a command leads to (bridge_wait.c) ----------------------------------------- */
+
+typedef struct bridge_state_wait {
+    bool has_target;  /* the command leads to an axis state */
+    bool reached;     /* the runtime reported it */
+    char target[64];  /* e.g. "Standstill (homed)" */
+    char state[32];   /* the last axis state seen after the answer */
+    char reason[300]; /* why not reached */
+    double after_s;   /* reached this long after the answer */
+} bridge_state_wait_t;
+
+/* After an accepted command: waits up to timeout_ms for the axis state the command leads to
+ * (see bridge_wait.c), ErrorStop on the way, or the timeout. */
+void bridge_wait_state(bridge_dds_t *d, press_CommandKind kind, int timeout_ms,
+                       bridge_state_wait_t *out);
+
 /* ---- JSON (bridge_json.c: pure, no DDS calls, no I/O) -------------------------------------- */
 
 const char *bridge_command_name(press_CommandKind k);
@@ -252,6 +269,9 @@ struct cJSON *bridge_view_json(const bridge_view_t *v, const bridge_trace_point_
 struct cJSON *bridge_trace_json(const bridge_trace_point_t *pts, int n_pts);
 struct cJSON *bridge_profile_json(const bridge_profile_rec_t *p);
 struct cJSON *bridge_cmd_result_json(const bridge_cmd_t *cmd, const bridge_cmd_result_t *r);
+/* Adds the outcome of bridge_wait_state: state_target, state_reached, state, state_reason,
+ * state_after_s (nothing when the command has no target). */
+void bridge_state_wait_json(struct cJSON *o, const bridge_state_wait_t *w);
 
 /* The tonnage view's envelope: capacity cfg_capacity_N(h) over n heights from the top of the
  * stroke down to near BDC, the rated force, and the config's workpiece curve. */

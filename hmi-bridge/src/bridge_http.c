@@ -214,8 +214,15 @@ static int h_command(struct mg_connection *conn, void *cbdata)
         return send_error(conn, status_code_for(e), "%s: %s (press %s, domain %d, %d ms)",
                           bridge_command_name(cmd.kind), bridge_strerror(e), h->cfg->press_id,
                           h->cfg->domain, h->cfg->cmd_timeout_ms);
-    /* 409: the request was valid but the runtime refused it in its present state. */
-    return send_json(conn, res.accepted ? 200 : 409, bridge_cmd_result_json(&cmd, &res));
+    /* 409: the request was valid but the runtime refused it in its present state. An accepted
+     * command's answer waits for the state it leads to (bridge_wait.c). */
+    cJSON *o = bridge_cmd_result_json(&cmd, &res);
+    if (res.accepted && h->cfg->state_timeout_ms > 0) {
+        bridge_state_wait_t w;
+        bridge_wait_state(h->dds, cmd.kind, h->cfg->state_timeout_ms, &w);
+        bridge_state_wait_json(o, &w);
+    }
+    return send_json(conn, res.accepted ? 200 : 409, o);
 }
 
 static int h_profile(struct mg_connection *conn, void *cbdata)

@@ -29,11 +29,6 @@ static const char *const command_names[] = {
 };
 #define N_COMMANDS (sizeof command_names / sizeof command_names[0])
 
-static const char *const axis_names[] = {
-    "DISABLED", "STANDSTILL", "HOMING", "DISCRETE_MOTION", "SYNCHRONIZED_MOTION",
-    "STOPPING", "ERROR_STOP",
-};
-
 const char *bridge_command_name(press_CommandKind k)
 {
     return (unsigned)k < N_COMMANDS ? command_names[k] : "unknown";
@@ -41,7 +36,7 @@ const char *bridge_command_name(press_CommandKind k)
 
 const char *bridge_axis_state_name(press_AxisState s)
 {
-    return (unsigned)s < sizeof axis_names / sizeof axis_names[0] ? axis_names[s] : "UNKNOWN";
+    return pdds_axis_state_name(s); /* PLCopen names, as pressctl prints them */
 }
 
 const char *bridge_severity_name(int severity)
@@ -408,6 +403,18 @@ cJSON *bridge_cmd_result_json(const bridge_cmd_t *cmd, const bridge_cmd_result_t
     cJSON_AddStringToObject(o, "reason", r->reason);
     cJSON_AddStringToObject(o, "axis_state", bridge_axis_state_name(r->axis_state));
     return o;
+}
+
+void bridge_state_wait_json(cJSON *o, const bridge_state_wait_t *w)
+{
+    if (!w->has_target)
+        return;
+    cJSON_AddStringToObject(o, "state_target", w->target);
+    cJSON_AddBoolToObject(o, "state_reached", w->reached);
+    cJSON_AddStringToObject(o, "state", w->state);
+    cJSON_AddStringToObject(o, "state_reason", w->reason);
+    if (w->reached)
+        add_num(o, "state_after_s", w->after_s);
 }
 
 cJSON *bridge_capacity_json(const cfg_press_t *c, const char *source, int n)

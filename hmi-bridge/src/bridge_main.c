@@ -18,7 +18,7 @@ static void usage(FILE *f)
             "                        [--listen ADDR:PORT] [--web-root DIR] [--rate-hz HZ]\n"
             "                        [--max-clients N] [--cmd-timeout-ms MS]\n"
             "                        [--upload-timeout-ms MS] [--allow-origin URL]...\n"
-            "                        [--max-conn-per-addr N]\n"
+            "                        [--max-conn-per-addr N] [--state-timeout-ms MS]\n"
             "\n"
             "  --config FILE       press configuration (default $PRESS_CONFIG or "
             "config/press-50t.ini)\n"
@@ -35,7 +35,9 @@ static void usage(FILE *f)
             "                      repeatable, at most %d. Without it only the listen address\n"
             "                      (and localhost on loopback) is accepted: DNS rebinding\n"
             "  --max-conn-per-addr N  connections at once from one client address, 1..256\n"
-            "                      (default 16); more are closed at once\n",
+            "                      (default 16); more are closed at once\n"
+            "  --state-timeout-ms MS  an accepted command's answer waits this long for the\n"
+            "                      state it leads to (default 5000; 0 = answer at once)\n",
             BRIDGE_MAX_CLIENTS_LIMIT, BRIDGE_ALLOW_ORIGIN_MAX);
 }
 
@@ -65,6 +67,7 @@ static bridge_err_t parse_args(int argc, char **argv, bridge_config_t *c)
     c->cmd_timeout_ms = 2000;
     c->upload_timeout_ms = 10000;
     c->max_conn_per_addr = 16;
+    c->state_timeout_ms = 5000;
     int domain = -1;
 
     for (int i = 1; i < argc; i++) {
@@ -105,7 +108,9 @@ static bridge_err_t parse_args(int argc, char **argv, bridge_config_t *c)
             ok = c->n_allow_origin < BRIDGE_ALLOW_ORIGIN_MAX && strlen(v) < BRIDGE_ORIGIN_LEN;
             if (ok)
                 pdds_strlcpy(c->allow_origin[c->n_allow_origin++], v, BRIDGE_ORIGIN_LEN);
-        } else if (strcmp(a, "--max-conn-per-addr") == 0)
+        } else if (strcmp(a, "--state-timeout-ms") == 0)
+            ok = parse_int(v, 0, 600000, &c->state_timeout_ms);
+        else if (strcmp(a, "--max-conn-per-addr") == 0)
             ok = parse_int(v, 1, 256, &c->max_conn_per_addr);
         else {
             fprintf(stderr, "press-hmi-bridge: unknown option '%s'\n", a);

@@ -10,7 +10,12 @@ const BIN_MM = 1;             // tonnage monitor: force signature in 1 mm bins o
 const STROKE_MM_DEFAULT = 200;
 
 const $ = (id) => document.getElementById(id);
-const fmt = (v, d = 1) => (v === null || v === undefined || !Number.isFinite(v) ? '-' : v.toFixed(d));
+// Fixed decimals; a value that rounds to zero is "0.000", never "-0.000".
+const fmt = (v, d = 1) => {
+  if (v === null || v === undefined || !Number.isFinite(v)) return '-';
+  const t = v.toFixed(d);
+  return Number(t) === 0 ? t.replace('-', '') : t;
+};
 
 // ---- plots ------------------------------------------------------------------------------------
 
@@ -22,6 +27,8 @@ let bins = [];                 // tonnage x: bin centres in mm
 let envelope = [], capCurve = [], workpiece = [];
 let forceNow = [], forcePrev = [], forceEst = [];
 let lastPhase = null;
+let traceLost = 0;
+let lastPeak = null;           // last stroke's peak measured force: {kN, capKN, hMm}
 
 function plotWidth(el) { return Math.max(300, el.clientWidth - 10); }
 
@@ -107,7 +114,8 @@ function applyCapacity(c) {
   capCurve = bins.map((h) => interp(cap, h));
   workpiece = bins.map((h) => interp(wp, h));
   $('tonnage-note').textContent = `${c.press}: rated ${fmt(c.nominal_force_N / 1000, 0)} kN; ` +
-    `trip above ${fmt(c.tonnage_limit_ratio * 100, 0)} % of the envelope (${c.config})`;
+    `trip above ${fmt(c.tonnage_limit_ratio * 100, 0)} % of the envelope`;
+  $('config-path').textContent = c.config;
   plotTonnage.setData(tonnageData());
 }
 
@@ -117,7 +125,14 @@ function tonnageData() {
 
 // rows: [cycle, t_s, h_cmd_m, h_act_m, tau_ff_Nm, tau_act_Nm, force_est_N, force_act_N, force_h_m]
 const bin = (hM) => Math.min(bins.length - 1, Math.max(0, Math.floor(hM * 1000 / BIN_MM)));
-function addTrace(rows, phase) {
+function addTrace(rows, phase, lost) {
+  // Points the bridge's ring overwrote before this page read them: break the lines there
+  // instead of drawing a straight segment across the gap.
+  if (lost > 0 && series.t.length) {
+    traceLost += lost;
+    series.t.push(series.t[series.t.length - 1] + 1e-6);
+    for (const k of ['hCmd', 'hAct', 'tauFf', 'tauAct']) series[k].push(null);
+  }
   for (const r of rows) {
     if (r[0] <= lastCycle) {
       if (lastCycle - r[0] > 1000) resetSeries(); // the runtime restarted
@@ -144,12 +159,22 @@ function addTrace(rows, phase) {
   if (phase !== null && lastPhase !== null && phase < lastPhase - 0.5) {
     forcePrev = forceNow;
     forceNow = bins.map(() => null);
+    lastPeak = strokePeak(forcePrev);
   }
   lastPhase = phase;
   const tEnd = series.t.length ? series.t[series.t.length - 1] : 0;
   let cut = 0;
   while (cut < series.t.length && series.t[cut] < tEnd - WINDOW_S) cut++;
   if (cut > 0) for (const k of Object.keys(series)) series[k].splice(0, cut);
+}
+
+// The peak of a stroke's measured force signature, and the envelope (capacity, at most the rated
+// force) at the height of that peak.
+function strokePeak(sig) {
+  let i = -1;
+  for (let k = 0; k < sig.length; k++) if (sig[k] !== null && (i < 0 || sig[k] > sig[i])) i = k;
+  if (i < 0) return null;
+  return { kN: sig[i], capKN: envelope[i], hMm: bins[i] };
 }
 
 function resetSeries() {
@@ -180,7 +205,20 @@ function showState(m) {
   if (s) {
     $('ram-height').textContent = fmt(s.ram_height_act_m * 1000, 2);
     $('following-error').textContent = fmt(s.following_error_m * 1000, 3);
+    // Crank angle from TDC in [0, 360) deg; speed in rad/s and as strokes per minute
+    // (one crank turn is one stroke: spm = omega * 60 / (2 pi)).
+    const deg = s.crank_angle_act_rad * 180 / Math.PI;
+    $('crank-angle').textContent = fmt(((deg % 360) + 360) % 360, 1);
+    $('crank-speed').textContent = fmt(s.crank_speed_act_rad_s, 2);
+    $('crank-spm').textContent = fmt(s.crank_speed_act_rad_s * 60 / (2 * Math.PI), 1);
+    $('motor-torque').textContent = fmt(s.motor_torque_act_Nm, 1);
   }
+  // Forming force measured at the plant (PlantTruth), kN.
+  $('force-measured').textContent = m.forming_force_N === null ? '-' : fmt(m.forming_force_N / 1000, 1);
+  $('peak-force').textContent = lastPeak === null ? '-' :
+    `${fmt(lastPeak.kN, 1)} kN of ${fmt(lastPeak.capKN, 0)} kN capacity at ${fmt(lastPeak.hMm, 0)} mm` +
+    (lastPeak.capKN ? ` (${fmt(100 * lastPeak.kN / lastPeak.capKN, 0)} %)` : '');
+  $('trace-lost').textContent = String(traceLost);
   if (st) {
     $('axis-state').textContent = st.axis_state;
     $('axis-state').dataset.state = st.axis_state;
@@ -255,6 +293,35 @@ function setBadge(el, text, cls) {
   el.className = `badge ${cls || ''}`;
 }
 
+// ---- stale data ------------------------------------------------------------------------------
+
+// Every value is marked stale (greyed, with its age) when the newest WebSocket frame or the
+// runtime's status in it is older than STALE_S, and the header says which link is down: the
+// bridge's (no frames: the WebSocket is closed or silent) or the runtime's (frames arrive but
+// the RuntimeStatus in them is old: the runtime or its DDS link is gone).
+const STALE_S = 1.0;
+let lastMsgAt = 0, lastMsg = null, wsOpen = false;
+
+function updateStale() {
+  const now = performance.now();
+  const wsAge = lastMsgAt ? (now - lastMsgAt) / 1000 : Infinity;
+  const st = lastMsg && lastMsg.status_age_s !== null && lastMsg.status_age_s !== undefined ? lastMsg.status_age_s : Infinity;
+  const rtAge = st + (Number.isFinite(wsAge) ? wsAge : 0);
+  let down = null, age = Infinity;
+  if (!wsOpen || wsAge > STALE_S) { down = 'bridge link down'; age = wsAge; }
+  else if (rtAge > STALE_S) { down = 'runtime link down'; age = rtAge; }
+  const ageText = Number.isFinite(age) ? `${fmt(age, 1)} s old` : 'never received';
+  $('main').classList.toggle('stale', down !== null);
+  for (const el of document.querySelectorAll('.value')) el.dataset.age = down ? ageText : '';
+  setBadge($('link-state'), down ? `${down}: values ${ageText}` : 'links up', down ? 'bad' : 'ok');
+  $('link-state').dataset.down = down || '';
+  $('frame-age').textContent = Number.isFinite(wsAge) ? fmt(wsAge, 2) : '-';
+  $('status-age').textContent = Number.isFinite(rtAge) ? fmt(rtAge, 2) : '-';
+  // Without the bridge nothing is known about the runtime: never "runtime live" then.
+  if (down === 'bridge link down') setBadge($('runtime-state'), 'runtime unknown', 'bad');
+}
+setInterval(updateStale, 250);
+
 // ---- WebSocket with reconnect -------------------------------------------------------------------
 
 let ws = null, backoffMs = 250, hello = null;
@@ -262,20 +329,25 @@ let ws = null, backoffMs = 250, hello = null;
 function connect() {
   const url = `${location.protocol === 'https:' ? 'wss' : 'ws'}://${location.host}/ws`;
   ws = new WebSocket(url);
-  ws.onopen = () => { backoffMs = 250; setBadge($('conn-state'), 'connected', 'ok'); };
+  ws.onopen = () => { backoffMs = 250; wsOpen = true; setBadge($('conn-state'), 'connected', 'ok'); };
   ws.onmessage = (ev) => {
     const m = JSON.parse(ev.data);
+    lastMsgAt = performance.now();
     if (m.type === 'hello') {
       hello = m;
       $('press-id').textContent = m.press_id;
       if (!capacity) loadCapacity();
     } else if (m.type === 'state') {
-      addTrace(m.trace || [], m.state ? m.state.stroke_phase : null);
+      lastMsg = m;
+      addTrace(m.trace || [], m.state ? m.state.stroke_phase : null, m.trace_lost || 0);
       showState(m);
+      updateStale();
       redraw();
     }
   };
   ws.onclose = (ev) => {
+    wsOpen = false;
+    updateStale();
     setBadge($('conn-state'), ev.reason ? `reconnecting (${ev.reason})` : 'reconnecting', 'bad');
     setTimeout(connect, backoffMs);
     backoffMs = Math.min(2000, backoffMs * 2);
@@ -309,8 +381,14 @@ async function command(name, extra = {}) {
   const r = await post('/api/command', JSON.stringify({ command: name, ...extra }));
   const j = r.json || {};
   if (r.status === 200) {
-    out.textContent = `${name}: accepted (${j.axis_state})`;
-    out.className = 'result ok';
+    // The bridge waits for the state the command leads to and says whether it was reached.
+    if (j.state_reached === false) {
+      out.textContent = `${name}: accepted, but ${j.state_reason}`;
+      out.className = 'result bad';
+    } else {
+      out.textContent = j.state_reached ? `${name}: accepted, ${j.state_target} reached` : `${name}: accepted (${j.axis_state})`;
+      out.className = 'result ok';
+    }
   } else if (j.accepted === false) {
     out.textContent = `${name}: refused: ${j.reason}`;
     out.className = 'result bad';

@@ -105,7 +105,7 @@ async function main() {
 
     // Emergency stop: the axis state changes and stays in error stop.
     await page.click('#btn-estop');
-    await page.locator('#axis-state', { hasText: 'ERROR_STOP' }).waitFor({ timeout: 10000 });
+    await page.locator('#axis-state', { hasText: 'ErrorStop' }).waitFor({ timeout: 10000 });
     step(`estop: axis ${await text('axis-state')}, alarms: ${(await page.locator('#alarms li').allTextContents()).slice(0, 3).join(' | ')}`);
     await page.waitForTimeout(500); // let the plots draw the stop
     fs.mkdirSync(ART, { recursive: true });

@@ -1,10 +1,10 @@
 /* fake_runtime: a stand-in for press-runtime (and the plant's PlantTruth) for the bridge's
  * protocol tests. It publishes PressState (500 Hz), RuntimeStatus (10 Hz), PlantTruth and Alarm,
  * and answers PressCommand and ProfileUpload with a small but checked state machine:
- *   DISABLED --power-on--> STANDSTILL --home--> (HOMING 0.3 s) STANDSTILL, homed
- *   STANDSTILL & homed --start--> SYNCHRONIZED_MOTION, one stroke per second, stroke_count++
- *   stop: finishes the stroke; halt/quick-stop: STANDSTILL now; estop: ERROR_STOP + alarm 100;
- *   reset: ERROR_STOP -> DISABLED, alarm cleared; select NAME: NAME must have been uploaded.
+ *   Disabled --power-on--> Standstill --home--> (Homing 0.3 s) Standstill, homed
+ *   Standstill & homed --start--> SynchronizedMotion, one stroke per second, stroke_count++
+ *   stop: finishes the stroke; halt/quick-stop: Standstill now; estop: ErrorStop + alarm 100;
+ *   reset: ErrorStop -> Disabled, alarm cleared; select NAME: NAME must have been uploaded.
  * Uploads are accepted when the text is a JSON object whose "cycle_time_s" is a number in
  * [0.5, 60] s; otherwise ProfileStatus lists every reason.
  *
@@ -87,7 +87,7 @@ static bool apply(fake_t *f, const press_PressCommand *c, char *reason, size_t n
     reason[0] = '\0';
     if (f->axis == press_AXIS_ERROR_STOP && c->kind != press_CMD_RESET &&
         c->kind != press_CMD_ESTOP && c->kind != press_CMD_RESET_STATS) {
-        snprintf(reason, n, "axis in ERROR_STOP: reset first");
+        snprintf(reason, n, "axis in ErrorStop: reset first");
         return false;
     }
     switch (c->kind) {
@@ -103,7 +103,7 @@ static bool apply(fake_t *f, const press_PressCommand *c, char *reason, size_t n
         return true;
     case press_CMD_HOME:
         if (f->axis != press_AXIS_STANDSTILL) {
-            snprintf(reason, n, "home needs STANDSTILL");
+            snprintf(reason, n, "home needs Standstill");
             return false;
         }
         f->axis = press_AXIS_HOMING;
@@ -111,7 +111,7 @@ static bool apply(fake_t *f, const press_PressCommand *c, char *reason, size_t n
         return true;
     case press_CMD_START:
         if (f->axis != press_AXIS_STANDSTILL || !f->homed) {
-            snprintf(reason, n, "start needs STANDSTILL and homed");
+            snprintf(reason, n, "start needs Standstill and homed");
             return false;
         }
         f->axis = press_AXIS_SYNCHRONIZED_MOTION;

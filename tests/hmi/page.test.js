@@ -36,7 +36,7 @@ test('both pages connect and show the live runtime', async () => {
   for (const p of [a, b]) {
     await p.locator('#conn-state', { hasText: 'connected' }).waitFor({ timeout: 20000 });
     await p.locator('#runtime-state', { hasText: 'runtime live' }).waitFor({ timeout: 20000 });
-    assert.equal(await text(p, 'axis-state'), 'DISABLED');
+    assert.equal(await text(p, 'axis-state'), 'Disabled');
     assert.equal(await text(p, 'active-profile'), 'fake-default');
     assert.equal(await text(p, 'press-id'), 'press-1');
     // uPlot drew its canvases; the tonnage note comes from /api/capacity.
@@ -84,7 +84,7 @@ test('an invalid profile upload shows the runtime reasons', async () => {
 test('the emergency stop shows on both pages with its alarm', async () => {
   await b.click('#btn-estop');
   for (const p of [a, b]) {
-    await p.locator('#axis-state', { hasText: 'ERROR_STOP' }).waitFor({ timeout: 5000 });
+    await p.locator('#axis-state', { hasText: 'ErrorStop' }).waitFor({ timeout: 5000 });
     await p.locator('#alarms li.active', { hasText: 'emergency stop' }).waitFor({ timeout: 5000 });
   }
   fs.mkdirSync(ART, { recursive: true });
@@ -100,9 +100,9 @@ test('the page reconnects by itself after the bridge restarts', async () => {
     await p.locator('#conn-state', { hasText: 'connected' }).waitFor({ timeout: 20000 });
     await p.locator('#runtime-state', { hasText: 'runtime live' }).waitFor({ timeout: 20000 });
   }
-  assert.equal(await text(a, 'axis-state'), 'ERROR_STOP');
+  assert.equal(await text(a, 'axis-state'), 'ErrorStop');
   await a.click('#btn-reset');
-  await b.locator('#axis-state', { hasText: 'DISABLED' }).waitFor({ timeout: 5000 });
+  await b.locator('#axis-state', { hasText: 'Disabled' }).waitFor({ timeout: 5000 });
   assert.deepEqual([...a.errors, ...b.errors], [], 'no uncaught errors in the pages');
 });
 

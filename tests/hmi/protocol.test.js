@@ -75,7 +75,7 @@ test('status carries the runtime state, status and the bridge counters', async (
   const s = await status();
   assert.equal(s.press_id, 'press-1');
   assert.equal(s.domain, fake.domain);
-  assert.equal(s.status.axis_state, 'DISABLED');
+  assert.equal(s.status.axis_state, 'Disabled');
   assert.equal(s.status.active_profile, 'fake-default');
   assert.ok(s.state.ram_height_act_m >= 0 && s.state.ram_height_act_m <= 0.2001);
   // Ages: the fake publishes PressState at 500 Hz and RuntimeStatus at 10 Hz.
@@ -132,15 +132,21 @@ test('commands go to the runtime and return its answer', async () => {
   let r = await cmd({ command: 'start' });
   assert.equal(r.status, 409, 'start before power-on and home is refused by the runtime');
   assert.equal(r.json.accepted, false);
-  assert.match(r.json.reason, /STANDSTILL/);
+  assert.match(r.json.reason, /Standstill/);
   r = await cmd({ command: 'power-on' });
   assert.equal(r.status, 200);
-  assert.deepEqual([r.json.command, r.json.accepted, r.json.axis_state], ['power-on', true, 'STANDSTILL']);
-  assert.equal((await cmd({ command: 'home' })).status, 200);
-  await until(async () => (await status()).status.homed, 5000, 50, 'homed');
+  assert.deepEqual([r.json.command, r.json.accepted, r.json.axis_state], ['power-on', true, 'Standstill']);
+  // The answer waits for the state the command leads to: home is answered in Homing by the
+  // runtime and reported once Standstill and homed (the fake homes in 0.3 s).
+  r = await cmd({ command: 'home' });
+  assert.equal(r.status, 200);
+  assert.equal(r.json.axis_state, 'Homing', 'the state at acceptance');
+  assert.deepEqual([r.json.state_target, r.json.state_reached, r.json.state], ['Standstill (homed)', true, 'Standstill']);
+  assert.ok(r.json.state_after_s >= 0.2, `homed after ${r.json.state_after_s} s`);
+  assert.equal((await status()).status.homed, true);
   r = await cmd({ command: 'start', strokes: 2 });
   assert.equal(r.status, 200);
-  assert.equal(r.json.axis_state, 'SYNCHRONIZED_MOTION');
+  assert.equal(r.json.axis_state, 'SynchronizedMotion');
   // The fake makes one stroke per second.
   const ws = await WsClient.connect(bridge.port);
   const f = await ws.next((m) => m.type === 'state' && m.state && m.state.stroke_count >= 1, 5000);
@@ -148,12 +154,20 @@ test('commands go to the runtime and return its answer', async () => {
   ws.close();
   r = await cmd({ command: 'estop' });
   assert.equal(r.status, 200);
-  assert.equal(r.json.axis_state, 'ERROR_STOP');
-  const s = await until(async () => { const x = await status(); return x.status.axis_state === 'ERROR_STOP' && x.alarms.recent.length ? x : null; }, 3000);
+  assert.equal(r.json.axis_state, 'ErrorStop');
+  assert.equal(r.json.state_reached, true);
+  const s = await until(async () => { const x = await status(); return x.status.axis_state === 'ErrorStop' && x.alarms.recent.length ? x : null; }, 3000);
   const a = s.alarms.recent[s.alarms.recent.length - 1];
   assert.deepEqual([a.code, a.active, a.severity], [100, true, 'error']);
   assert.match(a.message, /emergency stop/);
-  assert.equal((await cmd({ command: 'reset' })).status, 200);
+  r = await cmd({ command: 'reset' });
+  assert.deepEqual([r.status, r.json.state_reached, r.json.state], [200, true, 'Disabled']);
+  // Stop leads to Standstill at the end of the stroke (within a second in the fake).
+  for (const k of ['power-on', 'home']) assert.equal((await cmd({ command: k })).json.state_reached, true, k);
+  assert.equal((await cmd({ command: 'start', continuous: true })).json.state, 'SynchronizedMotion');
+  r = await cmd({ command: 'stop' });
+  assert.equal(r.status, 200);
+  assert.deepEqual([r.json.axis_state, r.json.state_reached, r.json.state], ['Stopping', true, 'Standstill']);
   assert.equal((await cmd({ command: 'select', name: 'not-stored' })).status, 409);
 });
 
@@ -489,6 +503,24 @@ test('half-sent requests from one address do not hold the workers: POST /api/com
   } finally {
     clearInterval(trickle);
     for (const s of socks) s.destroy();
+    await stop(b.child);
+  }
+});
+
+test('a command whose state is not reached in time says so, with the state it is still in', async () => {
+  const b = await startBridge(BRIDGE, fake.domain, ['--state-timeout-ms', '300']);
+  try {
+    const c = (o) => fetch(`http://127.0.0.1:${b.port}/api/command`, { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify(o) }).then((r) => r.json());
+    for (const k of ['reset', 'power-on', 'home']) await c({ command: k });
+    assert.equal((await c({ command: 'start', continuous: true })).state_reached, true);
+    await new Promise((r) => setTimeout(r, 200));
+    // The fake finishes the stroke it is in (up to 1 s): not Standstill within 300 ms.
+    const r = await c({ command: 'stop' });
+    assert.equal(r.accepted, true);
+    assert.equal(r.state_reached, false, JSON.stringify(r));
+    assert.match(r.state_reason, /^Standstill not reached within 300 ms: still Stopping$/);
+    await until(async () => (await (await fetch(`http://127.0.0.1:${b.port}/api/status`)).json()).status.axis_state === 'Standstill', 5000, 50, 'Standstill');
+  } finally {
     await stop(b.child);
   }
 });
