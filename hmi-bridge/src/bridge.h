@@ -366,6 +366,14 @@ struct cJSON *bridge_stream_json(bridge_stream_t *s);
 /* ---- Connections per client address (bridge_conn.c) ---------------------------------------- */
 
 #define BRIDGE_CONN_ACTIVE_MAX 1024 /* connections that have sent a request head, tracked */
+#define BRIDGE_CONN_GRACE_S    1.0  /* a head may take this long before the limit cuts it */
+#define BRIDGE_CONN_SCAN_S     0.25 /* the limit is also enforced this often */
+
+typedef struct bridge_conn_seen {
+    char addr[48];
+    int port;
+    double since_s; /* first seen without a head */
+} bridge_conn_seen_t;
 
 typedef struct bridge_conn_peer {
     char addr[48]; /* civetweb's remote_addr text ("" = free entry) */
@@ -380,13 +388,20 @@ typedef struct bridge_conns {
     uint64_t refused; /* connections shut down before their head (over the limit) */
     int n_active;
     bridge_conn_peer_t active[BRIDGE_CONN_ACTIVE_MAX]; /* heads received, not closed yet */
+    int n_seen;
+    bridge_conn_seen_t seen[BRIDGE_CONN_ACTIVE_MAX]; /* without a head at the last scan */
+    pthread_t thread;
+    bool running;
 } bridge_conns_t;
 
 void bridge_conns_init(bridge_conns_t *t, int max_per_addr);
 void bridge_conns_fini(bridge_conns_t *t);
+/* Starts / stops the periodic scan (BRIDGE_CONN_SCAN_S) of connections to listen_port. */
+bool bridge_conns_start(bridge_conns_t *t, int listen_port);
+void bridge_conns_stop(bridge_conns_t *t);
 /* Shuts down, for every client address with more than max_per_addr connections to listen_port,
- * the ones that have not sent a request head, newest first, down to the limit. Returns how
- * many. */
+ * the ones that have not sent a request head for BRIDGE_CONN_GRACE_S, newest first, down to the
+ * limit. Returns how many. */
 int bridge_conns_police(bridge_conns_t *t);
 /* A request head arrived on remote_addr:port (begin_request) / the connection closed. */
 void bridge_conns_active(bridge_conns_t *t, const char *addr, int port);

@@ -21,6 +21,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/socket.h>
+#include <time.h>
 
 #include <civetweb.h>
 
@@ -77,6 +78,7 @@ typedef struct sock_rec {
     int port;
     char addr[INET6_ADDRSTRLEN];
     bool active;
+    double since_s; /* first seen without a head */
 } sock_rec_t;
 
 /* The peer of fd when it is a TCP connection accepted on listen_port. */
@@ -158,12 +160,29 @@ int bridge_conns_police(bridge_conns_t *t)
     closedir(d);
 
     pthread_mutex_lock(&t->lock);
+    double now = bridge_now_s();
+    int n_seen = 0;
+    static bridge_conn_seen_t seen[BRIDGE_CONN_ACTIVE_MAX]; /* under t->police */
     for (int i = 0; i < n; i++) {
         recs[i].active = false;
         for (int k = 0; k < BRIDGE_CONN_ACTIVE_MAX && !recs[i].active; k++)
             recs[i].active = t->active[k].addr[0] != '\0' && t->active[k].port == recs[i].port &&
                              strcmp(t->active[k].addr, recs[i].addr) == 0;
+        /* How long a connection has been without a head: since the first scan that saw it. */
+        recs[i].since_s = now;
+        if (recs[i].active)
+            continue;
+        for (int k = 0; k < t->n_seen; k++)
+            if (t->seen[k].port == recs[i].port && strcmp(t->seen[k].addr, recs[i].addr) == 0)
+                recs[i].since_s = t->seen[k].since_s;
+        if (n_seen < BRIDGE_CONN_ACTIVE_MAX) {
+            pdds_strlcpy(seen[n_seen].addr, recs[i].addr, sizeof seen[n_seen].addr);
+            seen[n_seen].port = recs[i].port;
+            seen[n_seen++].since_s = recs[i].since_s;
+        }
     }
+    memcpy(t->seen, seen, (size_t)n_seen * sizeof seen[0]); /* the gone ones are forgotten */
+    t->n_seen = n_seen;
     int cut = 0;
     for (int i = 0; i < n; i++) {
         /* The first socket of each address counts its address's connections. */
@@ -177,30 +196,65 @@ int bridge_conns_police(bridge_conns_t *t)
         }
         if (!first || count <= t->max_per_addr)
             continue;
-        /* Newest first: the highest descriptors without a head. */
+        /* Only connections without a head for BRIDGE_CONN_GRACE_S (a client opening many at
+         * once sends their heads within milliseconds), newest first. */
+        int cut_here = 0;
         while (count > t->max_per_addr) {
             int pick = -1;
             for (int k = 0; k < n; k++)
                 if (recs[k].fd >= 0 && !recs[k].active && strcmp(recs[k].addr, recs[i].addr) == 0 &&
-                    (pick < 0 || recs[k].fd > recs[pick].fd))
+                    now - recs[k].since_s >= BRIDGE_CONN_GRACE_S &&
+                    (pick < 0 || recs[k].since_s > recs[pick].since_s))
                     pick = k;
             if (pick < 0)
                 break;
             shutdown(recs[pick].fd, SHUT_RDWR);
             recs[pick].fd = -1;
             count--;
-            cut++;
+            cut_here++;
         }
-        fprintf(stderr,
-                "press-hmi-bridge: %s holds more than %d connections (--max-conn-per-addr): "
-                "%d without a request head shut down\n",
-                recs[i].addr, t->max_per_addr, cut);
+        if (cut_here > 0)
+            fprintf(stderr,
+                    "press-hmi-bridge: %s holds more than %d connections (--max-conn-per-addr): "
+                    "%d without a request head for %.1f s shut down\n",
+                    recs[i].addr, t->max_per_addr, cut_here, BRIDGE_CONN_GRACE_S);
+        cut += cut_here;
     }
     t->refused += (uint64_t)cut;
     pthread_mutex_unlock(&t->lock);
     pthread_mutex_unlock(&t->police);
     free(recs);
     return cut;
+}
+
+/* Scans every BRIDGE_CONN_SCAN_S as well, so that heads that never come are cut even when no
+ * new connection arrives (or every worker is held and none picks a new one up). */
+static void *police_thread(void *arg)
+{
+    bridge_conns_t *t = arg;
+    const struct timespec step = {0, (long)(BRIDGE_CONN_SCAN_S * 1e9)};
+    while (__atomic_load_n(&t->running, __ATOMIC_ACQUIRE)) {
+        nanosleep(&step, NULL);
+        bridge_conns_police(t);
+    }
+    return NULL;
+}
+
+bool bridge_conns_start(bridge_conns_t *t, int listen_port)
+{
+    t->listen_port = listen_port;
+    t->running = true;
+    if (pthread_create(&t->thread, NULL, police_thread, t) != 0) {
+        t->running = false;
+        return false;
+    }
+    return true;
+}
+
+void bridge_conns_stop(bridge_conns_t *t)
+{
+    if (__atomic_exchange_n(&t->running, false, __ATOMIC_ACQ_REL))
+        pthread_join(t->thread, NULL);
 }
 
 /* civetweb callbacks (set in bridge_http.c). The context's user data is the bridge_http_t. */

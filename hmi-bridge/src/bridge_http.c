@@ -421,7 +421,7 @@ bridge_err_t bridge_http_init(bridge_http_t *h, const bridge_config_t *cfg, brid
     h->port = n > 0 ? ports[0].port : -1;
     bridge_stream_attach(stream, h->ctx, h->port);
     mg_set_request_handler(h->ctx, "/", h_static, h);
-    h->conns.listen_port = h->port;
+    bridge_conns_start(&h->conns, h->port);
     char msg[300];
     if (bridge_guard_init(&h->guard, cfg->listen, h->port,
                           (const char(*)[BRIDGE_ORIGIN_LEN])cfg->allow_origin, cfg->n_allow_origin,
@@ -438,6 +438,7 @@ void bridge_http_fini(bridge_http_t *h)
 {
     if (h->ctx != NULL) {
         bridge_stream_stop_readers(h->stream); /* mg_stop waits for their worker threads */
+        bridge_conns_stop(&h->conns);
         mg_stop(h->ctx);
         h->ctx = NULL;
         mg_exit_library();

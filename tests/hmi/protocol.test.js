@@ -479,9 +479,10 @@ test('half-sent requests from one address do not hold the workers: POST /api/com
       s.write(`GET /api/status HTTP/1.1\r\nHost: 127.0.0.1:${b.port}\r\n`);
       socks.push(s);
     }
-    // One more header line every 0.5 s: the head never ends.
+    // One more header line every 0.5 s: the head never ends. After 1.5 s (the bridge gives a
+    // head 1 s before the limit applies) the 32 over the limit are shut down.
     trickle = setInterval(() => { for (const s of socks) if (!s.destroyed) s.write('X-Slow: 1\r\n'); }, 500);
-    await new Promise((r) => setTimeout(r, 500));
+    await new Promise((r) => setTimeout(r, 1500));
     const t0 = Date.now();
     const r = await fetch(`http://127.0.0.1:${b.port}/api/command`, {
       method: 'POST', headers: { 'Content-Type': 'application/json' }, body: '{"command":"reset-stats"}',
