@@ -683,17 +683,26 @@ void rt_idle(rt_t *rt)
     take_profiles(rt);
 }
 
-/* ---- the cycle ----------------------------------------------------------------------------- */
+/* ---- the cycle's phases -------------------------------------------------------------------- */
 
-void rt_cycle(rt_t *rt, const rt_drive_in_t *in, rt_drive_out_t *out)
+/* What one cycle's phases hand each other; it lives on the cycle's stack. */
+typedef struct rt_cyc {
+    const rt_drive_in_t *in; /* the newest feedback taken since the last cycle, or NULL */
+    cia402_state_t ds;       /* the drive's state as decoded in this cycle */
+    double tau_k;            /* cam time at t = k T (0 at the TDC that ended a stroke) */
+    int controlled;          /* the master's setpoint drives an enabled drive (supervision) */
+    double s_cmd, v_cmd;     /* ram height and speed of the command the feedback belongs to */
+    uint16_t cw;             /* the controlword sent */
+} rt_cyc_t;
+
+/* 1. Read inputs: the newest feedback; the motor position is unwrapped (int32 counts wrap)
+ *    and everything converted to SI (crank rad, m, Nm) for the instant t = k T. */
+static void read_inputs(rt_t *rt, rt_cyc_t *c)
 {
     const double T = rt->period_s;
-    sup_trip_t tr;
-
-    /* 1. Read inputs: the newest feedback; the motor position is unwrapped (int32 counts wrap)
-     *    and everything converted to SI (crank rad, m, Nm) for the instant t = k T. */
+    const rt_drive_in_t *in = c->in;
     /* Fresh: a new answer (newer than the last one taken) to one of the last feedback_age
-     *    cycles; it is compared with what that cycle sent (hist). */
+     * cycles; it is compared with what that cycle sent (hist). */
     rt->fresh = in != NULL && in->cycle_echo < rt->cycle &&
                 in->cycle_echo + rt->feedback_age >= rt->cycle &&
                 (!rt->have_echo || in->cycle_echo > rt->last_echo || rt->feedback_reuse);
@@ -749,9 +758,13 @@ void rt_cycle(rt_t *rt, const rt_drive_in_t *in, rt_drive_out_t *out)
     rt->s_act = (double)rt->in.ram_encoder_nm * 1e-9;
     rt->tau_act = (double)rt->in.torque_actual * rt->per_mille_Nm;
     rt->fe_motor_rad = (double)rt->in.following_error_actual * rt->motor_rad_per_count;
+}
 
-    /* 2. Working counter and watchdog: feedback that does not answer the last cycle is a lost
-     *    frame; watchdog_cycles in a row loses the link (and the homing), a fault when powered. */
+/* 2. Working counter and watchdog: feedback that does not answer the last cycle is a lost
+ *    frame; watchdog_cycles in a row loses the link (and the homing), a fault when powered. */
+static void supervise_link(rt_t *rt)
+{
+    sup_trip_t tr;
     if (rt->link_up) {
         if (!rt->fresh)
             rt->frames_lost++;
@@ -772,11 +785,14 @@ void rt_cycle(rt_t *rt, const rt_drive_in_t *in, rt_drive_out_t *out)
         rt->power_req = 0;
         trip(rt, SUP_NO_DRIVE, (double)rt->no_drive_cycles, RT_NO_DRIVE_CYCLES);
     }
+}
 
-    /* 3. CiA 402 master: decode the drive's state; a drive fault, or a drive that leaves
-     *    Operation enabled under a powered axis, is ErrorStop (the controlword is chosen last). */
+/* 3. CiA 402 master: decode the drive's state; a drive fault, or a drive that leaves
+ *    Operation enabled under a powered axis, is ErrorStop (the controlword is chosen last). */
+static void master_drive(rt_t *rt, rt_cyc_t *c)
+{
     cia402_state_t ds = rt->link_up ? cia402_decode(rt->in.statusword) : CIA402_UNKNOWN;
-    rt->drive.state = ds;
+    c->ds = rt->drive.state = ds;
     if (rt->link_up && cia402_faulted(ds) && !rt->drive.reset_requested &&
         !(rt->alarms & (1u << SUP_DRIVE_FAULT)))
         trip(rt, SUP_DRIVE_FAULT, (double)rt->in.error_code, 0);
@@ -785,9 +801,13 @@ void rt_cycle(rt_t *rt, const rt_drive_in_t *in, rt_drive_out_t *out)
          rt->state == PLC_DISCRETE_MOTION || rt->state == PLC_SYNCHRONIZED_MOTION ||
          (rt->state == PLC_STOPPING && rt->motion != RT_M_NONE)))
         trip(rt, SUP_DRIVE_LOST_POWER, (double)rt->in.statusword, 0);
+}
 
-    /* 4. Axis state machine: profiles handed over (active now, or queued for the next TDC while
-     *    the cam runs), commands checked and applied, transitions the drive completes. */
+/* 4. Axis state machine: profiles handed over (active now, or queued for the next TDC while
+ *    the cam runs), commands checked and applied, transitions the drive completes. */
+static void run_axis_state(rt_t *rt, const rt_cyc_t *c)
+{
+    const cia402_state_t ds = c->ds;
     take_profiles(rt);
     rt_command_t cmd;
     for (int i = 0; i < RT_CMDS_PER_CYCLE && spsc_pop(&rt->cmds, &cmd) == 0; i++) {
@@ -820,12 +840,16 @@ void rt_cycle(rt_t *rt, const rt_drive_in_t *in, rt_drive_out_t *out)
         rt->drive.reset_requested = 0;
         trip(rt, SUP_DRIVE_FAULT, (double)rt->in.error_code, 0);
     }
+}
 
-    /* 5. Setpoints: for t = (k+1) T (the target) and (k + 1/2) T (for the offsets), from the cam
-     *    at the cycle's time, a jerk-limited move, a hold, or the actual position. */
+/* 5. Setpoints: for t = (k+1) T (the target) and (k + 1/2) T (for the offsets), from the cam
+ *    at the cycle's time, a jerk-limited move, a hold, or the actual position. */
+static void make_setpoints(rt_t *rt, rt_cyc_t *c)
+{
+    const double T = rt->period_s;
     if (rt->motion == RT_M_CAM && rt->tau >= rt->active->cam.cycle_time_s - 0.5 * T)
         stroke_end(rt);
-    double tau_k = rt->tau; /* cam time at t = k T (0 at the TDC that ended a stroke) */
+    c->tau_k = rt->tau;
     if (rt->motion == RT_M_TRAJ && rt->traj_t >= rt->traj.duration_s - 1e-9) {
         if (rt->move == RT_MV_HOME_PROBE && rt->settle == 0)
             rt->settle = RT_SETTLE_CYCLES;
@@ -870,9 +894,12 @@ void rt_cycle(rt_t *rt, const rt_drive_in_t *in, rt_drive_out_t *out)
         rt->sp_end.w *= q.v;
         break;
     }
+}
 
-    /* 6. Feedforward: velocity offset = the setpoint's crank speed at mid-cycle; torque offset =
-     *    Eq. (7) + Eq. (13) (ff_eval) at mid-cycle with the expected forming force (cam_force). */
+/* 6. Feedforward: velocity offset = the setpoint's crank speed at mid-cycle; torque offset =
+ *    Eq. (7) + Eq. (13) (ff_eval) at mid-cycle with the expected forming force (cam_force). */
+static void make_feedforward(rt_t *rt)
+{
     double s_mid, v_mid;
     kin_ram_from_crank(&rt->cfg.mech.kin, rt->sp_mid.th, rt->sp_mid.w, rt->sp_mid.al, 0.0, &s_mid,
                        &v_mid, NULL, NULL);
@@ -886,34 +913,38 @@ void rt_cycle(rt_t *rt, const rt_drive_in_t *in, rt_drive_out_t *out)
     } else {
         rt->tau_ff = 0.0;
     }
+}
 
-    /* 7. Supervision: following errors (ram encoder, motor), torque saturation, tonnage envelope
-     *    against ram height, overspeed. A trip is ErrorStop with a quick stop in this cycle. */
+/* 7. Supervision: following errors (ram encoder, motor), torque saturation, tonnage envelope
+ *    against ram height, overspeed. A trip is ErrorStop with a quick stop in this cycle. */
+static void supervise(rt_t *rt, rt_cyc_t *c)
+{
+    sup_trip_t tr;
     /* The force (Eq. 7 solved for F) is the crank torque the motion with the commanded speed
-     *    and acceleration does not explain. That holds while the drive follows those setpoints:
-     *    not in the cycles after it skipped or extrapolated some (force_settle), where its
-     *    torque is the position loop catching up, e.g. 400 Nm at the limit after four frames
-     *    that never reached it (test_fault_hostile-realtime: 221 kN at 77 mm, no workpiece).
-     *    Meanwhile the estimate holds its last value and the tonnage is not checked; torque
-     *    saturation and the following errors are. */
-    int controlled =
-        rt->motion != RT_M_NONE && rt->ref->controlled && ds == CIA402_OPERATION_ENABLED;
+     * and acceleration does not explain. That holds while the drive follows those setpoints:
+     * not in the cycles after it skipped or extrapolated some (force_settle), where its
+     * torque is the position loop catching up, e.g. 400 Nm at the limit after four frames
+     * that never reached it (test_fault_hostile-realtime: 221 kN at 77 mm, no workpiece).
+     * Meanwhile the estimate holds its last value and the tonnage is not checked; torque
+     * saturation and the following errors are. */
+    c->controlled =
+        rt->motion != RT_M_NONE && rt->ref->controlled && c->ds == CIA402_OPERATION_ENABLED;
     rt->force_valid = 0;
-    if (controlled && rt->fresh && rt->angle_known && rt->force_settle == 0)
+    if (c->controlled && rt->fresh && rt->angle_known && rt->force_settle == 0)
         rt->force_valid = sup_force_estimate(&rt->sup, rt->ref->mid.th, rt->ref->mid.w,
                                              rt->ref->mid.al, rt->tau_act, &rt->force_meas);
     /* Until homing has related the encoder to the crank, the ram command is unknown: the ram
      * following error is not checked (the motor's is). The command's height and speed (for the
      * record) come from one evaluation at its angle. */
     const rt_sp_t *ref = &rt->ref->end;
-    double s_end, v_cmd;
-    kin_ram_from_crank(&rt->cfg.mech.kin, ref->th, ref->w, ref->al, 0.0, &s_end, &v_cmd, NULL,
+    double s_end;
+    kin_ram_from_crank(&rt->cfg.mech.kin, ref->th, ref->w, ref->al, 0.0, &s_end, &c->v_cmd, NULL,
                        NULL);
-    double s_cmd = rt->angle_known ? s_end : rt->s_act;
+    c->s_cmd = rt->angle_known ? s_end : rt->s_act;
     if (rt->fresh && rt->link_up && rt->state != PLC_ERROR_STOP) {
         sup_input_t si = {
-            .motion = controlled,
-            .fe_ram_m = s_cmd - rt->s_act,
+            .motion = c->controlled,
+            .fe_ram_m = c->s_cmd - rt->s_act,
             .fe_motor_rad = rt->fe_motor_rad,
             .torque_Nm = rt->tau_act,
             .internal_limit = (rt->in.statusword & CIA402_SW_INTERNAL_LIMIT) != 0,
@@ -935,32 +966,39 @@ void rt_cycle(rt_t *rt, const rt_drive_in_t *in, rt_drive_out_t *out)
         rt->sp_end.w = rt->sp_end.al = rt->sp_mid.w = rt->sp_mid.al = 0.0;
         rt->tau_ff = 0.0;
     }
+}
 
-    /* 8. Write outputs: the controlword that walks the drive to what the axis needs, the target
-     *    position in counts (wrapping like the drive's), the offsets in drive units. */
-    uint16_t cw = cia402_step(&rt->drive, rt->link_up ? rt->in.statusword : 0, drive_request(rt));
-    rt->drive.state = ds;
+/* 8. Write outputs: the controlword that walks the drive to what the axis needs, the target
+ *    position in counts (wrapping like the drive's), the offsets in drive units. */
+static void write_outputs(rt_t *rt, rt_cyc_t *c, rt_drive_out_t *out)
+{
+    c->cw = cia402_step(&rt->drive, rt->link_up ? rt->in.statusword : 0, drive_request(rt));
+    rt->drive.state = c->ds;
     double tgt = round((rt->sp_end.th - rt->off_rad) * rt->counts_per_rad);
     double vo = rt->motion != RT_M_NONE ? round(rt->sp_mid.w * rt->counts_per_rad) : 0.0;
     double to = round(rt->tau_ff / rt->per_mille_Nm);
     out->cycle = rt->cycle;
-    out->controlword = cw;
+    out->controlword = c->cw;
     out->modes_of_operation = CIA402_MODE_CSP;
     out->target_position = (int32_t)(uint32_t)(uint64_t)(int64_t)tgt;
     out->target_velocity = 0;
     out->target_torque = 0;
     out->velocity_offset = (int32_t)fmax(fmin(vo, 2147483647.0), -2147483648.0);
     out->torque_offset = (int16_t)fmax(fmin(to, 32767.0), -32768.0);
-    out->master_time_ns = (uint64_t)llround((double)rt->cycle * T * 1e9);
+    out->master_time_ns = (uint64_t)llround((double)rt->cycle * rt->period_s * 1e9);
+}
 
-    /* 9. State record for the non-realtime thread (SPSC ring; dropped and counted when full):
-     *    the snapshot at t = k T, then the cycle's setpoints become the next cycle's "previous". */
+/* 9. State record for the non-realtime thread (SPSC ring; dropped and counted when full):
+ *    the snapshot at t = k T, command and actual of the same sampled cycle. */
+static void record_state(rt_t *rt, const rt_cyc_t *c)
+{
+    const rt_sp_t *ref = &rt->ref->end;
     rt_record_t r;
     r.cycle = rt->cycle;
-    r.time_s = (double)rt->cycle * T;
-    r.ram_height_cmd_m = s_cmd;
+    r.time_s = (double)rt->cycle * rt->period_s;
+    r.ram_height_cmd_m = c->s_cmd;
     r.ram_height_act_m = rt->s_act;
-    r.ram_speed_m_s = v_cmd;
+    r.ram_speed_m_s = c->v_cmd;
     r.crank_angle_cmd_rad = ref->th;
     r.crank_angle_act_rad = rt->th_act;
     r.crank_speed_cmd_rad_s = ref->w;
@@ -968,16 +1006,16 @@ void rt_cycle(rt_t *rt, const rt_drive_in_t *in, rt_drive_out_t *out)
     r.motor_torque_ff_Nm = rt->ref->tau_ff;
     r.motor_torque_act_Nm = rt->tau_act;
     r.force_est_N = rt->ref->force_ff;
-    r.following_error_m = s_cmd - rt->s_act;
+    r.following_error_m = c->s_cmd - rt->s_act;
     r.following_error_motor_rad = rt->fe_motor_rad;
     r.axis_state = rt->state;
     r.stroke_count = rt->stroke_count;
     r.stroke_phase =
-        rt->active != NULL && rt->ref->cam ? tau_k / rt->active->cam.cycle_time_s : 0.0;
+        rt->active != NULL && rt->ref->cam ? c->tau_k / rt->active->cam.cycle_time_s : 0.0;
     r.statusword = rt->in.statusword;
-    r.in_touch =
-        rt->ref->cam && rt->active != NULL && v_cmd < 0 && s_cmd < rt->active->cam.contact_height_m;
-    r.drive_state = ds;
+    r.in_touch = rt->ref->cam && rt->active != NULL && c->v_cmd < 0 &&
+                 c->s_cmd < rt->active->cam.contact_height_m;
+    r.drive_state = c->ds;
     r.drive_error_code = rt->in.error_code;
     r.homed = rt->homed;
     r.continuous = rt->continuous;
@@ -985,18 +1023,24 @@ void rt_cycle(rt_t *rt, const rt_drive_in_t *in, rt_drive_out_t *out)
     r.alarms = rt->alarms;
     r.fresh = rt->fresh;
     r.echo = rt->in.cycle_echo;
-    r.controlword = cw;
+    r.controlword = c->cw;
     r.force_meas_N = rt->force_valid ? rt->force_meas : 0.0;
     r.frames_lost = rt->frames_lost;
     r.records_dropped = spsc_dropped(&rt->records);
     (void)spsc_push(&rt->records, &r);
+}
 
+/* 10. End of cycle: what this cycle sent goes into the history (feedback to it is compared with
+ *     it), and the plan's and the cam's clocks advance to t = (k+1) T. */
+static void end_cycle(rt_t *rt, const rt_cyc_t *c)
+{
+    const double T = rt->period_s;
     rt_hist_t *h = &rt->hist[rt->cycle % RT_HIST];
     h->end = rt->sp_end;
     h->mid = rt->sp_mid;
     h->tau_ff = rt->tau_ff;
     h->force_ff = rt->force_ff;
-    h->controlled = rt->motion != RT_M_NONE && ds == CIA402_OPERATION_ENABLED;
+    h->controlled = rt->motion != RT_M_NONE && c->ds == CIA402_OPERATION_ENABLED;
     h->cam = rt->motion == RT_M_CAM || rt->motion == RT_M_CAM_HALT;
     /* Quiescence needs the crank at rest for a while, the brake or the hold settled. */
     int resting = rt->motion == RT_M_NONE || rt->motion == RT_M_HOLD;
@@ -1007,10 +1051,30 @@ void rt_cycle(rt_t *rt, const rt_drive_in_t *in, rt_drive_out_t *out)
         rt->cam_ticks++;
         rt->tau = (double)rt->cam_ticks * T;
     } else if (rt->motion == RT_M_CAM_HALT) {
+        traj_point_t q;
         traj_eval(&rt->traj, rt->traj_t, &q);
         rt->tau = q.p;
     }
     rt->cycle++;
+}
+
+/* ---- the cycle ----------------------------------------------------------------------------- */
+
+/* One cycle of the master, as its phases (LinuxCNC's motion controller reads the same way);
+ * each phase is a function above with what it does in its comment. realtime-safe. */
+void rt_cycle(rt_t *rt, const rt_drive_in_t *in, rt_drive_out_t *out)
+{
+    rt_cyc_t c = {.in = in};
+    read_inputs(rt, &c);        /* 1. feedback, fresh or not, in SI at t = k T */
+    supervise_link(rt);         /* 2. working counter and watchdog */
+    master_drive(rt, &c);       /* 3. CiA 402 master: the drive's state and faults */
+    run_axis_state(rt, &c);     /* 4. profiles, commands, PLCopen transitions */
+    make_setpoints(rt, &c);     /* 5. target and mid-cycle setpoints */
+    make_feedforward(rt);       /* 6. velocity and torque offsets, Eq. (7) + (13) */
+    supervise(rt, &c);          /* 7. following errors, torque, tonnage, speed */
+    write_outputs(rt, &c, out); /* 8. controlword, target, offsets */
+    record_state(rt, &c);       /* 9. the snapshot for the non-realtime side */
+    end_cycle(rt, &c);          /* 10. history and clocks advance */
 }
 
 int rt_quiescent(rt_t *rt)
