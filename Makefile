@@ -6,7 +6,7 @@ BUILD ?= build
 JOBS  ?= $(shell nproc 2>/dev/null || echo 2)
 WERROR := $(if $(CI),ON,OFF)
 
-.PHONY: all build deps configure test test-realtime demo bench fuzz format clean
+.PHONY: all build deps configure test test-realtime demo bench fuzz format clean pki
 
 all: build
 
@@ -35,6 +35,12 @@ bench: deps build
 
 fuzz: deps build
 	@cmake --build $(BUILD) --target fuzz-long
+
+# A test PKI for DDS Security: two CAs, the governance and the six roles (runtime, plant, bridge,
+# operator, engineer, viewer), each in DIR/<role>; see config/security/make-pki.sh.
+pki:
+	@test -n "$(DIR)" || { echo "make pki DIR=folder" >&2; exit 2; }
+	@./config/security/make-pki.sh "$(DIR)"
 
 format:
 	@clang-format -i $$(git ls-files '*.c' '*.h')

@@ -22,7 +22,8 @@
     X(CLIENT_REFUSED, "refused by the runtime")                                                    \
     X(CLIENT_EINPUT, "bad input (usage, file or argument)")                                        \
     X(CLIENT_ENOANSWER, "no runtime answered within the timeout")                                  \
-    X(CLIENT_EDDS, "DDS error")
+    X(CLIENT_EDDS, "DDS error")                                                                    \
+    X(CLIENT_ENOTPERMITTED, "not permitted by the DDS Security role")
 
 typedef enum client_rc {
 #define CLIENT_RC_ENUM(name, str) name,
@@ -31,7 +32,8 @@ typedef enum client_rc {
 } client_rc_t;
 
 const char *client_rc_str(client_rc_t rc);
-/* pressctl's exit code for a result: 0, 1, 2 or 3 (DDS errors count as "no answer"). */
+/* pressctl's exit code for a result: 0, 1, 2 or 3 (DDS errors count as "no answer", a refusal by
+ * DDS Security as "refused"). */
 int client_rc_exit(client_rc_t rc);
 
 typedef struct client_config {
@@ -64,6 +66,9 @@ typedef struct client_upload_result {
     press_ProfileFigures figures;
 } client_upload_result_t;
 
+/* Under DDS Security (--security) a reader or writer that the role's permissions refuse
+ * (DDS_RETCODE_NOT_ALLOWED_BY_SECURITY) is left out, not an error: the functions that need it
+ * return CLIENT_ENOTPERMITTED (a viewer reads the status but may not command). */
 client_rc_t client_init(client_t *c, const client_config_t *cfg);
 void client_fini(client_t *c);
 

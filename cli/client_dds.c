@@ -34,6 +34,7 @@ int client_rc_exit(client_rc_t rc)
     case CLIENT_OK:
         return 0;
     case CLIENT_REFUSED:
+    case CLIENT_ENOTPERMITTED:
         return 1;
     case CLIENT_EINPUT:
         return 2;
@@ -74,23 +75,25 @@ client_rc_t client_init(client_t *c, const client_config_t *cfg)
      * never matches an answer meant for its predecessor. */
     c->seq = (uint32_t)(time(NULL) & 0xffff) << 8;
 
+    pdds_set_press(c->press_id); /* the partition, under DDS Security */
     c->pp = pdds_participant(pdds_domain_from_env(cfg->domain));
     if (c->pp < 0)
         goto err_pp;
-    if ((c->rd_status = pdds_reader(c->pp, PDDS_RUNTIME_STATUS)) < 0 ||
-        (c->rd_result = pdds_reader(c->pp, PDDS_COMMAND_RESULT)) < 0 ||
-        (c->rd_pstatus = pdds_reader(c->pp, PDDS_PROFILE_STATUS)) < 0 ||
-        (c->rd_alarm = pdds_reader(c->pp, PDDS_ALARM)) < 0 ||
-        (c->wr_cmd = pdds_writer(c->pp, PDDS_PRESS_COMMAND)) < 0 ||
-        (c->wr_upload = pdds_writer(c->pp, PDDS_PROFILE_UPLOAD)) < 0)
-        goto err_entities;
-    if (cfg->state_depth > 0) {
-        /* A deeper history than the topic's KEEP_LAST 1 lets a recorder take bursts without
-         * losing samples; history is the reader's own affair, so it still matches. */
-        c->rd_state = pdds_reader_depth(c->pp, PDDS_PRESS_STATE, cfg->state_depth);
-        if (c->rd_state < 0)
+    c->rd_status = pdds_reader(c->pp, PDDS_RUNTIME_STATUS);
+    c->rd_result = pdds_reader(c->pp, PDDS_COMMAND_RESULT);
+    c->rd_pstatus = pdds_reader(c->pp, PDDS_PROFILE_STATUS);
+    c->rd_alarm = pdds_reader(c->pp, PDDS_ALARM);
+    c->wr_cmd = pdds_writer(c->pp, PDDS_PRESS_COMMAND);
+    c->wr_upload = pdds_writer(c->pp, PDDS_PROFILE_UPLOAD);
+    /* A deeper history than the topic's KEEP_LAST 1 lets a recorder take bursts without losing
+     * samples; history is the reader's own affair, so it still matches. */
+    c->rd_state =
+        cfg->state_depth > 0 ? pdds_reader_depth(c->pp, PDDS_PRESS_STATE, cfg->state_depth) : 0;
+    const dds_entity_t all[] = {c->rd_status, c->rd_result, c->rd_pstatus, c->rd_alarm,
+                                c->wr_cmd,    c->wr_upload, c->rd_state};
+    for (size_t i = 0; i < sizeof all / sizeof all[0]; i++)
+        if (all[i] < 0 && all[i] != DDS_RETCODE_NOT_ALLOWED_BY_SECURITY)
             goto err_entities;
-    }
     return CLIENT_OK;
 
 err_entities:
@@ -128,6 +131,8 @@ bool client_poll_status(client_t *c)
 
 client_rc_t client_wait_status(client_t *c)
 {
+    if (c->rd_status < 0)
+        return CLIENT_ENOTPERMITTED;
     double end = client_now_s() + c->timeout_ms / 1000.0;
     while (c->n_status == 0) {
         client_poll_status(c);
@@ -154,6 +159,8 @@ client_rc_t client_command(client_t *c, press_CommandKind kind, uint32_t count, 
                            const char *name, press_CommandResult *out)
 {
     memset(out, 0, sizeof *out);
+    if (c->wr_cmd < 0 || c->rd_result < 0)
+        return CLIENT_ENOTPERMITTED;
     client_rc_t rc = wait_matched(c, c->wr_cmd, c->rd_result);
     if (rc != CLIENT_OK)
         return rc;
@@ -192,6 +199,8 @@ client_rc_t client_upload_text(client_t *c, const char *name, const char *text, 
 {
     memset(out, 0, sizeof *out);
     pdds_strlcpy(out->name, name, sizeof out->name);
+    if (c->wr_upload < 0 || c->rd_pstatus < 0)
+        return CLIENT_ENOTPERMITTED;
     client_rc_t rc = wait_matched(c, c->wr_upload, c->rd_pstatus);
     if (rc != CLIENT_OK)
         return rc;

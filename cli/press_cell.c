@@ -86,6 +86,8 @@ typedef struct cell_opts {
     int n_plant_args;
     const char *runtime_args[16];
     int n_runtime_args;
+    const char *dds_config; /* --dds-config FILE, for every child (NULL: the loopback file) */
+    const char *security;   /* --security DIR: each child its role DIR/<role>, the cell engineer */
 } cell_opts_t;
 
 typedef struct cell {
@@ -133,6 +135,7 @@ static void usage(FILE *f)
         "                  [--mode lockstep|realtime] [--out DIR] [--hmi [--listen ADDR]]\n"
         "                  [--domain N] [--press ID] [--timeout S] [--demo] [--cpu auto|none|N]\n"
         "                  [--plant-arg ARG]... [--runtime-arg ARG]...\n"
+        "                  [--dds-config FILE] [--security DIR]\n"
         "\n"
         "Runs the press cell: press-plant, press-runtime and with --hmi press-hmi-bridge (from\n"
         "this program's folder) on a fresh DDS domain; uploads the profile, powers on, homes,\n"
@@ -158,6 +161,12 @@ static void usage(FILE *f)
         "                   the idlest allowed CPU when there are two or more, none leaves it\n"
         "                   to the kernel; the runtime's clients and recording use the others\n"
         "  --plant-arg ARG, --runtime-arg ARG  pass ARG on to that child (repeatable)\n"
+        "  --dds-config FILE  Cyclone DDS network configuration for the cell and every child\n"
+        "                   (default config/cyclonedds-local.xml, loopback)\n"
+        "  --security DIR   DDS Security with the PKI in DIR (make pki DIR=...): press-plant as\n"
+        "                   DIR/plant, press-runtime as DIR/runtime, the bridge as DIR/bridge,\n"
+        "                   this program (uploads, commands) as DIR/engineer; default none: the\n"
+        "                   domain is open\n"
         "\n"
         "exit codes:\n",
         cfg_default_path(), PRESS_SOURCE_DIR);
@@ -186,7 +195,8 @@ static int parse_opts(int argc, char **argv, cell_opts_t *o)
                      strcmp(a, "--out") == 0 || strcmp(a, "--listen") == 0 ||
                      strcmp(a, "--strokes") == 0 || strcmp(a, "--domain") == 0 ||
                      strcmp(a, "--timeout") == 0 || strcmp(a, "--plant-arg") == 0 ||
-                     strcmp(a, "--runtime-arg") == 0 || strcmp(a, "--cpu") == 0;
+                     strcmp(a, "--runtime-arg") == 0 || strcmp(a, "--cpu") == 0 ||
+                     strcmp(a, "--dds-config") == 0 || strcmp(a, "--security") == 0;
         if (takes && v == NULL) {
             fprintf(stderr, "press-cell: %s needs a value\n", a);
             return CELL_EUSAGE;
@@ -252,6 +262,16 @@ static int parse_opts(int argc, char **argv, cell_opts_t *o)
                 return CELL_EUSAGE;
             }
             (plant ? o->plant_args : o->runtime_args)[(*n)++] = argv[++i];
+        } else if (strcmp(a, "--dds-config") == 0) {
+            o->dds_config = argv[++i];
+            if (pdds_set_config("press-cell", o->dds_config) != 0)
+                return CELL_EUSAGE;
+        } else if (strcmp(a, "--security") == 0) {
+            o->security = argv[++i];
+            char own[4096];
+            snprintf(own, sizeof own, "%s/engineer", o->security);
+            if (pdds_set_security("press-cell", own) != 0)
+                return CELL_EUSAGE;
         } else if (strcmp(a, "--live") == 0) {
             o->live = true;
         } else if (strcmp(a, "--hmi") == 0) {
@@ -322,6 +342,18 @@ static int spawn_child(cell_t *c, int which, const char *prog, const char *const
     if (which != CHILD_HMI) {
         argv[n++] = "--mode";
         argv[n++] = c->o.mode;
+    }
+    static const char *const roles[CHILD_COUNT] = {
+        [CHILD_PLANT] = "plant", [CHILD_RUNTIME] = "runtime", [CHILD_HMI] = "bridge"};
+    char role[4200];
+    if (c->o.dds_config != NULL) {
+        argv[n++] = "--dds-config";
+        argv[n++] = c->o.dds_config;
+    }
+    if (c->o.security != NULL) {
+        snprintf(role, sizeof role, "%s/%s", c->o.security, roles[which]);
+        argv[n++] = "--security";
+        argv[n++] = role;
     }
     for (int i = 0; i < n_extra; i++)
         argv[n++] = extra[i];
@@ -678,12 +710,14 @@ static int run_strokes(cell_t *c)
  * writes), so that the runtime, started next, finds its drive from its first cycles on. */
 static int wait_for_plant(cell_t *c)
 {
-    dds_entity_t wr = pdds_writer(c->cl.pp, PDDS_DRIVE_OUTPUTS);
+    /* The plant's DriveInputs writer seen by a reader (under DDS Security the cell, an engineer,
+     * may read the process data but not write the drive's outputs). */
+    dds_entity_t wr = pdds_reader(c->cl.pp, PDDS_DRIVE_INPUTS);
     if (wr < 0)
         return CELL_ESTART;
     double end = client_now_s() + c->o.timeout_s;
     int rc = CELL_OK;
-    while (pdds_wait_matched_writer(wr, 1, 50) != DDS_RETCODE_OK) {
+    while (pdds_wait_matched_reader(wr, 1, 50) != DDS_RETCODE_OK) {
         if ((rc = supervise(c)) != CELL_OK)
             break;
         if (client_now_s() > end) {
@@ -910,6 +944,7 @@ int main(int argc, char **argv)
 
     printf("press-cell: %s, %s, %s on DDS domain %d, output in %s\n", c.o.profile, c.o.mode,
            c.o.live ? "live" : "counted strokes", c.domain, c.out_dir);
+    printf("press-cell: %s\n", pdds_security_banner());
     if (c.cpu >= 0)
         printf("press-cell: press-runtime and press-plant exchange on CPU %d\n", c.cpu);
     if (c.o.hmi)

@@ -22,8 +22,8 @@ static void usage(FILE *f)
         "  watch                   live terminal view at 10 Hz\n"
         "  record --seconds S --out FILE.csv\n"
         "\n"
-        "client commands take --press ID (default press-1) and --domain N (default\n"
-        "$PRESS_DOMAIN or 0).\n"
+        "client commands take --press ID (default press-1), --domain N (default\n"
+        "$PRESS_DOMAIN or 0), --dds-config FILE and --security DIR/ROLE (after the command).\n"
         "exit codes: 0 ok, 1 checks failed / refused, 2 usage or input error, 3 no runtime "
         "answered\n");
 }

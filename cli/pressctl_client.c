@@ -44,7 +44,9 @@ static void usage(FILE *f)
             "       pressctl watch [--seconds S]\n"
             "       pressctl record --seconds S --out FILE.csv\n"
             "options for all: --press ID (default press-1), --domain N (default $PRESS_DOMAIN\n"
-            "or 0), --timeout S (how long to wait for the runtime, default 5)\n"
+            "or 0), --timeout S (how long to wait for the runtime, default 5),\n"
+            "--dds-config FILE (default config/cyclonedds-local.xml), --security DIR/ROLE\n"
+            "(DDS Security identity made by make pki; default none: the domain is open)\n"
             "exit codes: 0 ok, 1 refused or rejected, 2 usage or input error, 3 no runtime\n"
             "answered within the timeout\n");
 }
@@ -103,6 +105,10 @@ static int parse_args(int argc, char **argv, args_t *a)
         } else if (o[0] == '-' && o[1] == '-' && v == NULL) {
             fprintf(stderr, "pressctl %s: %s needs a value\n", argv[0], o);
             return 2;
+        } else if (strcmp(o, "--dds-config") == 0 || strcmp(o, "--security") == 0) {
+            if (pdds_option("pressctl", o, v) < 0)
+                return 2;
+            i++;
         } else if (strcmp(o, "--press") == 0) {
             a->cc.press_id = argv[++i];
         } else if (strcmp(o, "--domain") == 0) {
@@ -157,6 +163,18 @@ static int no_runtime(const client_t *c, const args_t *a, const char *what)
     return 3;
 }
 
+/* DDS Security refused the reader or writer `what` needs (the role's permissions for this press).
+ */
+static int not_permitted(const client_t *c, const char *what)
+{
+    const char *role = pdds_security_role();
+    printf("not permitted: role %s may not %s\n", role ? role : "(none)", what);
+    fprintf(stderr,
+            "pressctl: DDS Security refused it for press '%s' (see %s/%s/permissions.xml)\n",
+            c->press_id, pdds_security_dir(), pdds_security_role());
+    return 1;
+}
+
 static int do_upload(client_t *c, const args_t *a)
 {
     client_upload_result_t r;
@@ -176,6 +194,8 @@ static int do_upload(client_t *c, const args_t *a)
     case CLIENT_EINPUT:
         fprintf(stderr, "pressctl upload: %s\n", r.reasons);
         break;
+    case CLIENT_ENOTPERMITTED:
+        return not_permitted(c, "upload");
     default:
         return no_runtime(c, a, "the upload");
     }
@@ -218,6 +238,8 @@ static int do_cmd(client_t *c, const args_t *a)
     else if (rc == CLIENT_REFUSED)
         printf("%s: refused: %s (axis %s)\n", a->pos[0], r.reason,
                client_axis_state_str(r.axis_state));
+    else if (rc == CLIENT_ENOTPERMITTED)
+        return not_permitted(c, "command");
     else
         return no_runtime(c, a, "the command");
     return client_rc_exit(rc);
@@ -280,7 +302,10 @@ static void print_active_alarms(client_t *c, FILE *f)
 
 static int do_status(client_t *c, const args_t *a)
 {
-    if (client_wait_status(c) != CLIENT_OK)
+    client_rc_t st = client_wait_status(c);
+    if (st == CLIENT_ENOTPERMITTED)
+        return not_permitted(c, "read the status");
+    if (st != CLIENT_OK)
         return no_runtime(c, a, "with its status");
     if (a->json) {
         print_status_json(&c->status);
@@ -309,7 +334,10 @@ static bool take_state(client_t *c, press_PressState *latest)
 
 static int do_watch(client_t *c, const args_t *a)
 {
-    if (client_wait_status(c) != CLIENT_OK)
+    client_rc_t st = client_wait_status(c);
+    if (st == CLIENT_ENOTPERMITTED)
+        return not_permitted(c, "read the status");
+    if (st != CLIENT_OK)
         return no_runtime(c, a, "with its status");
     catch_interrupts();
     bool tty = isatty(STDOUT_FILENO);
@@ -374,6 +402,10 @@ static int do_record(client_t *c, const args_t *a)
     client_state_csv_header(f);
     catch_interrupts();
 
+    if (c->rd_state < 0) {
+        fclose(f);
+        return not_permitted(c, "read PressState");
+    }
     unsigned long rows = 0, gaps = 0;
     unsigned long long first = 0, last = 0;
     double t0 = client_now_s();

@@ -10,6 +10,7 @@
 #include <unistd.h>
 #include <pthread.h>
 #include <sched.h>
+#include <limits.h>
 
 #ifndef PRESS_SOURCE_DIR
 #define PRESS_SOURCE_DIR "."
@@ -47,6 +48,143 @@ int pdds_domain_from_env(int cli_domain)
     return 0;
 }
 
+/* ---- deployment: network configuration and security identity ------------------------------ */
+
+/* The process's choices, set once from the command line before the participant is created. */
+static struct {
+    char config[4096];  /* --dds-config, absolute; "" when not given */
+    char sec_dir[4096]; /* --security DIR, absolute; "" when open */
+    char role[64];      /* --security .../ROLE */
+    char presses[PDDS_MAX_PRESSES][33];
+    int n_presses;
+    char banner[4300];
+} dep = {.presses = {"press-1"}, .n_presses = 1};
+
+static int readable(const char *path)
+{
+    return access(path, R_OK) == 0;
+}
+
+int pdds_set_config(const char *prog, const char *file)
+{
+    char abs[PATH_MAX];
+    if (file == NULL || *file == '\0') {
+        fprintf(stderr, "%s: --dds-config needs a file\n", prog);
+        return -1;
+    }
+    if (!readable(file) || realpath(file, abs) == NULL) {
+        fprintf(stderr, "%s: --dds-config %s: %s\n", prog, file, strerror(errno));
+        return -1;
+    }
+    if (strlen(abs) >= sizeof dep.config) {
+        fprintf(stderr, "%s: --dds-config %s: path longer than %zu characters\n", prog, file,
+                sizeof dep.config - 1);
+        return -1;
+    }
+    pdds_strlcpy(dep.config, abs, sizeof dep.config);
+    /* Also for the child processes (press-cell's), which inherit the environment. */
+    char uri[sizeof dep.config + 8];
+    snprintf(uri, sizeof uri, "file://%s", abs);
+    setenv("CYCLONEDDS_URI", uri, 1);
+    return 0;
+}
+
+int pdds_set_security(const char *prog, const char *dir_role)
+{
+    char abs[PATH_MAX];
+    if (dir_role == NULL || *dir_role == '\0') {
+        fprintf(stderr, "%s: --security needs DIR/ROLE (a folder made by make pki)\n", prog);
+        return -1;
+    }
+    if (realpath(dir_role, abs) == NULL) {
+        fprintf(stderr, "%s: --security %s: %s (expected DIR/ROLE, a folder made by make pki)\n",
+                prog, dir_role, strerror(errno));
+        return -1;
+    }
+    char *slash = strrchr(abs, '/');
+    if (slash == NULL || slash == abs || strlen(slash + 1) >= sizeof dep.role ||
+        strlen(abs) + 32 >= sizeof dep.sec_dir) {
+        fprintf(stderr, "%s: --security %s: expected DIR/ROLE (role name at most %zu characters)\n",
+                prog, dir_role, sizeof dep.role - 1);
+        return -1;
+    }
+    static const char *const role_files[] = {"cert.pem", "key.pem", "permissions.p7s"};
+    static const char *const dir_files[] = {"identity_ca.pem", "permissions_ca.pem",
+                                            "governance.p7s"};
+    char path[PATH_MAX + 64];
+    for (size_t i = 0; i < sizeof role_files / sizeof role_files[0]; i++) {
+        snprintf(path, sizeof path, "%s/%s", abs, role_files[i]);
+        if (!readable(path)) {
+            fprintf(stderr, "%s: --security %s: %s: %s (make pki DIR=... makes it)\n", prog,
+                    dir_role, path, strerror(errno));
+            return -1;
+        }
+    }
+    pdds_strlcpy(dep.role, slash + 1, sizeof dep.role);
+    *slash = '\0';
+    for (size_t i = 0; i < sizeof dir_files / sizeof dir_files[0]; i++) {
+        snprintf(path, sizeof path, "%s/%s", abs, dir_files[i]);
+        if (!readable(path)) {
+            fprintf(stderr, "%s: --security %s: %s: %s (make pki DIR=... makes it)\n", prog,
+                    dir_role, path, strerror(errno));
+            dep.role[0] = '\0';
+            return -1;
+        }
+    }
+    pdds_strlcpy(dep.sec_dir, abs, sizeof dep.sec_dir);
+    return 0;
+}
+
+int pdds_option(const char *prog, const char *opt, const char *val)
+{
+    int dds_config = strcmp(opt, "--dds-config") == 0;
+    if (!dds_config && strcmp(opt, "--security") != 0)
+        return 0;
+    if (val == NULL) {
+        fprintf(stderr, "%s: %s needs a value\n", prog, opt);
+        return -1;
+    }
+    int r = dds_config ? pdds_set_config(prog, val) : pdds_set_security(prog, val);
+    return r == 0 ? 2 : -1;
+}
+
+void pdds_set_presses(const char *const *press_ids, int n)
+{
+    if (n > PDDS_MAX_PRESSES)
+        n = PDDS_MAX_PRESSES;
+    dep.n_presses = n > 0 ? n : 0;
+    for (int i = 0; i < dep.n_presses; i++)
+        pdds_strlcpy(dep.presses[i], press_ids[i], sizeof dep.presses[i]);
+}
+
+void pdds_set_press(const char *press_id)
+{
+    pdds_set_presses(&press_id, 1);
+}
+
+const char *pdds_security_role(void)
+{
+    return dep.role[0] ? dep.role : NULL;
+}
+
+const char *pdds_security_dir(void)
+{
+    return dep.role[0] ? dep.sec_dir : NULL;
+}
+
+const char *pdds_config_file(void)
+{
+    return dep.config[0] ? dep.config : NULL;
+}
+
+const char *pdds_security_banner(void)
+{
+    if (dep.role[0] == '\0')
+        return "domain open: no --security, any participant on the domain may read and command";
+    snprintf(dep.banner, sizeof dep.banner, "DDS Security as role %s (%s)", dep.role, dep.sec_dir);
+    return dep.banner;
+}
+
 static void default_uri(void)
 {
     if (getenv("CYCLONEDDS_URI") == NULL) {
@@ -60,17 +198,72 @@ static void default_uri(void)
     }
 }
 
+/* The Security element of the configuration for the chosen identity (see the notes on DDS
+ * Security: file: URIs, the whole section in one fragment, AccessControl always given, because
+ * without it Cyclone silently allows everything). */
+static char *security_xml(void)
+{
+    const char *d = dep.sec_dir, *r = dep.role;
+    size_t n = 6 * strlen(d) + 3 * strlen(r) + 1024;
+    char *x = malloc(n);
+    if (x == NULL)
+        return NULL;
+    snprintf(x, n,
+             "<Domain Id=\"any\"><Security><Authentication>"
+             "<IdentityCA>file:%s/identity_ca.pem</IdentityCA>"
+             "<IdentityCertificate>file:%s/%s/cert.pem</IdentityCertificate>"
+             "<PrivateKey>file:%s/%s/key.pem</PrivateKey></Authentication>"
+             "<AccessControl><Governance>file:%s/governance.p7s</Governance>"
+             "<PermissionsCA>file:%s/permissions_ca.pem</PermissionsCA>"
+             "<Permissions>file:%s/%s/permissions.p7s</Permissions></AccessControl>"
+             "</Security></Domain>",
+             d, d, r, d, r, d, d, d, r);
+    return x;
+}
+
+/* Creates the participant: with the environment's configuration alone when there is nothing to
+ * add, else with that configuration plus the security section and `extra` (an XML fragment, may
+ * be NULL) in CYCLONEDDS_URI for the creation only (child processes and later participants get
+ * the plain one back). Not dds_create_domain: a domain created so outlives the participant, and
+ * its threads (encrypting) would still run while exit() tears down OpenSSL (seen: SIGSEGV in
+ * EVP_CipherInit_ex at exit); the implicit domain goes with the last participant. */
+static dds_entity_t create(int domain_id, const char *extra)
+{
+    if (dep.role[0] == '\0' && extra == NULL)
+        return dds_create_participant((dds_domainid_t)domain_id, NULL, NULL);
+    const char *base = getenv("CYCLONEDDS_URI");
+    char *saved = strdup(base);
+    char *sec = dep.role[0] ? security_xml() : NULL;
+    size_t n = strlen(base) + (sec ? strlen(sec) : 0) + (extra ? strlen(extra) : 0) + 4;
+    char *cfg = malloc(n);
+    if (saved == NULL || cfg == NULL || (dep.role[0] && sec == NULL)) {
+        free(saved);
+        free(cfg);
+        free(sec);
+        return DDS_RETCODE_OUT_OF_RESOURCES;
+    }
+    snprintf(cfg, n, "%s%s%s%s%s", base, sec ? "," : "", sec ? sec : "", extra ? "," : "",
+             extra ? extra : "");
+    setenv("CYCLONEDDS_URI", cfg, 1);
+    dds_entity_t pp = dds_create_participant((dds_domainid_t)domain_id, NULL, NULL);
+    setenv("CYCLONEDDS_URI", saved, 1);
+    free(saved);
+    free(cfg);
+    free(sec);
+    return pp;
+}
+
 dds_entity_t pdds_participant(int domain_id)
 {
     default_uri();
-    return dds_create_participant((dds_domainid_t)domain_id, NULL, NULL);
+    return create(domain_id, NULL);
 }
 
 dds_entity_t pdds_participant_rt(int domain_id, int recv_prio)
 {
     default_uri();
     if (recv_prio <= 0)
-        return dds_create_participant((dds_domainid_t)domain_id, NULL, NULL);
+        return pdds_participant(domain_id);
     struct sched_param sp = {.sched_priority = recv_prio};
     pthread_attr_t a;
     pthread_attr_init(&a);
@@ -92,33 +285,20 @@ dds_entity_t pdds_participant_rt(int domain_id, int recv_prio)
                 "press_dds: warning: realtime priority %d for DDS receive not permitted; "
                 "normal priority\n",
                 recv_prio);
-        return dds_create_participant((dds_domainid_t)domain_id, NULL, NULL);
+        return pdds_participant(domain_id);
     }
-    const char *base = getenv("CYCLONEDDS_URI");
-    char *saved = strdup(base);
-    size_t n = strlen(base) + 256;
-    char *uri = malloc(n);
-    if (saved == NULL || uri == NULL) {
-        free(saved);
-        free(uri);
-        return DDS_RETCODE_OUT_OF_RESOURCES;
-    }
-    snprintf(uri, n,
-             "%s,<Threads><Thread Name=\"recv\"><Scheduling><Class>realtime</Class>"
+    char threads[256];
+    snprintf(threads, sizeof threads,
+             "<Threads><Thread Name=\"recv\"><Scheduling><Class>realtime</Class>"
              "<Priority>%d</Priority></Scheduling></Thread></Threads>",
-             base, recv_prio);
-    setenv("CYCLONEDDS_URI", uri, 1);
-    dds_entity_t pp = dds_create_participant((dds_domainid_t)domain_id, NULL, NULL);
-    /* Later participants of this process (none in the press programs) get the plain config. */
-    setenv("CYCLONEDDS_URI", saved, 1);
-    free(uri);
-    free(saved);
+             recv_prio);
+    dds_entity_t pp = create(domain_id, threads);
     if (pp < 0) {
         fprintf(stderr,
                 "press_dds: warning: DDS receive thread at realtime priority failed "
                 "(%s); normal priority\n",
                 dds_strretcode(pp));
-        pp = dds_create_participant((dds_domainid_t)domain_id, NULL, NULL);
+        pp = pdds_participant(domain_id);
     }
     return pp;
 }
@@ -188,12 +368,26 @@ dds_entity_t pdds_topic(dds_entity_t pp, pdds_topic_t t)
     return tp;
 }
 
+/* Under security every reader and writer is in the partitions of its press ids: the roles'
+ * permissions are scoped to them (an operator of press-1 may not write PressCommand in press-2).
+ * On an open domain nothing changes: the default partition, as before. */
+static void partition(dds_qos_t *q)
+{
+    if (dep.role[0] == '\0' || dep.n_presses == 0)
+        return;
+    const char *ps[PDDS_MAX_PRESSES];
+    for (int i = 0; i < dep.n_presses; i++)
+        ps[i] = dep.presses[i];
+    dds_qset_partition(q, (uint32_t)dep.n_presses, ps);
+}
+
 static dds_entity_t reader(dds_entity_t pp, pdds_topic_t t, const dds_listener_t *l, int depth)
 {
     dds_entity_t tp = pdds_topic(pp, t);
     if (tp < 0)
         return tp;
     dds_qos_t *q = pdds_qos(t);
+    partition(q);
     if (depth > 0)
         dds_qset_history(q, DDS_HISTORY_KEEP_LAST, depth);
     dds_entity_t rd = dds_create_reader(pp, tp, q, l);
@@ -222,6 +416,7 @@ dds_entity_t pdds_writer(dds_entity_t pp, pdds_topic_t t)
     if (tp < 0)
         return tp;
     dds_qos_t *q = pdds_qos(t);
+    partition(q);
     dds_entity_t wr = dds_create_writer(pp, tp, q, NULL);
     dds_delete_qos(q);
     return wr;

@@ -1,6 +1,8 @@
 /* press_dds: opens the press cell's DDS contract (press.idl) with the QoS of each topic in one
- * place, on the loopback-only configuration in config/. Set-up only: none of these functions may
- * be called from the realtime cycle (they allocate and talk to the network stack). */
+ * place, on the loopback-only configuration in config/ unless `--dds-config FILE` names another
+ * (config/cyclonedds-lan.xml, config/cyclonedds-peers.xml), with DDS Security when
+ * `--security DIR/ROLE` names an identity made by `make pki`. Set-up only: none of these functions
+ * may be called from the realtime cycle (they allocate and talk to the network stack). */
 #ifndef PRESS_DDS_H
 #define PRESS_DDS_H
 
@@ -26,6 +28,44 @@ typedef enum pdds_topic {
 
 /* The domain id to use: `--domain N` when given (>= 0), else $PRESS_DOMAIN, else 0. */
 int pdds_domain_from_env(int cli_domain);
+
+/* ---- deployment: network configuration and security identity (every program) ---------------
+ *
+ * pdds_option() handles the options every program takes, with the same words and messages:
+ *   --dds-config FILE  the Cyclone DDS network configuration (default: config/cyclonedds-local.xml,
+ *                      loopback only; or $PRESS_DDS_CONFIG; or a CYCLONEDDS_URI set by the caller).
+ *                      It is also put into CYCLONEDDS_URI, so child processes inherit it.
+ *   --security DIR/ROLE  DDS Security with the identity in DIR/ROLE (DIR made by `make pki`:
+ *                      DIR/identity_ca.pem, DIR/permissions_ca.pem, DIR/governance.p7s and per role
+ *                      DIR/ROLE/cert.pem, key.pem, permissions.p7s). Every reader and writer is
+ * then in the partition named by the press id (pdds_set_press), to which the role's permissions are
+ * scoped. Without it the domain is open: any participant on it may read and command (behaviour as
+ * before). Returns 2 when it took `opt` and its value `val`, 0 when `opt` is not one of these, -1
+ * (message on stderr naming `prog`) when the value is missing or names no readable file or
+ * identity. */
+#define PDDS_OPTIONS_HELP                                                                          \
+    "  --dds-config FILE   Cyclone DDS network configuration (default "                            \
+    "config/cyclonedds-local.xml:\n"                                                               \
+    "                      loopback; config/cyclonedds-lan.xml, config/cyclonedds-peers.xml)\n"    \
+    "  --security DIR/ROLE DDS Security with the identity DIR/ROLE made by `make pki` (default:\n" \
+    "                      none, the domain is open)\n"
+int pdds_option(const char *prog, const char *opt, const char *val);
+/* The same as the options, for a program that has the values from elsewhere. */
+int pdds_set_config(const char *prog, const char *file);
+int pdds_set_security(const char *prog, const char *dir_role);
+/* The press id whose partition this process's readers and writers join under security (default
+ * press-1). A process that serves several presses gives them all (n <= PDDS_MAX_PRESSES). */
+#define PDDS_MAX_PRESSES 8
+void pdds_set_press(const char *press_id);
+void pdds_set_presses(const char *const *press_ids, int n);
+/* The role (the folder name of --security DIR/ROLE) and DIR; NULL when the domain is open. */
+const char *pdds_security_role(void);
+const char *pdds_security_dir(void);
+/* The configuration file given with --dds-config, NULL when none. */
+const char *pdds_config_file(void);
+/* One line for a program's start-up banner: "DDS Security as role R (DIR)" or "domain open: no
+ * --security, any participant on the domain may read and command". */
+const char *pdds_security_banner(void);
 
 /* Makes sure CYCLONEDDS_URI names the loopback configuration (config/cyclonedds-local.xml of the
  * source tree, or $PRESS_DDS_CONFIG) unless the caller set it already, then creates a participant

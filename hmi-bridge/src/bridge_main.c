@@ -28,7 +28,7 @@ static void usage(FILE *f)
             "  --rate-hz HZ        WebSocket snapshots per second, 20..200 (default 30)\n"
             "  --max-clients N     WebSocket clients at once, 1..%d (default 32)\n"
             "  --cmd-timeout-ms MS    wait for a CommandResult (default 2000)\n"
-            "  --upload-timeout-ms MS wait for a ProfileStatus (default 10000)\n",
+            "  --upload-timeout-ms MS wait for a ProfileStatus (default 10000)\n" PDDS_OPTIONS_HELP,
             BRIDGE_MAX_CLIENTS_LIMIT);
 }
 
@@ -93,7 +93,10 @@ static bridge_err_t parse_args(int argc, char **argv, bridge_config_t *c)
             ok = parse_int(v, 10, 600000, &c->cmd_timeout_ms);
         else if (strcmp(a, "--upload-timeout-ms") == 0)
             ok = parse_int(v, 10, 600000, &c->upload_timeout_ms);
-        else {
+        else if (strcmp(a, "--dds-config") == 0 || strcmp(a, "--security") == 0) {
+            if (pdds_option("press-hmi-bridge", a, v) < 0)
+                return BRIDGE_E_USAGE;
+        } else {
             fprintf(stderr, "press-hmi-bridge: unknown option '%s'\n", a);
             usage(stderr);
             return BRIDGE_E_USAGE;
@@ -105,6 +108,7 @@ static bridge_err_t parse_args(int argc, char **argv, bridge_config_t *c)
         i++;
     }
     c->domain = pdds_domain_from_env(domain);
+    pdds_set_press(c->press_id);
     return BRIDGE_OK;
 }
 
@@ -140,6 +144,7 @@ int main(int argc, char **argv)
            (int)(colon - host), colon == host ? "127.0.0.1" : host, http.port, cfg.press_id,
            cfg.domain, cfg.rate_hz, cfg.max_clients);
     fflush(stdout);
+    fprintf(stderr, "press-hmi-bridge: %s\n", pdds_security_banner());
 
     int sig = 0;
     sigwait(&sigs, &sig);

@@ -10,6 +10,7 @@
  *               [--encoder-noise-counts N] [--ram-noise-nm N] [--mismatch-pct P]
  *               [--force-scale K] [--no-blank] [--scatter-pct P] [--seed N]
  *               [--initial-angle RAD] [--encoder-offset COUNTS] [--max-cycles N] [--quiet]
+ *               [--dds-config FILE] [--security DIR/ROLE]
  *               [--wait listener|waitset] [--cpu N]
  *
  * Lockstep answers inside the DriveOutputs reader's data-available listener by default (on
@@ -89,6 +90,7 @@ static void usage(FILE *f)
                "  [--wait listener|waitset]   lockstep: answer inside Cyclone's data-available\n"
                "                              listener (default) or wake on a waitset\n"
                "  [--cpu N]                   every thread of the process on CPU N\n");
+    fputs(PDDS_OPTIONS_HELP, f);
 }
 
 static int num(const char *opt, const char *s, double lo, double hi, double *out)
@@ -164,6 +166,8 @@ static int parse(int argc, char **argv, opts_t *o)
             o->no_blank = 1, used = 0;
         else if (!strcmp(a, "--quiet"))
             o->quiet = 1, used = 0;
+        else if ((r = pdds_option("press-plant", a, v)) != 0)
+            r = r < 0 ? -1 : 0;
         else if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
             usage(stdout);
             exit(0);
@@ -584,6 +588,7 @@ int main(int argc, char **argv)
     sh.link.delay_cycles = o.delay_cycles;
     sh.link.rng = o.seed ^ 0xA5A5A5A5u;
     int domain = pdds_domain_from_env(o.domain);
+    pdds_set_press(o.press);
     int rc = 1;
     cpu_set_t others;
     if (o.cpu >= 0 && pdds_pin_threads("press-plant", o.cpu, &others) != 0)
@@ -615,9 +620,9 @@ int main(int argc, char **argv)
         goto err_entities;
     }
     if (!o.quiet)
-        fprintf(stderr, "press-plant: %s on domain %d, %s mode%s, %d sub-steps per %.3f ms\n",
+        fprintf(stderr, "press-plant: %s on domain %d, %s mode%s, %d sub-steps per %.3f ms; %s\n",
                 o.press, domain, o.mode, listen ? " (listener)" : "", pc.substeps,
-                pc.period_s * 1e3);
+                pc.period_s * 1e3, pdds_security_banner());
     if (rt) {
         go_realtime(o.quiet);
         run_realtime(&sh);

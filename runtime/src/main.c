@@ -6,7 +6,7 @@
  *                 [--state-dir DIR] [--record FILE.csv] [--profile FILE] [--period-us N]
  *                 [--cpu N] [--prio P] [--lockstep-timeout-ms N] [--watchdog-cycles N]
  *                 [--max-cycles N] [--wait listener|waitset] [--lockstep-max-speed X]
- *                 [--quiet]
+ *                 [--quiet] [--dds-config FILE] [--security DIR/ROLE]
  *
  * --state-dir: where accepted profiles are stored (DIR/profiles/NAME.json, written atomically)
  *   and the active one is named (DIR/active); both are reloaded at start. Default:
@@ -58,6 +58,7 @@ static void usage(FILE *f)
                "[--cpu N]\n"
                "  [--prio P] [--lockstep-timeout-ms N] [--watchdog-cycles N] [--max-cycles N]\n"
                "  [--wait listener|waitset] [--lockstep-max-speed X] [--quiet]\n");
+    fputs(PDDS_OPTIONS_HELP, f);
 }
 
 static int num(const char *opt, const char *s, double lo, double hi, double *out)
@@ -115,6 +116,8 @@ static int parse(int argc, char **argv, shell_opts_t *o)
             r = num(a, v, 0, 1e15, &x), o->max_cycles = (unsigned long long)x;
         else if (!strcmp(a, "--quiet"))
             o->quiet = 1, used = 0;
+        else if ((r = pdds_option("press-runtime", a, v)) != 0)
+            r = r < 0 ? -1 : 0;
         else if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
             usage(stdout);
             exit(0);
@@ -139,6 +142,7 @@ static int parse(int argc, char **argv, shell_opts_t *o)
         fprintf(stderr, "press-runtime: --press %s: 1 to 32 characters\n", o->press);
         return -1;
     }
+    pdds_set_press(o->press);
     return 0;
 }
 
@@ -187,8 +191,8 @@ static int open_dds(shell_t *sh)
             return -1;
         }
     if (!sh->o.quiet)
-        fprintf(stderr, "press-runtime: %s on domain %d, %s mode, period %.3f ms\n", sh->o.press,
-                domain, sh->o.mode, sh->rt.period_s * 1e3);
+        fprintf(stderr, "press-runtime: %s on domain %d, %s mode, period %.3f ms; %s\n",
+                sh->o.press, domain, sh->o.mode, sh->rt.period_s * 1e3, pdds_security_banner());
     return 0;
 }
 

@@ -1,0 +1,12 @@
+# Deployment beyond loopback (issue 18): DDS Security roles on loopback, and hosts as network
+# namespaces (tests/test_netns_*.sh, need root; they skip, exit 77, where namespaces cannot be
+# made).
+if(TARGET press-runtime AND TARGET press-plant)
+foreach(t test_security_roles)
+  add_test(NAME ${t}
+           COMMAND ${CMAKE_BINARY_DIR}/bin/test_cell_tool domain bash
+                   ${CMAKE_CURRENT_SOURCE_DIR}/${t}.sh ${CMAKE_BINARY_DIR}/bin ${PRESS_SOURCE_DIR}
+                   ${CMAKE_CURRENT_BINARY_DIR}/${t})
+  set_tests_properties(${t} PROPERTIES TIMEOUT 120 ENVIRONMENT "PRESS_SOURCE_DIR=${PRESS_SOURCE_DIR}")
+endforeach()
+endif()
