@@ -462,6 +462,26 @@ static void sleep_ms(int ms)
     nanosleep(&ts, NULL);
 }
 
+int pdds_runtime_present(dds_entity_t pp, const char *press_id, int wait_ms)
+{
+    dds_entity_t rd = pdds_reader(pp, PDDS_RUNTIME_STATUS);
+    if (rd < 0)
+        return rd;
+    int found = 0;
+    for (int waited = 0; waited <= wait_ms && !found; waited += 10) {
+        press_RuntimeStatus st;
+        void *buf[1] = {&st};
+        dds_sample_info_t si;
+        while (dds_take(rd, buf, &si, 1, 1) > 0)
+            if (si.valid_data && strcmp(st.press_id, press_id) == 0)
+                found = 1;
+        if (!found)
+            sleep_ms(10);
+    }
+    dds_delete(rd);
+    return found;
+}
+
 dds_return_t pdds_wait_matched_writer(dds_entity_t writer, uint32_t min_readers, int timeout_ms)
 {
     for (int waited = 0; waited <= timeout_ms; waited += 5) {

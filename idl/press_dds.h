@@ -95,6 +95,13 @@ dds_entity_t pdds_reader_listener(dds_entity_t pp, pdds_topic_t t, const dds_lis
 dds_entity_t pdds_reader_depth(dds_entity_t pp, pdds_topic_t t, int depth);
 dds_entity_t pdds_writer(dds_entity_t pp, pdds_topic_t t);
 
+/* Whether another press-runtime serves `press_id` on the participant's domain: a RuntimeStatus
+ * reader (transient-local: the newest status of every runtime arrives on matching) looks for one
+ * of that press id for up to wait_ms. Returns 1 when one came, 0 when none, a negative
+ * dds_return_t when the reader cannot be made. A runtime not yet discovered within wait_ms is not
+ * seen (discovery on loopback takes tens of ms, with DDS Security a few hundred). */
+int pdds_runtime_present(dds_entity_t pp, const char *press_id, int wait_ms);
+
 /* Reserves a DDS domain id in [first, last] that no other process on this machine holds, by
  * taking an exclusive flock on /tmp/press-dds-domain-<id>.lock (released when the process exits
  * or the fd is closed). The search starts at a pid-dependent id so that parallel runs spread out.

@@ -160,6 +160,12 @@ static void lock_memory(int quiet)
         fprintf(stderr, "press-runtime: memory locked\n");
 }
 
+/* How long the start looks for another runtime with our press id (pdds_runtime_present): an
+ * existing one is matched and its last status delivered in 16-46 ms on loopback, 180-240 ms with
+ * DDS Security (EC P-256; shared/notes), both with room for a loaded machine. */
+#define RUNTIME_SEEN_WAIT_MS        400
+#define RUNTIME_SEEN_WAIT_SECURE_MS 1500
+
 static int open_dds(shell_t *sh)
 {
     int domain = pdds_domain_from_env(sh->o.domain);
@@ -169,6 +175,21 @@ static int open_dds(shell_t *sh)
     if (sh->pp < 0) {
         fprintf(stderr, "press-runtime: participant on domain %d: %s\n", domain,
                 dds_strretcode(sh->pp));
+        return -1;
+    }
+    /* Two runtimes with one press id would both drive it (each sees the other's DriveOutputs
+     * answered: "drive left Operation enabled"); the one that comes second refuses. */
+    int other = pdds_runtime_present(sh->pp, sh->o.press,
+                                     pdds_security_role() ? RUNTIME_SEEN_WAIT_SECURE_MS
+                                                          : RUNTIME_SEEN_WAIT_MS);
+    if (other != 0) {
+        if (other > 0)
+            fprintf(stderr,
+                    "press-runtime: another press-runtime serves %s on domain %d (its "
+                    "RuntimeStatus is there); not starting a second one for the same press\n",
+                    sh->o.press, domain);
+        else
+            fprintf(stderr, "press-runtime: RuntimeStatus reader: %s\n", dds_strretcode(other));
         return -1;
     }
     dds_listener_t *l = shell_rt_listener(sh);
