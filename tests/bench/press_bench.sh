@@ -20,6 +20,8 @@
 #  6 HMI load: the runtime's p99 with the bridge and 0 / 20 WebSocket clients, and with 0 / 10
 #    extra PressState subscriber processes, each condition a fresh realtime session, alternated;
 #  7 memory: peak RSS (VmHWM) of every process;
+#  8 DDS Security: the lockstep exchange round trip with security on (make pki, every process
+#    under its role) against off, alternated sessions in this run, as a ratio;
 #  and, from bench_profile (issue 3), compiling a 10,000-point table and one cam_eval.
 #
 # Usage: press_bench.sh --bin DIR --src DIR --out DIR [--quick] [--report-only]
@@ -49,7 +51,8 @@ HMI_REPS=6  # rounds of the four HMI conditions (one session each)
 HMI_S=8     # each HMI / subscriber window
 UP_WIN_S=3  # idle and upload windows
 UP_REPS=5   # idle/upload window pairs
-if [ $QUICK = 1 ]; then WAKE_REPS=2 WAKE_S=5 EXCH_S=4 PERF_S=3 HMI_REPS=2 HMI_S=5 UP_WIN_S=1 UP_REPS=2; fi
+SEC_REPS=3  # open/secure lockstep session pairs (item 8), EXCH_S each
+if [ $QUICK = 1 ]; then WAKE_REPS=2 WAKE_S=5 EXCH_S=4 PERF_S=3 HMI_REPS=2 HMI_S=5 UP_WIN_S=1 UP_REPS=2 SEC_REPS=1; fi
 PERIOD_US=1000
 PRIO=49     # press-runtime's default SCHED_FIFO priority; cyclictest gets the same
 RT_KERNEL=$(cat /sys/kernel/realtime 2>/dev/null || echo 0) # 1 on a PREEMPT_RT kernel
@@ -111,8 +114,10 @@ reserve_domain() {
 for i in 1 2 3 4 5; do reserve_domain; done
 D_WAKE=${DOMAINS[0]} D_EXCH=${DOMAINS[1]} D_UP=${DOMAINS[2]} D_HMI=${DOMAINS[3]} D_CELL=${DOMAINS[4]}
 
+# DDS Security of the session (item 8): empty, or --security DIR/<role> for each process.
+CTL_SEC=() PL_SEC=() RT_SEC=()
 status_json() { # domain -> RuntimeStatus as JSON on stdout (empty when none)
-    "$BIN/pressctl" status --json --domain "$1" --press $PRESS 2>/dev/null
+    "$BIN/pressctl" status --json --domain "$1" --press $PRESS "${CTL_SEC[@]}" 2>/dev/null
 }
 wait_status() { # domain timeout_s
     local t=0
@@ -139,12 +144,12 @@ session_start() { # name domain mode [runtime args...]
         pl_extra=(--pd-loss-cycles 60)
         rt_extra=(--watchdog-cycles 50)
     fi
-    "$BIN/press-plant" --domain "$dom" --mode "$mode" --press $PRESS --quiet "${pl_extra[@]}" \
+    "$BIN/press-plant" --domain "$dom" --mode "$mode" --press $PRESS --quiet "${pl_extra[@]}" "${PL_SEC[@]}" \
         >"$RAW/$name.plant.log" 2>&1 &
     PL_PID=$!
     PIDS+=("$PL_PID")
     "$BIN/press-runtime" --domain "$dom" --mode "$mode" --press $PRESS \
-        --state-dir "$RAW/$name.state" --profile "$PROFILE" "${rt_extra[@]}" "$@" \
+        --state-dir "$RAW/$name.state" --profile "$PROFILE" "${rt_extra[@]}" "${RT_SEC[@]}" "$@" \
         >"$RAW/$name.runtime.log" 2>&1 &
     RT_PID=$!
     PIDS+=("$RT_PID")
@@ -156,7 +161,7 @@ session_start() { # name domain mode [runtime args...]
 # RAW/name.motion.log. Returns 1 when the press is not stroking by then.
 ensure_stroking() { # name domain timeout_s
     local name=$1 dom=$2 end=$((SECONDS + $3)) st state
-    c() { "$BIN/pressctl" cmd "$@" --domain "$dom" --press $PRESS --timeout 15; }
+    c() { "$BIN/pressctl" cmd "$@" --domain "$dom" --press $PRESS --timeout 15 "${CTL_SEC[@]}"; }
     while [ $SECONDS -lt $end ]; do
         st=$(status_json "$dom") || { sleep 0.5; continue; }
         state=$(jq -r .axis_state <<<"$st")
@@ -192,7 +197,7 @@ window_begin() { # name domain timeout_s
     WINDOW_RESET=false
     local try
     for try in 1 2; do
-        if "$BIN/pressctl" cmd reset-stats --domain "$2" --press $PRESS --timeout 15 \
+        if "$BIN/pressctl" cmd reset-stats --domain "$2" --press $PRESS --timeout 15 "${CTL_SEC[@]}" \
             >>"$RAW/$1.motion.log" 2>&1; then
             WINDOW_RESET=true
             return 0
@@ -255,7 +260,7 @@ if [ $REPORT_ONLY = 1 ] && [ -f "$RAW/settings.sh" ]; then
     . "$RAW/settings.sh" # the windows the raw outputs were taken with
 fi
 measure() {
-declare -p QUICK WAKE_REPS WAKE_S EXCH_S PERF_S HMI_REPS HMI_S UP_WIN_S UP_REPS >"$RAW/settings.sh"
+declare -p QUICK WAKE_REPS WAKE_S EXCH_S PERF_S HMI_REPS HMI_S UP_WIN_S UP_REPS SEC_REPS >"$RAW/settings.sh"
 log "output in $OUT; domains ${DOMAINS[*]}; windows: wake ${WAKE_S}s x$((2 * WAKE_REPS)), hmi ${HMI_S}s x$((4 * HMI_REPS))"
 
 # ---- 3, 4: cycle cost and in-process simulation speed (no DDS) -------------------------------
@@ -309,6 +314,32 @@ jq -n --argjson a "$s0" --argjson b "$s1" --arg t0 "$t0" --arg t1 "$t1" '
 session_stop exch "$D_EXCH"
 log "exchange: ddsperf again, ${PERF_S}s"
 ddsperf_run perf2 "$D_EXCH" "$PERF_S"
+
+# ---- 8: the exchange with DDS Security on against off -----------------------------------------
+# SEC_REPS pairs of lockstep sessions, open and secure alternated (which comes first alternates
+# too), each a window of EXCH_S on the stroking press begun with reset-stats; the runtime's
+# exchange statistic, medians of each condition.
+if "$SRC/config/security/make-pki.sh" "$RAW/pki" >"$RAW/pki.log" 2>&1; then
+    for rep in $(seq "$SEC_REPS"); do
+        order="open on"
+        [ $((rep % 2)) = 0 ] && order="on open"
+        for cond in $order; do
+            if [ "$cond" = on ]; then
+                CTL_SEC=(--security "$RAW/pki/engineer") PL_SEC=(--security "$RAW/pki/plant")
+                RT_SEC=(--security "$RAW/pki/runtime")
+            fi
+            log "security $rep: lockstep exchange, security $cond, ${EXCH_S}s"
+            session_start "sec_${cond}_$rep" "$D_EXCH" lockstep
+            window_begin "sec_${cond}_$rep" "$D_EXCH" 30
+            sleep "$EXCH_S"
+            window_end "sec_${cond}_$rep" "$D_EXCH"
+            session_stop "sec_${cond}_$rep" "$D_EXCH"
+            CTL_SEC=() PL_SEC=() RT_SEC=()
+        done
+    done
+else
+    log "security: make-pki.sh failed (see $RAW/pki.log); not measured"
+fi
 
 # Three alternated pairs of 10 strokes: press-cell as it places the exchange by default (one CPU)
 # and with --cpu none; a 3-stroke run lasts half a second, which the host's noise moves by 20 %.
@@ -478,6 +509,8 @@ jq -n \
     --argjson wsload "$(jlist "$RAW"/hmi_ws20_*.load.json)" \
     --argjson subs_rss "$subs_vmhwm" \
     --argjson mem "$(cat "$RAW"/*.mem.json | jq -s '.')" \
+    --argjson sec_open "$(jlist "$RAW"/sec_open_*.status.json)" \
+    --argjson sec_on "$(jlist "$RAW"/sec_on_*.status.json)" \
     -f "$SRC/tests/bench/results.jq" >"$OUT/results.json"
 
 jq -r -f "$SRC/tests/bench/table.jq" "$OUT/results.json" | tee "$OUT/table.md"

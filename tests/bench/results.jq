@@ -114,6 +114,16 @@ def wake_summary: {p50_us: agg("p50_us"), p99_us: agg("p99_us"), p999_us: agg("p
         compute_p99_us: {ws0: $w0c, ws20: $w20c, sub0: $s0c, sub10: $s10c},
         change: {ws: change($w0p; $w20p), sub: change($s0p; $s10p),
                  ws_compute: change($w0c; $w20c), sub_compute: change($s0c; $s10c)}},
+  security: ($sec_open | used | map(.stats.exchange_p50_us) | median) as $so50
+    | ($sec_on | used | map(.stats.exchange_p50_us) | median) as $ss50
+    | ($sec_open | used | map(.stats.exchange_p99_us) | median) as $so99
+    | ($sec_on | used | map(.stats.exchange_p99_us) | median) as $ss99
+    | {method: "press-runtime's exchange statistic in lockstep (DriveOutputs written to the matching DriveInputs read), sessions with DDS Security (make pki; plant, runtime and the client under their roles; governance: discovery and liveliness encrypted, the process data signed, one layer) alternated with open ones in this run, each a window begun with reset-stats on the stroking press; medians over the windows",
+       windows_used: {open: ($sec_open | used | length), secure: ($sec_on | used | length),
+                      of: ($sec_open | length)},
+       open: {p50_us: $so50, p99_us: $so99}, secure: {p50_us: $ss50, p99_us: $ss99},
+       ratio: {p50: ratio($ss50; $so50), p99: ratio($ss99; $so99)},
+       open_runs: ($sec_open | map(.stats // null)), secure_runs: ($sec_on | map(.stats // null))},
   memory_vmhwm_kB: ($rss + {"press-cell": $cell_rss, "pressctl upload": $upctl_rss,
                             "bench_sub (each)": $subs_rss, "bench_upload": ($up.vmhwm_kB // null),
                             "bench_cycle": ($cycle.vmhwm_kB // null)}),
@@ -122,6 +132,7 @@ def wake_summary: {p50_us: agg("p50_us"), p99_us: agg("p99_us"), p999_us: agg("p
     (if $rws.p50_us == null then "press-runtime wake-up: no RuntimeStatus from the realtime sessions" else empty end),
     (if $ex.p50_us == null then "exchange: no RuntimeStatus from the lockstep session" else empty end),
     (if $ipc_rt == null then "callgrind: no instruction total" else empty end),
+    (if ($sec_on | used | length) == 0 or ($sec_open | used | length) == 0 then "security: no stroking open and secure lockstep windows (see raw/sec_*)" else empty end),
     (if ($cells | map(.sim_speed_factor? // null) | median) == null then "press-cell lockstep summaries: no sim_speed_factor (exit codes \($cell_rcs))" else empty end),
     (if ($up.accepted // null) == null then "upload: bench_upload gave no result" else empty end)
   ]
@@ -132,6 +143,8 @@ def wake_summary: {p50_us: agg("p50_us"), p99_us: agg("p99_us"), p999_us: agg("p
      verdict: verdict(cmp($r.wakeup.ratio.p99; . <= 1.2))},
     {what: "exchange p50 ratio to ddsperf", value: $r.exchange.ratio.p50, target: "<= 1.5",
      verdict: verdict(cmp($r.exchange.ratio.p50; . <= 1.5))},
+    {what: "exchange p50 with DDS Security / without, lockstep", value: $r.security.ratio.p50,
+     target: "<= 1.6", verdict: verdict(cmp($r.security.ratio.p50; . <= 1.6))},
     {what: "compute p99, press-runtime realtime (us)", value: $rt_compute_p99, target: "< 20",
      verdict: verdict(cmp($rt_compute_p99; . < 20))},
     {what: "compute p99, bench_cycle in-process (us)", value: ($cycle.compute_p99_us // null),

@@ -31,6 +31,7 @@ def row(a; b; c; d; e; g; h): "| \(a) | \(b) | \(c) | \(d) | \(e) | \(g) | \(h) 
   row("6"; "p99 (us), 0 / 20 WebSocket clients"; "\($h.latency_p99_us.ws0 | f(0)) / \($h.latency_p99_us.ws20 | f(0))"; "compute p99 \($h.compute_p99_us.ws0 | f(1)) / \($h.compute_p99_us.ws20 | f(1))"; ($h.change.ws | sgn); "abs <= 10 %"; v("HMI: p99 change with 20 WebSocket clients")),
   row("6"; "p99 (us), 0 / 10 PressState subscribers"; "\($h.latency_p99_us.sub0 | f(0)) / \($h.latency_p99_us.sub10 | f(0))"; "compute p99 \($h.compute_p99_us.sub0 | f(1)) / \($h.compute_p99_us.sub10 | f(1))"; ($h.change.sub | sgn); "abs <= 10 %"; v("HMI: p99 change with 10 PressState subscribers"))
   ]
+  + [row("8"; "exchange p50 (us), DDS Security on / off"; "\($r.security.secure.p50_us | f(0)) / \($r.security.open.p50_us | f(0))"; "p99 \($r.security.secure.p99_us | f(0)) / \($r.security.open.p99_us | f(0)); windows \($r.security.windows_used.secure) / \($r.security.windows_used.open) of \($r.security.windows_used.of)"; ($r.security.ratio.p50 | f(2)); "ratio <= 1.6"; v("exchange p50 with DDS Security / without, lockstep"))]
   + ($r.memory_vmhwm_kB | to_entries | map(row("7"; "peak RSS \(.key) (MB)"; (if .value == null then null else .value / 1024 end | f(1)); ""; ""; ""; "")))
   + ["",
      "Machine: \($r.machine.nproc) cores, \($r.machine.cpu), kernel \($r.machine.kernel) (\($r.machine.preempt)); commit \($r.machine.commit); \($r.machine.date)\(if $r.machine.quick then " (--quick)" else "" end)",
