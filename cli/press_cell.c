@@ -15,6 +15,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "cell_multi.h"
 #include "cell_proc.h"
 #include "cell_report.h"
 #include "client.h"
@@ -88,6 +89,8 @@ typedef struct cell_opts {
     int n_runtime_args;
     const char *dds_config; /* --dds-config FILE, for every child (NULL: the loopback file) */
     const char *security;   /* --security DIR: each child its role DIR/<role>, the cell engineer */
+    int presses;            /* --presses N: N presses in one cell (cell_multi.c); 1: this one */
+    bool press_given;
 } cell_opts_t;
 
 typedef struct cell {
@@ -135,7 +138,7 @@ static void usage(FILE *f)
         "                  [--mode lockstep|realtime] [--out DIR] [--hmi [--listen ADDR]]\n"
         "                  [--domain N] [--press ID] [--timeout S] [--demo] [--cpu auto|none|N]\n"
         "                  [--plant-arg ARG]... [--runtime-arg ARG]...\n"
-        "                  [--dds-config FILE] [--security DIR]\n"
+        "                  [--dds-config FILE] [--security DIR] [--presses N]\n"
         "\n"
         "Runs the press cell: press-plant, press-runtime and with --hmi press-hmi-bridge (from\n"
         "this program's folder) on a fresh DDS domain; uploads the profile, powers on, homes,\n"
@@ -167,6 +170,10 @@ static void usage(FILE *f)
         "                   DIR/plant, press-runtime as DIR/runtime, the bridge as DIR/bridge,\n"
         "                   this program (uploads, commands) as DIR/engineer; default none: the\n"
         "                   domain is open\n"
+        "  --presses N      N presses (2..8) in one cell on one domain: press-1 .. press-N, each\n"
+        "                   a cell of its own (OUT/press-K: its summary, recording and logs;\n"
+        "                   with --hmi its bridge on the --listen port + K - 1); each summary\n"
+        "                   is printed; the exit code is the first press's that failed\n"
         "\n"
         "exit codes:\n",
         cfg_default_path(), PRESS_SOURCE_DIR);
@@ -196,7 +203,8 @@ static int parse_opts(int argc, char **argv, cell_opts_t *o)
                      strcmp(a, "--strokes") == 0 || strcmp(a, "--domain") == 0 ||
                      strcmp(a, "--timeout") == 0 || strcmp(a, "--plant-arg") == 0 ||
                      strcmp(a, "--runtime-arg") == 0 || strcmp(a, "--cpu") == 0 ||
-                     strcmp(a, "--dds-config") == 0 || strcmp(a, "--security") == 0;
+                     strcmp(a, "--dds-config") == 0 || strcmp(a, "--security") == 0 ||
+                     strcmp(a, "--presses") == 0;
         if (takes && v == NULL) {
             fprintf(stderr, "press-cell: %s needs a value\n", a);
             return CELL_EUSAGE;
@@ -211,6 +219,15 @@ static int parse_opts(int argc, char **argv, cell_opts_t *o)
             o->profile = argv[++i];
         } else if (strcmp(a, "--press") == 0) {
             o->press_id = argv[++i];
+            o->press_given = true;
+        } else if (strcmp(a, "--presses") == 0) {
+            errno = 0;
+            long n = strtol(argv[++i], &end, 10);
+            if (*end != '\0' || errno || n < 1 || n > 8) {
+                fprintf(stderr, "press-cell: --presses %s: a count in [1, 8]\n", argv[i]);
+                return CELL_EUSAGE;
+            }
+            o->presses = (int)n;
         } else if (strcmp(a, "--out") == 0) {
             o->out = argv[++i];
         } else if (strcmp(a, "--listen") == 0) {
@@ -282,6 +299,11 @@ static int parse_opts(int argc, char **argv, cell_opts_t *o)
             fprintf(stderr, "press-cell: unknown option %s (see --help)\n", a);
             return CELL_EUSAGE;
         }
+    }
+    if (o->presses > 1 && (o->press_given || o->demo)) {
+        fprintf(stderr, "press-cell: --presses N names the presses press-1 .. press-N; drop "
+                        "--press/--demo\n");
+        return CELL_EUSAGE;
     }
     if (o->live && strokes_given) {
         fprintf(stderr, "press-cell: --strokes N or --live, not both\n");
@@ -929,6 +951,26 @@ int main(int argc, char **argv)
     if (c.domain < 0) {
         fprintf(stderr, "press-cell: no free DDS domain id in [1, 99]\n");
         return CELL_ESTART;
+    }
+    if (c.o.presses > 1) {
+        struct sigaction sm;
+        memset(&sm, 0, sizeof sm);
+        sm.sa_handler = on_signal;
+        sigaction(SIGINT, &sm, NULL);
+        sigaction(SIGTERM, &sm, NULL);
+        printf("press-cell: %d presses on DDS domain %d, output in %s/press-1 .. press-%d\n",
+               c.o.presses, c.domain, c.out_dir, c.o.presses);
+        cell_multi_t m = {.presses = c.o.presses,
+                          .domain = c.domain,
+                          .out = c.out_dir,
+                          .listen = c.o.listen,
+                          .hmi = c.o.hmi};
+        rc = cell_multi_run(&m, argc, argv, &interrupts);
+        if (rc != CELL_OK)
+            fprintf(stderr, "press-cell: exit %d: %s\n", rc, cell_exit_str(rc));
+        if (c.domain_fd >= 0)
+            close(c.domain_fd);
+        return rc;
     }
     c.progress_tty = isatty(STDERR_FILENO);
     if ((rc = choose_cpu(&c)) != CELL_OK)
