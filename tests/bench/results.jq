@@ -114,7 +114,7 @@ def wake_summary: {p50_us: agg("p50_us"), p99_us: agg("p99_us"), p999_us: agg("p
         compute_p99_us: {ws0: $w0c, ws20: $w20c, sub0: $s0c, sub10: $s10c},
         change: {ws: change($w0p; $w20p), sub: change($s0p; $s10p),
                  ws_compute: change($w0c; $w20c), sub_compute: change($s0c; $s10c)}},
-  security: ($sec_open | used | map(.stats.exchange_p50_us) | median) as $so50
+  security: (($sec_open | used | map(.stats.exchange_p50_us) | median) as $so50
     | ($sec_on | used | map(.stats.exchange_p50_us) | median) as $ss50
     | ($sec_open | used | map(.stats.exchange_p99_us) | median) as $so99
     | ($sec_on | used | map(.stats.exchange_p99_us) | median) as $ss99
@@ -123,7 +123,7 @@ def wake_summary: {p50_us: agg("p50_us"), p99_us: agg("p99_us"), p999_us: agg("p
                       of: ($sec_open | length)},
        open: {p50_us: $so50, p99_us: $so99}, secure: {p50_us: $ss50, p99_us: $ss99},
        ratio: {p50: ratio($ss50; $so50), p99: ratio($ss99; $so99)},
-       open_runs: ($sec_open | map(.stats // null)), secure_runs: ($sec_on | map(.stats // null))},
+       open_runs: ($sec_open | map(.stats // null)), secure_runs: ($sec_on | map(.stats // null))}),
   memory_vmhwm_kB: ($rss + {"press-cell": $cell_rss, "pressctl upload": $upctl_rss,
                             "bench_sub (each)": $subs_rss, "bench_upload": ($up.vmhwm_kB // null),
                             "bench_cycle": ($cycle.vmhwm_kB // null)}),
