@@ -13,6 +13,9 @@ target_include_directories(bridge_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src ${
 target_link_libraries(bridge_core PUBLIC press_dds pressmodel PkgConfig::CJSON ${CIVETWEB_LIB}
   Threads::Threads m)
 
+# The login (tokens and roles) of the HTTP side.
+target_sources(bridge_core PRIVATE src/bridge_auth.c)
+
 add_executable(press-hmi-bridge src/bridge_main.c)
 target_link_libraries(press-hmi-bridge PRIVATE bridge_core)
 target_compile_definitions(press-hmi-bridge PRIVATE PRESS_SOURCE_DIR="${PRESS_SOURCE_DIR}")

@@ -2,7 +2,7 @@
 # namespaces (tests/test_netns_*.sh, need root; they skip, exit 77, where namespaces cannot be
 # made).
 if(TARGET press-runtime AND TARGET press-plant)
-foreach(t test_security_roles test_runtime_duplicate test_cell_presses)
+foreach(t test_security_roles test_runtime_duplicate test_cell_presses test_bridge_login)
   add_test(NAME ${t}
            COMMAND ${CMAKE_BINARY_DIR}/bin/test_cell_tool domain bash
                    ${CMAKE_CURRENT_SOURCE_DIR}/${t}.sh ${CMAKE_BINARY_DIR}/bin ${PRESS_SOURCE_DIR}

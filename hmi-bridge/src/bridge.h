@@ -72,6 +72,8 @@ typedef struct bridge_config {
     int max_clients;        /* WebSocket clients at once */
     int cmd_timeout_ms;     /* runtime answer to a command */
     int upload_timeout_ms;  /* runtime answer to an upload (validation takes longer) */
+    char tls_cert[1024];    /* --tls-cert: PEM with certificate and key; "" = plain HTTP */
+    const struct bridge_auth *auth; /* --auth-tokens (bridge_auth.h); NULL = no login */
 } bridge_config_t;
 
 /* ---- Latest view of the press (bridge_dds.c fills it, everyone else copies it) -------------- */

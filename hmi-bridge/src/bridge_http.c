@@ -16,6 +16,7 @@
 #include <civetweb.h>
 
 #include "bridge.h"
+#include "bridge_auth.h"
 
 #define CAPACITY_POINTS 121
 
@@ -89,6 +90,12 @@ static int check_request(struct mg_connection *conn, const char *method)
     if (!origin_ok(conn))
         return send_error(conn, 403, "cross-origin request refused (Origin %s)",
                           mg_get_header(conn, "Origin"));
+    /* The login (--auth-tokens): a token for every API call, the operator role for a POST. */
+    const bridge_http_t *hh = mg_get_user_data(mg_get_context(conn));
+    char why[256];
+    int arc = bridge_auth_check(hh->cfg->auth, conn, strcmp(method, "POST") == 0, why, sizeof why);
+    if (arc != 0)
+        return send_error(conn, arc, "%s", why);
     if (strcmp(method, "POST") == 0) {
         const char *ct = mg_get_header(conn, "Content-Type");
         if (ct == NULL || strncmp(ct, "application/json", 16) != 0)
@@ -177,6 +184,7 @@ static int h_status(struct mg_connection *conn, void *cbdata)
     cJSON_AddStringToObject(o, "press_id", h->cfg->press_id);
     cJSON_AddNumberToObject(o, "domain", h->cfg->domain);
     cJSON_AddStringToObject(o, "client_id", h->dds->client_id);
+    cJSON_AddStringToObject(o, "role", bridge_role_str(bridge_auth_role(h->cfg->auth, conn)));
     cJSON_AddItemToObject(o, "bridge", bridge_stream_json(h->stream));
     return send_json(conn, 200, o);
 }
@@ -329,6 +337,9 @@ bridge_err_t bridge_http_init(bridge_http_t *h, const bridge_config_t *cfg, brid
     if (h->capacity_text == NULL)
         return BRIDGE_E_NOMEM;
 
+    /* TLS (--tls-cert): civetweb's, on the same address; "s" marks the port as TLS. */
+    char listen_ports[sizeof cfg->listen + 2];
+    snprintf(listen_ports, sizeof listen_ports, "%s%s", cfg->listen, cfg->tls_cert[0] ? "s" : "");
     char threads[16];
     /* Each WebSocket holds a worker for its whole life; HTTP requests need some more. */
     snprintf(threads, sizeof threads, "%d", cfg->max_clients + 16);
@@ -338,19 +349,20 @@ bridge_err_t bridge_http_init(bridge_http_t *h, const bridge_config_t *cfg, brid
      * peer's connection fails and frees its slot instead of holding it. */
     // clang-format off
     const char *options[] = {
-        "listening_ports", cfg->listen,
+        "listening_ports", listen_ports,
         "num_threads", threads,
         "request_timeout_ms", "10000",
         "enable_keep_alive", "no",
         "websocket_timeout_ms", "5000",
         "enable_websocket_ping_pong", "yes",
+        cfg->tls_cert[0] ? "ssl_certificate" : NULL, cfg->tls_cert,
         NULL, NULL,
     };
     // clang-format on
     struct mg_callbacks cb;
     memset(&cb, 0, sizeof cb);
     cb.log_message = log_message;
-    mg_init_library(0);
+    mg_init_library(cfg->tls_cert[0] ? MG_FEATURES_SSL : 0);
     h->ctx = mg_start(&cb, h, options);
     if (h->ctx == NULL) {
         fprintf(stderr, "press-hmi-bridge: cannot listen on %s (address in use or invalid)\n",

@@ -4,8 +4,10 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "bridge.h"
+#include "bridge_auth.h"
 
 #ifndef PRESS_SOURCE_DIR
 #define PRESS_SOURCE_DIR "."
@@ -30,6 +32,12 @@ static void usage(FILE *f)
             "  --cmd-timeout-ms MS    wait for a CommandResult (default 2000)\n"
             "  --upload-timeout-ms MS wait for a ProfileStatus (default 10000)\n" PDDS_OPTIONS_HELP,
             BRIDGE_MAX_CLIENTS_LIMIT);
+    fputs("  --tls-cert FILE     HTTPS/WSS with this PEM (certificate and private key)\n"
+          "  --auth-tokens FILE  login: lines `operator|viewer TOKEN [NAME]`; every API call and\n"
+          "                      the WebSocket need a token (Authorization: Bearer TOKEN or\n"
+          "                      ?token=TOKEN, the page takes it from its URL); a viewer sees\n"
+          "                      no command buttons and its POSTs are refused (403)\n",
+          f);
 }
 
 static bool parse_int(const char *s, long lo, long hi, int *out)
@@ -93,7 +101,24 @@ static bridge_err_t parse_args(int argc, char **argv, bridge_config_t *c)
             ok = parse_int(v, 10, 600000, &c->cmd_timeout_ms);
         else if (strcmp(a, "--upload-timeout-ms") == 0)
             ok = parse_int(v, 10, 600000, &c->upload_timeout_ms);
-        else if (strcmp(a, "--dds-config") == 0 || strcmp(a, "--security") == 0) {
+        else if (strcmp(a, "--tls-cert") == 0) {
+            char why[400];
+            if (!bridge_tls_usable(why, sizeof why)) {
+                fprintf(stderr, "press-hmi-bridge: --tls-cert: no TLS with this civetweb: %s\n",
+                        why);
+                return BRIDGE_E_USAGE;
+            }
+            ok = strlen(v) < sizeof c->tls_cert && access(v, R_OK) == 0 &&
+                 (pdds_strlcpy(c->tls_cert, v, sizeof c->tls_cert), true);
+        } else if (strcmp(a, "--auth-tokens") == 0) {
+            static bridge_auth_t auth; /* lives as long as the process */
+            char err[1400];
+            if (bridge_auth_load(&auth, v, err, sizeof err) != 0) {
+                fprintf(stderr, "press-hmi-bridge: %s\n", err);
+                return BRIDGE_E_USAGE;
+            }
+            c->auth = &auth;
+        } else if (strcmp(a, "--dds-config") == 0 || strcmp(a, "--security") == 0) {
             if (pdds_option("press-hmi-bridge", a, v) < 0)
                 return BRIDGE_E_USAGE;
         } else {
@@ -139,12 +164,19 @@ int main(int argc, char **argv)
 
     const char *host = cfg.listen;
     const char *colon = strrchr(host, ':');
-    printf("press-hmi-bridge: listening on http://%.*s:%d/ (press %s, domain %d, %g Hz, "
+    printf("press-hmi-bridge: listening on http%s://%.*s:%d/ (press %s, domain %d, %g Hz, "
            "%d clients)\n",
-           (int)(colon - host), colon == host ? "127.0.0.1" : host, http.port, cfg.press_id,
-           cfg.domain, cfg.rate_hz, cfg.max_clients);
+           cfg.tls_cert[0] ? "s" : "", (int)(colon - host), colon == host ? "127.0.0.1" : host,
+           http.port, cfg.press_id, cfg.domain, cfg.rate_hz, cfg.max_clients);
     fflush(stdout);
-    fprintf(stderr, "press-hmi-bridge: %s\n", pdds_security_banner());
+    fprintf(stderr, "press-hmi-bridge: %s; HTTP %s, %s\n", pdds_security_banner(),
+            cfg.tls_cert[0] ? "TLS" : "plain (no --tls-cert)",
+            cfg.auth ? "login by token (--auth-tokens)"
+                     : "no login: anyone who reaches it commands");
+    if (strncmp(host, "127.", 4) != 0 && strncmp(host, "localhost", 9) != 0 &&
+        (!cfg.tls_cert[0] || cfg.auth == NULL))
+        fprintf(stderr, "press-hmi-bridge: warning: listening beyond loopback (%s) without %s\n",
+                cfg.listen, !cfg.tls_cert[0] ? "--tls-cert" : "--auth-tokens");
 
     int sig = 0;
     sigwait(&sigs, &sig);

@@ -18,6 +18,7 @@
 #include <civetweb.h>
 
 #include "bridge.h"
+#include "bridge_auth.h"
 
 struct bridge_frame {
     atomic_int refs;
@@ -140,24 +141,26 @@ static bool origin_ok(const struct mg_connection *conn)
 
 static int on_connect(const struct mg_connection *conn, void *cbdata)
 {
-    (void)cbdata;
-    if (origin_ok(conn))
+    const bridge_stream_t *st = cbdata;
+    char msg[256];
+    int status = 403;
+    if (!origin_ok(conn))
+        snprintf(msg, sizeof msg, "cross-origin WebSocket refused (Origin %.100s)",
+                 mg_get_header(conn, "Origin"));
+    else if ((status = bridge_auth_check(st->cfg->auth, conn, 0, msg, sizeof msg)) == 0)
         return 0;
     /* Refused before the handshake, so a plain HTTP answer can still be sent (civetweb's
      * mg_send_http_error sends nothing on a WebSocket request, hence the raw response). */
-    char msg[160];
-    snprintf(msg, sizeof msg, "cross-origin WebSocket refused (Origin %.100s)",
-             mg_get_header(conn, "Origin"));
     cJSON *o = cJSON_CreateObject();
     cJSON_AddStringToObject(o, "error", msg);
-    cJSON_AddNumberToObject(o, "status", 403);
+    cJSON_AddNumberToObject(o, "status", status);
     char *body = cJSON_PrintUnformatted(o);
     cJSON_Delete(o);
     if (body != NULL) {
         mg_printf((struct mg_connection *)conn,
-                  "HTTP/1.1 403 Forbidden\r\nContent-Type: application/json\r\n"
+                  "HTTP/1.1 %d %s\r\nContent-Type: application/json\r\n"
                   "Content-Length: %zu\r\nConnection: close\r\n\r\n%s",
-                  strlen(body), body);
+                  status, status == 401 ? "Unauthorized" : "Forbidden", strlen(body), body);
         cJSON_free(body);
     }
     return 1;

@@ -259,8 +259,36 @@ function setBadge(el, text, cls) {
 
 let ws = null, backoffMs = 250, hello = null;
 
+// ---- login (the bridge's --auth-tokens) ---------------------------------------------------------
+// The token comes with the page's address (?token=... or #token=...), is kept for this tab and
+// sent with every API call and the WebSocket. A viewer's page has no command buttons (the bridge
+// refuses its POSTs anyway).
+const token = (() => {
+  const q = new URLSearchParams(location.search).get('token') ||
+            new URLSearchParams(location.hash.replace(/^#/, '')).get('token');
+  try {
+    if (q) sessionStorage.setItem('press-token', q);
+    return q || sessionStorage.getItem('press-token') || '';
+  } catch { return q || ''; }
+})();
+const authHeaders = () => (token ? { Authorization: `Bearer ${token}` } : {});
+
+async function loadRole() {
+  try {
+    const r = await fetch('/api/status', { headers: authHeaders() });
+    const j = await r.json();
+    const role = r.ok ? j.role : 'none';
+    document.body.dataset.role = role;
+    const acts = role === 'operator';
+    for (const id of ['control-panel']) $(id).hidden = !acts;
+    for (const id of ['btn-select', 'btn-upload', 'profile-file', 'profile-text']) $(id).hidden = !acts;
+    if (!r.ok) setBadge($('conn-state'), `login required (${r.status})`, 'bad');
+  } catch { /* retried on the next hello */ }
+}
+
 function connect() {
-  const url = `${location.protocol === 'https:' ? 'wss' : 'ws'}://${location.host}/ws`;
+  const url = `${location.protocol === 'https:' ? 'wss' : 'ws'}://${location.host}/ws` +
+              (token ? `?token=${encodeURIComponent(token)}` : '');
   ws = new WebSocket(url);
   ws.onopen = () => { backoffMs = 250; setBadge($('conn-state'), 'connected', 'ok'); };
   ws.onmessage = (ev) => {
@@ -269,6 +297,7 @@ function connect() {
       hello = m;
       $('press-id').textContent = m.press_id;
       if (!capacity) loadCapacity();
+      loadRole();
     } else if (m.type === 'state') {
       addTrace(m.trace || [], m.state ? m.state.stroke_phase : null);
       showState(m);
@@ -284,7 +313,7 @@ function connect() {
 
 async function loadCapacity() {
   try {
-    const r = await fetch('/api/capacity');
+    const r = await fetch('/api/capacity', { headers: authHeaders() });
     if (r.ok) applyCapacity(await r.json());
   } catch { /* retried on the next hello */ }
 }
@@ -293,7 +322,7 @@ async function loadCapacity() {
 
 async function post(url, body) {
   try {
-    const r = await fetch(url, { method: 'POST', headers: { 'Content-Type': 'application/json' }, body });
+    const r = await fetch(url, { method: 'POST', headers: { 'Content-Type': 'application/json', ...authHeaders() }, body });
     let j = null;
     try { j = await r.json(); } catch { /* not JSON */ }
     return { status: r.status, json: j };
