@@ -29,6 +29,11 @@ if(NODE_EXE)
   add_test(NAME hmi_page
     COMMAND ${NODE_EXE} --test --test-reporter=spec ${CMAKE_CURRENT_SOURCE_DIR}/hmi/page.test.js)
   add_test(NAME hmi_e2e_browser COMMAND ${NODE_EXE} ${CMAKE_CURRENT_SOURCE_DIR}/hmi/e2e.js)
+  # The login (--auth-tokens): viewer and operator pages (issue 18).
+  add_test(NAME hmi_login
+    COMMAND ${NODE_EXE} --test --test-reporter=spec ${CMAKE_CURRENT_SOURCE_DIR}/hmi/login.test.js)
+  set_tests_properties(hmi_login PROPERTIES ENVIRONMENT "${HMI_TEST_ENV}" TIMEOUT 120
+                       RESOURCE_LOCK hmi_browser)
   set_tests_properties(hmi_protocol hmi_page hmi_e2e_browser PROPERTIES
     ENVIRONMENT "${HMI_TEST_ENV}" TIMEOUT 120)
   set_tests_properties(hmi_e2e_browser PROPERTIES SKIP_RETURN_CODE 77)
