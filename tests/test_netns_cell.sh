@@ -69,10 +69,11 @@ COMMON=(--domain "$PRESS_DOMAIN" --dds-config "$CFG")
 in_ns plant "$BIN/press-plant" "${COMMON[@]}" --security "$PKI/plant" >"$WORK/plant.log" 2>&1 &
 STARTED_PIDS+=($!)
 # Lockstep at most 2x real time: a stroke takes 1.5 s, so the link goes down mid-stroke. A plant
-# answer not there within 200 ms is a lost frame; [runtime] watchdog_cycles (3) of them in a row
-# trip the watchdog.
+# answer not there within 1 s is a lost frame; [runtime] watchdog_cycles (3) of them in a row trip
+# the watchdog, 3 s into the 5 s outage (1 s and not less: a loaded machine delays an answer by a
+# few hundred ms now and then, seen with 200 ms: a trip while homing, exchange p99 20 ms).
 in_ns runtime "$BIN/press-runtime" "${COMMON[@]}" --security "$PKI/runtime" \
-    --lockstep-timeout-ms 200 --lockstep-max-speed 2 --state-dir "$WORK/state" \
+    --lockstep-timeout-ms 1000 --lockstep-max-speed 2 --state-dir "$WORK/state" \
     >"$WORK/runtime.log" 2>&1 &
 STARTED_PIDS+=($!)
 in_ns bridge "$BIN/press-hmi-bridge" "${COMMON[@]}" --security "$PKI/bridge" \
