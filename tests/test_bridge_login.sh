@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
-# press-hmi-bridge with a login (--auth-tokens) and, where civetweb's TLS works, TLS (--tls-cert):
-# the API and the WebSocket need a token, a viewer reads but its POSTs are refused (403, "not
-# permitted: role viewer may not command"), an operator commands; a bad token file is refused at
-# start. Debian's civetweb 1.15 cannot do TLS with OpenSSL 3 (bridge_auth.h): there --tls-cert
-# must be refused at start with the reason, and the rest runs over plain HTTP.
+# press-hmi-bridge with a login (--auth-tokens) over TLS (--tls-cert): the API and the WebSocket
+# need a token, a viewer reads but its POSTs are refused (403, "not permitted: role viewer may not
+# command"), an operator commands; plain HTTP on the TLS port gets nothing; a bad token file is
+# refused at start. TLS is civetweb's, with the OpenSSL 3 shim of hmi-bridge/src/bridge_tls_compat.c
+# (without it Debian's civetweb 1.15 crashes on the first TLS connection): it must work here.
 # Usage: test_bridge_login.sh BIN_DIR SOURCE_DIR WORK_DIR (PRESS_DOMAIN set by test_cell_tool).
 BIN=$1 SRC=$2 WORK=$3
 . "$(dirname "$0")/cell_lib.sh"
@@ -15,15 +15,6 @@ cat "$WORK/cert.pem" "$WORK/key.pem" >"$WORK/tls.pem"
 OP=op-$(openssl rand -hex 12) VI=view-$(openssl rand -hex 12)
 printf '# role token name\noperator %s line-lead\nviewer %s panel-2\n' "$OP" "$VI" >"$WORK/tokens"
 TLS=(--tls-cert "$WORK/tls.pem") SCHEME=https
-if "$BIN/press-hmi-bridge" --domain "$PRESS_DOMAIN" --listen 127.0.0.1:0 "${TLS[@]}" --help \
-    >/dev/null 2>"$WORK/tls.err"; then
-    :
-else
-    grep -q "no TLS with this civetweb: .*SSL_get_peer_certificate" "$WORK/tls.err" ||
-        fail "--tls-cert refused without the reason: $(cat "$WORK/tls.err")"
-    echo "TLS not available here: $(cat "$WORK/tls.err")"
-    TLS=() SCHEME=http
-fi
 "$BIN/press-hmi-bridge" --domain "$PRESS_DOMAIN" --listen 127.0.0.1:0 "${TLS[@]}" \
     --auth-tokens "$WORK/tokens" >"$WORK/bridge.out" 2>"$WORK/bridge.err" &
 STARTED_PIDS+=($!)
@@ -67,11 +58,9 @@ WS=(-H 'Connection: Upgrade' -H 'Upgrade: websocket' -H 'Sec-WebSocket-Version: 
 code 401 "${WS[@]}" "$U/ws"
 got=$("${K[@]}" "${WS[@]}" "$U/ws?token=$VI")
 [ "$got" = 101 ] || fail "WebSocket with the viewer's token: HTTP $got, expected 101"
-if [ $SCHEME = https ]; then
-    # Plain HTTP on the TLS port is no way in.
-    got=$(curl -s --max-time 5 -o /dev/null -w '%{http_code}' "http://127.0.0.1:$PORT/api/status?token=$OP")
-    [ "$got" != 200 ] || fail "plain HTTP answered on the TLS port"
-fi
+# Plain HTTP on the TLS port is no way in.
+got=$(curl -s --max-time 5 -o /dev/null -w '%{http_code}' "http://127.0.0.1:$PORT/api/status?token=$OP")
+[ "$got" != 200 ] || fail "plain HTTP answered on the TLS port"
 grep -q "login by token" "$WORK/bridge.err" || fail "banner: $(cat "$WORK/bridge.err")"
 # A token file with a short token is refused, naming the line and the limit.
 printf 'viewer short\n' >"$WORK/bad-tokens"

@@ -112,8 +112,9 @@ int bridge_tls_usable(char *why, size_t n)
     if (!ok)
         snprintf(why, n,
                  "civetweb 1.15 looks up SSL_get_peer_certificate in libssl.so, which OpenSSL 3 "
-                 "no longer exports, and crashes on the first TLS connection; put a TLS proxy "
-                 "in front of the bridge (listening on 127.0.0.1) instead");
+                 "no longer exports, and crashes on the first TLS connection; this program was "
+                 "not linked with bridge_tls_compat (hmi-bridge/src/bridge_tls_compat.c), which "
+                 "adds it");
     return ok;
 }
 

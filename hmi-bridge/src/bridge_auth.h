@@ -44,8 +44,10 @@ const char *bridge_role_str(bridge_role_t r);
 /* Whether civetweb's TLS can work here: civetweb loads libssl.so at run time and looks up its
  * functions by name; Debian's civetweb 1.15 asks for SSL_get_peer_certificate, which OpenSSL 3
  * no longer exports (only SSL_get1_peer_certificate), and then calls a NULL pointer on the first
- * TLS connection (seen: SIGSEGV in a civetweb worker). Returns 1 when the libssl.so it would
- * load has that function, else 0 with the reason in why. */
+ * TLS connection (seen: SIGSEGV in a civetweb worker). press-hmi-bridge is linked with
+ * bridge_tls_compat (a libssl.so that adds the function), so this holds wherever the bridge
+ * runs as built; the check stays for a program that links bridge_core without it. Returns 1
+ * when the libssl.so civetweb would load has that function, else 0 with the reason in why. */
 int bridge_tls_usable(char *why, size_t n);
 
 /* Checks a request: 0 to go on, else the HTTP status (401 no or unknown token, 403 a viewer that
