@@ -76,8 +76,10 @@ typedef struct bridge_config {
     int upload_timeout_ms;  /* runtime answer to an upload (validation takes longer) */
     char allow_origin[BRIDGE_ALLOW_ORIGIN_MAX][BRIDGE_ORIGIN_LEN]; /* --allow-origin */
     int n_allow_origin;
-    int max_conn_per_addr; /* connections at once from one client address */
-    int state_timeout_ms;  /* wait for the state an accepted command leads to */
+    int max_conn_per_addr;          /* connections at once from one client address */
+    int state_timeout_ms;           /* wait for the state an accepted command leads to */
+    char tls_cert[1024];            /* --tls-cert: PEM with certificate and key; "" = plain HTTP */
+    const struct bridge_auth *auth; /* --auth-tokens (bridge_auth.h); NULL = no login */
 } bridge_config_t;
 
 /* ---- Host, Origin and text checks (bridge_guard.c: pure, no I/O) ---------------------------- */

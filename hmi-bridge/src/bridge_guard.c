@@ -166,9 +166,13 @@ bool bridge_guard_origin_ok(const bridge_guard_t *g, const char *origin, char *m
             return true;
     char host[BRIDGE_ORIGIN_LEN];
     int port = 0;
-    if (strncmp(origin, "http://", 7) == 0 &&
-        split_host_port(origin + 7, host, sizeof host, 80, &port) && port == g->port &&
-        host_is_ours(g, host))
+    /* http:// or, behind civetweb's TLS, https:// (default ports 80 and 443). */
+    const char *rest = strncmp(origin, "http://", 7) == 0    ? origin + 7
+                       : strncmp(origin, "https://", 8) == 0 ? origin + 8
+                                                             : NULL;
+    if (rest != NULL &&
+        split_host_port(rest, host, sizeof host, rest == origin + 7 ? 80 : 443, &port) &&
+        port == g->port && host_is_ours(g, host))
         return true;
     snprintf(msg, msg_len, "cross-origin request refused (Origin %.100s; allowed: this bridge%s)",
              origin, g->n_allow > 0 ? " and --allow-origin" : "");

@@ -16,6 +16,7 @@
 #include <civetweb.h>
 
 #include "bridge.h"
+#include "bridge_auth.h"
 
 #define CAPACITY_POINTS 121
 
@@ -75,6 +76,12 @@ static int check_request(struct mg_connection *conn, const char *method)
         return send_error(conn, 405, "%s %s: use %s", mg_get_request_info(conn)->request_method,
                           mg_get_request_info(conn)->local_uri, method);
     }
+    /* The login (--auth-tokens): a token for every API call, the operator role for a POST. */
+    const bridge_http_t *hh = mg_get_user_data(mg_get_context(conn));
+    char why[256];
+    int arc = bridge_auth_check(hh->cfg->auth, conn, strcmp(method, "POST") == 0, why, sizeof why);
+    if (arc != 0)
+        return send_error(conn, arc, "%s", why);
     if (strcmp(method, "POST") == 0) {
         const char *ct = mg_get_header(conn, "Content-Type");
         if (ct == NULL || strncmp(ct, "application/json", 16) != 0)
@@ -171,6 +178,7 @@ static int h_status(struct mg_connection *conn, void *cbdata)
     cJSON_AddStringToObject(o, "press_id", h->cfg->press_id);
     cJSON_AddNumberToObject(o, "domain", h->cfg->domain);
     cJSON_AddStringToObject(o, "client_id", h->dds->client_id);
+    cJSON_AddStringToObject(o, "role", bridge_role_str(bridge_auth_role(h->cfg->auth, conn)));
     cJSON *b = bridge_stream_json(h->stream);
     pthread_mutex_lock(&h->conns.lock);
     cJSON *cn = cJSON_AddObjectToObject(b, "connections");
@@ -376,6 +384,9 @@ bridge_err_t bridge_http_init(bridge_http_t *h, const bridge_config_t *cfg, brid
     if (h->capacity_text == NULL)
         return BRIDGE_E_NOMEM;
 
+    /* TLS (--tls-cert): civetweb's, on the same address; "s" marks the port as TLS. */
+    char listen_ports[sizeof cfg->listen + 2];
+    snprintf(listen_ports, sizeof listen_ports, "%s%s", cfg->listen, cfg->tls_cert[0] ? "s" : "");
     char threads[16], req_timeout[16];
     /* Each WebSocket holds a worker for its whole life; one client address holds at most
      * max_conn_per_addr more (bridge_conn.c); 16 more serve the API whatever those do. */
@@ -387,10 +398,14 @@ bridge_err_t bridge_http_init(bridge_http_t *h, const bridge_config_t *cfg, brid
      * WebSocket pings are bridge_stream.c's (BRIDGE_WS_IDLE_MS). */
     // clang-format off
     const char *options[] = {
-        "listening_ports", cfg->listen,
+        "listening_ports", listen_ports,
         "num_threads", threads,
         "request_timeout_ms", req_timeout,
         "enable_keep_alive", "no",
+        /* civetweb's WebSocket reader serves TLS connections only (bridge_stream.c): its ping */
+        "websocket_timeout_ms", "5000",
+        "enable_websocket_ping_pong", "yes",
+        cfg->tls_cert[0] ? "ssl_certificate" : NULL, cfg->tls_cert,
         NULL, NULL,
     };
     // clang-format on
@@ -400,7 +415,7 @@ bridge_err_t bridge_http_init(bridge_http_t *h, const bridge_config_t *cfg, brid
     cb.begin_request = begin_request;
     cb.init_connection = bridge_conn_on_init;
     cb.connection_close = bridge_conn_on_close;
-    mg_init_library(0);
+    mg_init_library(cfg->tls_cert[0] ? MG_FEATURES_SSL : 0);
     h->ctx = mg_start(&cb, h, options);
     if (h->ctx == NULL) {
         fprintf(stderr, "press-hmi-bridge: cannot listen on %s (address in use or invalid)\n",

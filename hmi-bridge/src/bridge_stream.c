@@ -25,6 +25,8 @@
 #include <civetweb.h>
 
 #include "bridge.h"
+#include "bridge_auth.h"
+#include "bridge_auth.h"
 
 struct bridge_frame {
     atomic_int refs;
@@ -267,6 +269,23 @@ static int h_ws(const struct mg_connection *cconn, void *cbdata)
     const char *up = mg_get_header(conn, "Upgrade");
     const char *key = mg_get_header(conn, "Sec-WebSocket-Key");
     const char *ver = mg_get_header(conn, "Sec-WebSocket-Version");
+    /* The login (--auth-tokens, bridge_auth.h): a token for the WebSocket too. */
+    char amsg[256];
+    int astatus = bridge_auth_check(s->cfg->auth, conn, 0, amsg, sizeof amsg);
+    if (astatus != 0) {
+        cJSON *o = cJSON_CreateObject();
+        cJSON_AddStringToObject(o, "error", amsg);
+        cJSON_AddNumberToObject(o, "status", astatus);
+        char *body = cJSON_PrintUnformatted(o);
+        cJSON_Delete(o);
+        mg_printf(conn,
+                  "HTTP/1.1 %d %s\r\nContent-Type: application/json\r\nContent-Length: %zu\r\n"
+                  "Connection: close\r\n\r\n%s",
+                  astatus, astatus == 401 ? "Unauthorized" : "Forbidden",
+                  body != NULL ? strlen(body) : 0, body != NULL ? body : "");
+        cJSON_free(body);
+        return 1;
+    }
     char accept[29];
     if (strcmp(ri->request_method, "GET") != 0 || up == NULL || strcasecmp(up, "websocket") != 0 ||
         key == NULL || !bridge_ws_accept_key(key, accept)) {
@@ -279,10 +298,14 @@ static int h_ws(const struct mg_connection *cconn, void *cbdata)
                         "Content-Length: 0\r\nConnection: close\r\n\r\n");
         return 1;
     }
-    int fd = ri->is_ssl ? -1 : bridge_conns_fd(s->listen_port, ri->remote_addr, ri->remote_port);
+    /* TLS (--tls-cert): the bytes on the socket are ciphertext, so civetweb does the handshake
+     * and reads the frames (tls_on_ready, tls_on_data, tls_on_close below); its reader buffers
+     * a frame whole before the length is checked (bridge_ws.c says why). */
+    if (ri->is_ssl)
+        return 0;
+    int fd = bridge_conns_fd(s->listen_port, ri->remote_addr, ri->remote_port);
     if (fd < 0) {
-        const char *why = ri->is_ssl ? "WebSocket over TLS is not served by this reader"
-                                     : "the connection's socket was not found";
+        const char *why = "the connection's socket was not found";
         mg_printf(conn,
                   "HTTP/1.1 501 Not Implemented\r\nContent-Type: text/plain\r\n"
                   "Content-Length: %zu\r\nConnection: close\r\n\r\n%s",
@@ -359,6 +382,52 @@ static int h_ws(const struct mg_connection *cconn, void *cbdata)
     shutdown(fd, SHUT_RDWR);
     close_slot(s, c);
     return 1;
+}
+
+/* civetweb's reader, for TLS connections only (h_ws returned 0 for them). */
+static void tls_on_ready(struct mg_connection *conn, void *cbdata)
+{
+    bridge_stream_t *s = cbdata;
+    bridge_client_t *c = open_slot(s, conn);
+    mg_set_user_connection_data(conn, c);
+    if (c == NULL) {
+        char reason[120];
+        snprintf(reason, sizeof reason, "too many clients: the limit is %d (--max-clients)",
+                 s->cfg->max_clients);
+        ws_close(conn, 1013, reason);
+        return;
+    }
+    if (pthread_create(&c->sender, NULL, sender_thread, c) == 0)
+        c->sender_started = true;
+    else
+        ws_close(conn, 1011, "bridge could not start a sender thread");
+}
+
+static int tls_on_data(struct mg_connection *conn, int bits, char *data, size_t len, void *cbdata)
+{
+    (void)cbdata;
+    if (mg_get_user_connection_data(conn) == NULL)
+        return 0; /* a rejected client: its close is on the way */
+    bridge_ws_frame_t f = {.fin = (bits & 0x80) != 0,
+                           .masked = true,
+                           .rsv = 0,
+                           .opcode = (unsigned)(bits & 0x0f),
+                           .length = len};
+    if (len > BRIDGE_WS_MSG_MAX) {
+        char reason[120];
+        snprintf(reason, sizeof reason, "message of %zu bytes exceeds the limit of %u bytes", len,
+                 BRIDGE_WS_MSG_MAX);
+        ws_close(conn, 1009, reason);
+        return 0;
+    }
+    return on_frame(conn, &f, data) ? 1 : 0;
+}
+
+static void tls_on_close(const struct mg_connection *conn, void *cbdata)
+{
+    bridge_client_t *c = mg_get_user_connection_data(conn);
+    if (c != NULL)
+        close_slot(cbdata, c);
 }
 
 /* ---- broadcast thread ------------------------------------------------------------------------ */
@@ -452,7 +521,7 @@ void bridge_stream_fini(bridge_stream_t *s)
 void bridge_stream_attach(bridge_stream_t *s, struct mg_context *ctx, int listen_port)
 {
     s->listen_port = listen_port;
-    mg_set_websocket_handler(ctx, "/ws", h_ws, NULL, NULL, NULL, s);
+    mg_set_websocket_handler(ctx, "/ws", h_ws, tls_on_ready, tls_on_data, tls_on_close, s);
 }
 
 void bridge_stream_stop_readers(bridge_stream_t *s)
