@@ -48,7 +48,7 @@ typedef struct client {
     int timeout_ms;
     uint32_t seq;
     dds_entity_t pp;
-    dds_entity_t rd_status, rd_result, rd_pstatus, rd_alarm, rd_state;
+    dds_entity_t rd_status, rd_result, rd_pstatus, rd_alarm, rd_state, rd_plist;
     dds_entity_t wr_cmd, wr_upload;
     /* Newest RuntimeStatus of our press seen by client_poll_status(). */
     press_RuntimeStatus status;
@@ -92,9 +92,23 @@ client_rc_t client_upload_file(client_t *c, const char *path, bool activate,
 /* The name a profile file is uploaded under (see client_upload_file); writes into name[n]. */
 void client_profile_name(const char *path, const char *text, char *name, size_t n);
 
+/* The runtime's ProfileList (every stored profile with its figures), copied. */
+typedef struct client_profile_list {
+    uint32_t n;
+    char active[65];
+    struct {
+        char name[65];
+        press_ProfileFigures figures;
+    } p[press_PROFILE_LIST_MAX];
+} client_profile_list_t;
+
+/* Waits for the ProfileList of our press (transient-local: the last one is delivered on
+ * joining) and takes the newest. CLIENT_ENOANSWER after the timeout. */
+client_rc_t client_profile_list(client_t *c, client_profile_list_t *out);
+
 /* Names for people: "Standstill", "power-on", ... */
 const char *client_axis_state_str(press_AxisState s);
-const char *client_command_str(press_CommandKind k);
+const char *client_command_str(uint32_t k);
 /* Parses a command word ("power-on", "quick-stop", ...). Returns false when unknown. */
 bool client_command_parse(const char *word, press_CommandKind *out);
 

@@ -81,6 +81,7 @@ client_rc_t client_init(client_t *c, const client_config_t *cfg)
         (c->rd_result = pdds_reader(c->pp, PDDS_COMMAND_RESULT)) < 0 ||
         (c->rd_pstatus = pdds_reader(c->pp, PDDS_PROFILE_STATUS)) < 0 ||
         (c->rd_alarm = pdds_reader(c->pp, PDDS_ALARM)) < 0 ||
+        (c->rd_plist = pdds_reader(c->pp, PDDS_PROFILE_LIST)) < 0 ||
         (c->wr_cmd = pdds_writer(c->pp, PDDS_PRESS_COMMAND)) < 0 ||
         (c->wr_upload = pdds_writer(c->pp, PDDS_PROFILE_UPLOAD)) < 0)
         goto err_entities;
@@ -223,10 +224,47 @@ client_rc_t client_upload_text(client_t *c, const char *name, const char *text, 
                 out->figures = ps->figures;
             }
             dds_return_loan(c->rd_pstatus, buf, n);
-            if (match)
+            if (match) {
+                /* Done with this name: the runtime's reader can let go of the instance (a
+                 * long-lived client uploading many names would otherwise keep them all there). */
+                dds_unregister_instance(c->wr_upload, &up);
                 return out->accepted ? CLIENT_OK : CLIENT_REFUSED;
+            }
             buf[0] = NULL;
         }
+        if (client_now_s() > end)
+            return CLIENT_ENOANSWER;
+        client_sleep_ms(CLIENT_POLL_MS);
+    }
+}
+
+client_rc_t client_profile_list(client_t *c, client_profile_list_t *out)
+{
+    memset(out, 0, sizeof *out);
+    bool got = false;
+    double end = client_now_s() + c->timeout_ms / 1000.0;
+    for (;;) {
+        void *buf[1] = {NULL};
+        dds_sample_info_t si;
+        int n;
+        while ((n = dds_take(c->rd_plist, buf, &si, 1, 1)) > 0) {
+            const press_ProfileList *l = buf[0];
+            if (si.valid_data && strcmp(l->press_id, c->press_id) == 0) {
+                out->n = l->profiles._length < press_PROFILE_LIST_MAX ? l->profiles._length
+                                                                      : press_PROFILE_LIST_MAX;
+                pdds_strlcpy(out->active, l->active_profile, sizeof out->active);
+                for (uint32_t i = 0; i < out->n; i++) {
+                    pdds_strlcpy(out->p[i].name, l->profiles._buffer[i].name,
+                                 sizeof out->p[i].name);
+                    out->p[i].figures = l->profiles._buffer[i].figures;
+                }
+                got = true;
+            }
+            dds_return_loan(c->rd_plist, buf, n);
+            buf[0] = NULL;
+        }
+        if (got)
+            return CLIENT_OK;
         if (client_now_s() > end)
             return CLIENT_ENOANSWER;
         client_sleep_ms(CLIENT_POLL_MS);
@@ -304,11 +342,12 @@ static const char *const cmd_words[] = {
     [press_CMD_RESET] = "reset",
     [press_CMD_SELECT] = "select",
     [press_CMD_RESET_STATS] = "reset-stats",
+    [press_CMD_DELETE] = "delete",
 };
 
-const char *client_command_str(press_CommandKind k)
+const char *client_command_str(uint32_t k)
 {
-    if ((unsigned)k >= sizeof cmd_words / sizeof cmd_words[0])
+    if (k >= sizeof cmd_words / sizeof cmd_words[0])
         return "unknown";
     return cmd_words[k];
 }
@@ -340,9 +379,9 @@ void client_state_csv_row(FILE *f, const press_PressState *s)
             "%s,%llu,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,"
             "%d,%lu,%.17g,%u,%d\n",
             s->press_id, (unsigned long long)s->cycle, s->time_s, s->ram_height_cmd_m,
-            s->ram_height_act_m, s->ram_speed_m_s, s->crank_angle_cmd_rad, s->crank_angle_act_rad,
-            s->crank_speed_cmd_rad_s, s->crank_speed_act_rad_s, s->motor_torque_ff_Nm,
-            s->motor_torque_act_Nm, s->force_est_N, s->following_error_m,
+            s->ram_height_act_m, s->ram_speed_cmd_m_s, s->crank_angle_cmd_rad,
+            s->crank_angle_act_rad, s->crank_speed_cmd_rad_s, s->crank_speed_act_rad_s,
+            s->motor_torque_ff_Nm, s->motor_torque_act_Nm, s->force_est_N, s->following_error_m,
             s->following_error_motor_rad, (int)s->axis_state, (unsigned long)s->stroke_count,
             s->stroke_phase, (unsigned)s->statusword, s->in_touch ? 1 : 0);
 }

@@ -39,7 +39,10 @@ static void usage(FILE *f)
     fprintf(f,
             "usage: pressctl upload FILE [--activate]\n"
             "       pressctl cmd power-on|power-off|home|start [--strokes N|--continuous]|stop|\n"
-            "                    halt|quick-stop|estop|reset|select NAME|reset-stats\n"
+            "                    halt|quick-stop|estop|reset|select NAME|reset-stats|\n"
+            "                    delete NAME\n"
+            "       pressctl profile list [--json]   every stored profile with its figures\n"
+            "       pressctl profile delete NAME     remove a stored profile (not the active one)\n"
             "       pressctl status [--json]\n"
             "       pressctl watch [--seconds S]\n"
             "       pressctl record --seconds S --out FILE.csv\n"
@@ -191,11 +194,12 @@ static int do_cmd(client_t *c, const args_t *a)
         usage(stderr);
         return 2;
     }
-    if (kind == press_CMD_SELECT && a->n_pos != 2) {
-        fprintf(stderr, "pressctl cmd select: needs the profile NAME\n");
+    bool named = kind == press_CMD_SELECT || kind == press_CMD_DELETE;
+    if (named && a->n_pos != 2) {
+        fprintf(stderr, "pressctl cmd %s: needs the profile NAME\n", a->pos[0]);
         return 2;
     }
-    if (kind != press_CMD_SELECT && a->n_pos != 1) {
+    if (!named && a->n_pos != 1) {
         fprintf(stderr, "pressctl cmd %s: unexpected argument %s\n", a->pos[0], a->pos[1]);
         return 2;
     }
@@ -209,8 +213,7 @@ static int do_cmd(client_t *c, const args_t *a)
     }
     press_CommandResult r;
     uint32_t count = a->strokes > 0 ? (uint32_t)a->strokes : 0;
-    client_rc_t rc = client_command(c, kind, count, a->continuous,
-                                    kind == press_CMD_SELECT ? a->pos[1] : NULL, &r);
+    client_rc_t rc = client_command(c, kind, count, a->continuous, named ? a->pos[1] : NULL, &r);
     if (rc == CLIENT_OK)
         printf("%s: accepted (axis %s)\n", a->pos[0], client_axis_state_str(r.axis_state));
     else if (rc == CLIENT_REFUSED && strstr(r.reason, "refused") != NULL)
@@ -230,6 +233,50 @@ static void print_status_json(const press_RuntimeStatus *s)
     puts(txt);
     free(txt);
     cJSON_Delete(o);
+}
+
+/* pressctl profile list: the runtime's ProfileList, every stored profile (RuntimeStatus's
+ * stored_profiles string is cut at 256 characters). */
+static int do_list(client_t *c, const args_t *a)
+{
+    static client_profile_list_t l;
+    if (client_profile_list(c, &l) != CLIENT_OK)
+        return no_runtime(c, a, "with its profile list");
+    if (a->json) {
+        cJSON *o = cJSON_CreateObject();
+        cJSON_AddStringToObject(o, "press_id", c->press_id);
+        cJSON_AddStringToObject(o, "active_profile", l.active);
+        cJSON *arr = cJSON_AddArrayToObject(o, "profiles");
+        for (uint32_t i = 0; i < l.n; i++) {
+            cJSON *e = cJSON_CreateObject();
+            const press_ProfileFigures *f = &l.p[i].figures;
+            cJSON_AddStringToObject(e, "name", l.p[i].name);
+            cJSON_AddNumberToObject(e, "cycle_time_s", f->cycle_time_s);
+            cJSON_AddNumberToObject(e, "spm", f->spm);
+            cJSON_AddNumberToObject(e, "crank_speed_max_rad_s", f->crank_speed_max_rad_s);
+            cJSON_AddNumberToObject(e, "motor_speed_max_rpm", f->motor_speed_max_rpm);
+            cJSON_AddNumberToObject(e, "motor_torque_peak_Nm", f->motor_torque_peak_Nm);
+            cJSON_AddNumberToObject(e, "motor_torque_rms_Nm", f->motor_torque_rms_Nm);
+            cJSON_AddNumberToObject(e, "force_peak_N", f->force_peak_N);
+            cJSON_AddNumberToObject(e, "force_capacity_ratio", f->force_capacity_ratio);
+            cJSON_AddItemToArray(arr, e);
+        }
+        char *txt = cJSON_Print(o);
+        puts(txt);
+        free(txt);
+        cJSON_Delete(o);
+        return 0;
+    }
+    printf("%u stored profile%s (expected figures of the model, as compiled by the runtime):\n",
+           (unsigned)l.n, l.n == 1 ? "" : "s");
+    for (uint32_t i = 0; i < l.n; i++) {
+        const press_ProfileFigures *f = &l.p[i].figures;
+        printf("%c %-40s %6.1f spm  cycle %.3f s  torque peak %.1f Nm RMS %.1f Nm  force peak "
+               "%.1f kN\n",
+               strcmp(l.p[i].name, l.active) == 0 ? '*' : ' ', l.p[i].name, f->spm, f->cycle_time_s,
+               f->motor_torque_peak_Nm, f->motor_torque_rms_Nm, f->force_peak_N / 1e3);
+    }
+    return 0;
 }
 
 static void print_status_text(FILE *f, const press_RuntimeStatus *s, const char *eol)
@@ -413,11 +460,16 @@ int pressctl_client_main(int argc, char **argv)
         return rc;
     const char *sub = argv[0];
     bool upload = strcmp(sub, "upload") == 0;
+    bool del = strcmp(sub, "delete") == 0; /* pressctl profile delete NAME */
     if (upload && a.n_pos != 1) {
         fprintf(stderr, "pressctl upload: needs one FILE\n");
         return 2;
     }
-    if (!upload && strcmp(sub, "cmd") != 0 && a.n_pos != 0) {
+    if (del && a.n_pos != 1) {
+        fprintf(stderr, "pressctl profile delete: needs one profile NAME\n");
+        return 2;
+    }
+    if (!upload && !del && strcmp(sub, "cmd") != 0 && a.n_pos != 0) {
         fprintf(stderr, "pressctl %s: unexpected argument %s\n", sub, a.pos[0]);
         usage(stderr);
         return 2;
@@ -438,6 +490,14 @@ int pressctl_client_main(int argc, char **argv)
         rc = do_upload(&c, &a);
     else if (strcmp(sub, "cmd") == 0)
         rc = do_cmd(&c, &a);
+    else if (del) {
+        args_t d = a;
+        d.pos[0] = "delete";
+        d.pos[1] = a.pos[0];
+        d.n_pos = 2;
+        rc = do_cmd(&c, &d);
+    } else if (strcmp(sub, "list") == 0)
+        rc = do_list(&c, &a);
     else if (strcmp(sub, "status") == 0)
         rc = do_status(&c, &a);
     else if (strcmp(sub, "watch") == 0)

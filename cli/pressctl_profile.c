@@ -16,7 +16,13 @@ static void usage(FILE *f)
 {
     fprintf(f, "usage: pressctl profile check FILE... [--config FILE] [--json]\n"
                "  validates motion profiles (format: profiles/README.md) against the press\n"
-               "  exit 0 all valid, 1 a profile is invalid, 2 usage or I/O error\n");
+               "  exit 0 all valid, 1 a profile is invalid, 2 usage or I/O error\n"
+               "       pressctl profile list [--json]    the runtime's stored profiles, all of\n"
+               "                                         them, with their figures\n"
+               "       pressctl profile delete NAME      removes a stored profile (refused for\n"
+               "                                         the active or queued one)\n"
+               "  (list and delete take --press, --domain, --timeout; exit 0 ok, 1 refused,\n"
+               "  2 usage, 3 no runtime answered)\n");
 }
 
 typedef struct result {
@@ -131,6 +137,9 @@ int pressctl_profile_main(int argc, char **argv)
         usage(stdout);
         return 0;
     }
+    /* list and delete talk to the runtime: pressctl_client.c's options and exit codes. */
+    if (argc >= 2 && (strcmp(argv[1], "list") == 0 || strcmp(argv[1], "delete") == 0))
+        return pressctl_client_main(argc - 1, argv + 1);
     if (argc < 2 || strcmp(argv[1], "check") != 0) {
         usage(stderr);
         return 2;

@@ -22,15 +22,40 @@ static const struct {
     [PDDS_DRIVE_OUTPUTS] = {"press_DriveOutputs", &press_DriveOutputs_desc},
     [PDDS_DRIVE_INPUTS] = {"press_DriveInputs", &press_DriveInputs_desc},
     [PDDS_PLANT_TRUTH] = {"press_PlantTruth", &press_PlantTruth_desc},
-    [PDDS_PRESS_STATE] = {"press_PressState", &press_PressState_desc},
+    [PDDS_PRESS_STATE] = {"press_PressState_v2", &press_PressState_desc},
     [PDDS_RUNTIME_STATUS] = {"press_RuntimeStatus", &press_RuntimeStatus_desc},
     [PDDS_ALARM] = {"press_Alarm", &press_Alarm_desc},
-    [PDDS_PRESS_COMMAND] = {"press_PressCommand", &press_PressCommand_desc},
-    [PDDS_COMMAND_RESULT] = {"press_CommandResult", &press_CommandResult_desc},
+    [PDDS_PRESS_COMMAND] = {"press_PressCommand_v2", &press_PressCommand_desc},
+    [PDDS_COMMAND_RESULT] = {"press_CommandResult_v2", &press_CommandResult_desc},
     [PDDS_PROFILE_UPLOAD] = {"press_ProfileUpload", &press_ProfileUpload_desc},
     [PDDS_PROFILE_STATUS] = {"press_ProfileStatus", &press_ProfileStatus_desc},
     [PDDS_PLANT_CONTROL] = {"press_PlantControl", &press_PlantControl_desc},
+    [PDDS_PROFILE_LIST] = {"press_ProfileList", &press_ProfileList_desc},
+    [PDDS_CONTRACT] = {"press_Contract", &press_ContractInfo_desc},
 };
+
+/* The IDL type each topic carries (the type name without its module), for ContractInfo. */
+static const char *const type_names[PDDS_TOPIC_COUNT] = {
+    [PDDS_DRIVE_OUTPUTS] = "DriveOutputs",   [PDDS_DRIVE_INPUTS] = "DriveInputs",
+    [PDDS_PLANT_TRUTH] = "PlantTruth",       [PDDS_PRESS_STATE] = "PressState",
+    [PDDS_RUNTIME_STATUS] = "RuntimeStatus", [PDDS_ALARM] = "Alarm",
+    [PDDS_PRESS_COMMAND] = "PressCommand",   [PDDS_COMMAND_RESULT] = "CommandResult",
+    [PDDS_PROFILE_UPLOAD] = "ProfileUpload", [PDDS_PROFILE_STATUS] = "ProfileStatus",
+    [PDDS_PLANT_CONTROL] = "PlantControl",   [PDDS_PROFILE_LIST] = "ProfileList",
+    [PDDS_CONTRACT] = "ContractInfo",
+};
+
+void pdds_contract_topics(char *buf, size_t n)
+{
+    size_t k = 0;
+    buf[0] = '\0';
+    for (int t = 0; t < PDDS_TOPIC_COUNT; t++) {
+        int w = snprintf(buf + k, n - k, "%s%s=%s", k ? " " : "", type_names[t], topics[t].name);
+        if (w < 0 || (size_t)w >= n - k)
+            break;
+        k += (size_t)w;
+    }
+}
 
 int pdds_domain_from_env(int cli_domain)
 {
@@ -145,10 +170,25 @@ dds_qos_t *pdds_qos(pdds_topic_t t)
         dds_qset_reliability(q, DDS_RELIABILITY_BEST_EFFORT, 0);
         dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 1);
         dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
+        dds_qset_liveliness(q, DDS_LIVELINESS_AUTOMATIC, DDS_MSECS(PDDS_LIVELINESS_MS));
+        /* A deadline only where the writer is not the realtime cycle (the runtime's main thread
+         * writes PressState, the plant's loop PlantTruth): the drive exchange has its own
+         * watchdog and its write path stays as it is. In lockstep nothing is written while the
+         * axis rests, so a reader asking for the deadline is told then too (idl/README.md). */
+        if (t == PDDS_PRESS_STATE || t == PDDS_PLANT_TRUTH)
+            dds_qset_deadline(q, DDS_MSECS(PDDS_DEADLINE_CYCLIC_MS));
         break;
     case PDDS_RUNTIME_STATUS:
+        dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
+        dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 1);
+        dds_qset_durability(q, DDS_DURABILITY_TRANSIENT_LOCAL);
+        dds_qset_deadline(q, DDS_MSECS(PDDS_DEADLINE_STATUS_MS));
+        dds_qset_liveliness(q, DDS_LIVELINESS_AUTOMATIC, DDS_MSECS(PDDS_LIVELINESS_MS));
+        break;
     case PDDS_PROFILE_STATUS:
     case PDDS_PLANT_CONTROL:
+    case PDDS_PROFILE_LIST:
+    case PDDS_CONTRACT:
         /* Last value per instance for late joiners. */
         dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
         dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 1);

@@ -21,6 +21,8 @@ typedef enum pdds_topic {
     PDDS_PROFILE_UPLOAD,
     PDDS_PROFILE_STATUS,
     PDDS_PLANT_CONTROL,
+    PDDS_PROFILE_LIST,
+    PDDS_CONTRACT,
     PDDS_TOPIC_COUNT
 } pdds_topic_t;
 
@@ -39,10 +41,21 @@ dds_entity_t pdds_participant(int domain_id);
  * pdds_participant(). */
 dds_entity_t pdds_participant_rt(int domain_id, int recv_prio);
 
-/* The topic's name and descriptor, and a new QoS object for it (caller deletes it). */
+/* The topic's name and descriptor, and a new QoS object for it (caller deletes it). The names
+ * and QoS are the published contract (idl/README.md): a change here is a change of the contract.
+ * pdds_contract_topics() writes the "Type=topic_name ..." list of ContractInfo.topics. */
 const char *pdds_topic_name(pdds_topic_t t);
 const dds_topic_descriptor_t *pdds_descriptor(pdds_topic_t t);
 dds_qos_t *pdds_qos(pdds_topic_t t);
+void pdds_contract_topics(char *buf, size_t n);
+
+/* Offered deadline and liveliness lease of the cyclic and status topics (idl/README.md): a
+ * reader that requests a deadline of at least this is told (REQUESTED_DEADLINE_MISSED) when a
+ * press's instance goes silent that long; the automatic liveliness lease tells it (LIVELINESS_
+ * CHANGED) when the writing process is gone. */
+#define PDDS_DEADLINE_CYCLIC_MS 100  /* PressState, PlantTruth: written every cycle */
+#define PDDS_DEADLINE_STATUS_MS 500  /* RuntimeStatus: written at 10 Hz */
+#define PDDS_LIVELINESS_MS      1000 /* automatic lease of every cyclic and status topic */
 
 /* Creates (or finds) the topic on `pp` and a reader or writer with the topic's QoS. */
 dds_entity_t pdds_topic(dds_entity_t pp, pdds_topic_t t);

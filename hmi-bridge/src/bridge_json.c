@@ -271,7 +271,9 @@ static cJSON *state_json(const press_PressState *s)
     add_num(o, "time_s", s->time_s);
     add_num(o, "ram_height_cmd_m", s->ram_height_cmd_m);
     add_num(o, "ram_height_act_m", s->ram_height_act_m);
-    add_num(o, "ram_speed_m_s", s->ram_speed_m_s);
+    add_num(o, "ram_speed_cmd_m_s", s->ram_speed_cmd_m_s);
+    /* The v1 name, kept for the scripts that read it (idl/README.md, versioning). */
+    add_num(o, "ram_speed_m_s", s->ram_speed_cmd_m_s);
     add_num(o, "crank_angle_cmd_rad", s->crank_angle_cmd_rad);
     add_num(o, "crank_angle_act_rad", s->crank_angle_act_rad);
     add_num(o, "crank_speed_cmd_rad_s", s->crank_speed_cmd_rad_s);

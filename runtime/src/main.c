@@ -6,8 +6,14 @@
  *                 [--state-dir DIR] [--record FILE.csv] [--profile FILE] [--period-us N]
  *                 [--cpu N] [--prio P] [--lockstep-timeout-ms N] [--watchdog-cycles N]
  *                 [--max-cycles N] [--wait listener|waitset] [--lockstep-max-speed X]
- *                 [--quiet]
+ *                 [--status-retention-s S] [--quiet]
  *
+ * Threads: the cycle (shell_rt.c), the main thread (PressState, RuntimeStatus, --record) and the
+ * request thread (shell_req.c: commands, uploads, events, the profile store), so that an answer
+ * never waits behind the PressState stream.
+ * --status-retention-s S (default 60): a rejected upload's ProfileStatus is disposed S seconds
+ *   after it was written (and at most 32 are kept at once); an accepted one lives as long as the
+ *   profile is stored (`pressctl profile delete NAME` disposes it).
  * --state-dir: where accepted profiles are stored (DIR/profiles/NAME.json, written atomically)
  *   and the active one is named (DIR/active); both are reloaded at start. Default:
  *   $PRESS_STATE_DIR, else /tmp/press-runtime/<press id>.
@@ -57,7 +63,8 @@ static void usage(FILE *f)
                "  [--state-dir DIR] [--record FILE.csv] [--profile FILE] [--period-us N] "
                "[--cpu N]\n"
                "  [--prio P] [--lockstep-timeout-ms N] [--watchdog-cycles N] [--max-cycles N]\n"
-               "  [--wait listener|waitset] [--lockstep-max-speed X] [--quiet]\n");
+               "  [--wait listener|waitset] [--lockstep-max-speed X] [--status-retention-s S]\n"
+               "  [--quiet]\n");
 }
 
 static int num(const char *opt, const char *s, double lo, double hi, double *out)
@@ -79,6 +86,7 @@ static int parse(int argc, char **argv, shell_opts_t *o)
     o->cpu = -1;
     o->prio = 49;
     o->lockstep_timeout_ms = SHELL_LOCKSTEP_TIMEOUT_MS;
+    o->status_retention_s = SHELL_RETENTION_S;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
         double x = 0.0;
@@ -111,6 +119,8 @@ static int parse(int argc, char **argv, shell_opts_t *o)
             r = num(a, v, 0, 1e6, &x), o->lockstep_max_speed = x;
         else if (!strcmp(a, "--watchdog-cycles"))
             r = num(a, v, 1, 1000, &x), o->watchdog_cycles = (unsigned)x;
+        else if (!strcmp(a, "--status-retention-s"))
+            r = num(a, v, 0, 86400, &x), o->status_retention_s = x;
         else if (!strcmp(a, "--max-cycles"))
             r = num(a, v, 0, 1e15, &x), o->max_cycles = (unsigned long long)x;
         else if (!strcmp(a, "--quiet"))
@@ -226,6 +236,8 @@ int main(int argc, char **argv)
     hist_init(&sh.stats->latency);
     hist_init(&sh.stats->compute);
     hist_init(&sh.stats->exchange);
+    pthread_mutex_init(&sh.mu, NULL);
+    atomic_store(&sh.last_axis, (int)PLC_DISABLED);
     if (shell_rt_prepare(&sh) != 0)
         goto err_dds;
     /* Lockstep --cpu: the cycle runs in DDS's receive thread, so DDS's threads go to the CPU
@@ -255,13 +267,18 @@ int main(int argc, char **argv)
 
     if (shell_rt_start(&sh) != 0)
         goto err_thread;
+    if (shell_req_start(&sh) != 0) {
+        atomic_store(&sh.stop, 1);
+        shell_rt_join(&sh);
+        goto err_thread;
+    }
     pdds_move_thread("press-runtime", &nrt_cpus);
     struct timespec next;
     clock_gettime(CLOCK_MONOTONIC, &next);
     while (!atomic_load(&sh.stop)) {
         if (g_signal)
             atomic_store(&sh.stop, 1);
-        shell_nrt_poll(&sh);
+        int busy = shell_nrt_poll(&sh) == SHELL_POLL_RECORDS;
         struct timespec now;
         clock_gettime(CLOCK_MONOTONIC, &now);
         if (now.tv_sec > next.tv_sec ||
@@ -274,10 +291,14 @@ int main(int argc, char **argv)
             }
         }
         struct timespec p = {0, 2000000L};
-        nanosleep(&p, NULL);
+        if (!busy)
+            nanosleep(&p, NULL);
     }
     shell_rt_join(&sh);
-    shell_nrt_poll(&sh);
+    shell_req_stop(&sh);
+    while (shell_nrt_poll(&sh) == SHELL_POLL_RECORDS)
+        ;
+    shell_nrt_requests(&sh);
     shell_nrt_status(&sh);
     if (!sh.o.quiet)
         fprintf(stderr,

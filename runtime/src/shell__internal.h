@@ -9,12 +9,15 @@
 #include <stdatomic.h>
 #include <stdio.h>
 
+#include "press/profile.h"
 #include "press_dds.h"
 #include "runtime/hist.h"
 #include "runtime/rt.h"
 
 #define SHELL_MAX_PROFILES        64
 #define SHELL_LOCKSTEP_TIMEOUT_MS 200
+#define SHELL_REJECTED_KEPT       32   /* rejected uploads' ProfileStatus kept at once */
+#define SHELL_RETENTION_S         60.0 /* default --status-retention-s */
 
 typedef struct shell_opts {
     const char *config, *press, *mode, *state_dir, *record, *profile;
@@ -28,6 +31,7 @@ typedef struct shell_opts {
     unsigned long long max_cycles; /* 0: unlimited (tests) */
     unsigned watchdog_cycles;      /* 0: the config's */
     int quiet;
+    double status_retention_s; /* a rejected upload's ProfileStatus is disposed this much later */
 } shell_opts_t;
 
 /* Statistics of the realtime thread. */
@@ -51,7 +55,16 @@ void shell_stats_reset_if_requested(shell_stats_t *st);
 typedef struct shell_profile {
     char name[CAM_NAME_LEN];
     char path[1024];
+    int have_fig; /* fig is known (compiled once since start-up or accepted on upload) */
+    prof_figures_t fig;
 } shell_profile_t;
+
+/* A rejected upload's ProfileStatus instance, disposed at `expire_s` (monotonic) or when
+ * SHELL_REJECTED_KEPT newer ones push it out: a late joiner sees a bounded number of them. */
+typedef struct shell_rejected {
+    char name[CAM_NAME_LEN];
+    double expire_s;
+} shell_rejected_t;
 
 /* Lockstep exchange, shared by the cycle thread and (with --wait listener) Cyclone's receive
  * thread, which runs the next cycle inside the data-available callback as soon as the answer is
@@ -84,6 +97,22 @@ typedef struct shell {
     dds_entity_t pp;
     dds_entity_t rd_in, wr_out; /* realtime thread */
     dds_entity_t wr_state, wr_status, wr_alarm, wr_result, wr_pstatus, rd_cmd, rd_upload;
+    dds_entity_t wr_plist, wr_contract;
+
+    /* The request thread (shell_req.c): commands, uploads, the core's events and the profile
+     * store's lifecycle, on a thread of its own at normal priority off the cycle's CPU, so that
+     * neither the cycle nor the PressState stream (main thread) delays an answer. mu guards what
+     * it changes and the main thread reads for RuntimeStatus: profiles, n_profiles, active,
+     * queued, active_spm, active_alarms. */
+    pthread_t req_thread;
+    int req_started;
+    pthread_mutex_t mu;
+    dds_entity_t req_ws, req_guard;
+    atomic_int last_axis; /* sh->last.axis_state, for the request thread's refusals */
+    shell_rejected_t rejected[SHELL_REJECTED_KEPT];
+    int n_rejected;
+    uint32_t plist_seq;
+    int plist_dirty; /* the store changed: ProfileList is written again */
 
     /* Non-realtime state. */
     char state_dir[1024];
@@ -114,8 +143,27 @@ void shell_rt_join(shell_t *sh);
 int shell_store_open(shell_t *sh); /* state dir, reload profiles and the active one */
 int shell_preload(shell_t *sh, const char *path); /* --profile FILE */
 int shell_record_open(shell_t *sh);
-void shell_nrt_poll(shell_t *sh);   /* one pass: records, events, commands, uploads */
-void shell_nrt_status(shell_t *sh); /* RuntimeStatus (10 Hz) and the record flush */
+/* Main thread, one pass: records (PressState, --record), at most SHELL_POLL_RECORDS; returns
+ * how many (the caller sleeps only when fewer: the ring is empty). */
+#define SHELL_POLL_RECORDS RT_RECORD_RING
+int shell_nrt_poll(shell_t *sh);
+void shell_nrt_requests(shell_t *sh); /* request thread, one pass: events, commands, uploads */
+void shell_nrt_status(shell_t *sh);   /* RuntimeStatus (10 Hz) and the record flush */
 void shell_nrt_fini(shell_t *sh);
+/* shell_nrt.c, for shell_req.c: the store (the request thread's; callers change it under mu). */
+shell_profile_t *shell_find_profile(shell_t *sh, const char *name);
+int shell_profile_figures(shell_t *sh, shell_profile_t *sp); /* compiles once for its figures */
+
+/* shell_req.c */
+int shell_req_start(shell_t *sh); /* the request thread; writes ContractInfo and ProfileList */
+void shell_req_stop(shell_t *sh); /* joins it; the caller then drains with shell_nrt_requests */
+/* After an upload's status is written: accepted ones are kept while stored, rejected ones until
+ * the retention window ends. */
+void shell_req_status_written(shell_t *sh, const char *name, int accepted);
+/* CMD_DELETE of `name`: refused for the active or queued profile or an unknown name; else the
+ * file is removed, the ProfileStatus instance disposed, ProfileList rewritten. 0 when deleted;
+ * the reason (refusal or confirmation) in reason[n]. */
+int shell_req_delete(shell_t *sh, const char *name, char *reason, size_t n);
+void shell_req_publish_list(shell_t *sh);
 
 #endif

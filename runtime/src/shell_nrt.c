@@ -1,7 +1,9 @@
-/* press-runtime's non-realtime side: drains the core's rings (state records, events, retired
- * profiles), publishes PressState, RuntimeStatus, Alarm and CommandResult, takes PressCommand and
- * ProfileUpload, compiles and stores profiles (prof_build, fio_write_atomic) and writes the
- * --record CSV. Everything here may allocate and block; none of it runs on the realtime thread. */
+/* press-runtime's non-realtime side. On the main thread: drains the core's state records and
+ * retired profiles, publishes PressState and RuntimeStatus and writes the --record CSV. On the
+ * request thread (shell_req.c calls shell_nrt_requests): drains the core's events, publishes
+ * Alarm and CommandResult, takes PressCommand and ProfileUpload, compiles and stores profiles
+ * (prof_build, fio_write_atomic). Everything here may allocate and block; none of it runs on the
+ * realtime thread. */
 #include <dirent.h>
 #include <errno.h>
 #include <math.h>
@@ -69,7 +71,7 @@ static void profile_path(const shell_t *sh, const char *name, char *out, size_t 
         out[0] = '\0';
 }
 
-static shell_profile_t *find_profile(shell_t *sh, const char *name)
+shell_profile_t *shell_find_profile(shell_t *sh, const char *name)
 {
     for (int i = 0; i < sh->n_profiles; i++)
         if (strcmp(sh->profiles[i].name, name) == 0)
@@ -77,15 +79,30 @@ static shell_profile_t *find_profile(shell_t *sh, const char *name)
     return NULL;
 }
 
-static int add_profile(shell_t *sh, const char *name)
+/* Adds `name` to the store's list, kept sorted by name (ProfileList and the status string are
+ * in that order); with fig != NULL its figures are recorded. */
+static int add_profile(shell_t *sh, const char *name, const prof_figures_t *fig)
 {
-    if (find_profile(sh, name) != NULL)
-        return 0;
-    if (sh->n_profiles == SHELL_MAX_PROFILES)
-        return -1;
-    shell_profile_t *p = &sh->profiles[sh->n_profiles++];
-    pdds_strlcpy(p->name, name, sizeof p->name);
-    profile_path(sh, name, p->path, sizeof p->path);
+    shell_profile_t *p = shell_find_profile(sh, name);
+    if (p == NULL) {
+        if (sh->n_profiles == SHELL_MAX_PROFILES)
+            return -1;
+        int at = 0;
+        while (at < sh->n_profiles && strcmp(sh->profiles[at].name, name) < 0)
+            at++;
+        memmove(&sh->profiles[at + 1], &sh->profiles[at],
+                (size_t)(sh->n_profiles - at) * sizeof sh->profiles[0]);
+        sh->n_profiles++;
+        p = &sh->profiles[at];
+        memset(p, 0, sizeof *p);
+        pdds_strlcpy(p->name, name, sizeof p->name);
+        profile_path(sh, name, p->path, sizeof p->path);
+    }
+    if (fig != NULL) {
+        p->fig = *fig;
+        p->have_fig = 1;
+    }
+    sh->plist_dirty = 1;
     return 0;
 }
 
@@ -120,6 +137,16 @@ static int post_stored(shell_t *sh, const shell_profile_t *sp, char *why, size_t
         return -1;
     }
     diag_fini(&d);
+    /* The figures of the stored profile, for ProfileList (the request thread's or, before it
+     * starts, the main thread's: the store is written under mu). */
+    pthread_mutex_lock(&sh->mu);
+    shell_profile_t *stored = shell_find_profile(sh, sp->name);
+    if (stored != NULL && !stored->have_fig) {
+        stored->fig = fig;
+        stored->have_fig = 1;
+        sh->plist_dirty = 1;
+    }
+    pthread_mutex_unlock(&sh->mu);
     rt_profile_t *p = rt_profile_new(&cam);
     if (p == NULL || rt_post_profile(&sh->rt, p) != 0) {
         rt_profile_free(p);
@@ -128,6 +155,32 @@ static int post_stored(shell_t *sh, const shell_profile_t *sp, char *why, size_t
         return -1;
     }
     return 0;
+}
+
+int shell_profile_figures(shell_t *sh, shell_profile_t *sp)
+{
+    if (sp->have_fig)
+        return 0;
+    char *text = NULL, err[512];
+    size_t len = 0;
+    if (fio_read_file(sp->path, PROF_MAX_FILE_BYTES, &text, &len, err, sizeof err) != 0)
+        return -1;
+    cam_table_t cam;
+    prof_figures_t fig;
+    memset(&fig, 0, sizeof fig);
+    diag_t d;
+    diag_init(&d);
+    int n = build(sh, text, len, sp->path, sp->name, &cam, &fig, &d);
+    free(text);
+    diag_fini(&d);
+    if (n == 0)
+        cam_fini(&cam);
+    pthread_mutex_lock(&sh->mu);
+    sp->fig = fig; /* as compiled: also when the config no longer accepts it (zeros if none) */
+    sp->have_fig = 1;
+    sh->plist_dirty = 1;
+    pthread_mutex_unlock(&sh->mu);
+    return n == 0 ? 0 : -1;
 }
 
 static void write_active(shell_t *sh, const char *name)
@@ -173,7 +226,7 @@ int shell_store_open(shell_t *sh)
         if (len < sizeof name) {
             memcpy(name, list[i]->d_name, len);
             name[len] = '\0';
-            if (name_ok(name, why, sizeof why) && add_profile(sh, name) != 0)
+            if (name_ok(name, why, sizeof why) && add_profile(sh, name, NULL) != 0)
                 fprintf(stderr, "press-runtime: more than %d stored profiles; %s ignored\n",
                         SHELL_MAX_PROFILES, name);
         }
@@ -189,7 +242,7 @@ int shell_store_open(shell_t *sh)
         pdds_strlcpy(name, text, sizeof name);
         name[strcspn(name, "\r\n")] = '\0';
         free(text);
-        shell_profile_t *sp = find_profile(sh, name);
+        shell_profile_t *sp = shell_find_profile(sh, name);
         char why[REASONS_MAX];
         if (sp == NULL)
             fprintf(stderr, "press-runtime: active profile '%s' is not stored; none active\n",
@@ -215,7 +268,7 @@ static int accept_profile(shell_t *sh, const char *name, const char *text, size_
         return n;
     char path[1100];
     profile_path(sh, name, path, sizeof path);
-    if (find_profile(sh, name) == NULL && sh->n_profiles == SHELL_MAX_PROFILES) {
+    if (shell_find_profile(sh, name) == NULL && sh->n_profiles == SHELL_MAX_PROFILES) {
         diag_add(d, "%s: the store holds %d profiles already (the limit)", source,
                  SHELL_MAX_PROFILES);
         cam_fini(&cam);
@@ -226,7 +279,9 @@ static int accept_profile(shell_t *sh, const char *name, const char *text, size_
         cam_fini(&cam);
         return 1;
     }
-    add_profile(sh, name);
+    pthread_mutex_lock(&sh->mu);
+    add_profile(sh, name, fig);
+    pthread_mutex_unlock(&sh->mu);
     if (!activate) {
         cam_fini(&cam);
         return 0;
@@ -330,7 +385,7 @@ static void publish_state(shell_t *sh, const rt_record_t *r)
     s.time_s = r->time_s;
     s.ram_height_cmd_m = r->ram_height_cmd_m;
     s.ram_height_act_m = r->ram_height_act_m;
-    s.ram_speed_m_s = r->ram_speed_m_s;
+    s.ram_speed_cmd_m_s = r->ram_speed_m_s;
     s.crank_angle_cmd_rad = r->crank_angle_cmd_rad;
     s.crank_angle_act_rad = r->crank_angle_act_rad;
     s.crank_speed_cmd_rad_s = r->crank_speed_cmd_rad_s;
@@ -348,8 +403,8 @@ static void publish_state(shell_t *sh, const rt_record_t *r)
     dds_write(sh->wr_state, &s);
 }
 
-static void publish_result_kind(shell_t *sh, press_CommandKind kind, const rt_command_t *c,
-                                int accepted, const char *reason, plc_state_t st)
+static void publish_result_kind(shell_t *sh, uint32_t kind, const rt_command_t *c, int accepted,
+                                const char *reason, plc_state_t st)
 {
     press_CommandResult r;
     memset(&r, 0, sizeof r);
@@ -366,8 +421,8 @@ static void publish_result_kind(shell_t *sh, press_CommandKind kind, const rt_co
 static void publish_result(shell_t *sh, const rt_command_t *c, int accepted, const char *reason,
                            plc_state_t st)
 {
-    publish_result_kind(sh, (press_CommandKind)(c->cmd < PLC_CMD_JOG ? c->cmd : PLC_CMD_SELECT), c,
-                        accepted, reason, st);
+    publish_result_kind(sh, (uint32_t)(c->cmd < PLC_CMD_JOG ? c->cmd : PLC_CMD_SELECT), c, accepted,
+                        reason, st);
 }
 
 /* An Alarm sample for event e with the given code: key, sequence, cycle, severity. */
@@ -395,10 +450,12 @@ static void publish_alarm(shell_t *sh, const rt_event_t *e)
     if (!sh->o.quiet)
         fprintf(stderr, "press-runtime: alarm %u %s: %s\n", (unsigned)a.code,
                 a.active ? "raised" : "cleared", a.message);
+    pthread_mutex_lock(&sh->mu);
     if (e->active)
         sh->active_alarms |= 1u << (unsigned)e->alarm;
     else
         sh->active_alarms &= ~(1u << (unsigned)e->alarm);
+    pthread_mutex_unlock(&sh->mu);
 }
 
 /* Profile hand-overs as info events (not latched alarms), with the cycle they happened in. */
@@ -435,10 +492,13 @@ static void on_event(shell_t *sh, const rt_event_t *e)
         break;
     case RT_EV_PROFILE_ACTIVE:
         publish_profile_event(sh, e);
+        pthread_mutex_lock(&sh->mu);
         pdds_strlcpy(sh->active, e->name, sizeof sh->active);
         sh->active_spm = e->value;
         if (strcmp(sh->queued, e->name) == 0)
             sh->queued[0] = '\0';
+        sh->plist_dirty = 1; /* ProfileList names the active profile */
+        pthread_mutex_unlock(&sh->mu);
         write_active(sh, e->name);
         if (!sh->o.quiet)
             fprintf(stderr, "press-runtime: profile '%s' active (cycle %llu)\n", e->name,
@@ -446,22 +506,29 @@ static void on_event(shell_t *sh, const rt_event_t *e)
         break;
     case RT_EV_PROFILE_QUEUED:
         publish_profile_event(sh, e);
+        pthread_mutex_lock(&sh->mu);
         pdds_strlcpy(sh->queued, e->name, sizeof sh->queued);
+        pthread_mutex_unlock(&sh->mu);
         break;
     }
 }
 
 /* ---- clients ------------------------------------------------------------------------------- */
 
+/* The stored names, comma-separated; when they do not all fit, the last whole names that fit
+ * are followed by ",..." (the complete list is on ProfileList). */
 static void stored_list(const shell_t *sh, char *buf, size_t n)
 {
     buf[0] = '\0';
-    size_t k = 0;
+    size_t k = 0, more = 4; /* room kept for ",..." */
     for (int i = 0; i < sh->n_profiles; i++) {
-        int w = snprintf(buf + k, n - k, "%s%s", i ? "," : "", sh->profiles[i].name);
-        if (w < 0 || (size_t)w >= n - k)
-            break;
-        k += (size_t)w;
+        size_t need = strlen(sh->profiles[i].name) + (i ? 1 : 0);
+        size_t room = i + 1 == sh->n_profiles ? n - k : (n - k > more ? n - k - more : 0);
+        if (need + 1 > room) {
+            snprintf(buf + k, n - k, "%s...", k ? "," : "");
+            return;
+        }
+        k += (size_t)snprintf(buf + k, n - k, "%s%s", i ? "," : "", sh->profiles[i].name);
     }
 }
 
@@ -474,12 +541,18 @@ static void on_command(shell_t *sh, const press_PressCommand *pc)
     c.count = pc->count;
     c.continuous = pc->continuous;
     char reason[256];
-    plc_state_t st = sh->have_last ? sh->last.axis_state : PLC_DISABLED;
-    if ((unsigned)pc->kind > (unsigned)press_CMD_RESET_STATS) {
-        c.cmd = PLC_CMD_SELECT;
-        snprintf(reason, sizeof reason, "unknown command kind %d (known: 0 to %d)", (int)pc->kind,
-                 (int)press_CMD_RESET_STATS);
-        publish_result(sh, &c, 0, reason, st);
+    plc_state_t st = (plc_state_t)atomic_load(&sh->last_axis);
+    if (pc->kind > (uint32_t)press_CMD_DELETE) {
+        snprintf(reason, sizeof reason, "unknown command kind %u (known: 0 to %d)",
+                 (unsigned)pc->kind, (int)press_CMD_DELETE);
+        publish_result_kind(sh, pc->kind, &c, 0, reason, st);
+        return;
+    }
+    if (pc->kind == press_CMD_DELETE) {
+        char name[CAM_NAME_LEN];
+        pdds_strlcpy(name, pc->name, sizeof name);
+        int ok = shell_req_delete(sh, name, reason, sizeof reason);
+        publish_result_kind(sh, press_CMD_DELETE, &c, ok == 0, reason, st);
         return;
     }
     if (pc->kind == press_CMD_RESET_STATS) {
@@ -502,7 +575,7 @@ static void on_command(shell_t *sh, const press_PressCommand *pc)
         char name[CAM_NAME_LEN], why[REASONS_MAX];
         pdds_strlcpy(name, pc->name, sizeof name);
         shell_profile_t *sp =
-            strnlen(pc->name, sizeof pc->name) < CAM_NAME_LEN ? find_profile(sh, name) : NULL;
+            strnlen(pc->name, sizeof pc->name) < CAM_NAME_LEN ? shell_find_profile(sh, name) : NULL;
         if (sp == NULL) {
             char list[200];
             stored_list(sh, list, sizeof list);
@@ -580,16 +653,22 @@ static void on_upload(shell_t *sh, const press_ProfileUpload *u)
     ps.figures.force_peak_N = fig.force_peak_N;
     ps.figures.force_capacity_ratio = fig.force_capacity_ratio;
     dds_write(sh->wr_pstatus, &ps);
+    if (name_len < CAM_NAME_LEN)
+        shell_req_status_written(sh, ps.name, ps.accepted);
     if (!sh->o.quiet)
         fprintf(stderr, "press-runtime: upload '%s' from %s: %s%s%s\n", name, ps.client_id,
                 ps.accepted ? "accepted" : "rejected", ps.accepted ? "" : ":\n", reasons);
     free(reasons);
 }
 
-void shell_nrt_poll(shell_t *sh)
+int shell_nrt_poll(shell_t *sh)
 {
     rt_record_t r;
-    while (rt_pop_record(&sh->rt, &r) == 0) {
+    int n = 0;
+    /* At most a ring's worth per pass, so that RuntimeStatus stays at 10 Hz when the cycle
+     * makes records faster than they are published (lockstep with PressState subscribers). */
+    while (n < SHELL_POLL_RECORDS && rt_pop_record(&sh->rt, &r) == 0) {
+        n++;
         publish_state(sh, &r);
         if (sh->record != NULL)
             record_row(sh, &r);
@@ -599,13 +678,19 @@ void shell_nrt_poll(shell_t *sh)
                     (unsigned)r.controlword);
         sh->last = r;
         sh->have_last = 1;
+        atomic_store_explicit(&sh->last_axis, (int)r.axis_state, memory_order_relaxed);
     }
-    rt_event_t e;
-    while (rt_pop_event(&sh->rt, &e) == 0)
-        on_event(sh, &e);
     rt_profile_t *p;
     while ((p = rt_pop_retired(&sh->rt)) != NULL)
         rt_profile_free(p);
+    return n;
+}
+
+void shell_nrt_requests(shell_t *sh)
+{
+    rt_event_t e;
+    while (rt_pop_event(&sh->rt, &e) == 0)
+        on_event(sh, &e);
 
     press_PressCommand pc;
     void *ptr = &pc;
@@ -639,16 +724,18 @@ void shell_nrt_status(shell_t *sh)
     s.drive_error_code = r->drive_error_code;
     s.homed = r->homed != 0;
     pdds_strlcpy(s.mode, sh->lockstep ? "lockstep" : "realtime", sizeof s.mode);
-    pdds_strlcpy(s.active_profile, sh->active, sizeof s.active_profile);
-    pdds_strlcpy(s.queued_profile, sh->queued, sizeof s.queued_profile);
     s.stroke_count = (uint32_t)r->stroke_count;
     s.strokes_remaining = (uint32_t)r->strokes_remaining;
     s.continuous = r->continuous != 0;
+    pthread_mutex_lock(&sh->mu);
+    pdds_strlcpy(s.active_profile, sh->active, sizeof s.active_profile);
+    pdds_strlcpy(s.queued_profile, sh->queued, sizeof s.queued_profile);
     s.spm = sh->active[0] != '\0' ? sh->active_spm : 0.0;
     for (unsigned a = 1; a < SUP_ALARM_COUNT && s.n_alarms < 8; a++)
         if (sh->active_alarms & (1u << a))
             s.active_alarms[s.n_alarms++] = a;
     stored_list(sh, s.stored_profiles, sizeof s.stored_profiles);
+    pthread_mutex_unlock(&sh->mu);
     s.stats.cycles = atomic_load(&st->cycles);
     s.stats.overruns = (uint32_t)atomic_load(&st->overruns);
     s.stats.frames_lost = (uint32_t)r->frames_lost;

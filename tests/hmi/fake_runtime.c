@@ -289,7 +289,7 @@ static void publish(fake_t *f, double t_s, bool with_status)
     s.time_s = t_s;
     s.ram_height_cmd_m = h;
     s.ram_height_act_m = h - 0.0001 * sin(th);
-    s.ram_speed_m_s = -0.5 * STROKE_M * 2.0 * M_PI * sin(th);
+    s.ram_speed_cmd_m_s = -0.5 * STROKE_M * 2.0 * M_PI * sin(th);
     s.crank_angle_cmd_rad = th;
     s.crank_angle_act_rad = th;
     s.motor_torque_ff_Nm = 50.0 * sin(th);

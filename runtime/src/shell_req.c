@@ -1,0 +1,248 @@
+/* press-runtime's request thread: serves PressCommand and ProfileUpload, publishes the core's
+ * events (CommandResult, Alarm) and keeps the profile store's DDS lifecycle bounded
+ * (ProfileStatus instances disposed, ProfileList, ContractInfo).
+ *
+ * Why a thread of its own: the main thread publishes one PressState per cycle, and in lockstep
+ * the cycle runs as fast as the plant answers, so with subscribers it can spend all its time in
+ * dds_write; an answer served from that loop waited seconds. This thread waits on a waitset
+ * (commands and uploads wake it at once; the core's event ring is looked at every
+ * REQ_EVENT_POLL_MS), runs at normal priority (SCHED_OTHER, never the cycle's SCHED_FIFO) and,
+ * with --cpu, off the cycle's CPU. It is non-realtime code: it allocates, locks sh->mu and does
+ * file I/O. It is the only producer of the core's command and profile rings and the only
+ * consumer of its event ring once started (before, and after shell_req_stop, the main thread). */
+#include <errno.h>
+#include <math.h>
+#include <sched.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "shell__internal.h"
+
+#define REQ_EVENT_POLL_MS 2 /* the longest a command's result waits in the core's event ring */
+
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* Disposes and unregisters the ProfileStatus instance (press_id, name): readers see it
+ * NOT_ALIVE_DISPOSED and the writer's transient-local history lets go of it, so late joiners do
+ * not get it and the runtime's memory does not keep it. */
+static void status_forget(shell_t *sh, const char *name)
+{
+    press_ProfileStatus key;
+    memset(&key, 0, sizeof key);
+    pdds_strlcpy(key.press_id, sh->o.press, sizeof key.press_id);
+    pdds_strlcpy(key.name, name, sizeof key.name);
+    key.reasons = "";
+    dds_writedispose(sh->wr_pstatus, &key);
+    dds_unregister_instance(sh->wr_pstatus, &key);
+}
+
+static int rejected_find(const shell_t *sh, const char *name)
+{
+    for (int i = 0; i < sh->n_rejected; i++)
+        if (strcmp(sh->rejected[i].name, name) == 0)
+            return i;
+    return -1;
+}
+
+static void rejected_drop(shell_t *sh, int i, int forget)
+{
+    if (forget)
+        status_forget(sh, sh->rejected[i].name);
+    memmove(&sh->rejected[i], &sh->rejected[i + 1],
+            (size_t)(sh->n_rejected - i - 1) * sizeof sh->rejected[0]);
+    sh->n_rejected--;
+}
+
+void shell_req_status_written(shell_t *sh, const char *name, int accepted)
+{
+    int i = rejected_find(sh, name);
+    if (accepted || shell_find_profile(sh, name) != NULL) {
+        /* The instance now belongs to a stored profile: it lives until the profile is
+         * deleted. */
+        if (i >= 0)
+            rejected_drop(sh, i, 0);
+        return;
+    }
+    if (i >= 0)
+        rejected_drop(sh, i, 0); /* renewed: moves to the end with a new expiry */
+    else if (sh->n_rejected == SHELL_REJECTED_KEPT)
+        rejected_drop(sh, 0, 1); /* the oldest makes room */
+    shell_rejected_t *r = &sh->rejected[sh->n_rejected++];
+    pdds_strlcpy(r->name, name, sizeof r->name);
+    r->expire_s = now_s() + sh->o.status_retention_s;
+}
+
+static void rejected_expire(shell_t *sh)
+{
+    double t = now_s();
+    while (sh->n_rejected > 0 && sh->rejected[0].expire_s <= t)
+        rejected_drop(sh, 0, 1); /* in order of expiry: the oldest first */
+}
+
+int shell_req_delete(shell_t *sh, const char *name, char *reason, size_t n)
+{
+    shell_profile_t *sp = name[0] != '\0' ? shell_find_profile(sh, name) : NULL;
+    if (sp == NULL) {
+        snprintf(reason, n, "delete refused: no stored profile '%.63s'", name);
+        return -1;
+    }
+    pthread_mutex_lock(&sh->mu);
+    int in_use = strcmp(sh->active, name) == 0 || strcmp(sh->queued, name) == 0;
+    pthread_mutex_unlock(&sh->mu);
+    if (in_use) {
+        snprintf(reason, n,
+                 "delete refused: '%.63s' is the active or queued profile (select another one "
+                 "first)",
+                 name);
+        return -1;
+    }
+    if (unlink(sp->path) != 0 && errno != ENOENT) {
+        snprintf(reason, n, "delete refused: removing %.120s: %s", sp->path, strerror(errno));
+        return -1;
+    }
+    pthread_mutex_lock(&sh->mu);
+    int i = (int)(sp - sh->profiles);
+    memmove(&sh->profiles[i], &sh->profiles[i + 1],
+            (size_t)(sh->n_profiles - i - 1) * sizeof sh->profiles[0]);
+    sh->n_profiles--;
+    sh->plist_dirty = 1;
+    pthread_mutex_unlock(&sh->mu);
+    status_forget(sh, name);
+    snprintf(reason, n, "delete accepted: '%.63s' removed from the store", name);
+    return 0;
+}
+
+void shell_req_publish_list(shell_t *sh)
+{
+    /* Figures of profiles reloaded at start-up are compiled here once, off the main thread. */
+    for (int i = 0; i < sh->n_profiles; i++)
+        shell_profile_figures(sh, &sh->profiles[i]);
+    static press_ProfileEntry entries[SHELL_MAX_PROFILES];
+    press_ProfileList l;
+    memset(&l, 0, sizeof l);
+    pdds_strlcpy(l.press_id, sh->o.press, sizeof l.press_id);
+    pthread_mutex_lock(&sh->mu);
+    l.seq = ++sh->plist_seq;
+    pdds_strlcpy(l.active_profile, sh->active, sizeof l.active_profile);
+    for (int i = 0; i < sh->n_profiles; i++) {
+        const shell_profile_t *p = &sh->profiles[i];
+        press_ProfileEntry *e = &entries[i];
+        memset(e, 0, sizeof *e);
+        pdds_strlcpy(e->name, p->name, sizeof e->name);
+        e->figures.cycle_time_s = p->fig.cycle_time_s;
+        e->figures.spm = p->fig.spm;
+        e->figures.crank_speed_max_rad_s = p->fig.crank_speed_max_rad_s;
+        e->figures.motor_speed_max_rpm = p->fig.motor_speed_max_rpm;
+        e->figures.motor_torque_peak_Nm = p->fig.motor_torque_peak_Nm;
+        e->figures.motor_torque_rms_Nm = p->fig.motor_torque_rms_Nm;
+        e->figures.force_peak_N = p->fig.force_peak_N;
+        e->figures.force_capacity_ratio = p->fig.force_capacity_ratio;
+    }
+    l.profiles._length = (uint32_t)sh->n_profiles;
+    l.profiles._maximum = (uint32_t)sh->n_profiles;
+    l.profiles._buffer = entries;
+    l.profiles._release = false;
+    sh->plist_dirty = 0;
+    pthread_mutex_unlock(&sh->mu);
+    dds_return_t rc = dds_write(sh->wr_plist, &l);
+    if (rc != DDS_RETCODE_OK)
+        fprintf(stderr, "press-runtime: ProfileList write: %s\n", dds_strretcode(rc));
+}
+
+static void publish_contract(shell_t *sh)
+{
+    press_ContractInfo c;
+    memset(&c, 0, sizeof c);
+    pdds_strlcpy(c.press_id, sh->o.press, sizeof c.press_id);
+    c.version = press_CONTRACT_VERSION;
+    pdds_contract_topics(c.topics, sizeof c.topics);
+    dds_write(sh->wr_contract, &c);
+}
+
+/* Normal priority and, when the cycle is pinned (--cpu), every other CPU the process may use. */
+static void req_placement(shell_t *sh)
+{
+    struct sched_param sp = {.sched_priority = 0};
+    pthread_setschedparam(pthread_self(), SCHED_OTHER, &sp);
+    if (sh->o.cpu < 0)
+        return;
+    cpu_set_t set;
+    if (sched_getaffinity(0, sizeof set, &set) != 0)
+        return;
+    /* The main thread may already be on the others (lockstep --cpu); ask the process's mask. */
+    cpu_set_t all;
+    CPU_ZERO(&all);
+    for (int c = 0; c < CPU_SETSIZE && c < (int)sysconf(_SC_NPROCESSORS_CONF); c++)
+        CPU_SET((size_t)c, &all);
+    CPU_CLR((size_t)sh->o.cpu, &all);
+    if (CPU_COUNT(&all) > 0)
+        pdds_move_thread("press-runtime (requests)", &all);
+}
+
+static void *req_main(void *arg)
+{
+    shell_t *sh = arg;
+    req_placement(sh);
+    publish_contract(sh);
+    shell_req_publish_list(sh);
+    while (!atomic_load(&sh->stop)) {
+        dds_attach_t hit[4];
+        dds_waitset_wait(sh->req_ws, hit, 4, DDS_MSECS(REQ_EVENT_POLL_MS));
+        dds_take_guardcondition(sh->req_guard, &(bool){false});
+        shell_nrt_requests(sh);
+        rejected_expire(sh);
+        if (sh->plist_dirty)
+            shell_req_publish_list(sh);
+    }
+    return NULL;
+}
+
+int shell_req_start(shell_t *sh)
+{
+    sh->wr_plist = pdds_writer(sh->pp, PDDS_PROFILE_LIST);
+    sh->wr_contract = pdds_writer(sh->pp, PDDS_CONTRACT);
+    sh->req_ws = dds_create_waitset(sh->pp);
+    sh->req_guard = dds_create_guardcondition(sh->pp);
+    if (sh->wr_plist < 0 || sh->wr_contract < 0 || sh->req_ws < 0 || sh->req_guard < 0) {
+        fprintf(stderr, "press-runtime: request thread's DDS entities: %s\n",
+                dds_strretcode(sh->wr_plist < 0 ? sh->wr_plist : sh->wr_contract));
+        return -1;
+    }
+    dds_set_status_mask(sh->rd_cmd, DDS_DATA_AVAILABLE_STATUS);
+    dds_set_status_mask(sh->rd_upload, DDS_DATA_AVAILABLE_STATUS);
+    dds_waitset_attach(sh->req_ws, sh->rd_cmd, sh->rd_cmd);
+    dds_waitset_attach(sh->req_ws, sh->rd_upload, sh->rd_upload);
+    dds_waitset_attach(sh->req_ws, sh->req_guard, sh->req_guard);
+    pthread_attr_t a;
+    pthread_attr_init(&a);
+    pthread_attr_setinheritsched(&a, PTHREAD_EXPLICIT_SCHED);
+    pthread_attr_setschedpolicy(&a, SCHED_OTHER);
+    struct sched_param sp = {.sched_priority = 0};
+    pthread_attr_setschedparam(&a, &sp);
+    int e = pthread_create(&sh->req_thread, &a, req_main, sh);
+    pthread_attr_destroy(&a);
+    if (e != 0) {
+        fprintf(stderr, "press-runtime: request thread: %s\n", strerror(e));
+        return -1;
+    }
+    sh->req_started = 1;
+    return 0;
+}
+
+void shell_req_stop(shell_t *sh)
+{
+    if (!sh->req_started)
+        return;
+    atomic_store(&sh->stop, 1);
+    dds_set_guardcondition(sh->req_guard, true);
+    pthread_join(sh->req_thread, NULL);
+    sh->req_started = 0;
+}
