@@ -34,3 +34,13 @@ else()
   message(WARNING "fastddsgen or Fast DDS (libfastrtps-dev) missing: test_fastdds_client is not "
                   "built (run .ci/install-deps)")
 endif()
+
+if(TARGET press-runtime)
+  add_executable(test_contract_lifecycle test_contract_lifecycle.c)
+  target_link_libraries(test_contract_lifecycle PRIVATE pressclient pressmodel m)
+  add_test(NAME test_contract_lifecycle
+           COMMAND ${CMAKE_BINARY_DIR}/bin/test_cell_tool domain
+                   ${CMAKE_BINARY_DIR}/bin/test_contract_lifecycle ${CMAKE_BINARY_DIR}/bin
+                   ${PRESS_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/test_contract_lifecycle)
+  set_tests_properties(test_contract_lifecycle PROPERTIES TIMEOUT 400)
+endif()

@@ -18,6 +18,7 @@
 #define SHELL_LOCKSTEP_TIMEOUT_MS 200
 #define SHELL_REJECTED_KEPT       32   /* rejected uploads' ProfileStatus kept at once */
 #define SHELL_RETENTION_S         60.0 /* default --status-retention-s */
+#define SHELL_RENEW_AFTER         64   /* disposed ProfileStatus instances before a new writer */
 
 typedef struct shell_opts {
     const char *config, *press, *mode, *state_dir, *record, *profile;
@@ -111,6 +112,7 @@ typedef struct shell {
     atomic_int last_axis; /* sh->last.axis_state, for the request thread's refusals */
     shell_rejected_t rejected[SHELL_REJECTED_KEPT];
     int n_rejected;
+    int n_forgotten; /* instances disposed on wr_pstatus since it was created */
     uint32_t plist_seq;
     int plist_dirty; /* the store changed: ProfileList is written again */
 

@@ -42,6 +42,46 @@ static void status_forget(shell_t *sh, const char *name)
     key.reasons = "";
     dds_writedispose(sh->wr_pstatus, &key);
     dds_unregister_instance(sh->wr_pstatus, &key);
+    sh->n_forgotten++;
+}
+
+/* Cyclone 0.10.2's writer keeps about 1 KB for every instance it disposed and unregistered
+ * (measured: 5000 distinct rejected names grew the runtime by 5-7 MB even so). Only deleting the
+ * writer frees that; so after SHELL_RENEW_AFTER disposals a new ProfileStatus writer takes over:
+ * it writes the accepted status of every stored profile again (client_id "press-runtime", seq
+ * 0, their figures), the old one is deleted once its readers acknowledged what it wrote, and the
+ * rejected statuses it still kept go with it (early, before their retention window ends). */
+static void status_writer_renew(shell_t *sh)
+{
+    dds_entity_t nw = pdds_writer(sh->pp, PDDS_PROFILE_STATUS);
+    if (nw < 0)
+        return;
+    dds_entity_t old = sh->wr_pstatus;
+    pdds_wait_matched_writer(nw, 1, 0);
+    for (int i = 0; i < sh->n_profiles; i++) {
+        const shell_profile_t *p = &sh->profiles[i];
+        press_ProfileStatus ps;
+        memset(&ps, 0, sizeof ps);
+        pdds_strlcpy(ps.press_id, sh->o.press, sizeof ps.press_id);
+        pdds_strlcpy(ps.name, p->name, sizeof ps.name);
+        pdds_strlcpy(ps.client_id, "press-runtime", sizeof ps.client_id);
+        ps.accepted = true;
+        ps.reasons = "";
+        ps.figures.cycle_time_s = p->fig.cycle_time_s;
+        ps.figures.spm = p->fig.spm;
+        ps.figures.crank_speed_max_rad_s = p->fig.crank_speed_max_rad_s;
+        ps.figures.motor_speed_max_rpm = p->fig.motor_speed_max_rpm;
+        ps.figures.motor_torque_peak_Nm = p->fig.motor_torque_peak_Nm;
+        ps.figures.motor_torque_rms_Nm = p->fig.motor_torque_rms_Nm;
+        ps.figures.force_peak_N = p->fig.force_peak_N;
+        ps.figures.force_capacity_ratio = p->fig.force_capacity_ratio;
+        dds_write(nw, &ps);
+    }
+    sh->wr_pstatus = nw;
+    dds_wait_for_acks(old, DDS_MSECS(500));
+    dds_delete(old);
+    sh->n_rejected = 0;
+    sh->n_forgotten = 0;
 }
 
 static int rejected_find(const shell_t *sh, const char *name)
@@ -199,6 +239,8 @@ static void *req_main(void *arg)
         dds_take_guardcondition(sh->req_guard, &(bool){false});
         shell_nrt_requests(sh);
         rejected_expire(sh);
+        if (sh->n_forgotten >= SHELL_RENEW_AFTER)
+            status_writer_renew(sh);
         if (sh->plist_dirty)
             shell_req_publish_list(sh);
     }
