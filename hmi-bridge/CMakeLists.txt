@@ -8,7 +8,8 @@ find_package(Threads REQUIRED)
 
 # Everything but main(), so that tests can link the bridge's pieces.
 add_library(bridge_core STATIC
-  src/bridge_json.c src/bridge_dds.c src/bridge_stream.c src/bridge_http.c)
+  src/bridge_json.c src/bridge_dds.c src/bridge_stream.c src/bridge_http.c
+  src/bridge_foxglove.c)
 target_include_directories(bridge_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src ${CIVETWEB_INCLUDE})
 target_link_libraries(bridge_core PUBLIC press_dds pressmodel PkgConfig::CJSON ${CIVETWEB_LIB}
   Threads::Threads m)

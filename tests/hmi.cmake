@@ -4,6 +4,8 @@
 #                      runtime (tests/hmi/fake_runtime.c), bad input included
 #   hmi_page           headless Chromium (playwright-core): the page against the bridge and the
 #                      fake runtime: two browsers, buttons, upload result, reconnect
+#   hmi_foxglove       node --test: the Foxglove WebSocket protocol (@foxglove/ws-protocol's
+#                      client) against the real bridge and the fake runtime
 #   hmi_e2e_browser    headless Chromium against the real cell (press-plant, press-runtime,
 #                      press-hmi-bridge); skipped (77) while those programs are not built
 # The browser tests need Debian's chromium and hmi-bridge/web/node_modules (.ci/install-deps).
@@ -29,6 +31,12 @@ if(NODE_EXE)
   add_test(NAME hmi_page
     COMMAND ${NODE_EXE} --test --test-reporter=spec ${CMAKE_CURRENT_SOURCE_DIR}/hmi/page.test.js)
   add_test(NAME hmi_e2e_browser COMMAND ${NODE_EXE} ${CMAKE_CURRENT_SOURCE_DIR}/hmi/e2e.js)
+  # The Foxglove WebSocket protocol with @foxglove/ws-protocol's client (Node 20: WebSocket is
+  # behind --experimental-websocket).
+  add_test(NAME hmi_foxglove
+    COMMAND ${NODE_EXE} --experimental-websocket --test --test-reporter=spec
+            ${CMAKE_CURRENT_SOURCE_DIR}/hmi/foxglove.test.js)
+  set_tests_properties(hmi_foxglove PROPERTIES ENVIRONMENT "${HMI_TEST_ENV}" TIMEOUT 120)
   set_tests_properties(hmi_protocol hmi_page hmi_e2e_browser PROPERTIES
     ENVIRONMENT "${HMI_TEST_ENV}" TIMEOUT 120)
   set_tests_properties(hmi_e2e_browser PROPERTIES SKIP_RETURN_CODE 77)

@@ -16,6 +16,7 @@
 #include <civetweb.h>
 
 #include "bridge.h"
+#include "bridge_foxglove.h"
 
 #define CAPACITY_POINTS 121
 
@@ -365,6 +366,9 @@ bridge_err_t bridge_http_init(bridge_http_t *h, const bridge_config_t *cfg, brid
     mg_set_request_handler(h->ctx, "/api/command", h_command, h);
     mg_set_request_handler(h->ctx, "/api/profile", h_profile, h);
     bridge_stream_attach(stream, h->ctx);
+    /* A WebSocket on "/" with the subprotocol foxglove.websocket.v1: standard viewers. */
+    if (bridge_foxglove_attach(h->ctx, dds, cfg) != 0)
+        fprintf(stderr, "press-hmi-bridge: warning: Foxglove protocol not available\n");
     mg_set_request_handler(h->ctx, "/", h_static, h);
 
     struct mg_server_port ports[4];
@@ -379,6 +383,7 @@ void bridge_http_fini(bridge_http_t *h)
     if (h->ctx != NULL) {
         mg_stop(h->ctx);
         h->ctx = NULL;
+        bridge_foxglove_detach();
         mg_exit_library();
     }
     cJSON_free(h->capacity_text);
