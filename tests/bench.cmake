@@ -22,3 +22,7 @@ configure_file(${CMAKE_CURRENT_SOURCE_DIR}/bench/press-bench.in ${CMAKE_BINARY_D
 
 add_executable(bench_upload ${CMAKE_CURRENT_SOURCE_DIR}/bench/bench_upload.c)
 target_link_libraries(bench_upload PRIVATE pressclient)
+
+# bench_answer: command and upload answer latency (issue 19), run with 0 and 10 bench_sub.
+add_executable(bench_answer ${CMAKE_CURRENT_SOURCE_DIR}/bench/bench_answer.c)
+target_link_libraries(bench_answer PRIVATE pressclient)

@@ -20,6 +20,9 @@
 #  6 HMI load: the runtime's p99 with the bridge and 0 / 20 WebSocket clients, and with 0 / 10
 #    extra PressState subscriber processes, each condition a fresh realtime session, alternated;
 #  7 memory: peak RSS (VmHWM) of every process;
+#  8 answer latency: commands and uploads answered by press-runtime in lockstep while stroking,
+#    with 0 and then 10 PressState subscriber processes in one session, as a ratio
+#    (bench_answer; answer.json beside results.json, one line under the table);
 #  and, from bench_profile (issue 3), compiling a 10,000-point table and one cam_eval.
 #
 # Usage: press_bench.sh --bin DIR --src DIR --out DIR [--quick] [--report-only]
@@ -49,7 +52,8 @@ HMI_REPS=6  # rounds of the four HMI conditions (one session each)
 HMI_S=8     # each HMI / subscriber window
 UP_WIN_S=3  # idle and upload windows
 UP_REPS=5   # idle/upload window pairs
-if [ $QUICK = 1 ]; then WAKE_REPS=2 WAKE_S=5 EXCH_S=4 PERF_S=3 HMI_REPS=2 HMI_S=5 UP_WIN_S=1 UP_REPS=2; fi
+ANS_N=100   # answers timed per condition (bench_answer: as many commands and uploads)
+if [ $QUICK = 1 ]; then WAKE_REPS=2 WAKE_S=5 EXCH_S=4 PERF_S=3 HMI_REPS=2 HMI_S=5 UP_WIN_S=1 UP_REPS=2 ANS_N=30; fi
 PERIOD_US=1000
 PRIO=49     # press-runtime's default SCHED_FIFO priority; cyclictest gets the same
 RT_KERNEL=$(cat /sys/kernel/realtime 2>/dev/null || echo 0) # 1 on a PREEMPT_RT kernel
@@ -58,7 +62,7 @@ CPU=1       # the runtime's realtime thread and cyclictest both pinned here
 PRESS=press-1
 PROFILE=$SRC/profiles/soft-motion.json
 
-for p in press-runtime press-plant pressctl press-cell press-hmi-bridge bench_cycle bench_sub bench_upload; do
+for p in press-runtime press-plant pressctl press-cell press-hmi-bridge bench_cycle bench_sub bench_upload bench_answer; do
     [ -x "$BIN/$p" ] || { echo "press_bench: $BIN/$p is missing (build first)" >&2; exit 2; }
 done
 for p in cyclictest ddsperf valgrind jq node; do
@@ -425,6 +429,24 @@ for rep in $(seq $HMI_REPS); do
     hmi_round "$rep"
 done
 
+# ---- 8: answer latency with 0 and 10 PressState subscribers, one session (issue 19) ---------
+log "answers: press-runtime lockstep, stroking; bench_answer with 0, then 10 bench_sub processes"
+session_start ans "$D_EXCH" lockstep
+ensure_stroking ans "$D_EXCH" 30 || log "ans: not stroking"
+"$BIN/bench_answer" --domain "$D_EXCH" --press $PRESS --count $ANS_N >"$RAW/answer0.json" \
+    2>"$RAW/answer0.err" || echo '{}' >"$RAW/answer0.json"
+lp=()
+for i in $(seq 10); do
+    "$BIN/bench_sub" --domain "$D_EXCH" --press $PRESS --seconds 300 >"$RAW/answer.sub$i.json" 2>&1 &
+    lp+=($!)
+done
+PIDS+=("${lp[@]}")
+sleep 2 # matched
+"$BIN/bench_answer" --domain "$D_EXCH" --press $PRESS --count $ANS_N >"$RAW/answer10.json" \
+    2>"$RAW/answer10.err" || echo '{}' >"$RAW/answer10.json"
+for p in "${lp[@]}"; do stop_pid "$p"; done
+session_stop ans "$D_EXCH"
+
 }
 [ $REPORT_ONLY = 1 ] || measure
 
@@ -481,5 +503,15 @@ jq -n \
     -f "$SRC/tests/bench/results.jq" >"$OUT/results.json"
 
 jq -r -f "$SRC/tests/bench/table.jq" "$OUT/results.json" | tee "$OUT/table.md"
+# Item 8 (issue 19), beside the table: answer latency with 10 PressState subscribers over none.
+jq -n --argjson a "$(jf "$RAW/answer0.json")" --argjson b "$(jf "$RAW/answer10.json")" '
+    def r(x; y): if (x // 0) > 0 and y != null then (y / x * 100 | round / 100) else null end;
+    {none: $a, ten_subscribers: $b, target: "ratio <= 2, every answer <= 50 ms",
+     command_p50_ratio: r($a.command.p50_ms; $b.command.p50_ms),
+     command_p99_ratio: r($a.command.p99_ms; $b.command.p99_ms),
+     upload_p50_ratio: r($a.upload.p50_ms; $b.upload.p50_ms),
+     upload_p99_ratio: r($a.upload.p99_ms; $b.upload.p99_ms)}' >"$OUT/answer.json" 2>/dev/null &&
+    jq -r '"| answers (measured, lockstep, stroking) | command p50/p99 \(.none.command.p50_ms)/\(.none.command.p99_ms) ms -> \(.ten_subscribers.command.p50_ms)/\(.ten_subscribers.command.p99_ms) ms with 10 PressState subscribers (ratio \(.command_p50_ratio)/\(.command_p99_ratio)); upload p50/p99 \(.none.upload.p50_ms)/\(.none.upload.p99_ms) -> \(.ten_subscribers.upload.p50_ms)/\(.ten_subscribers.upload.p99_ms) ms (ratio \(.upload_p50_ratio)/\(.upload_p99_ratio)); target ratio <= 2, max <= 50 ms |"' \
+        "$OUT/answer.json" | tee -a "$OUT/table.md"
 log "results: $OUT/results.json (raw outputs in $RAW); $((SECONDS - T_START)) s"
 exit 0
