@@ -1,5 +1,6 @@
 #include "press_dds.h"
 
+#include <dirent.h>
 #include <errno.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -85,17 +86,44 @@ static void default_uri(void)
     }
 }
 
+void pdds_cloexec_all(void)
+{
+    DIR *d = opendir("/proc/self/fd");
+    if (d == NULL)
+        return;
+    int self = dirfd(d);
+    for (struct dirent *e; (e = readdir(d)) != NULL;) {
+        char *end = NULL;
+        long fd = strtol(e->d_name, &end, 10);
+        if (end == e->d_name || *end != '\0' || fd <= 2 || fd == self)
+            continue;
+        int fl = fcntl((int)fd, F_GETFD);
+        if (fl >= 0 && !(fl & FD_CLOEXEC))
+            fcntl((int)fd, F_SETFD, fl | FD_CLOEXEC);
+    }
+    closedir(d);
+}
+
+/* Cyclone 0.10.2 opens its sockets without close-on-exec: a child that press-cell starts would
+ * inherit them (and keep the ports bound after the parent is gone). */
+static dds_entity_t participant(int domain_id)
+{
+    dds_entity_t pp = dds_create_participant((dds_domainid_t)domain_id, NULL, NULL);
+    pdds_cloexec_all();
+    return pp;
+}
+
 dds_entity_t pdds_participant(int domain_id)
 {
     default_uri();
-    return dds_create_participant((dds_domainid_t)domain_id, NULL, NULL);
+    return participant(domain_id);
 }
 
 dds_entity_t pdds_participant_rt(int domain_id, int recv_prio)
 {
     default_uri();
     if (recv_prio <= 0)
-        return dds_create_participant((dds_domainid_t)domain_id, NULL, NULL);
+        return participant(domain_id);
     struct sched_param sp = {.sched_priority = recv_prio};
     pthread_attr_t a;
     pthread_attr_init(&a);
@@ -117,7 +145,7 @@ dds_entity_t pdds_participant_rt(int domain_id, int recv_prio)
                 "press_dds: warning: realtime priority %d for DDS receive not permitted; "
                 "normal priority\n",
                 recv_prio);
-        return dds_create_participant((dds_domainid_t)domain_id, NULL, NULL);
+        return participant(domain_id);
     }
     const char *base = getenv("CYCLONEDDS_URI");
     char *saved = strdup(base);
@@ -133,7 +161,7 @@ dds_entity_t pdds_participant_rt(int domain_id, int recv_prio)
              "<Priority>%d</Priority></Scheduling></Thread></Threads>",
              base, recv_prio);
     setenv("CYCLONEDDS_URI", uri, 1);
-    dds_entity_t pp = dds_create_participant((dds_domainid_t)domain_id, NULL, NULL);
+    dds_entity_t pp = participant(domain_id);
     /* Later participants of this process (none in the press programs) get the plain config. */
     setenv("CYCLONEDDS_URI", saved, 1);
     free(uri);
@@ -143,7 +171,7 @@ dds_entity_t pdds_participant_rt(int domain_id, int recv_prio)
                 "press_dds: warning: DDS receive thread at realtime priority failed "
                 "(%s); normal priority\n",
                 dds_strretcode(pp));
-        pp = dds_create_participant((dds_domainid_t)domain_id, NULL, NULL);
+        pp = participant(domain_id);
     }
     return pp;
 }

@@ -34,6 +34,10 @@ int pdds_domain_from_env(int cli_domain);
  * on `domain_id`. Returns the participant or a negative dds_return_t. */
 dds_entity_t pdds_participant(int domain_id);
 
+/* Sets close-on-exec on every open descriptor above stderr (pdds_participant* call it after
+ * creating the participant: Cyclone's sockets must not reach a child press-cell starts). */
+void pdds_cloexec_all(void);
+
 /* As pdds_participant, for a process in realtime mode: Cyclone's receive thread (one `recv`
  * thread, config Internal/MultipleReceiveThreads=false) runs SCHED_FIFO at recv_prio, so that
  * process data is delivered without waiting behind normal-priority load. Where realtime

@@ -1,6 +1,8 @@
 /* The DDS tool chain from end to end: press.idl compiled by idlc, a participant on the
  * loopback-only configuration with a domain id reserved for this run, one sample written and read
  * back on the transient-local RuntimeStatus topic and on the best-effort DriveOutputs topic. */
+#include <dirent.h>
+#include <fcntl.h>
 #include "press_test.h"
 
 #include <stdlib.h>
@@ -24,6 +26,33 @@ static void sleep_ms(int ms)
 {
     struct timespec ts = {0, ms * 1000000L};
     nanosleep(&ts, NULL);
+}
+
+/* Every descriptor the participant opened (Cyclone's sockets) is close-on-exec: a child that
+ * press-cell starts must not inherit them. */
+static void test_dds_sockets_close_on_exec(void **state)
+{
+    (void)state;
+    dds_entity_t pp = pdds_participant(domain);
+    assert_true(pp > 0);
+    DIR *d = opendir("/proc/self/fd");
+    assert_non_null(d);
+    int checked = 0;
+    for (struct dirent *e; (e = readdir(d)) != NULL;) {
+        int fd = atoi(e->d_name);
+        if (e->d_name[0] < '0' || e->d_name[0] > '9' || fd <= 2 || fd == dirfd(d))
+            continue;
+        int fl = fcntl(fd, F_GETFD);
+        if (fl < 0)
+            continue;
+        if (!(fl & FD_CLOEXEC))
+            print_error("fd %d is not close-on-exec\n", fd);
+        assert_true(fl & FD_CLOEXEC);
+        checked++;
+    }
+    closedir(d);
+    assert_true(checked >= 2); /* at least Cyclone's discovery and data sockets */
+    dds_delete(pp);
 }
 
 static void test_dds_runtime_status_round_trip_on_loopback(void **state)
@@ -105,6 +134,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_dds_runtime_status_round_trip_on_loopback),
         cmocka_unit_test(test_dds_drive_outputs_best_effort_round_trip),
+        cmocka_unit_test(test_dds_sockets_close_on_exec),
     };
     return cmocka_run_group_tests(tests, reserve, NULL);
 }
