@@ -180,8 +180,8 @@ static void generated(hostile_t *h, const char *valid)
     }
 }
 
-/* A command written directly (press id, kind and fields as given). Returns the write's result:
- * DDS itself refuses to serialise an enum value outside CommandKind. */
+/* A command written directly (press id, kind and fields as given). Returns the write's result
+ * (contract v2: kind is an integer, so any value is written and must be answered). */
 static dds_return_t raw_command(fx_t *fx, const char *press, int kind, uint32_t count,
                                 const char *name, const char *client, uint32_t seq)
 {
@@ -243,7 +243,7 @@ static void commands(hostile_t *h)
     fx_cmd(fx, press_CMD_SELECT, 0, false, "../crank", false, &r);
     h->sent += 7;
     /* Unknown kinds, straight onto the topic. */
-    const int kinds[] = {99, -1, press_CMD_RESET_STATS + 1, 0x7FFFFFFF};
+    const int kinds[] = {99, -1, press_CMD_DELETE, 0x7FFFFFFF};
     for (size_t i = 0; i < sizeof kinds / sizeof kinds[0]; i++) {
         if (raw_command(fx, "press-1", kinds[i], 0, NULL, "hostile", (uint32_t)(100 + i)) != 0) {
             printf("  cmd kind %-10d -> refused by DDS at the writer (not a CommandKind)\n",
