@@ -227,7 +227,9 @@ function showStored(csv) {
   storedShown = csv;
   const sel = $('stored-profiles');
   const keep = sel.value;
-  sel.replaceChildren(...(csv ? csv.split(',') : []).filter(Boolean).map((n) => new Option(n, n)));
+  // A list cut by the runtime ends in "..." (the whole list is on DDS ProfileList): not a name.
+  sel.replaceChildren(...(csv ? csv.split(',') : []).filter((n) => n && n !== '...')
+    .map((n) => new Option(n, n)));
   if (keep) sel.value = keep;
 }
 
