@@ -37,6 +37,11 @@ if(NODE_EXE)
     COMMAND ${NODE_EXE} --experimental-websocket --test --test-reporter=spec
             ${CMAKE_CURRENT_SOURCE_DIR}/hmi/foxglove.test.js)
   set_tests_properties(hmi_foxglove PROPERTIES ENVIRONMENT "${HMI_TEST_ENV}" TIMEOUT 120)
+  # The login (--auth-tokens): viewer and operator pages (issue 18).
+  add_test(NAME hmi_login
+    COMMAND ${NODE_EXE} --test --test-reporter=spec ${CMAKE_CURRENT_SOURCE_DIR}/hmi/login.test.js)
+  set_tests_properties(hmi_login PROPERTIES ENVIRONMENT "${HMI_TEST_ENV}" TIMEOUT 120
+                       RESOURCE_LOCK hmi_browser)
   set_tests_properties(hmi_protocol hmi_page hmi_e2e_browser PROPERTIES
     ENVIRONMENT "${HMI_TEST_ENV}" TIMEOUT 120)
   set_tests_properties(hmi_e2e_browser PROPERTIES SKIP_RETURN_CODE 77)

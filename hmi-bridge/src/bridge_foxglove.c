@@ -23,6 +23,7 @@
 #include <cjson/cJSON.h>
 #include <civetweb.h>
 
+#include "bridge_auth.h"
 #include "press_json.h"
 
 enum { CH_STATE = 1, CH_STATUS, CH_ALARM, CH_TRACE, CH_COUNT = CH_TRACE };
@@ -362,6 +363,11 @@ static int on_connect(const struct mg_connection *conn, void *cbdata)
     const char *o = origin != NULL ? strstr(origin, "://") : NULL;
     if (origin != NULL && (host == NULL || o == NULL || strcmp(o + 3, host) != 0))
         return refuse(conn, 403, "cross-origin WebSocket refused");
+    /* The bridge's login (--auth-tokens), as for /ws: the Foxglove channels only read. */
+    char msg[256];
+    int status = bridge_auth_check(fg.cfg->auth, conn, 0, msg, sizeof msg);
+    if (status != 0)
+        return refuse(conn, status, msg);
     pthread_mutex_lock(&fg.lock);
     int full = fg.n_clients >= FOXGLOVE_MAX_CLIENTS;
     if (!full)
