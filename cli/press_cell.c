@@ -15,6 +15,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "cell_multi.h"
 #include "cell_proc.h"
 #include "cell_report.h"
 #include "client.h"
@@ -86,6 +87,10 @@ typedef struct cell_opts {
     int n_plant_args;
     const char *runtime_args[16];
     int n_runtime_args;
+    const char *dds_config; /* --dds-config FILE, for every child (NULL: the loopback file) */
+    const char *security;   /* --security DIR: each child its role DIR/<role>, the cell engineer */
+    int presses;            /* --presses N: N presses in one cell (cell_multi.c); 1: this one */
+    bool press_given;
 } cell_opts_t;
 
 typedef struct cell {
@@ -133,6 +138,7 @@ static void usage(FILE *f)
         "                  [--mode lockstep|realtime] [--out DIR] [--hmi [--listen ADDR]]\n"
         "                  [--domain N] [--press ID] [--timeout S] [--demo] [--cpu auto|none|N]\n"
         "                  [--plant-arg ARG]... [--runtime-arg ARG]...\n"
+        "                  [--dds-config FILE] [--security DIR] [--presses N]\n"
         "\n"
         "Runs the press cell: press-plant, press-runtime and with --hmi press-hmi-bridge (from\n"
         "this program's folder) on a fresh DDS domain; uploads the profile, powers on, homes,\n"
@@ -158,6 +164,16 @@ static void usage(FILE *f)
         "                   the idlest allowed CPU when there are two or more, none leaves it\n"
         "                   to the kernel; the runtime's clients and recording use the others\n"
         "  --plant-arg ARG, --runtime-arg ARG  pass ARG on to that child (repeatable)\n"
+        "  --dds-config FILE  Cyclone DDS network configuration for the cell and every child\n"
+        "                   (default config/cyclonedds-local.xml, loopback)\n"
+        "  --security DIR   DDS Security with the PKI in DIR (make pki DIR=...): press-plant as\n"
+        "                   DIR/plant, press-runtime as DIR/runtime, the bridge as DIR/bridge,\n"
+        "                   this program (uploads, commands) as DIR/engineer; default none: the\n"
+        "                   domain is open\n"
+        "  --presses N      N presses (2..8) in one cell on one domain: press-1 .. press-N, each\n"
+        "                   a cell of its own (OUT/press-K: its summary, recording and logs;\n"
+        "                   with --hmi its bridge on the --listen port + K - 1); each summary\n"
+        "                   is printed; the exit code is the first press's that failed\n"
         "\n"
         "exit codes:\n",
         cfg_default_path(), PRESS_SOURCE_DIR);
@@ -186,7 +202,9 @@ static int parse_opts(int argc, char **argv, cell_opts_t *o)
                      strcmp(a, "--out") == 0 || strcmp(a, "--listen") == 0 ||
                      strcmp(a, "--strokes") == 0 || strcmp(a, "--domain") == 0 ||
                      strcmp(a, "--timeout") == 0 || strcmp(a, "--plant-arg") == 0 ||
-                     strcmp(a, "--runtime-arg") == 0 || strcmp(a, "--cpu") == 0;
+                     strcmp(a, "--runtime-arg") == 0 || strcmp(a, "--cpu") == 0 ||
+                     strcmp(a, "--dds-config") == 0 || strcmp(a, "--security") == 0 ||
+                     strcmp(a, "--presses") == 0;
         if (takes && v == NULL) {
             fprintf(stderr, "press-cell: %s needs a value\n", a);
             return CELL_EUSAGE;
@@ -201,6 +219,15 @@ static int parse_opts(int argc, char **argv, cell_opts_t *o)
             o->profile = argv[++i];
         } else if (strcmp(a, "--press") == 0) {
             o->press_id = argv[++i];
+            o->press_given = true;
+        } else if (strcmp(a, "--presses") == 0) {
+            errno = 0;
+            long n = strtol(argv[++i], &end, 10);
+            if (*end != '\0' || errno || n < 1 || n > 8) {
+                fprintf(stderr, "press-cell: --presses %s: a count in [1, 8]\n", argv[i]);
+                return CELL_EUSAGE;
+            }
+            o->presses = (int)n;
         } else if (strcmp(a, "--out") == 0) {
             o->out = argv[++i];
         } else if (strcmp(a, "--listen") == 0) {
@@ -252,6 +279,16 @@ static int parse_opts(int argc, char **argv, cell_opts_t *o)
                 return CELL_EUSAGE;
             }
             (plant ? o->plant_args : o->runtime_args)[(*n)++] = argv[++i];
+        } else if (strcmp(a, "--dds-config") == 0) {
+            o->dds_config = argv[++i];
+            if (pdds_set_config("press-cell", o->dds_config) != 0)
+                return CELL_EUSAGE;
+        } else if (strcmp(a, "--security") == 0) {
+            o->security = argv[++i];
+            char own[4096];
+            snprintf(own, sizeof own, "%s/engineer", o->security);
+            if (pdds_set_security("press-cell", own) != 0)
+                return CELL_EUSAGE;
         } else if (strcmp(a, "--live") == 0) {
             o->live = true;
         } else if (strcmp(a, "--hmi") == 0) {
@@ -262,6 +299,11 @@ static int parse_opts(int argc, char **argv, cell_opts_t *o)
             fprintf(stderr, "press-cell: unknown option %s (see --help)\n", a);
             return CELL_EUSAGE;
         }
+    }
+    if (o->presses > 1 && (o->press_given || o->demo)) {
+        fprintf(stderr, "press-cell: --presses N names the presses press-1 .. press-N; drop "
+                        "--press/--demo\n");
+        return CELL_EUSAGE;
     }
     if (o->live && strokes_given) {
         fprintf(stderr, "press-cell: --strokes N or --live, not both\n");
@@ -322,6 +364,18 @@ static int spawn_child(cell_t *c, int which, const char *prog, const char *const
     if (which != CHILD_HMI) {
         argv[n++] = "--mode";
         argv[n++] = c->o.mode;
+    }
+    static const char *const roles[CHILD_COUNT] = {
+        [CHILD_PLANT] = "plant", [CHILD_RUNTIME] = "runtime", [CHILD_HMI] = "bridge"};
+    char role[4200];
+    if (c->o.dds_config != NULL) {
+        argv[n++] = "--dds-config";
+        argv[n++] = c->o.dds_config;
+    }
+    if (c->o.security != NULL) {
+        snprintf(role, sizeof role, "%s/%s", c->o.security, roles[which]);
+        argv[n++] = "--security";
+        argv[n++] = role;
     }
     for (int i = 0; i < n_extra; i++)
         argv[n++] = extra[i];
@@ -678,12 +732,14 @@ static int run_strokes(cell_t *c)
  * writes), so that the runtime, started next, finds its drive from its first cycles on. */
 static int wait_for_plant(cell_t *c)
 {
-    dds_entity_t wr = pdds_writer(c->cl.pp, PDDS_DRIVE_OUTPUTS);
+    /* The plant's DriveInputs writer seen by a reader (under DDS Security the cell, an engineer,
+     * may read the process data but not write the drive's outputs). */
+    dds_entity_t wr = pdds_reader(c->cl.pp, PDDS_DRIVE_INPUTS);
     if (wr < 0)
         return CELL_ESTART;
     double end = client_now_s() + c->o.timeout_s;
     int rc = CELL_OK;
-    while (pdds_wait_matched_writer(wr, 1, 50) != DDS_RETCODE_OK) {
+    while (pdds_wait_matched_reader(wr, 1, 50) != DDS_RETCODE_OK) {
         if ((rc = supervise(c)) != CELL_OK)
             break;
         if (client_now_s() > end) {
@@ -797,12 +853,42 @@ static int upload_profile(cell_t *c)
                     "waiting for the profile to be active");
 }
 
+/* Lockstep: waits until the chain of cycles has come to rest (two new RuntimeStatus samples,
+ * 100 ms apart, with the same cycle), so that the next command lands on the cycle after the rest
+ * whatever the answer and status delays: a Standstill is reported some cycles before the crank
+ * is calm and the chain stops, and a command that arrived in between would land on a cycle that
+ * depends on the machine's timing (two recordings would differ). Realtime: nothing to wait for. */
+static int wait_at_rest(cell_t *c)
+{
+    if (strcmp(c->o.mode, "lockstep") != 0)
+        return CELL_OK;
+    double end = client_now_s() + 10.0;
+    unsigned long n = c->cl.n_status;
+    uint64_t cycle = c->cl.status.cycle;
+    int same = 0;
+    while (same < 2 && client_now_s() < end) {
+        int rc = supervise(c);
+        if (rc != CELL_OK)
+            return rc;
+        client_poll_status(&c->cl);
+        if (c->cl.n_status != n) {
+            same = c->cl.status.cycle == cycle ? same + 1 : 0;
+            cycle = c->cl.status.cycle;
+            n = c->cl.n_status;
+        }
+        client_sleep_ms(20);
+    }
+    return CELL_OK;
+}
+
 static int power_on_and_home(cell_t *c)
 {
     press_AxisState standstill = press_AXIS_STANDSTILL;
     int rc = command(c, press_CMD_POWER_ON, 0, false);
     if (rc == CELL_OK)
         rc = wait_for(c, in_axis_state, &standstill, c->o.timeout_s, "powering on");
+    if (rc == CELL_OK)
+        rc = wait_at_rest(c);
     if (rc == CELL_OK)
         rc = command(c, press_CMD_HOME, 0, false);
     if (rc == CELL_OK) {
@@ -815,6 +901,8 @@ static int power_on_and_home(cell_t *c)
         }
         rc = wait_for(c, homed_at_standstill, NULL, c->o.timeout_s + 30, "homing");
     }
+    if (rc == CELL_OK)
+        rc = wait_at_rest(c);
     return rc;
 }
 
@@ -896,6 +984,26 @@ int main(int argc, char **argv)
         fprintf(stderr, "press-cell: no free DDS domain id in [1, 99]\n");
         return CELL_ESTART;
     }
+    if (c.o.presses > 1) {
+        struct sigaction sm;
+        memset(&sm, 0, sizeof sm);
+        sm.sa_handler = on_signal;
+        sigaction(SIGINT, &sm, NULL);
+        sigaction(SIGTERM, &sm, NULL);
+        printf("press-cell: %d presses on DDS domain %d, output in %s/press-1 .. press-%d\n",
+               c.o.presses, c.domain, c.out_dir, c.o.presses);
+        cell_multi_t m = {.presses = c.o.presses,
+                          .domain = c.domain,
+                          .out = c.out_dir,
+                          .listen = c.o.listen,
+                          .hmi = c.o.hmi};
+        rc = cell_multi_run(&m, argc, argv, &interrupts);
+        if (rc != CELL_OK)
+            fprintf(stderr, "press-cell: exit %d: %s\n", rc, cell_exit_str(rc));
+        if (c.domain_fd >= 0)
+            close(c.domain_fd);
+        return rc;
+    }
     c.progress_tty = isatty(STDERR_FILENO);
     if ((rc = choose_cpu(&c)) != CELL_OK)
         return rc;
@@ -910,6 +1018,7 @@ int main(int argc, char **argv)
 
     printf("press-cell: %s, %s, %s on DDS domain %d, output in %s\n", c.o.profile, c.o.mode,
            c.o.live ? "live" : "counted strokes", c.domain, c.out_dir);
+    printf("press-cell: %s\n", pdds_security_banner());
     if (c.cpu >= 0)
         printf("press-cell: press-runtime and press-plant exchange on CPU %d\n", c.cpu);
     if (c.o.hmi)

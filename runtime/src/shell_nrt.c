@@ -249,7 +249,14 @@ int shell_store_open(shell_t *sh)
                     name);
         else if (post_stored(sh, sp, why, sizeof why) != 0)
             fprintf(stderr, "press-runtime: active profile '%s' no longer valid:\n%s\n", name, why);
-        else if (!sh->o.quiet)
+        else {
+            /* Handed over: the cycle makes it active on its first cycle. RuntimeStatus names it
+             * from the start (its event is published by the request thread, which may come
+             * after the first status). */
+            pdds_strlcpy(sh->active, name, sizeof sh->active);
+            sh->active_spm = sp->have_fig ? sp->fig.spm : 0.0;
+        }
+        if (sp != NULL && strcmp(sh->active, name) == 0 && !sh->o.quiet)
             fprintf(stderr, "press-runtime: reloaded %d stored profiles, active '%s'\n",
                     sh->n_profiles, name);
     }
