@@ -18,6 +18,7 @@
 #define SHELL_LOCKSTEP_TIMEOUT_MS 200
 #define SHELL_REJECTED_KEPT       32   /* rejected uploads' ProfileStatus kept at once */
 #define SHELL_RETENTION_S         60.0 /* default --status-retention-s */
+#define SHELL_CMDS_PER_PASS       16   /* commands taken per request-thread pass */
 #define SHELL_RENEW_AFTER         64   /* disposed ProfileStatus instances before a new writer */
 
 typedef struct shell_opts {
@@ -113,6 +114,7 @@ typedef struct shell {
     shell_rejected_t rejected[SHELL_REJECTED_KEPT];
     int n_rejected;
     int n_forgotten; /* instances disposed on wr_pstatus since it was created */
+    int req_busy;    /* the last pass took SHELL_CMDS_PER_PASS commands: more may wait */
     uint32_t plist_seq;
     int plist_dirty; /* the store changed: ProfileList is written again */
 

@@ -702,9 +702,17 @@ void shell_nrt_requests(shell_t *sh)
     press_PressCommand pc;
     void *ptr = &pc;
     dds_sample_info_t si;
-    while (dds_take(sh->rd_cmd, &ptr, &si, 1, 1) > 0)
+    /* At most a command ring's quarter per pass (the request thread then waits
+     * 5 ms, shell_req.c): a flood of commands is answered at the rate the cycle takes them, and the
+     * rest is overwritten in the reader's history (keep last 16) instead of burning the CPU
+     * the cycle and the PressState stream need. */
+    int n = 0;
+    while (n < SHELL_CMDS_PER_PASS && dds_take(sh->rd_cmd, &ptr, &si, 1, 1) > 0) {
+        n++;
         if (si.valid_data && strcmp(pc.press_id, sh->o.press) == 0)
             on_command(sh, &pc);
+    }
+    sh->req_busy = n == SHELL_CMDS_PER_PASS;
 
     void *buf[1] = {NULL};
     while (dds_take(sh->rd_upload, buf, &si, 1, 1) > 0) {

@@ -243,6 +243,10 @@ static void *req_main(void *arg)
             status_writer_renew(sh);
         if (sh->plist_dirty)
             shell_req_publish_list(sh);
+        if (sh->req_busy) {
+            struct timespec ms = {0, 5000000L}; /* a flood: 16 commands per 5 ms at most */
+            nanosleep(&ms, NULL);
+        }
     }
     return NULL;
 }
