@@ -149,7 +149,7 @@ int shell_preload(shell_t *sh, const char *path); /* --profile FILE */
 int shell_record_open(shell_t *sh);
 /* Main thread, one pass: records (PressState, --record), at most SHELL_POLL_RECORDS; returns
  * how many (the caller sleeps only when fewer: the ring is empty). */
-#define SHELL_POLL_RECORDS RT_RECORD_RING
+#define SHELL_POLL_RECORDS 256
 int shell_nrt_poll(shell_t *sh);
 void shell_nrt_requests(shell_t *sh); /* request thread, one pass: events, commands, uploads */
 void shell_nrt_status(shell_t *sh);   /* RuntimeStatus (10 Hz) and the record flush */

@@ -672,7 +672,7 @@ int shell_nrt_poll(shell_t *sh)
 {
     rt_record_t r;
     int n = 0;
-    /* At most a ring's worth per pass, so that RuntimeStatus stays at 10 Hz when the cycle
+    /* At most SHELL_POLL_RECORDS per pass, so that RuntimeStatus stays at 10 Hz when the cycle
      * makes records faster than they are published (lockstep with PressState subscribers). */
     while (n < SHELL_POLL_RECORDS && rt_pop_record(&sh->rt, &r) == 0) {
         n++;
