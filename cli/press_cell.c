@@ -853,12 +853,42 @@ static int upload_profile(cell_t *c)
                     "waiting for the profile to be active");
 }
 
+/* Lockstep: waits until the chain of cycles has come to rest (two new RuntimeStatus samples,
+ * 100 ms apart, with the same cycle), so that the next command lands on the cycle after the rest
+ * whatever the answer and status delays: a Standstill is reported some cycles before the crank
+ * is calm and the chain stops, and a command that arrived in between would land on a cycle that
+ * depends on the machine's timing (two recordings would differ). Realtime: nothing to wait for. */
+static int wait_at_rest(cell_t *c)
+{
+    if (strcmp(c->o.mode, "lockstep") != 0)
+        return CELL_OK;
+    double end = client_now_s() + 10.0;
+    unsigned long n = c->cl.n_status;
+    uint64_t cycle = c->cl.status.cycle;
+    int same = 0;
+    while (same < 2 && client_now_s() < end) {
+        int rc = supervise(c);
+        if (rc != CELL_OK)
+            return rc;
+        client_poll_status(&c->cl);
+        if (c->cl.n_status != n) {
+            same = c->cl.status.cycle == cycle ? same + 1 : 0;
+            cycle = c->cl.status.cycle;
+            n = c->cl.n_status;
+        }
+        client_sleep_ms(20);
+    }
+    return CELL_OK;
+}
+
 static int power_on_and_home(cell_t *c)
 {
     press_AxisState standstill = press_AXIS_STANDSTILL;
     int rc = command(c, press_CMD_POWER_ON, 0, false);
     if (rc == CELL_OK)
         rc = wait_for(c, in_axis_state, &standstill, c->o.timeout_s, "powering on");
+    if (rc == CELL_OK)
+        rc = wait_at_rest(c);
     if (rc == CELL_OK)
         rc = command(c, press_CMD_HOME, 0, false);
     if (rc == CELL_OK) {
@@ -871,6 +901,8 @@ static int power_on_and_home(cell_t *c)
         }
         rc = wait_for(c, homed_at_standstill, NULL, c->o.timeout_s + 30, "homing");
     }
+    if (rc == CELL_OK)
+        rc = wait_at_rest(c);
     return rc;
 }
 

@@ -23,6 +23,8 @@ typedef enum pdds_topic {
     PDDS_PROFILE_UPLOAD,
     PDDS_PROFILE_STATUS,
     PDDS_PLANT_CONTROL,
+    PDDS_PROFILE_LIST,
+    PDDS_CONTRACT,
     PDDS_TOPIC_COUNT
 } pdds_topic_t;
 
@@ -72,6 +74,10 @@ const char *pdds_security_banner(void);
  * on `domain_id`. Returns the participant or a negative dds_return_t. */
 dds_entity_t pdds_participant(int domain_id);
 
+/* Sets close-on-exec on every open descriptor above stderr (pdds_participant* call it after
+ * creating the participant: Cyclone's sockets must not reach a child press-cell starts). */
+void pdds_cloexec_all(void);
+
 /* As pdds_participant, for a process in realtime mode: Cyclone's receive thread (one `recv`
  * thread, config Internal/MultipleReceiveThreads=false) runs SCHED_FIFO at recv_prio, so that
  * process data is delivered without waiting behind normal-priority load. Where realtime
@@ -79,7 +85,9 @@ dds_entity_t pdds_participant(int domain_id);
  * pdds_participant(). */
 dds_entity_t pdds_participant_rt(int domain_id, int recv_prio);
 
-/* The topic's name and descriptor, and a new QoS object for it (caller deletes it). */
+/* The topic's name and descriptor, and a new QoS object for it (caller deletes it). The names
+ * and QoS are the published contract (idl/README.md): a change here is a change of the contract.
+ * pdds_contract_topics() writes the "Type=topic_name ..." list of ContractInfo.topics. */
 const char *pdds_topic_name(pdds_topic_t t);
 
 /* The PLCopen name of an axis state (Disabled, Standstill, Homing, DiscreteMotion,
@@ -88,6 +96,15 @@ const char *pdds_topic_name(pdds_topic_t t);
 const char *pdds_axis_state_name(press_AxisState s);
 const dds_topic_descriptor_t *pdds_descriptor(pdds_topic_t t);
 dds_qos_t *pdds_qos(pdds_topic_t t);
+void pdds_contract_topics(char *buf, size_t n);
+
+/* Offered deadline and liveliness lease of the cyclic and status topics (idl/README.md): a
+ * reader that requests a deadline of at least this is told (REQUESTED_DEADLINE_MISSED) when a
+ * press's instance goes silent that long; the automatic liveliness lease tells it (LIVELINESS_
+ * CHANGED) when the writing process is gone. */
+#define PDDS_DEADLINE_CYCLIC_MS 100  /* PressState, PlantTruth: written every cycle */
+#define PDDS_DEADLINE_STATUS_MS 500  /* RuntimeStatus: written at 10 Hz */
+#define PDDS_LIVELINESS_MS      1000 /* automatic lease of every cyclic and status topic */
 
 /* Creates (or finds) the topic on `pp` and a reader or writer with the topic's QoS. */
 dds_entity_t pdds_topic(dds_entity_t pp, pdds_topic_t t);

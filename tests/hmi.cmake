@@ -6,6 +6,8 @@
 #                      fake runtime: two browsers, buttons, upload result, reconnect
 #   hmi_operator       headless Chromium at 1366x768: readouts, layout, 44 px buttons, stale values
 #   hmi_rebind         headless Chromium at a DNS-rebound name (--host-resolver-rules): refused
+#   hmi_foxglove       node --test: the Foxglove WebSocket protocol (@foxglove/ws-protocol's
+#                      client) against the real bridge and the fake runtime
 #   hmi_e2e_browser    headless Chromium against the real cell (press-plant, press-runtime,
 #                      press-hmi-bridge); skipped (77) while those programs are not built
 # The browser tests need Debian's chromium and hmi-bridge/web/node_modules (.ci/install-deps).
@@ -38,6 +40,12 @@ if(NODE_EXE)
   add_test(NAME hmi_rebind
     COMMAND ${NODE_EXE} --test --test-reporter=spec ${CMAKE_CURRENT_SOURCE_DIR}/hmi/rebind.test.js)
   add_test(NAME hmi_e2e_browser COMMAND ${NODE_EXE} ${CMAKE_CURRENT_SOURCE_DIR}/hmi/e2e.js)
+  # The Foxglove WebSocket protocol with @foxglove/ws-protocol's client (Node 20: WebSocket is
+  # behind --experimental-websocket).
+  add_test(NAME hmi_foxglove
+    COMMAND ${NODE_EXE} --experimental-websocket --test --test-reporter=spec
+            ${CMAKE_CURRENT_SOURCE_DIR}/hmi/foxglove.test.js)
+  set_tests_properties(hmi_foxglove PROPERTIES ENVIRONMENT "${HMI_TEST_ENV}" TIMEOUT 120)
   # The login (--auth-tokens): viewer and operator pages (issue 18).
   add_test(NAME hmi_login
     COMMAND ${NODE_EXE} --test --test-reporter=spec ${CMAKE_CURRENT_SOURCE_DIR}/hmi/login.test.js)

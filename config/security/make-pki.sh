@@ -91,7 +91,7 @@ R
       <rtps_protection_kind>NONE</rtps_protection_kind>
       <topic_access_rules>
 G
-    rule press_PressCommand ENCRYPT
+    rule press_PressCommand_v2 ENCRYPT
     rule press_ProfileUpload ENCRYPT
     rule press_PlantControl ENCRYPT
     rule 'press_*' SIGN
@@ -151,16 +151,17 @@ identity() {
     rm -f "$role/cert.csr"
 }
 
-state="PressState RuntimeStatus Alarm"
-client_sub="$state CommandResult ProfileStatus"
+# Topic names of contract v2 (idl/README.md): a renamed topic must be renamed here too.
+state="PressState_v2 RuntimeStatus Alarm Contract"
+client_sub="$state CommandResult_v2 ProfileStatus ProfileList"
 for r in runtime plant bridge operator engineer viewer; do identity $r; done
 permissions runtime "$presses" \
-    "DriveOutputs PressState RuntimeStatus Alarm CommandResult ProfileStatus" \
-    "DriveInputs PressCommand ProfileUpload RuntimeStatus"
+    "DriveOutputs PressState_v2 RuntimeStatus Alarm CommandResult_v2 ProfileStatus ProfileList Contract" \
+    "DriveInputs PressCommand_v2 ProfileUpload RuntimeStatus"
 permissions plant "$presses" "DriveInputs PlantTruth" "DriveOutputs PlantControl"
-permissions bridge "$presses" "PressCommand ProfileUpload" "$client_sub PlantTruth"
-permissions operator "$op_presses" "PressCommand" "$client_sub"
-permissions engineer "$presses" "PressCommand ProfileUpload PlantControl" \
+permissions bridge "$presses" "PressCommand_v2 ProfileUpload" "$client_sub PlantTruth"
+permissions operator "$op_presses" "PressCommand_v2" "$client_sub"
+permissions engineer "$presses" "PressCommand_v2 ProfileUpload PlantControl" \
     "$client_sub PlantTruth DriveOutputs DriveInputs PlantControl"
 permissions viewer "$presses" "" "$state"
 rm -f identity_ca.srl
