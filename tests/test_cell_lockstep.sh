@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
-# press-cell in lockstep is deterministic: two runs of the soft motion give byte-identical
-# cycles.csv files, and the run meets issue 7's acceptance figures.
+# press-cell in lockstep is deterministic: two runs of the soft motion on the realistic plant (its
+# noise from a seeded generator) give byte-identical cycles.csv files; the realistic run completes
+# its strokes; the same run on the ideal plant (--plant-arg --ideal) meets issue 7's acceptance
+# figures, which are those of the runtime's control against its own model.
 # Usage: test_cell_lockstep.sh BIN_DIR SOURCE_DIR WORK_DIR (PRESS_DOMAIN set by test_cell_tool).
 BIN=$1 SRC=$2 WORK=$3
 . "$(dirname "$0")/cell_lib.sh"
@@ -15,9 +17,19 @@ echo "cycles.csv: $rows rows, identical in both runs"
 # 3 strokes of 3 s at 1 ms are 9000 production rows at least.
 [ "$rows" -ge 9000 ] || fail "only $rows rows in cycles.csv"
 
-# Issue 7 acceptance. The following-error bound is the paper's prototype (0.025 mm); the torque
-# feedforward must explain the drive's torque within 5 % RMS.
+# The realistic plant (issue 15): the strokes complete without a trip. Its touch following error
+# (measured 141 um: frame stretch under 265 kN and the train's twist, before issue 16's
+# compensation) stays inside the 0.5 mm window with margin.
 "$BIN/test_cell_tool" check "$WORK/a/summary.json" strokes_completed=3 frames_lost=0 \
+    'following_error_touch_max_m<2.5e-4' 'sim_speed_factor>0' mode==lockstep \
+    profile==soft-motion final_state==Standstill ||
+    fail "summary.json of the realistic run misses its figures"
+
+# Issue 7 acceptance on the ideal plant. The following-error bound is the paper's prototype
+# (0.025 mm); the torque feedforward must explain the drive's torque within 5 % RMS.
+expect_exit 0 "$BIN/press-cell" --domain "$PRESS_DOMAIN" --mode lockstep --strokes 3 \
+    --profile "$SRC/profiles/soft-motion.json" --out "$WORK/ideal" --plant-arg --ideal
+"$BIN/test_cell_tool" check "$WORK/ideal/summary.json" strokes_completed=3 frames_lost=0 \
     'following_error_touch_max_m<2.5e-5' 'torque_ff_error_rms_ratio<0.05' \
     'sim_speed_factor>0' mode==lockstep profile==soft-motion final_state==Standstill ||
     fail "summary.json misses the acceptance figures"

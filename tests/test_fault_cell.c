@@ -69,7 +69,15 @@ static void start_cell(fx_t *fx, const char *mode, const char *const *plant_args
     const char *pace[] = {"--lockstep-max-speed", LOCKSTEP_PACE, NULL};
     if (paced)
         mode = "lockstep";
-    start_plant(fx, answer ? "lockstep" : mode, plant_args);
+    /* The plant presses the blank the profile declares (--profile), as press-cell runs it. */
+    char prof[1024];
+    snprintf(prof, sizeof prof, "%s/%s", fx->src, profile);
+    const char *args[40] = {"--profile", prof};
+    int n = 2;
+    for (int i = 0; plant_args != NULL && plant_args[i] != NULL && n < 38; i++)
+        args[n++] = plant_args[i];
+    args[n] = NULL;
+    start_plant(fx, answer ? "lockstep" : mode, args);
     start_runtime(fx, answer ? "realtime" : mode, "runtime.csv", paced ? pace : NULL);
     fx_client(fx, 15.0);
     fx_upload(fx, profile, true);
@@ -570,8 +578,12 @@ static double wait_rest(fx_t *fx, double from_angle, double timeout_s)
 static int overload(fx_t *fx)
 {
     /* The workpiece pushes back 2.2 x harder than the profile expects: about 580 kN near 4 mm,
-     * above the 490 kN rating. */
-    const char *pargs[] = {"--force-scale", "2.2", NULL};
+     * above the 490 kN rating. On the ideal plant (--ideal): the scenario times the trip against
+     * the true crossing to one cycle, which needs the runtime's force estimate (Eq. 7 from the
+     * drive torque) to be the true force; on the realistic plant the bearings' load friction
+     * (not in the runtime's model) biases it up by about 1 % and the trip comes 5 cycles early
+     * (measured), the estimate's accuracy there being issue 16's tonnage work. */
+    const char *pargs[] = {"--force-scale", "2.2", "--ideal", NULL};
     start_cell(fx, "lockstep", pargs, "profiles/soft-motion.json");
     fx_observe_process_data(fx);
     fx->injected = true; /* the overload is in the plant from the start */

@@ -11,8 +11,9 @@
 #include "press/profile.h"
 
 static cfg_press_t ref;
-static plant_config_t pc0;
-static plant_t plant; /* large: not on the stack */
+static plant_config_t pc0;      /* the reference press, every non-ideality on (the default) */
+static plant_config_t pc_ideal; /* the same, plant_config_ideal(): the runtime's own model */
+static plant_t plant;           /* large: not on the stack */
 
 static int setup(void **state)
 {
@@ -23,6 +24,8 @@ static int setup(void **state)
     diag_fini(&d);
     if (n != 0 || plant_config_from_cfg(&pc0, &ref) != PLANT_OK)
         return -1;
+    pc_ideal = pc0;
+    plant_config_ideal(&pc_ideal);
     return 0;
 }
 
@@ -59,10 +62,12 @@ static void step(plant_t *p, plant_rx_t *rx, plant_tx_t *tx, plant_truth_t *tr)
     plant_step(p, rx, tx, tr);
 }
 
-/* A press without gravity and workpiece at mid-stroke: the cascade alone. */
+/* A press without gravity and workpiece at mid-stroke: the cascade alone, on the ideal plant
+ * (rigid, frictionless, true feedback: what these tests measure is the cascade's tuning and the
+ * train's energy flow, not the press's non-idealities, which have tests of their own). */
 static void init_bare(plant_t *p)
 {
-    plant_config_t c = pc0;
+    plant_config_t c = pc_ideal;
     c.mech.g_m_s2 = 0.0;
     c.n_force = 0;
     c.initial_crank_angle_rad = -M_PI / 2;
@@ -252,6 +257,9 @@ static void run_soft_motion(const plant_config_t *c, int torque_ff, track_result
 
     plant_config_t pc = *c;
     pc.initial_crank_angle_rad = cam.theta_start_rad;
+    /* The blank is the profile's (the plant presses what the profile declares). */
+    assert_int_equal(plant_config_set_force(&pc, prof.n_force, prof.force_h_m, prof.force_N),
+                     PLANT_OK);
     assert_int_equal(plant_init(&plant, &pc), PLANT_OK);
     plant_rx_t rx;
     plant_tx_t tx;
@@ -296,12 +304,14 @@ static void run_soft_motion(const plant_config_t *c, int torque_ff, track_result
 
 /* With the nominal model's feedforward and true parameters equal to it, the ram follows the cam
  * within 0.005 mm while forming (the product target; the paper's prototype: 0.025 mm) and the
- * torque feedforward is within 5 % RMS of the drive's torque actual (the runtime's acceptance). */
+ * torque feedforward is within 5 % RMS of the drive's torque actual (the runtime's acceptance).
+ * "True parameters equal to the model" is the ideal plant (plant_config_ideal); the realistic
+ * one has its own test below. */
 static void test_plant_tracks_soft_motion_with_feedforward(void **state)
 {
     (void)state;
     track_result_t r;
-    run_soft_motion(&pc0, 1, &r);
+    run_soft_motion(&pc_ideal, 1, &r);
     print_message("soft motion, ff: ram error max %.4f mm rms %.4f mm, torque ff vs actual "
                   "%.2f %% rms, peak force %.0f kN\n",
                   r.ram_err_max_m * 1e3, r.ram_err_rms_m * 1e3, r.torque_rel_rms * 100,
@@ -319,7 +329,7 @@ static void test_plant_tracks_soft_motion_with_feedforward(void **state)
 static void test_plant_tracks_soft_motion_despite_mismatch_and_scatter(void **state)
 {
     (void)state;
-    plant_config_t c = pc0;
+    plant_config_t c = pc_ideal; /* the mismatch alone, on the model-exact plant */
     c.faults.mismatch_pct = 10.0;
     c.faults.scatter_pct = 10.0;
     c.faults.seed = 42;
@@ -414,6 +424,9 @@ static void test_plant_i2t_overload_faults_at_the_thermal_time(void **state)
     c.initial_crank_angle_rad = -M_PI / 2;
     c.train.motor.torque_rms_limit_Nm = 4.0;
     c.drive.i2t_time_constant_s = 0.2;
+    /* The thermal model's law, measured on the ideal plant: the realistic one's backlash lets
+     * the crank settle against gravity on a torque that shifts with friction. */
+    plant_config_ideal(&c);
     assert_int_equal(plant_init(&plant, &c), PLANT_OK);
     plant_rx_t rx;
     plant_tx_t tx;
@@ -619,11 +632,15 @@ static void test_plant_workpiece_force_scatter_and_no_blank(void **state)
 {
     (void)state;
     double f20, f20b;
-    double peak = peak_force(&pc0, &f20);
+    /* The workpiece's law on the ideal plant (the frame stretch would move the heights at which
+     * the force is read), with the config's named scenario selected. */
+    plant_config_t c = pc_ideal;
+    const cfg_workpiece_t *w = &ref.workpiece;
+    assert_int_equal(plant_config_set_force(&c, w->n_points, w->height_m, w->force_N), PLANT_OK);
+    double peak = peak_force(&c, &f20);
     /* 188 kN at 20 mm (Fig. 2); within 1 kN: one cycle moves the ram 0.03 mm there (0.3 kN). */
     assert_near(f20, 188e3, 1e3);
     assert_near(peak, 265e3, 1e3);
-    plant_config_t c = pc0;
     c.faults.scatter_pct = 10.0;
     c.faults.seed = 7;
     double p1 = peak_force(&c, &f20), p2 = peak_force(&c, &f20b);
@@ -638,7 +655,9 @@ static void test_plant_workpiece_force_scatter_and_no_blank(void **state)
 static void test_plant_workpiece_unloads_elastically(void **state)
 {
     (void)state;
-    plant_config_t pc = pc0;
+    plant_config_t pc = pc_ideal; /* the workpiece's law, without frame stretch */
+    const cfg_workpiece_t *w = &ref.workpiece;
+    assert_int_equal(plant_config_set_force(&pc, w->n_points, w->height_m, w->force_N), PLANT_OK);
     double th20;
     assert_int_equal(kin_theta_from_s(&pc.mech.kin, 0.020, -1, &th20), KIN_OK);
     pc.initial_crank_angle_rad = -1.2;
@@ -678,7 +697,7 @@ static void test_plant_workpiece_unloads_elastically(void **state)
 static void test_plant_encoder_counts_wrap_modulo_2_32(void **state)
 {
     (void)state;
-    plant_config_t c = pc0;
+    plant_config_t c = pc_ideal; /* count arithmetic: the crank angle is the motor's / ratio */
     c.n_force = 0;
     c.initial_crank_angle_rad = 0.0;
     c.encoder_offset_counts = INT32_MAX - 2000000;
@@ -710,7 +729,7 @@ static void test_plant_encoder_counts_wrap_modulo_2_32(void **state)
 static void test_plant_encoder_noise_stays_within_amplitude(void **state)
 {
     (void)state;
-    plant_config_t c = pc0;
+    plant_config_t c = pc_ideal; /* injected noise against a rigid train's crank angle */
     c.n_force = 0;
     c.faults.encoder_noise_counts = 50;
     assert_int_equal(plant_init(&plant, &c), PLANT_OK);
@@ -731,13 +750,15 @@ static void test_plant_encoder_noise_stays_within_amplitude(void **state)
     assert_true(differ > 100);
 }
 
-/* The envelope: full torque to rated speed, constant power to max speed, held above it. The
- * drive obeys it: during a CST run at the torque limit, the torque above rated speed stays on
- * the constant-power curve (within 1 %: the current loop lags the falling limit slightly). */
+/* The ideal plant's envelope (no voltage limit): full torque to rated speed, constant power to
+ * max speed, held above it. The drive obeys it: during a CST run at the torque limit, the torque
+ * above rated speed stays on the constant-power curve (within 1 %: the current loop lags the
+ * falling limit slightly). The realistic envelope has its test below. */
 static void test_plant_torque_speed_envelope(void **state)
 {
     (void)state;
     const double r = 1.0 / DRV_RPM_PER_RAD_S; /* rad/s per rpm */
+#define pc0 pc_ideal
     assert_near(plant_torque_envelope(&pc0, 0.0), 400.0, 1e-9);
     assert_near(plant_torque_envelope(&pc0, 3000.0 * r), 400.0, 1e-9);
     assert_near(plant_torque_envelope(&pc0, -3500.0 * r), 400.0 * 3000.0 / 3500.0, 1e-9);
@@ -801,6 +822,8 @@ static void cst_phase(double torque_Nm, int cycles, energies_t *e)
              0.5 * dyn_inertia(&pc0.mech, th0) * wc0 * wc0;
 }
 
+#undef pc0
+
 static void test_plant_efficiency_follows_the_power_flow(void **state)
 {
     (void)state;
@@ -833,7 +856,7 @@ static void test_plant_compliant_train_twists_by_load_over_stiffness(void **stat
     (void)state;
     static const double backlash[] = {0.0, 1e-3};
     for (size_t i = 0; i < 2; i++) {
-        plant_config_t c = pc0;
+        plant_config_t c = pc_ideal; /* the spring alone: no friction to hold the crank */
         c.n_force = 0;
         c.initial_crank_angle_rad = -M_PI / 2;
         c.drive.stiffness_Nm_rad = 2e6;
@@ -862,6 +885,8 @@ static void test_plant_config_rejects_backlash_without_stiffness(void **state)
     cfg_press_t c = ref;
     c.drive.backlash_rad = 1e-3;
     c.drive.stiffness_Nm_rad = 0.0;
+    for (int k = 0; k < c.train.n_stages; k++) /* a rigid train */
+        c.train.stage[k].stiffness_Nm_rad = 0.0;
     plant_config_t pc;
     assert_int_equal(plant_config_from_cfg(&pc, &c), PLANT_E_CONFIG);
     c.drive.stiffness_Nm_rad = 1e6;

@@ -43,7 +43,11 @@ static double now_s(void)
     return (double)t.tv_sec + (double)t.tv_nsec * 1e-9;
 }
 
-/* Starts press-plant in lockstep on `domain` with up to 6 extra arguments (NULL-terminated). */
+/* Starts press-plant in lockstep on `domain` with up to 6 extra arguments (NULL-terminated).
+ * The ideal plant (--ideal): these tests are about the process data protocol (echo, drops,
+ * delays, faults, modes), and their position checks compare the crank angle with the motor's
+ * through the ratio, which the realistic train's twist and backlash (0.5 mrad at the crank) and
+ * the quantised feedback would blur; the realistic plant has its own tests (test_plant). */
 static pid_t start_plant(int domain, const char *const *extra)
 {
     char dom[16];
@@ -51,8 +55,8 @@ static pid_t start_plant(int domain, const char *const *extra)
     const char *argv[24] = {PLANT_BIN, "--config", PRESS_SOURCE_DIR "/config/press-50t.ini",
                             "--press", PRESS_ID,   "--domain",
                             dom,       "--mode",   "lockstep",
-                            "--quiet"};
-    int n = 10;
+                            "--quiet", "--ideal"};
+    int n = 11;
     for (int i = 0; extra != NULL && extra[i] != NULL && n < 22; i++)
         argv[n++] = extra[i];
     argv[n] = NULL;

@@ -70,13 +70,26 @@ static void stop(pid_t *pid)
     *pid = -1;
 }
 
-static void start_plant(cell_t *c)
+/* The realistic plant of the config, without a blank; ideal_blank: the ideal plant (--ideal)
+ * pressing the soft motion's blank (--profile). */
+static void start_plant_as(cell_t *c, int ideal_blank)
 {
-    char dom[16], path[512];
+    char dom[16], path[512], prof[512];
     snprintf(dom, sizeof dom, "%d", c->domain);
     snprintf(path, sizeof path, "%s/press-plant", bin_dir);
-    char *argv[] = {path, "--domain", dom, "--mode", "lockstep", "--quiet", NULL};
+    snprintf(prof, sizeof prof, "%s/profiles/soft-motion.json", PRESS_SOURCE_DIR);
+    char *argv[] = {path, "--domain", dom, "--mode", "lockstep", "--quiet", NULL, NULL, NULL, NULL};
+    if (ideal_blank) {
+        argv[6] = "--ideal";
+        argv[7] = "--profile";
+        argv[8] = prof;
+    }
     c->plant = spawn(argv);
+}
+
+static void start_plant(cell_t *c)
+{
+    start_plant_as(c, 0);
 }
 
 /* press-runtime on the cell's state dir and CSV; `profile` (may be NULL) is --profile. */
@@ -390,7 +403,11 @@ static void test_runtime_lockstep_soft_motion_swap_at_tdc_and_rejected_upload(vo
 {
     (void)state;
     cell_t *c = &cell;
-    start_plant(c);
+    /* The ideal plant with the profile's blank: this test is about the processes (upload,
+     * rejection, the swap at TDC over DDS) and checks the tracking of the runtime's model
+     * through them; the realistic plant's tracking is measured in test_runtime, and the two
+     * identical runs below use the realistic plant. */
+    start_plant_as(c, 1);
     start_runtime(c);
     open_client(c);
     client_upload_result_t up;

@@ -41,16 +41,42 @@ static inline void sim_load_cfg(cfg_press_t *cfg)
     assert_int_equal(n, 0);
 }
 
-/* The plant at crank angle th0 (rad, 0 at BDC); encoder_offset moves the drive's count origin. */
-static inline void sim_init_at(sim_t *s, const cfg_press_t *cfg, double th0, int32_t enc_offset)
+/* The plant at crank angle th0 (rad, 0 at BDC); encoder_offset moves the drive's count origin.
+ * ideal: plant_config_ideal() (the runtime's own model), else the config's realistic plant.
+ * blank: a profile file in profiles/ whose force table the plant presses (press-cell gives the
+ * plant the profile the same way), NULL for no workpiece. */
+static inline void sim_init_plant(sim_t *s, const cfg_press_t *cfg, double th0, int32_t enc_offset,
+                                  int ideal, const char *blank)
 {
     memset(s, 0, sizeof *s);
     s->cfg = *cfg;
     assert_int_equal(plant_config_from_cfg(&s->pc, &s->cfg), PLANT_OK);
+    if (ideal)
+        plant_config_ideal(&s->pc);
+    if (blank != NULL) {
+        char path[512];
+        const char *src = getenv("PRESS_SOURCE_DIR");
+        snprintf(path, sizeof path, "%s/profiles/%s", src ? src : PRESS_SOURCE_DIR, blank);
+        prof_profile_t prof;
+        diag_t d;
+        diag_init(&d);
+        assert_int_equal(prof_load(path, cfg, &prof, &d), 0);
+        diag_fini(&d);
+        assert_int_equal(plant_config_set_force(&s->pc, prof.n_force, prof.force_h_m, prof.force_N),
+                         PLANT_OK);
+        s->pc.workpiece_stiffness_N_m = prof.force_unloading_N_m;
+        prof_fini(&prof);
+    }
     s->pc.initial_crank_angle_rad = th0;
     s->pc.encoder_offset_counts = enc_offset;
     assert_int_equal(plant_init(&s->plant, &s->pc), PLANT_OK);
     assert_int_equal(rt_init(&s->rt, &s->cfg, 0.0), RT_OK);
+}
+
+/* The realistic plant without a workpiece. */
+static inline void sim_init_at(sim_t *s, const cfg_press_t *cfg, double th0, int32_t enc_offset)
+{
+    sim_init_plant(s, cfg, th0, enc_offset, 0, NULL);
 }
 
 static inline void sim_fini(sim_t *s)

@@ -217,10 +217,14 @@ static void on_fe(void *ctx, const rt_record_t *r, const plant_truth_t *t)
         note_crossing(w, r);
 }
 
+/* The ideal plant (the runtime's model) pressing the soft motion's blank: these tests are about
+ * the supervision's logic (which cycle trips, what the alarm says), measured against a plant
+ * whose every figure the test can predict; the realistic plant's figures are measured by
+ * test_plant and the cell. */
 static sim_t *sim_running(const cfg_press_t *c, int strokes)
 {
     sim_t *s = calloc(1, sizeof *s);
-    sim_init_at(s, c, -M_PI, 0);
+    sim_init_plant(s, c, -M_PI, 0, 1, "soft-motion.json");
     /* Validated against the reference press (a lowered limit would reject the profile). */
     rt_profile_t *p = sim_profile(&cfg, "soft-motion.json");
     p->cam.fe_window_m = 0.0; /* the config's window applies */

@@ -77,6 +77,26 @@ static const cfg_key_t keys[] = {
     K("drive", "quick_stop_decel_rad_s2", drive.quick_stop_decel_rad_s2, R_POS),
     K("drive", "backlash_rad", drive.backlash_rad, R_NONNEG),
     K("drive", "stiffness_Nm_rad", drive.stiffness_Nm_rad, R_NONNEG),
+    K("motor", "back_emf_V_s_rad", train.motor.back_emf_V_s_rad, R_NONNEG),
+    K("motor", "resistance_ohm", train.motor.resistance_ohm, R_NONNEG),
+    K("motor", "inductance_H", train.motor.inductance_H, R_NONNEG),
+    K("motor", "pole_pairs", train.motor.pole_pairs, R_COUNT),
+    K("motor", "cogging_Nm", train.motor.cogging_Nm, R_NONNEG),
+    K("motor", "cogging_per_rev", train.motor.cogging_per_rev, R_COUNT),
+    K("drive", "delay_s", drive.delay_s, R_NONNEG),
+    K("drive", "dc_bus_V", drive.dc_bus_V, R_NONNEG),
+    K("drive", "speed_filter_s", drive.speed_filter_s, R_NONNEG),
+    K("drive", "braking_power_W", drive.braking_power_W, R_POS),
+    K("frame", "stiffness_N_m", frame.stiffness_N_m, R_NONNEG),
+    K("friction", "crank_coulomb_Nm", friction.crank_coulomb_Nm, R_NONNEG),
+    K("friction", "crank_breakaway_Nm", friction.crank_breakaway_Nm, R_NONNEG),
+    K("friction", "crank_stribeck_rad_s", friction.crank_stribeck_rad_s, R_POS),
+    K("friction", "crank_viscous_Nms_rad", friction.crank_viscous_Nms_rad, R_NONNEG),
+    K("friction", "crank_load_m", friction.crank_load_m, R_NONNEG),
+    K("friction", "guide_coulomb_N", friction.guide_coulomb_N, R_NONNEG),
+    K("friction", "guide_viscous_Ns_m", friction.guide_viscous_Ns_m, R_NONNEG),
+    K("sensors", "ram_scale_resolution_m", sensors.ram_scale_resolution_m, R_NONNEG),
+    K("sensors", "ram_scale_noise_m", sensors.ram_scale_noise_m, R_NONNEG),
     K("runtime", "period_s", runtime.period_s, R_POS),
     K("runtime", "watchdog_cycles", runtime.watchdog_cycles, R_COUNT),
     K("runtime", "fe_window_ram_m", runtime.fe_window_ram_m, R_POS),
@@ -89,8 +109,9 @@ static const cfg_key_t keys[] = {
 };
 #define N_KEYS (sizeof keys / sizeof keys[0])
 
-static const char *stage_keys[] = {"name", "ratio", "efficiency", "inertia_kgm2"};
-#define N_STAGE_KEYS 4
+static const char *stage_keys[] = {
+    "name", "ratio", "efficiency", "inertia_kgm2", "stiffness_Nm_rad", "backlash_rad"};
+#define N_STAGE_KEYS 6
 
 typedef struct parse_ctx {
     const char *src;
@@ -99,7 +120,7 @@ typedef struct parse_ctx {
     unsigned char seen[N_KEYS];
     unsigned char stage_seen[DRV_MAX_STAGES][N_STAGE_KEYS];
     int stage_present[DRV_MAX_STAGES];
-    int press_name_seen, motor_name_seen, wp_h_seen, wp_f_seen, wp_nh, wp_nf;
+    int press_name_seen, motor_name_seen, wp_name_seen, wp_h_seen, wp_f_seen, wp_nh, wp_nf;
 } parse_ctx_t;
 
 /* A finite number and nothing else ("12", "0.5e-3"; not "", "1x", "nan", "inf"). */
@@ -231,9 +252,15 @@ static int on_entry(void *user, const char *sec, const char *name, const char *v
                 st->efficiency = x;
             else if (i == 3 && check_rule(c, sec, name, v, x, R_NONNEG))
                 st->inertia_kgm2 = x;
+            else if (i == 4 && check_rule(c, sec, name, v, x, R_NONNEG))
+                st->stiffness_Nm_rad = x;
+            else if (i == 5 && check_rule(c, sec, name, v, x, R_NONNEG))
+                st->backlash_rad = x;
             return 1;
         }
-        diag_add(c->diag, "%s: [%s] %s: unknown key (known: name, ratio, efficiency, inertia_kgm2)",
+        diag_add(c->diag,
+                 "%s: [%s] %s: unknown key (known: name, ratio, efficiency, inertia_kgm2, "
+                 "stiffness_Nm_rad, backlash_rad)",
                  c->src, sec, name);
         return 1;
     }
@@ -245,6 +272,11 @@ static int on_entry(void *user, const char *sec, const char *name, const char *v
     if (strcmp(sec, "motor") == 0 && strcmp(name, "name") == 0) {
         c->motor_name_seen++;
         copy_name(c->out->train.motor.name, sizeof c->out->train.motor.name, v);
+        return 1;
+    }
+    if (strcmp(sec, "workpiece") == 0 && strcmp(name, "name") == 0) {
+        c->wp_name_seen++;
+        copy_name(c->out->workpiece.name, sizeof c->out->workpiece.name, v);
         return 1;
     }
     if (strcmp(sec, "workpiece") == 0 && strcmp(name, "heights_m") == 0) {
@@ -304,6 +336,24 @@ static void cross_checks(parse_ctx_t *c)
         p->train.motor.torque_peak_Nm > 0)
         diag_add(c->diag, "%s: [motor] torque_rated_Nm = %g: must be <= torque_peak_Nm = %g", s,
                  p->train.motor.torque_rated_Nm, p->train.motor.torque_peak_Nm);
+    if (p->friction.crank_breakaway_Nm > 0 &&
+        p->friction.crank_breakaway_Nm < p->friction.crank_coulomb_Nm)
+        diag_add(c->diag,
+                 "%s: [friction] crank_breakaway_Nm = %g: must be 0 or >= crank_coulomb_Nm = %g", s,
+                 p->friction.crank_breakaway_Nm, p->friction.crank_coulomb_Nm);
+    if (p->drive.delay_s > 0.002)
+        diag_add(c->diag, "%s: [drive] delay_s = %g: must be <= 0.002 (two cycles)", s,
+                 p->drive.delay_s);
+    if (p->drive.dc_bus_V > 0 && p->train.motor.back_emf_V_s_rad > 0 &&
+        p->drive.dc_bus_V / sqrt(6.0) <=
+            p->train.motor.back_emf_V_s_rad * p->train.motor.speed_rated_rpm / DRV_RPM_PER_RAD_S)
+        diag_add(c->diag,
+                 "%s: [drive] dc_bus_V = %g: the motor's back-EMF at its rated speed (%g V rms "
+                 "per phase) is above the bus's %g V: it cannot reach its rated speed",
+                 s, p->drive.dc_bus_V,
+                 p->train.motor.back_emf_V_s_rad * p->train.motor.speed_rated_rpm /
+                     DRV_RPM_PER_RAD_S,
+                 p->drive.dc_bus_V / sqrt(6.0));
     if (p->runtime.period_s > 0 && (p->runtime.period_s < 1e-4 || p->runtime.period_s > 0.01))
         diag_add(c->diag, "%s: [runtime] period_s = %g: must be in [0.0001, 0.01]", s,
                  p->runtime.period_s);
@@ -374,6 +424,9 @@ int cfg_parse(const char *text, const char *source, cfg_press_t *out, diag_t *di
         diag_add(diag, "%s: [press] name: missing", source);
     if (!c.motor_name_seen)
         diag_add(diag, "%s: [motor] name: missing", source);
+    if (!c.wp_name_seen)
+        diag_add(diag, "%s: [workpiece] name: missing (the scenario's name, for --workpiece NAME)",
+                 source);
     cross_checks(&c);
     return diag->count - before;
 }

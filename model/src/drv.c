@@ -165,3 +165,64 @@ double drv_crank_speed(const drv_train_t *t, double motor_rpm)
 {
     return motor_rpm / DRV_RPM_PER_RAD_S / drv_ratio_total(t);
 }
+
+double drv_stiffness_at_crank(const drv_train_t *t, double k_extra_Nm_rad)
+{
+    double c = k_extra_Nm_rad > 0.0 ? 1.0 / k_extra_Nm_rad : 0.0; /* compliance, rad/Nm */
+    for (int k = 0; k < t->n_stages; k++) {
+        double r = drv_ratio_range(t, k + 1, t->n_stages), kk = t->stage[k].stiffness_Nm_rad;
+        if (kk > 0.0)
+            c += 1.0 / (kk * r * r);
+    }
+    return c > 0.0 ? 1.0 / c : 0.0;
+}
+
+double drv_backlash_at_crank(const drv_train_t *t, double b_extra_rad)
+{
+    double b = b_extra_rad;
+    for (int k = 0; k < t->n_stages; k++)
+        b += t->stage[k].backlash_rad / drv_ratio_range(t, k + 1, t->n_stages);
+    return b;
+}
+
+/* The largest I >= 0 with (E + sg R I)^2 + (X I)^2 <= U^2: the root of
+ * (R^2 + X^2) I^2 + 2 sg E R I + E^2 - U^2 = 0. */
+static double current_limit(double E, double R, double X, double U, double sg)
+{
+    double a = R * R + X * X, b = 2.0 * sg * E * R, c = E * E - U * U;
+    if (!(a > 0.0))
+        return E < U ? INFINITY : 0.0;
+    double disc = b * b - 4.0 * a * c;
+    if (disc < 0.0)
+        return 0.0;
+    double I = (-b + sqrt(disc)) / (2.0 * a);
+    return I > 0.0 ? I : 0.0;
+}
+
+void drv_voltage_torque(const drv_motor_t *m, double u_dc_V, double w_motor_rad_s,
+                        double *motoring_Nm, double *generating_Nm)
+{
+    if (!(m->back_emf_V_s_rad > 0.0) || !(u_dc_V > 0.0) || !(m->torque_constant_Nm_A > 0.0)) {
+        *motoring_Nm = *generating_Nm = INFINITY;
+        return;
+    }
+    double w = fabs(w_motor_rad_s), U = u_dc_V / sqrt(6.0);
+    double E = m->back_emf_V_s_rad * w, X = m->pole_pairs * w * m->inductance_H;
+    *motoring_Nm = m->torque_constant_Nm_A * current_limit(E, m->resistance_ohm, X, U, 1.0);
+    *generating_Nm = m->torque_constant_Nm_A * current_limit(E, m->resistance_ohm, X, U, -1.0);
+}
+
+double drv_torque_available(const drv_motor_t *m, double torque_limit_Nm, double u_dc_V,
+                            double w_motor_rad_s, int motoring)
+{
+    double mot = 0.0, gen = 0.0;
+    drv_voltage_torque(m, u_dc_V, w_motor_rad_s, &mot, &gen);
+    if (isfinite(mot)) {
+        double v = motoring ? mot : gen;
+        return v < torque_limit_Nm ? v : torque_limit_Nm;
+    }
+    double rpm = fabs(w_motor_rad_s) * DRV_RPM_PER_RAD_S;
+    if (!motoring || rpm <= m->speed_rated_rpm || !(m->speed_rated_rpm > 0.0))
+        return torque_limit_Nm;
+    return torque_limit_Nm * m->speed_rated_rpm / (rpm < m->speed_max_rpm ? rpm : m->speed_max_rpm);
+}

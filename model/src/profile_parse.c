@@ -236,13 +236,21 @@ static void check_points(pctx_t *c, prof_profile_t *p, double stroke_m)
 
 static void parse_force(pctx_t *c, const cJSON *f, prof_profile_t *p, double stroke_m)
 {
-    static const char *const known[] = {"heights_m", "forces_N", "comment"};
+    static const char *const known[] = {"heights_m", "forces_N", "unloading_stiffness_N_m",
+                                        "comment"};
     if (!cJSON_IsObject(f)) {
         PROBLEM(c, "%s: force: must be an object {\"heights_m\": [...], \"forces_N\": [...]}",
                 c->src);
         return;
     }
-    check_members(c, f, "force", known, 3);
+    check_members(c, f, "force", known, 4);
+    double k = PROF_UNLOADING_STIFFNESS_N_M;
+    if (get_number(c, f, "unloading_stiffness_N_m", "force", 0, &k) == 1 && !(k > 0.0)) {
+        PROBLEM(c, "%s: force: unloading_stiffness_N_m %g must be > 0 (N/m of springback)", c->src,
+                k);
+        k = PROF_UNLOADING_STIFFNESS_N_M;
+    }
+    p->force_unloading_N_m = k;
     const cJSON *h = cJSON_GetObjectItemCaseSensitive(f, "heights_m");
     const cJSON *F = cJSON_GetObjectItemCaseSensitive(f, "forces_N");
     if (h == NULL || F == NULL) {
@@ -496,6 +504,41 @@ int prof_parse(const char *text, size_t len, const char *source, const cfg_press
     if (lim != NULL)
         parse_limits(&c, lim, out);
     cJSON_Delete(root);
+    return c.problems;
+}
+
+int prof_load_force(const char *path, const cfg_press_t *cfg, prof_force_t *out, diag_t *diag)
+{
+    char *text = NULL;
+    size_t len = 0;
+    char err[512];
+    memset(out, 0, sizeof *out);
+    if (fio_read_file(path, PROF_MAX_FILE_BYTES, &text, &len, err, sizeof err) != 0) {
+        diag_add(diag, "%s", err);
+        return 1;
+    }
+    pctx_t c = {path, diag, 0};
+    cJSON *root = cJSON_ParseWithLength(text, len);
+    free(text);
+    if (root == NULL) {
+        PROBLEM(&c, "%s: not JSON", path);
+        return c.problems;
+    }
+    prof_profile_t *p = calloc(1, sizeof *p);
+    if (p == NULL) {
+        cJSON_Delete(root);
+        PROBLEM(&c, "%s: out of memory", path);
+        return c.problems;
+    }
+    parse_force(&c, root, p, 2.0 * cfg->mech.kin.r_m);
+    cJSON_Delete(root);
+    out->n = p->n_force;
+    for (int i = 0; i < p->n_force; i++) {
+        out->h_m[i] = p->force_h_m[i];
+        out->F_N[i] = p->force_N[i];
+    }
+    out->unloading_stiffness_N_m = p->force_unloading_N_m;
+    free(p);
     return c.problems;
 }
 

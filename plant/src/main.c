@@ -10,7 +10,13 @@
  *               [--encoder-noise-counts N] [--ram-noise-nm N] [--mismatch-pct P]
  *               [--force-scale K] [--no-blank] [--scatter-pct P] [--seed N]
  *               [--initial-angle RAD] [--encoder-offset COUNTS] [--max-cycles N] [--quiet]
- *               [--wait listener|waitset] [--cpu N]
+ *               [--wait listener|waitset] [--cpu N] [--ideal] [--without WHAT]...
+ *               [--workpiece NAME|FILE]
+ *
+ * The plant is the realistic one of the config (plant.h, Physics: compliance, backlash, frame
+ * stretch, friction, drive delay and voltage limit, quantised feedback, ram scale); --ideal turns
+ * all of it off (the runtime's own model), --without one part. The blank is what --profile
+ * declares (its force table), or --workpiece; none without either.
  *
  * Lockstep answers inside the DriveOutputs reader's data-available listener by default (on
  * Cyclone's receive thread), which saves one thread wake-up per exchange against --wait waitset
@@ -42,7 +48,9 @@
 typedef struct opts {
     const char *config, *press, *profile, *mode, *wait;
     int domain, quiet, no_blank;
-    int cpu; /* -1: where the kernel puts it */
+    unsigned without;      /* non-idealities turned off (plant_real_bit_t); --ideal: all */
+    const char *workpiece; /* --workpiece NAME|FILE */
+    int cpu;               /* -1: where the kernel puts it */
     double drop_pct, delay_pct, encoder_noise, ram_noise, mismatch_pct, force_scale, scatter_pct;
     double pd_loss_cycles; /* 0: the config's [drive] pd_loss_cycles */
     double initial_angle;
@@ -78,17 +86,25 @@ static void on_signal(int sig)
 
 static void usage(FILE *f)
 {
-    fprintf(f, "usage: press-plant [--config FILE] [--press ID] [--domain N] "
-               "[--mode lockstep|realtime] [--profile FILE]\n"
-               "  [--drop-pct P] [--delay-pct P --delay-cycles N] [--freeze-after N]\n"
-               "  [--fault-at-cycle N [--fault-code X]] [--encoder-noise-counts N] "
-               "[--ram-noise-nm N]\n"
-               "  [--mismatch-pct P] [--force-scale K] [--no-blank] [--scatter-pct P] [--seed N]\n"
-               "  [--pd-loss-cycles N] (override [drive] pd_loss_cycles)\n"
-               "  [--initial-angle RAD] [--encoder-offset COUNTS] [--max-cycles N] [--quiet]\n"
-               "  [--wait listener|waitset]   lockstep: answer inside Cyclone's data-available\n"
-               "                              listener (default) or wake on a waitset\n"
-               "  [--cpu N]                   every thread of the process on CPU N\n");
+    fprintf(
+        f, "usage: press-plant [--config FILE] [--press ID] [--domain N] "
+           "[--mode lockstep|realtime] [--profile FILE]\n"
+           "  [--drop-pct P] [--delay-pct P --delay-cycles N] [--freeze-after N]\n"
+           "  [--fault-at-cycle N [--fault-code X]] [--encoder-noise-counts N] "
+           "[--ram-noise-nm N]\n"
+           "  [--mismatch-pct P] [--force-scale K] [--no-blank] [--scatter-pct P] [--seed N]\n"
+           "  [--pd-loss-cycles N] (override [drive] pd_loss_cycles)\n"
+           "  [--initial-angle RAD] [--encoder-offset COUNTS] [--max-cycles N] [--quiet]\n"
+           "  [--wait listener|waitset]   lockstep: answer inside Cyclone's data-available\n"
+           "                              listener (default) or wake on a waitset\n"
+           "  [--cpu N]                   every thread of the process on CPU N\n"
+           "  [--ideal]                   the ideal plant (the runtime's model): every\n"
+           "                              non-ideality of the config off\n"
+           "  [--without WHAT]            one non-ideality off (repeatable): " PLANT_REAL_NAMES "\n"
+           "  [--workpiece NAME|FILE]     the blank to press: the config's named [workpiece]\n"
+           "                              scenario, or a JSON file {\"heights_m\": [...],\n"
+           "                              \"forces_N\": [...], \"unloading_stiffness_N_m\": K};\n"
+           "                              default: what --profile declares, else none\n");
 }
 
 static int num(const char *opt, const char *s, double lo, double hi, double *out)
@@ -160,6 +176,18 @@ static int parse(int argc, char **argv, opts_t *o)
             r = num(a, v, 0, 1e15, &x), o->max_cycles = (unsigned long long)x;
         else if (!strcmp(a, "--pd-loss-cycles"))
             r = num(a, v, 1, 100000, &o->pd_loss_cycles);
+        else if (!strcmp(a, "--workpiece") && v)
+            o->workpiece = v;
+        else if (!strcmp(a, "--without") && v) {
+            unsigned b = plant_real_bit(v);
+            if (b == 0) {
+                fprintf(stderr, "press-plant: --without %s: expected one of %s\n", v,
+                        PLANT_REAL_NAMES);
+                return -1;
+            }
+            o->without |= b;
+        } else if (!strcmp(a, "--ideal"))
+            o->without = PLANT_REAL_ALL, used = 0;
         else if (!strcmp(a, "--no-blank"))
             o->no_blank = 1, used = 0;
         else if (!strcmp(a, "--quiet"))
@@ -184,6 +212,36 @@ static int parse(int argc, char **argv, opts_t *o)
         fprintf(stderr, "press-plant: --mode %s: expected lockstep or realtime\n", o->mode);
         return -1;
     }
+    return 0;
+}
+
+/* --workpiece: the config's named scenario, or a file with a force object. */
+static int set_workpiece(const opts_t *o, const cfg_press_t *cfg, plant_config_t *pc)
+{
+    const cfg_workpiece_t *w = &cfg->workpiece;
+    if (strcmp(o->workpiece, w->name) == 0) {
+        if (plant_config_set_force(pc, w->n_points, w->height_m, w->force_N) != PLANT_OK)
+            return -1;
+        pc->workpiece_stiffness_N_m = PROF_UNLOADING_STIFFNESS_N_M;
+        return 0;
+    }
+    prof_force_t f;
+    diag_t d;
+    diag_init(&d);
+    int n = prof_load_force(o->workpiece, cfg, &f, &d);
+    for (int i = 0; i < d.n_msgs; i++)
+        fprintf(stderr, "press-plant: --workpiece %s\n", d.msgs[i]);
+    diag_fini(&d);
+    if (n != 0) {
+        fprintf(stderr,
+                "press-plant: --workpiece %s: neither the config's scenario '%s' nor a workpiece "
+                "file\n",
+                o->workpiece, w->name);
+        return -1;
+    }
+    if (plant_config_set_force(pc, f.n, f.h_m, f.F_N) != PLANT_OK)
+        return -1;
+    pc->workpiece_stiffness_N_m = f.unloading_stiffness_N_m;
     return 0;
 }
 
@@ -218,10 +276,15 @@ static int setup_plant(const opts_t *o, cfg_press_t *cfg, plant_config_t *pc)
                     o->profile, prof.n_force);
             n = 1;
         }
+        if (n == 0 && prof.n_force > 0)
+            pc->workpiece_stiffness_N_m = prof.force_unloading_N_m;
         prof_fini(&prof);
         if (n != 0)
             return -1;
     }
+    if (o->workpiece != NULL && set_workpiece(o, cfg, pc) != 0)
+        return -1;
+    plant_config_without(pc, o->without);
     if (o->pd_loss_cycles > 0)
         pc->drive.pd_loss_cycles = floor(o->pd_loss_cycles);
     if (o->have_initial_angle)

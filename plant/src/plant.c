@@ -74,6 +74,10 @@ static plant_err_t config_check(const plant_config_t *c)
         return PLANT_E_CONFIG; /* backlash needs a spring to close against */
     if (c->n_force < 0 || c->n_force > PLANT_MAX_FORCE_POINTS)
         return PLANT_E_CONFIG;
+    if (d->delay_s < 0.0 || d->delay_s * c->substeps / c->period_s > PLANT_MAX_DELAY_SUBSTEPS)
+        return PLANT_E_CONFIG;
+    if (c->frame.stiffness_N_m < 0.0 || c->workpiece_stiffness_N_m < 0.0)
+        return PLANT_E_CONFIG;
     return PLANT_OK;
 }
 
@@ -103,16 +107,59 @@ plant_err_t plant_config_from_cfg(plant_config_t *out, const cfg_press_t *cfg)
     out->substeps = (int)lround(cfg->drive.loop_rate_hz * cfg->runtime.period_s);
     out->initial_crank_angle_rad = -M_PI;
     out->encoder_offset_counts = 0;
-    out->workpiece_stiffness_N_m = 5e8;
+    out->workpiece_stiffness_N_m = PLANT_UNLOADING_STIFFNESS_N_M;
     out->faults.force_scale = 1.0;
     out->faults.seed = 1;
-    const cfg_workpiece_t *w = &cfg->workpiece;
-    plant_err_t e = plant_config_set_force(out, w->n_points, w->height_m, w->force_N);
-    if (e != PLANT_OK)
-        return PLANT_E_CONFIG;
-    if (w->contact_height_m > 0.0)
-        out->contact_height_m = w->contact_height_m;
+    /* The stages' springs and play lumped at the crank with the [drive] ones (plant.h). */
+    out->drive.stiffness_Nm_rad = drv_stiffness_at_crank(&cfg->train, cfg->drive.stiffness_Nm_rad);
+    out->drive.backlash_rad = drv_backlash_at_crank(&cfg->train, cfg->drive.backlash_rad);
+    out->frame = cfg->frame;
+    out->friction = cfg->friction;
+    out->sensors = cfg->sensors;
     return config_check(out);
+}
+
+void plant_config_without(plant_config_t *c, unsigned bits)
+{
+    if (bits & PLANT_REAL_COMPLIANCE)
+        c->drive.stiffness_Nm_rad = 0.0, c->drive.backlash_rad = 0.0;
+    if (bits & PLANT_REAL_BACKLASH)
+        c->drive.backlash_rad = 0.0;
+    if (bits & PLANT_REAL_FRAME)
+        c->frame.stiffness_N_m = 0.0;
+    if (bits & PLANT_REAL_FRICTION)
+        memset(&c->friction, 0, sizeof c->friction);
+    if (bits & PLANT_REAL_DELAY)
+        c->drive.delay_s = 0.0;
+    if (bits & PLANT_REAL_VOLTAGE)
+        c->drive.dc_bus_V = 0.0;
+    if (bits & PLANT_REAL_FEEDBACK)
+        c->drive.speed_filter_s = 0.0;
+    if (bits & PLANT_REAL_RAM_SCALE)
+        memset(&c->sensors, 0, sizeof c->sensors);
+    if (bits & PLANT_REAL_COGGING)
+        c->train.motor.cogging_Nm = 0.0;
+}
+
+void plant_config_ideal(plant_config_t *c)
+{
+    plant_config_without(c, PLANT_REAL_ALL);
+}
+
+unsigned plant_real_bit(const char *name)
+{
+    static const struct {
+        const char *name;
+        unsigned bit;
+    } t[] = {{"compliance", PLANT_REAL_COMPLIANCE}, {"backlash", PLANT_REAL_BACKLASH},
+             {"frame", PLANT_REAL_FRAME},           {"friction", PLANT_REAL_FRICTION},
+             {"delay", PLANT_REAL_DELAY},           {"voltage", PLANT_REAL_VOLTAGE},
+             {"feedback", PLANT_REAL_FEEDBACK},     {"ram-scale", PLANT_REAL_RAM_SCALE},
+             {"cogging", PLANT_REAL_COGGING}};
+    for (size_t i = 0; i < sizeof t / sizeof t[0]; i++)
+        if (strcmp(name, t[i].name) == 0)
+            return t[i].bit;
+    return 0;
 }
 
 /* ---- Encoder counts ------------------------------------------------------------------------ */
@@ -299,21 +346,47 @@ static double accel_motor_side(const plant_t *p, double w, double tau_m, double 
     return al;
 }
 
+/* Regularisation of friction's sign at rest (plant.h): crank rad/s, ram m/s. */
+#define FRICTION_W_EPS 2e-3
+#define FRICTION_V_EPS 2e-4
+
+double plant_friction_torque(const plant_config_t *c, double w, double force_N, double ds_m_rad)
+{
+    const cfg_friction_t *f = &c->friction;
+    double tc = f->crank_coulomb_Nm + f->crank_load_m * fabs(force_N);
+    if (f->crank_breakaway_Nm > f->crank_coulomb_Nm && f->crank_stribeck_rad_s > 0.0) {
+        double u = w / f->crank_stribeck_rad_s;
+        tc += (f->crank_breakaway_Nm - f->crank_coulomb_Nm) * exp(-u * u);
+    }
+    double tau = tc * tanh(w / FRICTION_W_EPS) + f->crank_viscous_Nms_rad * w;
+    double v = ds_m_rad * w;
+    double Fg = f->guide_coulomb_N * tanh(v / FRICTION_V_EPS) + f->guide_viscous_Ns_m * v;
+    return -(tau + Fg * ds_m_rad);
+}
+
 /* Advances the train by one sub-step under electromagnetic torque tau_em; the brake (power stage
  * off) is Coulomb friction that stops and then holds the motor shaft. */
 static void mech_substep(plant_t *p, double tau_em, int brake)
 {
     const double dt = p->dt_s, n = p->ratio;
-    /* One geometry evaluation: the height for the workpiece, then the terms under its force. */
+    /* One geometry evaluation: the true height (kinematic + the frame's stretch under the last
+     * sub-step's force) for the workpiece, then the terms under its force. */
     dyn_terms_t d;
     dyn_terms(&p->mech_true, p->theta_c, &d);
-    p->force_N = workpiece_force(p, d.s_m);
+    double kf = p->cfg.frame.stiffness_N_m;
+    p->s_true = d.s_m + (kf > 0.0 ? p->force_N / kf : 0.0);
+    p->force_N = workpiece_force(p, p->s_true);
     double tau_b = brake ? -sgn(p->w_m) * p->brake_torque_Nm : 0.0;
+    const drv_motor_t *mo = &p->cfg.train.motor;
+    double tau_cog =
+        mo->cogging_Nm > 0.0 ? mo->cogging_Nm * sin(mo->cogging_per_rev * p->phi_m) : 0.0;
+    p->tau_fric = plant_friction_torque(&p->cfg, p->w_c, p->force_N, d.ds_m_rad);
     mech_terms_t t;
     mech_terms(&d, p->force_N, &t);
     if (!p->compliant) {
         double A = 0.0, B = 0.0, w_old = p->w_c, th_old = p->theta_c;
-        train_branch(p, &t, w_old, tau_em + tau_b, &A, &B);
+        train_branch(p, &t, w_old, tau_em + tau_b + tau_cog, &A, &B);
+        A += p->tau_fric;
         /* A branch change changes the momentum's inertia: keep the speed continuous. */
         if (B != p->B_c)
             p->p_c *= (t.M + B) / (t.M + p->B_c);
@@ -336,8 +409,8 @@ static void mech_substep(plant_t *p, double tau_em, int brake)
     double tau_s = p->cfg.drive.stiffness_Nm_rad * zd;
     if (zd != 0.0)
         tau_s += p->shaft_damping_Nms * (p->w_m / n - p->w_c);
-    p->w_c = symplectic_step(&t, 0.0, tau_s, dt, &p->theta_c, &p->p_c);
-    double al_m = n * accel_motor_side(p, p->w_m / n, tau_em + tau_b, tau_s, p->al_c);
+    p->w_c = symplectic_step(&t, 0.0, tau_s + p->tau_fric, dt, &p->theta_c, &p->p_c);
+    double al_m = n * accel_motor_side(p, p->w_m / n, tau_em + tau_b + tau_cog, tau_s, p->al_c);
     double wm_new = p->w_m + al_m * dt;
     if (brake && (p->w_m == 0.0 || p->w_m * wm_new <= 0.0))
         wm_new = 0.0, al_m = 0.0;
@@ -350,12 +423,14 @@ static void mech_substep(plant_t *p, double tau_em, int brake)
 
 double plant_torque_envelope(const plant_config_t *c, double w_motor_rad_s)
 {
-    const drv_motor_t *m = &c->train.motor;
-    double T = c->drive.torque_limit_Nm;
-    double rpm = fabs(w_motor_rad_s) * DRV_RPM_PER_RAD_S;
-    if (rpm <= m->speed_rated_rpm || !(m->speed_rated_rpm > 0.0))
-        return T;
-    return T * m->speed_rated_rpm / (rpm < m->speed_max_rpm ? rpm : m->speed_max_rpm);
+    return drv_torque_available(&c->train.motor, c->drive.torque_limit_Nm, c->drive.dc_bus_V,
+                                w_motor_rad_s, 1);
+}
+
+double plant_braking_envelope(const plant_config_t *c, double w_motor_rad_s)
+{
+    return drv_torque_available(&c->train.motor, c->drive.torque_limit_Nm, c->drive.dc_bus_V,
+                                w_motor_rad_s, 0);
 }
 
 static void apply_mismatch(plant_t *p)
@@ -397,7 +472,12 @@ plant_err_t plant_init(plant_t *p, const plant_config_t *cfg)
     p->state = PLANT_ST_NOT_READY;
     p->mode = PLANT_MODE_CSP;
     p->rng = cfg->faults.seed;
+    p->n_delay = (int)lround(cfg->drive.delay_s / p->dt_s);
+    p->quantised = cfg->drive.speed_filter_s > 0.0;
+    p->speed_beta = p->quantised ? 1.0 - exp(-p->dt_s / cfg->drive.speed_filter_s) : 1.0;
+    p->phi_fb_prev = p->phi_m;
     double s = kin_s(&p->mech_true.kin, p->theta_c);
+    p->s_true = s;
     if (cfg->n_force >= 2 && s <= cfg->contact_height_m)
         new_blank(p, s);
     return PLANT_OK;
@@ -480,6 +560,7 @@ static void set_state(plant_t *p, plant_cia402_state_t next)
     if (!powered(next)) {
         p->vel_int = 0.0;
         p->tau_ref = p->tau_em = 0.0;
+        memset(p->tau_delay, 0, sizeof p->tau_delay);
     }
     if (next == PLANT_ST_OPERATION_ENABLED) {
         /* Bumpless: the reference starts at the actual position. */
@@ -491,12 +572,51 @@ static void set_state(plant_t *p, plant_cia402_state_t next)
     p->state = next;
 }
 
+/* The drive's position feedback: the true motor angle, or (quantised) its encoder counts; with
+ * the injected noise. */
+static double feedback_angle(plant_t *p, double noise_rad)
+{
+    double phi =
+        p->quantised ? floor(p->phi_m * p->counts_per_rad + 0.5) * p->rad_per_count : p->phi_m;
+    return phi + (noise_rad > 0.0 ? noise_rad * rng_sym(&p->rng) : 0.0);
+}
+
+/* The drive's speed: the true one, or the counts' difference per sub-step, filtered. */
+static void update_speed_feedback(plant_t *p, double phi_fb)
+{
+    if (p->quantised)
+        p->w_fb += p->speed_beta * ((phi_fb - p->phi_fb_prev) / p->dt_s - p->w_fb);
+    else
+        p->w_fb = p->w_m;
+    p->phi_fb_prev = phi_fb;
+}
+
+/* The ram scale's reading in nm of true height s: its noise and the injected one, rounded to
+ * its resolution. */
+static double ram_scale_nm(plant_t *p, double s)
+{
+    const cfg_sensors_t *se = &p->cfg.sensors;
+    double x = s;
+    if (se->ram_scale_noise_m > 0.0) {
+        /* Counter-based: the noise of the master's cycle k is a function of (seed, k) alone, so
+         * that two runs agree sample for sample even when one of them ran a different number of
+         * cycles before the master's first frame came (lost start-up frames in lockstep). */
+        uint64_t st = p->cfg.faults.seed ^ (p->last_rx_cycle * 0xD1B54A32D192ED03ull);
+        x += se->ram_scale_noise_m * rng_sym(&st);
+    }
+    if (p->cfg.faults.ram_noise_nm > 0.0)
+        x += p->cfg.faults.ram_noise_nm * 1e-9 * rng_sym(&p->rng);
+    if (se->ram_scale_resolution_m > 0.0)
+        x = floor(x / se->ram_scale_resolution_m + 0.5) * se->ram_scale_resolution_m;
+    return x * 1e9;
+}
+
 /* Velocity PI with conditional integration (no wind-up while the torque is limited). */
 static double velocity_pi(plant_t *p, double w_ref, double tau_ff, double tau_max_pos,
                           double tau_max_neg)
 {
     const cfg_drive_t *d = &p->cfg.drive;
-    double e = w_ref - p->w_m;
+    double e = w_ref - p->w_fb;
     double u = d->vel_kp_Nms * e + p->vel_int + tau_ff;
     double sat = clamp(u, -tau_max_neg, tau_max_pos);
     if (sat == u || sgn(e) != sgn(u))
@@ -513,9 +633,10 @@ static double cascade(plant_t *p, double phi_fb)
     const double rpc = p->rad_per_count, tpm = p->torque_per_mille_Nm;
     double w_lim = p->speed_limit_rad_s;
     double env = plant_torque_envelope(&p->cfg, p->w_m);
-    /* Motoring torque (same sign as the speed) is held to the envelope; braking to the limit. */
-    double tmax_pos = p->w_m > 0.0 ? env : d->torque_limit_Nm;
-    double tmax_neg = p->w_m < 0.0 ? env : d->torque_limit_Nm;
+    double brk = plant_braking_envelope(&p->cfg, p->w_m);
+    /* Motoring torque (same sign as the speed) is held to the envelope, braking to its own. */
+    double tmax_pos = p->w_m > 0.0 ? env : brk;
+    double tmax_neg = p->w_m < 0.0 ? env : brk;
     double tau_ff = p->rx.torque_offset * tpm;
     if (p->state != PLANT_ST_OPERATION_ENABLED) {
         /* Quick stop / fault reaction: velocity ramp to standstill at the quick-stop deceleration,
@@ -643,23 +764,34 @@ void plant_step(plant_t *p, const plant_rx_t *rx, plant_tx_t *tx, plant_truth_t 
     /* get_pos_cmds: the CSP reference of this cycle. */
     update_reference(p, fresh);
 
-    /* sub-steps: cascade, current loop, mechanics, fast fault checks. */
+    /* sub-steps: cascade, delay, current loop, mechanics, fast fault checks. */
     double phi_start = p->phi_m, tau_sum = 0.0;
     double noise_rad = c->faults.encoder_noise_counts * p->rad_per_count;
     double w_over = d->overspeed_rpm / DRV_RPM_PER_RAD_S;
     double Trms = c->train.motor.torque_rms_limit_Nm;
+    double Kt = c->train.motor.torque_constant_Nm_A, R3 = 3.0 * c->train.motor.resistance_ohm;
     double phi_fb;
+    p->bus_energy_J = 0.0;
     for (int i = 0; i < N; i++) {
         int on = powered(p->state);
         /* The reference at this sub-step's start, where the feedback is sampled. */
         p->p_ref = p->p_ref_prev + (p->p_ref_end - p->p_ref_prev) * (double)i / N;
-        phi_fb = p->phi_m + (noise_rad > 0.0 ? noise_rad * rng_sym(&p->rng) : 0.0);
+        phi_fb = feedback_angle(p, noise_rad);
+        update_speed_feedback(p, phi_fb);
         if (on) {
             p->tau_ref = cascade(p, phi_fb);
-            p->tau_em += p->cur_alpha * (p->tau_ref - p->tau_em);
+            double tau_cmd = p->tau_ref;
+            if (p->n_delay > 0) { /* the command computed n_delay sub-steps ago acts now */
+                tau_cmd = p->tau_delay[p->i_delay];
+                p->tau_delay[p->i_delay] = p->tau_ref;
+                p->i_delay = (p->i_delay + 1) % p->n_delay;
+            }
+            p->tau_em += p->cur_alpha * (tau_cmd - p->tau_em);
         }
         mech_substep(p, p->tau_em, !on);
         tau_sum += p->tau_em;
+        double I = p->tau_em / Kt;
+        p->bus_energy_J += (p->tau_em * p->w_m + R3 * I * I) * p->dt_s;
         if (fabs(p->w_m) > w_over)
             detect(p, PLANT_ERR_OVERSPEED);
         double q = p->tau_em / Trms;
@@ -675,7 +807,7 @@ void plant_step(plant_t *p, const plant_rx_t *rx, plant_tx_t *tx, plant_truth_t 
 
     /* check_for_faults (end of cycle): following error against the window (CSP). */
     p->p_ref = p->p_ref_end;
-    phi_fb = p->phi_m + (noise_rad > 0.0 ? noise_rad * rng_sym(&p->rng) : 0.0);
+    phi_fb = feedback_angle(p, noise_rad);
     int csp = p->state == PLANT_ST_OPERATION_ENABLED && p->mode == PLANT_MODE_CSP;
     double fe = csp ? p->p_ref - phi_fb : 0.0;
     if (!csp) /* the reference follows the actual position: a switch to CSP is bumpless */
@@ -689,10 +821,10 @@ void plant_step(plant_t *p, const plant_rx_t *rx, plant_tx_t *tx, plant_truth_t 
     set_state(p, plant__cia402_events(p->state, &ev));
 
     /* update_status: DriveInputs and the truth. */
-    double s = kin_s(&p->mech_true.kin, p->theta_c);
+    double s_kin = kin_s(&p->mech_true.kin, p->theta_c);
+    double kf = c->frame.stiffness_N_m, s = s_kin + (kf > 0.0 ? p->force_N / kf : 0.0);
     if (tx != NULL) {
-        double ram_nm = s * 1e9 + c->faults.ram_noise_nm *
-                                      (c->faults.ram_noise_nm > 0.0 ? rng_sym(&p->rng) : 0.0);
+        double ram_nm = ram_scale_nm(p, s);
         tx->cycle_echo = p->last_rx_cycle;
         tx->statusword = statusword(p, fe);
         tx->modes_display = p->mode;
@@ -718,6 +850,9 @@ void plant_step(plant_t *p, const plant_rx_t *rx, plant_tx_t *tx, plant_truth_t 
         truth->motor_current_A = p->tau_em / c->train.motor.torque_constant_Nm_A;
         truth->motor_speed_rpm = p->w_m * DRV_RPM_PER_RAD_S;
         truth->i2t_ratio = p->i2t;
+        truth->bus_power_W = p->bus_energy_J / c->period_s;
+        truth->ram_height_kin_m = s_kin;
+        truth->friction_torque_Nm = p->tau_fric;
         truth->motor_angle_rad = p->phi_m;
         truth->motor_torque_mean_Nm = tau_sum / N;
         truth->state = (int)p->state;

@@ -32,9 +32,39 @@ typedef struct cfg_drive {
     double i2t_time_constant_s;        /* thermal model of the RMS rating */
     double pd_loss_cycles;             /* missing outputs in a row before the drive quick-stops */
     double quick_stop_decel_rad_s2;    /* motor side */
-    double backlash_rad;               /* at the crank, 0 = none */
-    double stiffness_Nm_rad;           /* torsional, at the crank, 0 = rigid */
+    double backlash_rad;               /* at the crank, in series with the stages', 0 = none */
+    double stiffness_Nm_rad;           /* torsional, at the crank, in series with the stages',
+                                        * 0 = rigid */
+    double delay_s;                    /* computation + PWM delay of the torque command */
+    double dc_bus_V;                   /* DC-bus voltage: the voltage limit, 0 = none */
+    double speed_filter_s;             /* speed from encoder counts: first-order filter, 0 = the
+                                        * true speed (ideal feedback) */
+    double braking_power_W;            /* peak power the drive can take back (braking resistor
+                                        * and bus), the regenerating check */
 } cfg_drive_t;
+
+/* The press frame between bed and crank bearings (frame stretch under tonnage). */
+typedef struct cfg_frame {
+    double stiffness_N_m; /* vertical, ram force per frame stretch; 0 = rigid */
+} cfg_frame_t;
+
+/* Friction in the crank bearings (a torque at the crank) and the ram guides (a force on the
+ * ram): Coulomb with a breakaway (Stribeck) term at low speed, and viscous. */
+typedef struct cfg_friction {
+    double crank_coulomb_Nm;      /* load-independent running torque */
+    double crank_breakaway_Nm;    /* static torque at standstill (>= Coulomb), 0 = Coulomb */
+    double crank_stribeck_rad_s;  /* speed at which the breakaway excess has decayed (1/e) */
+    double crank_viscous_Nms_rad; /* oil shear */
+    double crank_load_m;          /* bearing friction torque per N of forming force (mu r) */
+    double guide_coulomb_N;       /* ram guides (gibs) */
+    double guide_viscous_Ns_m;
+} cfg_friction_t;
+
+/* Sensors besides the motor encoder ([drive] encoder_counts_per_rev). */
+typedef struct cfg_sensors {
+    double ram_scale_resolution_m; /* linear scale on the ram: one count, 0 = 1 nm (the field) */
+    double ram_scale_noise_m;      /* uniform +- noise on the scale */
+} cfg_sensors_t;
 
 /* The runtime's supervision and cycle settings. */
 typedef struct cfg_runtime {
@@ -49,8 +79,10 @@ typedef struct cfg_runtime {
     double home_jerk_rad_s3;
 } cfg_runtime_t;
 
-/* The default workpiece: forming force against ram height on the down stroke. */
+/* A named workpiece scenario (press-plant --workpiece NAME selects it; it is never a default):
+ * forming force against ram height on the down stroke. */
 typedef struct cfg_workpiece {
+    char name[64];
     int n_points;
     double height_m[CFG_MAX_FORCE_POINTS]; /* decreasing */
     double force_N[CFG_MAX_FORCE_POINTS];
@@ -66,6 +98,9 @@ typedef struct cfg_press {
     cfg_drive_t drive;
     cfg_runtime_t runtime;
     cfg_workpiece_t workpiece;
+    cfg_frame_t frame;
+    cfg_friction_t friction;
+    cfg_sensors_t sensors;
 } cfg_press_t;
 
 /* Parses `text` (a whole INI file; `source` names it in messages). Returns 0 when valid, or the

@@ -17,9 +17,11 @@
 
 typedef struct drv_stage {
     char name[DRV_NAME_LEN];
-    double ratio;        /* input speed / output speed, > 0 */
-    double efficiency;   /* (0, 1] */
-    double inertia_kgm2; /* at the stage's input shaft */
+    double ratio;            /* input speed / output speed, > 0 */
+    double efficiency;       /* (0, 1] */
+    double inertia_kgm2;     /* at the stage's input shaft */
+    double stiffness_Nm_rad; /* torsional, at the stage's output shaft, 0 = rigid */
+    double backlash_rad;     /* at the stage's output shaft, 0 = none */
 } drv_stage_t;
 
 typedef struct drv_motor {
@@ -34,6 +36,14 @@ typedef struct drv_motor {
     double power_rated_W;
     double torque_constant_Nm_A;
     double viscous_Nms_rad; /* b of Eq. (13), at the motor shaft */
+    /* Electrical data for the voltage-limited torque-speed envelope (drv_voltage_torque); 0 in
+     * back_emf_V_s_rad = not given (no voltage limit). Per phase, rms. */
+    double back_emf_V_s_rad; /* phase back-EMF per rad/s of the shaft */
+    double resistance_ohm;   /* phase resistance */
+    double inductance_H;     /* phase (synchronous) inductance */
+    double pole_pairs;
+    double cogging_Nm;      /* cogging torque amplitude, 0 = none */
+    double cogging_per_rev; /* cogging periods per revolution */
 } drv_motor_t;
 
 typedef struct drv_train {
@@ -98,6 +108,33 @@ typedef struct drv_branch {
 /* drv_crank_torque(), and its branch in *b (b may be NULL: the torque alone, cheaper). */
 double drv_prep_crank_torque(const drv_prep_t *d, double w_crank, double al_crank, double tau_motor,
                              drv_branch_t *b);
+
+/* Compliance of the train seen at the crank: the stages' torsional springs in series, each
+ * reflected to the crank through the ratio r_k of the stages after it (its output turns r_k
+ * times the crank): 1 / k = sum 1 / (k_k r_k^2), over the stages with k_k > 0, plus an extra
+ * spring k_extra at the crank (0 = none). 0 when no stage and no extra spring is compliant
+ * (rigid). The backlash at the crank: sum b_k / r_k + b_extra. */
+double drv_stiffness_at_crank(const drv_train_t *t, double k_extra_Nm_rad);
+double drv_backlash_at_crank(const drv_train_t *t, double b_extra_rad);
+
+/* The voltage-limited torque at motor speed w (rad/s) on a DC bus of u_dc_V (space-vector
+ * modulation, linear range: phase rms voltage U = u_dc / sqrt 6), for a permanent-magnet motor
+ * under i_d = 0 control (no field weakening): with the back-EMF E = k_e |w|, the reactance
+ * X = p |w| L and the phase current I (rms), the voltage equation U^2 = (E +- R I)^2 + (X I)^2
+ * gives the largest current, + when motoring (the drive pushes against the back-EMF), - when
+ * generating (the back-EMF helps); the torque is k_t I. *motoring_Nm and *generating_Nm get the
+ * two (INFINITY when the motor gives no electrical data or u_dc_V is 0: no voltage limit). */
+void drv_voltage_torque(const drv_motor_t *m, double u_dc_V, double w_motor_rad_s,
+                        double *motoring_Nm, double *generating_Nm);
+
+/* The torque-speed envelope of the motor on its drive at motor speed w (rad/s): the largest
+ * torque the drive can apply, motoring (torque with the speed) or braking. With electrical data
+ * and a bus (drv_voltage_torque): min(torque_limit, the voltage-limited torque). Without (the
+ * ideal plant, an old catalogue entry): torque_limit up to the rated speed, then constant power,
+ * torque_limit n_rated / |n|, held at its speed_max value above that; braking at the full limit.
+ * The plant, the profile check and the sizing all take the envelope from here. */
+double drv_torque_available(const drv_motor_t *m, double torque_limit_Nm, double u_dc_V,
+                            double w_motor_rad_s, int motoring);
 
 /* Motor speed (rpm) for a crank speed (rad/s) and back. */
 double drv_motor_rpm(const drv_train_t *t, double w_crank);

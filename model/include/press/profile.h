@@ -45,7 +45,9 @@ typedef struct prof_profile {
     int n_force; /* forming-force scenario, 0 = none */
     double force_h_m[CAM_MAX_FORCE_POINTS];
     double force_N[CAM_MAX_FORCE_POINTS];
-    double fe_window_m; /* optional limits, 0 when absent */
+    double force_unloading_N_m; /* force.unloading_stiffness_N_m: springback on the way up
+                                 * (PROF_UNLOADING_STIFFNESS_N_M when not given) */
+    double fe_window_m;         /* optional limits, 0 when absent */
     double tonnage_limit_N;
     double jerk_limit_rad_s3;
 } prof_profile_t;
@@ -64,6 +66,23 @@ typedef struct prof_figures {
     double force_capacity_ratio; /* max over the stroke of force / capacity(height) */
     double crank_torque_max_Nm;
 } prof_figures_t;
+
+/* The unloading stiffness of a force scenario that declares none: die + part, 500 kN/mm. */
+#define PROF_UNLOADING_STIFFNESS_N_M 5e8
+
+/* A forming-force scenario on its own (press-plant --workpiece FILE): a JSON object as a
+ * profile's "force" member: {"heights_m": [...], "forces_N": [...], "unloading_stiffness_N_m":
+ * K (optional), "comment": "..." (optional)}. */
+typedef struct prof_force {
+    int n;
+    double h_m[CAM_MAX_FORCE_POINTS];
+    double F_N[CAM_MAX_FORCE_POINTS];
+    double unloading_stiffness_N_m;
+} prof_force_t;
+
+/* Reads and checks a force scenario file (the profile's rules for "force"). Returns the number
+ * of problems added to diag. Set-up only. */
+int prof_load_force(const char *path, const cfg_press_t *cfg, prof_force_t *out, diag_t *diag);
 
 void prof_init(prof_profile_t *p);
 void prof_fini(prof_profile_t *p);

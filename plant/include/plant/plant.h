@@ -38,26 +38,51 @@
  *   conservative part, so the energy error of the free mechanism stays bounded instead of
  *   drifting (tested: tests/test_plant.c); one evaluation of the model per sub-step.
  * Motor: electromagnetic torque tau_em; current = tau_em / Kt; viscous friction b w at the motor;
- *   rotor and stage inertias from drv.h. Torque-speed envelope (motoring quadrant only):
- *   |tau| <= torque_limit_Nm up to speed_rated_rpm, then constant power,
- *   torque_limit * n_rated / |n|, up to speed_max_rpm, held at its speed_max value above that
- *   (the overspeed fault protects). Braking (generating) torque keeps the full limit.
+ *   cogging tau_cog = A sin(N phi) on the shaft ([motor] cogging_Nm, cogging_per_rev); rotor and
+ *   stage inertias from drv.h. Torque-speed envelope: drv_torque_available() (drv.h): with the
+ *   motor's electrical data and [drive] dc_bus_V > 0 the voltage limit (back-EMF and reactance
+ *   against the bus: the torque available falls with speed, braking keeps more), else (ideal)
+ *   the limit up to speed_rated_rpm, then constant power; the overspeed fault protects above.
+ *   Bus power: tau_em w + 3 R I^2 (I = tau_em / Kt, rms per phase), positive drawn from the DC
+ *   bus, negative returned (regeneration).
  * Holding brake: whenever the power stage is off (every state but Operation enabled, Quick stop
  *   active and Fault reaction active) a brake of PLANT_BRAKE_TORQUE_FACTOR x peak torque acts on
  *   the motor shaft (Coulomb: stops and holds the shaft).
- * Compliance (off by default): [drive] stiffness_Nm_rad > 0 splits the train at the crank into
- *   motor side and mechanism, coupled by a spring with backlash_rad dead band (both at the crank)
- *   and 2 % of critical damping (against the Eq. 8 inertia); the mechanism side keeps the
- *   symplectic step (B = 0, the shaft torque as its drive), the motor side (rotor and stages, a
- *   constant inertia) is stepped with semi-implicit Euler.
- * Workpiece: force F(s) from the scenario (config [workpiece] or a profile's), scaled by
- *   force_scale and a per-blank scatter factor, only on the down stroke below the contact height.
+ * Compliance: the stages' torsional springs ([stage.N] stiffness_Nm_rad, backlash_rad, at each
+ *   stage's output) and [drive] stiffness_Nm_rad, backlash_rad (at the crank) lumped in series
+ *   at the crank (drv_stiffness_at_crank, drv_backlash_at_crank: the stiffness reflected through
+ *   the ratio squared, the backlash through the ratio). Stiffness > 0 splits the train at the
+ *   crank into motor side (rotor and stages, a constant inertia, semi-implicit Euler) and
+ *   mechanism, coupled by the spring with its backlash dead band and 2 % of critical damping
+ *   (against the Eq. 8 inertia); the mechanism keeps the symplectic step (B = 0, the shaft
+ *   torque as its drive). Lumping puts every stage's inertia on the motor side of one spring:
+ *   the first torsional mode, not the higher ones between the stages.
+ * Frame: the ram's true height is the kinematic one plus the frame stretch F / k_frame ([frame]
+ *   stiffness_N_m; quasi-static, F of the previous sub-step: 62.5 us of lag against a stretch
+ *   of at most 0.15 mm). The workpiece and the ram scale see the true height.
+ * Friction ([friction]): at the crank, opposing its speed w,
+ *   tau_f = (T_c + mu_r |F| + (T_s - T_c) exp(-(w / w_s)^2)) tanh(w / w_eps) + b w
+ *   (Coulomb, the load-dependent part of the bearings under the forming force F, the Stribeck
+ *   breakaway and viscous oil shear), and in the ram guides a force
+ *   F_g = F_gc tanh(v / v_eps) + c v against the ram speed v = s' w, at the crank F_g s'. The
+ *   tanh (w_eps = 2 mrad/s, v_eps = 0.2 mm/s) keeps the sub-step explicit and stable at rest.
+ * Workpiece: force F(s) from the scenario (a profile's force table, or a named one selected with
+ *   plant_config_set_force), scaled by force_scale and a per-blank scatter factor, only on the
+ *   down stroke below the contact height; none when no scenario is set (the default).
  *   Elastic unloading: with s_min the lowest height reached on this stroke and F_min the force
  *   there, F = F(s) while s <= s_min (loading, s_min follows s), else
  *   F = max(0, F_min - k_wp (s - s_min)) with k_wp = plant_config_t.workpiece_stiffness_N_m
- *   (default 5e8 N/m = 500 kN/mm, press frame + die). A new blank is inserted every time the ram
- *   rises above the contact height (unless no_blank).
- * Ram linear encoder: kin_s() of the true crank angle in nm (+ optional uniform noise).
+ *   (the profile's unloading_stiffness_N_m, default PLANT_UNLOADING_STIFFNESS_N_M). A new blank
+ *   is inserted every time the ram rises above the contact height (unless no_blank).
+ * Ram linear scale: the true height (frame stretch included) + uniform noise ([sensors]
+ *   ram_scale_noise_m, plus the injected ram_noise_nm), rounded to the scale's resolution
+ *   ([sensors] ram_scale_resolution_m), in nm.
+ * Noise and scatter come from the plant's seeded generator (plant_rng_next): two runs with the
+ *   same seed and inputs are identical. The ram scale's noise is drawn from (seed, master cycle)
+ *   alone, so that start-up frames lost before the master's first answered one do not shift it.
+ * Ideal plant: plant_config_ideal() turns every non-ideality above off (rigid train, no
+ *   backlash, rigid frame, no friction, no delay, no voltage limit, true feedback, 1 nm scale,
+ *   no cogging): the plant is then the runtime's model, as before these were added.
  *
  * ---- Drive ---------------------------------------------------------------------------------
  * CiA 402 state machine: see plant_cia402_next(). Modes 8 CSP, 9 CSV, 10 CST (others ignored:
@@ -65,10 +90,13 @@
  *   CSP: w_ref = Kp (p_ref - p) + velocity_offset;       CSV: w_ref = target_velocity + offset
  *   velocity PI (Kv, Ti, anti-windup by clamping): tau_ref = Kv e + Kv/Ti int e + torque_offset
  *   CST: tau_ref = target_torque + torque_offset
+ *   delay: tau_ref reaches the current loop [drive] delay_s later (computation and PWM), in whole
+ *   sub-steps;
  *   current loop: first order, bandwidth current_bandwidth_hz: tau_em follows tau_ref.
- * The drive's feedback is the true motor angle and speed (a high-resolution encoder with an
- * observer); the reported position_actual is quantised to counts (+ injected encoder noise, which
- * also enters the position loop).
+ * Feedback: with [drive] speed_filter_s > 0 the encoder's counts (quantised to
+ *   encoder_counts_per_rev, + injected noise) close the position loop and the speed is their
+ *   difference per sub-step through a first-order filter of that time constant (quantisation
+ *   noise); with 0 (ideal) the true motor angle and speed. position_actual is in counts.
  * Faults (0x603F codes below): following error beyond the window (CSP), overspeed, i2t overload
  * against the RMS rating, process-data loss for pd_loss_cycles in a row, injected fault. The
  * reaction (Fault reaction active) is the quick-stop ramp at quick_stop_decel_rad_s2 (motor side)
@@ -211,8 +239,11 @@ typedef struct plant_truth { /* PlantTruth */
     double motor_torque_Nm; /* electromagnetic, at the cycle's end */
     double motor_current_A;
     double motor_speed_rpm;
-    double i2t_ratio; /* 1.0 = RMS rating reached */
+    double i2t_ratio;   /* 1.0 = RMS rating reached */
+    double bus_power_W; /* mean over the cycle: drawn from the DC bus > 0, returned < 0 */
     /* Not in PlantTruth (yet): handy for tests. */
+    double ram_height_kin_m;     /* kinematic height of the crank angle (no frame stretch) */
+    double friction_torque_Nm;   /* friction at the crank (bearings + guides), against w */
     double motor_angle_rad;      /* true, unwrapped */
     double motor_torque_mean_Nm; /* mean over the cycle */
     int state;                   /* plant_cia402_state_t */
@@ -221,6 +252,8 @@ typedef struct plant_truth { /* PlantTruth */
 /* ---- Configuration --------------------------------------------------------------------------- */
 
 #define PLANT_MAX_FORCE_POINTS 256
+/* Unloading stiffness of a workpiece whose scenario declares none (die + part, 500 kN/mm). */
+#define PLANT_UNLOADING_STIFFNESS_N_M 5e8
 
 typedef struct plant_faults {
     double mismatch_pct;         /* true masses and inertias = config x (1 + pct/100) */
@@ -249,19 +282,52 @@ typedef struct plant_config {
     double force_N[PLANT_MAX_FORCE_POINTS];
     double contact_height_m;
     plant_faults_t faults;
+    /* Non-idealities besides those in drive and train (plant.h, Physics). */
+    cfg_frame_t frame;
+    cfg_friction_t friction;
+    cfg_sensors_t sensors;
 } plant_config_t;
 
-/* Fills `out` from a loaded press config: mechanism, train, drive, period, the config's
- * [workpiece] scenario, defaults for the rest (initial angle -pi, offset 0, k_wp 5e8 N/m, no
- * faults, force_scale 1). Set-up only. Returns PLANT_E_CONFIG for values the plant cannot run
- * (loop rate below 1/period, backlash without stiffness, no motor torque constant...). */
+/* Fills `out` from a loaded press config: mechanism, train, drive (its stiffness and backlash
+ * the train's at the crank, stages included), frame, friction, sensors, period; no workpiece
+ * (a run presses what its profile declares, or a scenario it selects); defaults for the rest
+ * (initial angle -pi, offset 0, k_wp PLANT_UNLOADING_STIFFNESS_N_M, no faults, force_scale 1).
+ * Every non-ideality of the config is on. Set-up only. Returns PLANT_E_CONFIG for values the
+ * plant cannot run (loop rate below 1/period, backlash without stiffness, no torque constant). */
 plant_err_t plant_config_from_cfg(plant_config_t *out, const cfg_press_t *cfg);
 
-/* Replaces the force scenario (e.g. from a profile's cam table). n <= PLANT_MAX_FORCE_POINTS,
- * heights decreasing. Set-up only. */
+/* The non-idealities plant_config_without() turns off, one bit each. */
+typedef enum plant_real_bit {
+    PLANT_REAL_COMPLIANCE = 1 << 0, /* train stiffness (rigid) and backlash */
+    PLANT_REAL_BACKLASH = 1 << 1,   /* backlash only */
+    PLANT_REAL_FRAME = 1 << 2,      /* frame stretch */
+    PLANT_REAL_FRICTION = 1 << 3,   /* bearings and guides */
+    PLANT_REAL_DELAY = 1 << 4,      /* torque command delay */
+    PLANT_REAL_VOLTAGE = 1 << 5,    /* voltage limit (the ideal envelope instead) */
+    PLANT_REAL_FEEDBACK = 1 << 6,   /* encoder quantisation and speed from counts */
+    PLANT_REAL_RAM_SCALE = 1 << 7,  /* ram scale resolution and noise (1 nm, no noise) */
+    PLANT_REAL_COGGING = 1 << 8,
+    PLANT_REAL_ALL = (1 << 9) - 1
+} plant_real_bit_t;
+
+/* Turns the non-idealities in `bits` off. plant_config_ideal(c) = plant_config_without(c,
+ * PLANT_REAL_ALL): the plant as the runtime's model sees it. Set-up only. */
+void plant_config_without(plant_config_t *c, unsigned bits);
+void plant_config_ideal(plant_config_t *c);
+/* The bit of a name ("compliance", "backlash", "frame", "friction", "delay", "voltage",
+ * "feedback", "ram-scale", "cogging"), 0 for an unknown name. PLANT_REAL_NAMES lists them. */
+unsigned plant_real_bit(const char *name);
+#define PLANT_REAL_NAMES                                                                           \
+    "compliance, backlash, frame, friction, delay, voltage, feedback, ram-scale, cogging"
+
+/* Replaces the force scenario (e.g. from a profile's cam table, or the config's named
+ * [workpiece]). n <= PLANT_MAX_FORCE_POINTS, heights decreasing. Set-up only. */
 plant_err_t plant_config_set_force(plant_config_t *c, int n, const double *h_m, const double *F_N);
 
 /* ---- The plant ------------------------------------------------------------------------------- */
+
+/* The longest torque command delay simulated, in sub-steps (2 ms at 16 kHz). */
+#define PLANT_MAX_DELAY_SUBSTEPS 32
 
 typedef struct plant {
     plant_config_t cfg;
@@ -316,6 +382,16 @@ typedef struct plant {
     double i2t_rate;          /* dt / i2t time constant */
     int wp_seg;               /* force curve segment of the last lookup */
     int ref_was_fresh;        /* the last cycle's target came in a frame (not extrapolated) */
+    /* Non-idealities. */
+    double s_true;   /* true ram height (kinematic + frame stretch) at the last sub-step */
+    double tau_fric; /* friction torque at the crank of the last sub-step */
+    double tau_delay[PLANT_MAX_DELAY_SUBSTEPS]; /* torque commands on their way (ring) */
+    int n_delay, i_delay;                       /* delay in sub-steps, ring index */
+    double w_fb;         /* the drive's speed feedback (filtered from counts, or true) */
+    double phi_fb_prev;  /* last sub-step's position feedback */
+    double speed_beta;   /* speed filter: 1 - exp(-dt / tau) */
+    int quantised;       /* feedback from counts (speed_filter_s > 0) */
+    double bus_energy_J; /* of the current cycle (for the mean bus power) */
 } plant_t;
 
 /* Initialises the plant at rest at cfg->initial_crank_angle_rad, drive in Not ready to switch
@@ -360,6 +436,12 @@ uint64_t plant_rng_next(uint64_t *state);
 
 /* Peak motoring torque available at motor speed w (rad/s) from the envelope above. */
 double plant_torque_envelope(const plant_config_t *c, double w_motor_rad_s);
+/* Peak braking (generating) torque available at motor speed w. */
+double plant_braking_envelope(const plant_config_t *c, double w_motor_rad_s);
+/* The friction torque at the crank (Physics above) at crank speed w, with the forming force F
+ * on the ram and the ram's ds/dtheta there; it opposes w. */
+double plant_friction_torque(const plant_config_t *c, double w_crank_rad_s, double force_N,
+                             double ds_m_rad);
 
 /* ---- Frame synchronisation (realtime shell) -------------------------------------------------
  * A drive on its own clock that runs one cycle per master frame, like an EtherCAT slave: the
