@@ -121,6 +121,12 @@ static cJSON *result_json(const result_t *r)
         cJSON_AddNumberToObject(g, "motor_torque_rms_Nm", f->motor_torque_rms_Nm);
         cJSON_AddNumberToObject(g, "force_peak_N", f->force_peak_N);
         cJSON_AddNumberToObject(g, "force_capacity_ratio", f->force_capacity_ratio);
+        /* The drive checks' power figures and the regeneration (drvcheck.h), per stroke. */
+        cJSON_AddNumberToObject(g, "motoring_power_peak_W", f->motor_power_motoring_peak_W);
+        cJSON_AddNumberToObject(g, "regen_power_peak_W", f->motor_power_regen_peak_W);
+        cJSON_AddNumberToObject(g, "energy_drawn_J_per_stroke", f->bus_energy_drawn_J);
+        cJSON_AddNumberToObject(g, "energy_returned_J_per_stroke", f->bus_energy_returned_J);
+        cJSON_AddNumberToObject(g, "capacitor_energy_J", f->capacitor_energy_J);
     }
     return o;
 }

@@ -387,6 +387,19 @@ static cJSON *json_report(const cfg_press_t *cfg, const size_result_t *r,
     cJSON_AddBoolToObject(o, "rms_torque_ok", r->checks.rms_torque_ok);
     cJSON_AddBoolToObject(o, "speed_ok", r->checks.speed_ok);
     cJSON_AddBoolToObject(o, "inertia_ratio_ok", r->checks.inertia_ratio_ok);
+    cJSON_AddBoolToObject(o, "power_ok", r->checks.power_ok);
+    cJSON_AddBoolToObject(o, "regen_ok", r->checks.regen_ok);
+    cJSON_AddBoolToObject(o, "envelope_ok", r->checks.envelope_ok);
+
+    /* Regeneration, per stroke on the DC bus (drvcheck.h): what a braking resistor or a
+     * capacitor bank is sized from. */
+    o = cJSON_AddObjectToObject(root, "regeneration");
+    cJSON_AddNumberToObject(o, "motoring_power_peak_W", r->drive.motoring_power_peak_W);
+    cJSON_AddNumberToObject(o, "regen_power_peak_W", r->energy.regen_power_peak_W);
+    cJSON_AddNumberToObject(o, "energy_drawn_J_per_stroke", r->energy.drawn_J);
+    cJSON_AddNumberToObject(o, "energy_returned_J_per_stroke", r->energy.returned_J);
+    cJSON_AddNumberToObject(o, "bus_power_mean_W", r->energy.mean_power_W);
+    cJSON_AddNumberToObject(o, "capacitor_energy_J", r->energy.capacitor_energy_J);
 
     /* Only with --select: the ranking (not part of the base report's keys). */
     if (cand != NULL) {
@@ -505,8 +518,20 @@ static void print_report(const char *cfg_path, const char *prof_path, const cfg_
            r->motor.torque_rms_Nm, m->torque_rms_limit_Nm);
     printf("  [%s] Eq. 18 speed: %.0f rpm <= %.0f rpm\n", c->speed_ok ? "ok  " : "FAIL",
            r->motor.speed_max_rpm, m->speed_max_rpm);
-    printf("  [%s] Eq. 10 power: rated %.2f kW > peak motor power %.2f kW (Eq. 9 at the motor)\n",
+    printf("  [%s] Eq. 10 power: rated %.2f kW > peak motor power %.2f kW (Eq. 9 at the motor, "
+           "motoring)\n",
            c->power_ok ? "ok  " : "FAIL", m->power_rated_W / 1e3, r->motor.power_peak_W / 1e3);
+    printf("  [%s] regenerating peak power %.2f kW <= the drive's braking %.2f kW\n",
+           c->regen_ok ? "ok  " : "FAIL", r->drive.regen_power_peak_W / 1e3,
+           cfg->drive.braking_power_W / 1e3);
+    printf("  [%s] voltage limit: at worst %.0f %% of the voltage-limited torque (%.1f Nm needed, "
+           "%.1f Nm available at %.0f rpm on a %.0f V bus)\n",
+           c->envelope_ok ? "ok  " : "FAIL", r->drive.env_ratio * 100, r->drive.env_torque_Nm,
+           r->drive.env_available_Nm, r->drive.env_speed_rpm, cfg->drive.dc_bus_V);
+    printf("  [info] regeneration per stroke: %.2f kJ drawn from the DC bus, %.2f kJ returned, "
+           "peak %.2f kW returned; a capacitor of %.2f kJ caps the grid at the mean %.2f kW\n",
+           r->energy.drawn_J / 1e3, r->energy.returned_J / 1e3, r->energy.regen_power_peak_W / 1e3,
+           r->energy.capacitor_energy_J / 1e3, r->energy.mean_power_W / 1e3);
     printf("  [info] step 8, Eq. 20: factored design power %.2f kW = %.1f x %.2f kW / %.2f (%s the "
            "rated %.2f kW)\n",
            r->motor.power_required_W / 1e3, r->limits.torque_factor, r->pinion.power_max_W / 1e3,

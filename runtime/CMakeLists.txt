@@ -7,6 +7,6 @@ add_library(pressrt STATIC
 target_include_directories(pressrt PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(pressrt PUBLIC pressmodel m)
 
-add_executable(press-runtime src/main.c src/shell_rt.c src/shell_nrt.c)
+add_executable(press-runtime src/main.c src/shell_rt.c src/shell_nrt.c src/shell_truth.c)
 target_link_libraries(press-runtime PRIVATE pressrt press_dds pressmodel pthread)
 target_compile_definitions(press-runtime PRIVATE PRESS_SOURCE_DIR="${PRESS_SOURCE_DIR}")

@@ -6,7 +6,7 @@ press_unit_test(test_profile test_profile.c)
 # truncations and mutations of the library's files. The model sources are compiled into this
 # target with the sanitizer flags (the pressmodel library itself is not instrumented).
 set(PROF_SAN_MODEL kin dyn drv cfg diag fileio cam ff law profile_parse profile_compile
-    profile_validate)
+    profile_validate drvcheck)
 set(PROF_SAN_SOURCES test_profile_fuzz.c)
 foreach(m ${PROF_SAN_MODEL})
   list(APPEND PROF_SAN_SOURCES ${PRESS_SOURCE_DIR}/model/src/${m}.c)

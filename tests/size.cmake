@@ -62,12 +62,14 @@ size_cli_test(catalogue_invalid 2 stderr "bad-cat.ini: \\[reducer.sew-10.41\\] e
   --make ${SIZE_TMP}/bad-cat.ini ${SIZE_CAT} "0,/^efficiency = 0.96 .*/s//efficiency = 1.5/"
   env PRESS_CATALOGUE=${SIZE_TMP}/bad-cat.ini ${SIZE_CMD} --select)
 
-# Checks that fail are exit 1 with the full report: an inertia ratio above 3 with a small rotor;
-# Eq. 10 when the forming runs faster (contact at 1.6 rad/s: peak motor power above 18.6 kW).
+# Checks that fail are exit 1 with the full report: an inertia ratio above 3 with a small rotor.
+# Eq. 10 when the forming runs faster (contact at 1.6 rad/s: motoring peak power above 18.6 kW)
+# is one of the drive checks `pressctl profile check` and the runtime apply too (drvcheck.h):
+# like the peak and RMS torque above, the profile is refused (exit 2) with the validator's words.
 size_cli_test(inertia_ratio_check_fails 1 stdout "\\[FAIL\\] Eq. 14 inertia ratio"
   --make ${SIZE_TMP}/small-rotor.ini ${SIZE_INI} "s/^rotor_inertia_kgm2 = .*/rotor_inertia_kgm2 = 0.002/"
   ${SIZE_CMD} --config ${SIZE_TMP}/small-rotor.ini)
-size_cli_profile_test(power_check_fails 1 stdout "\\[FAIL\\] Eq. 10 power"
+size_cli_profile_test(power_check_fails 2 stderr "motoring peak power .* is not below the motor's rated 18.60 kW"
   [=[s/"law": "modified_sine", "crank_speed_rad_s": 0.76/"law": "modified_sine", "crank_speed_rad_s": 1.6/]=])
 # --select with no feasible combination (the catalogue without the Parker) is exit 1.
 size_cli_test(select_none_feasible 1 stdout "4 motors x 4 reducers, 0 feasible"

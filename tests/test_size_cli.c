@@ -126,9 +126,11 @@ static void test_size_cli_json_has_exactly_the_issue_keys(void **state)
     assert_int_equal(code, 0);
     cJSON *j = cJSON_Parse(out);
     assert_non_null(j);
+    /* Issue 6's keys, and issue 15's drive checks and regeneration. */
     const char *top[] = {
-        "press", "drive", "crank", "pinion", "motor", "capacity", "spm_max_unloaded", "checks"};
-    assert_keys(j, top, 8);
+        "press",  "drive",       "crank", "pinion", "motor", "capacity", "spm_max_unloaded",
+        "checks", "regeneration"};
+    assert_keys(j, top, 9);
     const char *press[] = {"r_m",   "l_m",     "m1_kg", "I1_kgm2", "r1_m",
                            "m2_kg", "I2_kgm2", "l1_m",  "m3_kg"};
     assert_keys(cJSON_GetObjectItem(j, "press"), press, 9);
@@ -146,8 +148,13 @@ static void test_size_cli_json_has_exactly_the_issue_keys(void **state)
     const char *cap[] = {"rated_force_N", "rated_height_m", "curve"};
     cJSON *c = cJSON_GetObjectItem(j, "capacity");
     assert_keys(c, cap, 3);
-    const char *checks[] = {"peak_torque_ok", "rms_torque_ok", "speed_ok", "inertia_ratio_ok"};
-    assert_keys(cJSON_GetObjectItem(j, "checks"), checks, 4);
+    const char *checks[] = {"peak_torque_ok", "rms_torque_ok", "speed_ok",   "inertia_ratio_ok",
+                            "power_ok",       "regen_ok",      "envelope_ok"};
+    assert_keys(cJSON_GetObjectItem(j, "checks"), checks, 7);
+    const char *regen[] = {"motoring_power_peak_W",     "regen_power_peak_W",
+                           "energy_drawn_J_per_stroke", "energy_returned_J_per_stroke",
+                           "bus_power_mean_W",          "capacitor_energy_J"};
+    assert_keys(cJSON_GetObjectItem(j, "regeneration"), regen, 6);
     cJSON *curve = cJSON_GetObjectItem(c, "curve");
     assert_int_equal(cJSON_GetArraySize(curve), res.capacity.n);
     const char *pt[] = {"height_m", "force_N"};

@@ -12,6 +12,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "press/drvcheck.h"
 #include "press/ff.h"
 
 /* Exceedances smaller than this fraction of the limit are rounding, not a violation. */
@@ -115,6 +116,22 @@ static int check_force(const cam_table_t *cam, const cfg_press_t *cfg, const cha
     return bad;
 }
 
+typedef struct bus_ctx {
+    const cfg_press_t *cfg;
+    const cam_table_t *cam;
+    double h_s, ratio;
+} bus_ctx_t;
+
+/* The DC-bus power of the cam's sample k (drvchk_bus_power of the feedforward's load). */
+static double bus_power_at(const void *ctx, size_t k)
+{
+    const bus_ctx_t *b = ctx;
+    cam_sample_t cs;
+    ff_load_t ld;
+    ff_at(b->cfg, b->cam, 0, (double)k * b->h_s, &cs, &ld);
+    return drvchk_bus_power(&b->cfg->train.motor, ld.motor_torque_Nm, cs.w_rad_s * b->ratio);
+}
+
 int prof_validate(const prof_profile_t *p, const cam_table_t *cam, const cfg_press_t *cfg,
                   prof_figures_t *fig, diag_t *diag)
 {
@@ -170,7 +187,9 @@ int prof_validate(const prof_profile_t *p, const cam_table_t *cam, const cfg_pre
     }
     /* The cycle is periodic: t = 0 and t = T are the same instant, so steps samples (rectangle
      * rule = trapezoid rule) give the RMS integral of Eq. (16). The last instant is also visited
-     * for the peaks. */
+     * for the peaks. The drive checks shared with the sizing (drvcheck.h) see the same samples. */
+    drvchk_t dc;
+    drvchk_init(&dc, cfg, h);
     for (size_t k = 0; k <= steps; k++) {
         double t = k == steps ? cam->cycle_time_s : (double)k * h;
         cam_sample_t cs;
@@ -183,8 +202,10 @@ int prof_validate(const prof_profile_t *p, const cam_table_t *cam, const cfg_pre
         double lo = fmin(sp[sg].th_a, sp[sg].th_b), hi = fmax(sp[sg].th_a, sp[sg].th_b);
         keep(&sp[sg].over, fmax(0.0, fmax(cs.theta_rad - hi, lo - cs.theta_rad)), t);
         keep(&sp[sg].dip, fmax(0.0, fmin(sp[sg].s_a, sp[sg].s_b) - cs.s_m), t);
-        if (k < steps)
+        if (k < steps) {
             sum_sq += ld.motor_torque_Nm * ld.motor_torque_Nm;
+            drvchk_add(&dc, t, cs.w_rad_s * ratio, ld.motor_torque_Nm);
+        }
         fig->crank_speed_max_rad_s = fmax(fig->crank_speed_max_rad_s, fabs(cs.w_rad_s));
         fig->crank_accel_max_rad_s2 = fmax(fig->crank_accel_max_rad_s2, fabs(cs.al_rad_s2));
         fig->crank_jerk_max_rad_s3 = fmax(fig->crank_jerk_max_rad_s3, fabs(cs.jk_rad_s3));
@@ -262,6 +283,18 @@ int prof_validate(const prof_profile_t *p, const cam_table_t *cam, const cfg_pre
         bad++;
     }
     bad += check_force(cam, cfg, src, fig, diag);
+    /* Envelope, motoring and regenerating power (peak and RMS torque are reported above, per
+     * segment, against the same limits). */
+    drvchk_finish(&dc);
+    fig->motor_power_motoring_peak_W = dc.motoring_power_peak_W;
+    fig->motor_power_regen_peak_W = dc.regen_power_peak_W;
+    bus_ctx_t bc = {cfg, cam, h, ratio};
+    drvchk_energy_t en;
+    drvchk_energy_fn(steps, h, bus_power_at, &bc, &en);
+    fig->bus_energy_drawn_J = en.drawn_J;
+    fig->bus_energy_returned_J = en.returned_J;
+    fig->capacitor_energy_J = en.capacitor_energy_J;
+    bad += drvchk_explain(&dc, src, diag);
     return bad;
 }
 

@@ -203,6 +203,19 @@ void size_pinion_from_crank(const size_crank_t *crank, double n_p, double eta_p,
     out->power_factored_W = factor * out->power_max_W;
 }
 
+typedef struct size_power_ctx {
+    const size_trace_t *tr;
+    const drv_motor_t *m;
+} size_power_ctx_t;
+
+/* Sample k's DC-bus power (drvchk_bus_power). */
+static double size_bus_power_at(const void *ctx, size_t k)
+{
+    const size_power_ctx_t *c = ctx;
+    const size_sample_t *s = &c->tr->s[k];
+    return drvchk_bus_power(c->m, s->motor_torque_Nm, s->motor_speed_rpm / DRV_RPM_PER_RAD_S);
+}
+
 size_err_t size_run(const cfg_press_t *cfg, const size_trace_t *tr, const size_limits_t *lim,
                     size_result_t *out)
 {
@@ -221,11 +234,17 @@ size_err_t size_run(const cfg_press_t *cfg, const size_trace_t *tr, const size_l
         out->crank.power_max_W = fmax(out->crank.power_max_W, fabs(s->crank_power_W));
         out->motor.speed_max_rpm = fmax(out->motor.speed_max_rpm, fabs(s->motor_speed_rpm));
         out->motor.torque_peak_Nm = fmax(out->motor.torque_peak_Nm, fabs(s->motor_torque_Nm));
-        out->motor.power_peak_W =
-            fmax(out->motor.power_peak_W,
-                 fabs(s->motor_torque_Nm * s->motor_speed_rpm) / DRV_RPM_PER_RAD_S);
     }
     out->motor.torque_rms_Nm = size_rms_torque(tr);
+    /* The shared drive checks (drvcheck.h) and the bus energy over the stroke. */
+    drvchk_init(&out->drive, cfg, tr->dt_s);
+    for (size_t k = 0; k < tr->n; k++)
+        drvchk_add(&out->drive, tr->s[k].t_s, tr->s[k].motor_speed_rpm / DRV_RPM_PER_RAD_S,
+                   tr->s[k].motor_torque_Nm);
+    drvchk_finish(&out->drive);
+    out->motor.power_peak_W = out->drive.motoring_power_peak_W;
+    size_power_ctx_t pc = {tr, m};
+    drvchk_energy_fn(tr->n, tr->dt_s, size_bus_power_at, &pc, &out->energy);
 
     const drv_stage_t *p = &t->stage[t->n_stages - 1];
     size_pinion_from_crank(&out->crank, p->ratio, p->efficiency, lim->torque_factor, &out->pinion);
@@ -249,14 +268,16 @@ size_err_t size_run(const cfg_press_t *cfg, const size_trace_t *tr, const size_l
     c->rms_torque_ok = out->motor.torque_rms_Nm < m->torque_rms_limit_Nm;
     c->speed_ok = out->motor.speed_max_rpm <= m->speed_max_rpm;
     c->inertia_ratio_ok = out->inertia.ratio <= lim->inertia_ratio_max;
-    c->power_ok = m->power_rated_W > out->motor.power_peak_W;
+    c->power_ok = out->drive.motoring_ok;
+    c->regen_ok = out->drive.regen_ok;
+    c->envelope_ok = out->drive.envelope_ok;
     return SIZE_OK;
 }
 
 int size_checks_pass(const size_checks_t *c)
 {
     return c->peak_torque_ok && c->rms_torque_ok && c->speed_ok && c->inertia_ratio_ok &&
-           c->power_ok;
+           c->power_ok && c->regen_ok && c->envelope_ok;
 }
 
 /* snprintf that appends and never overruns. */
@@ -309,8 +330,21 @@ size_t size_explain(const size_result_t *r, const cfg_press_t *cfg, char *buf, s
     }
     if (!c->power_ok) {
         append(buf, n, &len,
-               "%sEq. 10: peak motor power %.2f kW (Eq. 9) is not below the rated %.2f kW", sep,
-               r->motor.power_peak_W / 1000.0, m->power_rated_W / 1000.0);
+               "%sEq. 10: peak motor power %.2f kW (motoring, Eq. 9) is not below the rated %.2f "
+               "kW",
+               sep, r->motor.power_peak_W / 1000.0, m->power_rated_W / 1000.0);
+        sep = "; ";
+    }
+    if (!c->regen_ok) {
+        append(buf, n, &len,
+               "%sregenerating peak power %.2f kW exceeds the drive's braking capability %.2f kW",
+               sep, r->drive.regen_power_peak_W / 1000.0, cfg->drive.braking_power_W / 1000.0);
+        sep = "; ";
+    }
+    if (!c->envelope_ok) {
+        append(buf, n, &len,
+               "%svoltage limit: at %.0f rpm the motion needs %.1f Nm, the envelope gives %.1f Nm",
+               sep, r->drive.env_speed_rpm, r->drive.env_torque_Nm, r->drive.env_available_Nm);
         sep = "; ";
     }
     if (!c->inertia_ratio_ok) {

@@ -374,6 +374,7 @@ static void publish(shell_t *sh, const plant_tx_t *tx, const plant_truth_t *tr)
     pt.motor_current_A = tr->motor_current_A;
     pt.motor_speed_rpm = tr->motor_speed_rpm;
     pt.i2t_ratio = tr->i2t_ratio;
+    pt.bus_power_W = tr->bus_power_W;
     dds_write(sh->wr_truth, &pt);
 }
 

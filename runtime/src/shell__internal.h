@@ -71,6 +71,8 @@ typedef struct shell_lockstep {
     int64_t written[SHELL_WRITE_RING]; /* wall-clock ns at which cycle k's frame was written */
 } shell_lockstep_t;
 
+typedef struct shell_truth shell_truth_t;
+
 typedef struct shell {
     shell_opts_t o;
     cfg_press_t cfg;
@@ -98,6 +100,7 @@ typedef struct shell {
     FILE *record;
     FILE *trace; /* $PRESS_RUNTIME_TRACE: cycle, echo, fresh, state per record (diagnosis) */
     unsigned long records_written;
+    shell_truth_t *truth; /* the plant's truth joined into the recording (shell_truth.c) */
 } shell_t;
 
 /* shell_rt.c: the lockstep exchange state (before the DDS entities: the DriveInputs reader is
@@ -117,5 +120,18 @@ int shell_record_open(shell_t *sh);
 void shell_nrt_poll(shell_t *sh);   /* one pass: records, events, commands, uploads */
 void shell_nrt_status(shell_t *sh); /* RuntimeStatus (10 Hz) and the record flush */
 void shell_nrt_fini(shell_t *sh);
+/* One cycles.csv row: the record and, from the plant's truth, the true forming force, ram
+ * height and bus power (NULL or NaN: none). */
+void shell_record_row(shell_t *sh, const rt_record_t *r, const double *force_measured_N,
+                      const double *ram_height_true_m, const double *bus_power_W);
+
+/* shell_truth.c: the plant's truth joined into the recording by cycle (see there). open: the
+ * PlantTruth reader (with --record only); record: queue a record for its row; flush: write the
+ * queued rows whose truth is in (or waited for long enough; force_one: at least the oldest);
+ * close: write what is left. */
+int shell_truth_open(shell_t *sh);
+void shell_truth_record(shell_t *sh, const rt_record_t *r);
+void shell_truth_flush(shell_t *sh, int force_one);
+void shell_truth_close(shell_t *sh);
 
 #endif

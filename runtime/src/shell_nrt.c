@@ -288,7 +288,8 @@ static const char *csv_header =
     "press_id,cycle,time_s,ram_height_cmd_m,ram_height_act_m,ram_speed_m_s,crank_angle_cmd_rad,"
     "crank_angle_act_rad,crank_speed_cmd_rad_s,crank_speed_act_rad_s,motor_torque_ff_Nm,"
     "motor_torque_act_Nm,force_est_N,following_error_m,following_error_motor_rad,axis_state,"
-    "stroke_count,stroke_phase,statusword,in_touch\n";
+    "stroke_count,stroke_phase,statusword,in_touch,force_expected_N,force_measured_N,"
+    "ram_height_true_m,bus_power_W\n";
 
 int shell_record_open(shell_t *sh)
 {
@@ -301,21 +302,31 @@ int shell_record_open(shell_t *sh)
     }
     fputs(csv_header, sh->record);
     fflush(sh->record);
+    if (shell_truth_open(sh) != 0)
+        fprintf(stderr, "press-runtime: --record: no PlantTruth reader: truth columns NaN\n");
     return 0;
 }
 
-/* One row per record; no wall-clock values, so two lockstep runs give identical files. */
-static void record_row(shell_t *sh, const rt_record_t *r)
+/* One row per record; no wall-clock values, so two lockstep runs give identical files. The
+ * columns: PressState's fields, then force_expected_N (the cam table's force at the height,
+ * PressState.force_est_N), while force_est_N is the runtime's estimate from the drive torque
+ * (Eq. 7 solved for F, 0 where it is not valid); force_measured_N, ram_height_true_m and
+ * bus_power_W come from the plant's truth (NaN without one). */
+void shell_record_row(shell_t *sh, const rt_record_t *r, const double *force_measured_N,
+                      const double *ram_height_true_m, const double *bus_power_W)
 {
+    double fm = force_measured_N ? *force_measured_N : NAN;
+    double ht = ram_height_true_m ? *ram_height_true_m : NAN;
+    double pb = bus_power_W ? *bus_power_W : NAN;
     fprintf(sh->record,
             "%s,%llu,%.3f,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%d,%lu,%.9g,"
-            "%u,%d\n",
+            "%u,%d,%.9g,%.9g,%.9g,%.9g\n",
             sh->o.press, (unsigned long long)r->cycle, r->time_s, r->ram_height_cmd_m,
             r->ram_height_act_m, r->ram_speed_m_s, r->crank_angle_cmd_rad, r->crank_angle_act_rad,
             r->crank_speed_cmd_rad_s, r->crank_speed_act_rad_s, r->motor_torque_ff_Nm,
-            r->motor_torque_act_Nm, r->force_est_N, r->following_error_m,
+            r->motor_torque_act_Nm, r->force_meas_N, r->following_error_m,
             r->following_error_motor_rad, (int)r->axis_state, r->stroke_count, r->stroke_phase,
-            (unsigned)r->statusword, r->in_touch);
+            (unsigned)r->statusword, r->in_touch, r->force_est_N, fm, ht, pb);
     sh->records_written++;
 }
 
@@ -592,7 +603,7 @@ void shell_nrt_poll(shell_t *sh)
     while (rt_pop_record(&sh->rt, &r) == 0) {
         publish_state(sh, &r);
         if (sh->record != NULL)
-            record_row(sh, &r);
+            shell_truth_record(sh, &r);
         if (sh->trace != NULL)
             fprintf(sh->trace, "%llu,%llu,%d,%d,0x%04x,0x%04x\n", (unsigned long long)r.cycle,
                     (unsigned long long)r.echo, r.fresh, (int)r.axis_state, (unsigned)r.statusword,
@@ -600,6 +611,8 @@ void shell_nrt_poll(shell_t *sh)
         sh->last = r;
         sh->have_last = 1;
     }
+    if (sh->record != NULL)
+        shell_truth_flush(sh, 0);
     rt_event_t e;
     while (rt_pop_event(&sh->rt, &e) == 0)
         on_event(sh, &e);
@@ -671,6 +684,7 @@ void shell_nrt_status(shell_t *sh)
 void shell_nrt_fini(shell_t *sh)
 {
     if (sh->record != NULL) {
+        shell_truth_close(sh);
         fclose(sh->record);
         sh->record = NULL;
     }

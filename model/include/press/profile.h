@@ -65,6 +65,12 @@ typedef struct prof_figures {
     double force_peak_N;
     double force_capacity_ratio; /* max over the stroke of force / capacity(height) */
     double crank_torque_max_Nm;
+    /* The shared drive checks' figures (drvcheck.h). */
+    double motor_power_motoring_peak_W; /* tau w > 0 (Eq. 9), checked against the rating */
+    double motor_power_regen_peak_W;    /* returned to the bus, against the braking capability */
+    double bus_energy_drawn_J;          /* per stroke, from the DC bus */
+    double bus_energy_returned_J;       /* per stroke, to the DC bus */
+    double capacitor_energy_J;          /* caps the grid at the stroke's mean power */
 } prof_figures_t;
 
 /* The unloading stiffness of a force scenario that declares none: die + part, 500 kN/mm. */

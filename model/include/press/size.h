@@ -21,10 +21,12 @@
  *   capacity: the force the motor's peak torque holds at each ram height (Fig. 6b), the rated
  *             height and the strokes per minute at the motor's maximum speed with no load.
  * Checks: Eq. 17 (peak and RMS), the peak torque with the torque factor through the reducer
- * (step 8, Eq. 19), the motor speed (Eq. 18), Eq. 10 (rated power > the system power of Eq. 9
- * over the profile, without the torque factor, as Section 6 defines it) and the inertia ratio
- * against a limit. Step 8's factored power is reported, not checked: the paper compares it with
- * nothing but names it as the reducer's design power.
+ * (step 8, Eq. 19), the motor speed (Eq. 18), the inertia ratio against a limit, and the shared
+ * drive checks of drvcheck.h, the ones `pressctl profile check` and the runtime apply: Eq. 10 on
+ * the motoring peak power (tau w > 0: regenerating peaks are checked against the drive's braking
+ * capability instead), the voltage-limited envelope at every sample. Step 8's factored power is
+ * reported, not checked: the paper compares it with nothing but names it as the reducer's design
+ * power.
  *
  * Trace and selection functions allocate (set-up only); the figure functions are pure and do not
  * allocate. No I/O anywhere: the catalogue is parsed from text. */
@@ -37,6 +39,7 @@
 #include "press/cfg.h"
 #include "press/diag.h"
 #include "press/drv.h"
+#include "press/drvcheck.h"
 
 #define SIZE_DT_S              0.001 /* sample step of the cycle (the paper's 1 ms) */
 #define SIZE_TORQUE_FACTOR     1.5   /* step 5: "torque factor of 1.5 for higher value of forces" */
@@ -109,7 +112,7 @@ typedef struct size_motor {
     double speed_max_rpm;
     double torque_peak_Nm;   /* max |Eq. 13| */
     double torque_rms_Nm;    /* Eq. 16 */
-    double power_peak_W;     /* max |tau_M w_M| over the cycle: P_s of Eq. 9-10 */
+    double power_peak_W;     /* max tau_M w_M > 0 over the cycle (motoring): P_s of Eq. 9-10 */
     double power_required_W; /* Eq. 20: factored pinion power / reducer efficiency (step 8) */
     double torque_through_reducer_Nm; /* Eq. 19: peak torque x i_g x eta_g (step 8) */
 } size_motor_t;
@@ -142,7 +145,9 @@ typedef struct size_checks {
     int rms_torque_ok;    /* Eq. 17 on the RMS */
     int speed_ok;         /* motor speed <= its maximum (Eq. 18) */
     int inertia_ratio_ok; /* Eq. 14 <= limit */
-    int power_ok;         /* Eq. 10: rated power > peak motor power (P_s) */
+    int power_ok;         /* Eq. 10: rated power > motoring peak power (drvcheck.h) */
+    int regen_ok;         /* regenerating peak power <= the drive's braking capability */
+    int envelope_ok;      /* voltage-limited torque-speed envelope at every sample */
 } size_checks_t;
 
 typedef struct size_result {
@@ -155,6 +160,8 @@ typedef struct size_result {
     double spm_max_unloaded; /* motor max rpm / total ratio: one crank turn per stroke */
     size_limits_t limits;    /* the limits the checks used */
     size_checks_t checks;
+    drvchk_t drive;         /* the shared drive checks (drvcheck.h) over the trace */
+    drvchk_energy_t energy; /* regeneration figures of one stroke on the DC bus */
 } size_result_t;
 
 /* Eq. 8, 11, 14, 15, 21 for a press and its drive train. pure. */
