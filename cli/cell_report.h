@@ -13,6 +13,23 @@
 
 #include "press/cfg.h"
 
+/* One completed production stroke (summary.json per_stroke[]). */
+typedef struct report_stroke {
+    unsigned long stroke;         /* 1, 2, ... in the run */
+    double touch_fe_max_m;        /* max |following error| below the contact height */
+    double fe_max_m;              /* over the stroke */
+    double bdc_height_m;          /* the ram scale (ram_height_act_m) at the stroke's lowest
+                                   * commanded point (the last row there: the end of a dwell) */
+    double bdc_error_m;           /* the command there minus bdc_height_m */
+    double force_peak_measured_N; /* the plant's true force (force_measured_N), NaN: none */
+    double force_peak_expected_N; /* the cam table's (force_expected_N) */
+    double torque_ff_error_rms_ratio;
+    /* Accumulators. */
+    double sum_tq2, sum_err2, cmd_min;
+} report_stroke_t;
+
+#define REPORT_MAX_STROKES 2000 /* per_stroke lists the first this many */
+
 /* Everything summary.json holds (its keys are these names exactly), plus a few figures for the
  * demo's table that are not part of summary.json. */
 typedef struct report {
@@ -20,6 +37,7 @@ typedef struct report {
     unsigned long strokes_completed;
     char mode[16];
     char profile[65];
+    char plant[16]; /* "realistic" (the config's non-idealities) or "ideal" (--plant-arg --ideal) */
     double cycle_time_s;
     double spm;
     double following_error_max_m;       /* max |ram command - ram encoder| over the strokes */
@@ -27,10 +45,24 @@ typedef struct report {
     double motor_torque_peak_Nm;        /* max |actual| */
     double motor_torque_rms_Nm;         /* Eq. (16) over whole strokes */
     double torque_ff_error_rms_ratio;   /* RMS(actual - feedforward) / RMS(actual) */
-    /* Peak forming force on the ram: the runtime's force at the measured height from the
-     * profile's scenario (PressState.force_est_N), or a recording's forming_force_N column when
-     * it has one (a measured force). */
+    /* Peak forming force on the ram, measured: the plant's true force (cycles.csv
+     * force_measured_N, from PlantTruth; a recording's forming_force_N column is the same); NaN
+     * when the recording has no measurement. The cam table's expectation and the runtime's
+     * estimate from the drive torque beside it. */
     double ram_force_peak_N;
+    double force_peak_expected_N;
+    double force_peak_estimated_N;
+    bool force_mismatch; /* |measured - expected| peak > 10 % of the expected peak: a warning */
+    /* Per completed stroke, and the standard deviation (sample, n - 1) of bdc_height_m over the
+     * last 5 of them (0 with fewer than 2). */
+    unsigned long n_per_stroke;
+    report_stroke_t per_stroke[REPORT_MAX_STROKES];
+    double bdc_repeatability_m;
+    /* Regeneration from the plant's truth (cycles.csv bus_power_W) over the production strokes:
+     * per stroke drawn from and returned to the DC bus, the peak returned, and the capacitor
+     * energy that caps the grid at the mean power (drvcheck.h); NaN without the truth. */
+    double energy_drawn_J_per_stroke, energy_returned_J_per_stroke;
+    double regen_power_peak_W, capacitor_energy_J;
     unsigned long long cycles;
     unsigned long overruns;
     unsigned long frames_lost;

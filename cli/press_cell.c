@@ -840,6 +840,10 @@ static int write_report(cell_t *c, report_t *r)
     const press_RuntimeStatus *s = &c->cl.status;
     snprintf(r->mode, sizeof r->mode, "%s", c->o.mode);
     snprintf(r->profile, sizeof r->profile, "%s", c->profile_name);
+    int ideal = 0; /* press-plant --ideal among the plant's arguments */
+    for (int i = 0; i < c->o.n_plant_args; i++)
+        ideal |= strcmp(c->o.plant_args[i], "--ideal") == 0;
+    snprintf(r->plant, sizeof r->plant, "%s", ideal ? "ideal" : "realistic");
     r->cycle_time_s = c->cycle_time_s;
     r->spm = c->cycle_time_s > 0 ? 60.0 / c->cycle_time_s : 0;
     r->cycles = s->stats.cycles;

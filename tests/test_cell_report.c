@@ -49,7 +49,7 @@ static void test_report_figures_over_production_strokes_only(void **state)
     close(fd);
     const int n = 4000;
     write_recording(path, n, false);
-    report_t r;
+    static report_t r;
     memset(&r, 0, sizeof r);
     char err[256];
     assert_int_equal(report_from_csv(path, &r, err, sizeof err), 0);
@@ -68,6 +68,19 @@ static void test_report_figures_over_production_strokes_only(void **state)
     assert_near(r.motor_torque_rms_Nm, 100 / sqrt(2), 1e-9);
     assert_near(r.motor_torque_peak_Nm, 100, 100 * (1 - cos(M_PI / n)) + 1e-12);
     assert_near(r.crank_speed_max_rad_s, 7, 7 * (1 - cos(M_PI / n)) + 1e-12);
+    /* Per stroke: stroke_count 5, 6, 7 over rows [k n/3, (k+1) n/3): each stroke's largest
+     * error is its last row's; the ram command and scale are 0 throughout (BDC at 0, no error,
+     * repeatability 0); the feedforward ratio is 0.02 in every stroke. */
+    assert_int_equal(r.n_per_stroke, 3);
+    for (unsigned long k = 0; k < 3; k++) {
+        const report_stroke_t *ps = &r.per_stroke[k];
+        assert_int_equal(ps->stroke, k + 1);
+        long last = ((long)k + 1) * n / 3 - ((long)((k + 1) * (unsigned long)n) % 3 == 0);
+        assert_near(ps->fe_max_m, 1e-6 * (double)last, 1e-12);
+        assert_near(ps->bdc_height_m, 0.0, 0.0);
+        assert_near(ps->torque_ff_error_rms_ratio, 0.02, 1e-9);
+    }
+    assert_near(r.bdc_repeatability_m, 0.0, 0.0);
     unlink(path);
 }
 
@@ -103,23 +116,17 @@ static void test_report_names_a_missing_column(void **state)
 static void test_summary_json_has_exactly_the_issue_keys(void **state)
 {
     (void)state;
-    static const char *const keys[] = {"strokes_completed",
-                                       "mode",
-                                       "profile",
-                                       "cycle_time_s",
-                                       "spm",
-                                       "following_error_max_m",
-                                       "following_error_touch_max_m",
-                                       "motor_torque_peak_Nm",
-                                       "motor_torque_rms_Nm",
-                                       "torque_ff_error_rms_ratio",
-                                       "ram_force_peak_N",
-                                       "cycles",
-                                       "overruns",
-                                       "frames_lost",
-                                       "sim_speed_factor",
-                                       "final_state"};
-    report_t r;
+    static const char *const keys[] = {
+        "strokes_completed", "mode", "profile", "cycle_time_s", "spm", "following_error_max_m",
+        "following_error_touch_max_m", "motor_torque_peak_Nm", "motor_torque_rms_Nm",
+        "torque_ff_error_rms_ratio", "ram_force_peak_N", "cycles", "overruns", "frames_lost",
+        "sim_speed_factor", "final_state",
+        /* issue 15 */
+        "plant", "force_peak_expected_N", "force_peak_estimated_N", "energy_drawn_J_per_stroke",
+        "energy_returned_J_per_stroke", "regen_power_peak_W", "capacitor_energy_J",
+        /* issue 16's reporting interface */
+        "per_stroke", "bdc_repeatability_m"};
+    static report_t r; /* large (per_stroke): not on the stack */
     memset(&r, 0, sizeof r);
     r.strokes_completed = 3;
     snprintf(r.mode, sizeof r.mode, "lockstep");
