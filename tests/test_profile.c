@@ -328,6 +328,25 @@ static void test_crank_accel_and_jerk_finite_at_both_dead_centres(void **state)
 }
 
 /* Pendulum: the next stroke is the mirror image (theta -> -theta) with the same ram motion. */
+/* Springback (issue 15): coining presses to 400 kN at BDC and declares 5e8 N/m of unloading
+ * stiffness. The expected force holds 400 kN at rest at the bottom (the dwell), falls by k x the
+ * rise on the way up (0.4 mm: 200 kN) and is 0 from 0.8 mm; the way down keeps the loading curve.
+ * The same law as the plant's workpiece (plant.h), so feedforward and validation see it. */
+static void test_coining_springs_back_on_the_way_up(void **state)
+{
+    (void)state;
+    cam_table_t cam;
+    prof_figures_t f;
+    build_lib("coining", &cam, &f);
+    assert_near(cam.unloading_stiffness_N_m, 5e8, 0.0);
+    assert_near(cam.bottom_height_m, 0.0, 1e-9);
+    assert_near(cam_force(&cam, 0.0, 0.0), 400e3, 1.0);
+    assert_near(cam_force(&cam, 4e-4, 0.01), 400e3 - 5e8 * 4e-4, 1.0);
+    assert_near(cam_force(&cam, 0.9e-3, 0.01), 0.0, 0.0);
+    assert_near(cam_force(&cam, 0.0015, -0.01), 225e3, 1.0); /* loading: 150 + 0.5 x 150 kN */
+    cam_fini(&cam);
+}
+
 static void test_pendulum_next_stroke_mirrors_with_the_same_ram_motion(void **state)
 {
     (void)state;
@@ -533,6 +552,7 @@ int main(void)
         cmocka_unit_test(test_cam_passes_through_the_key_points),
         cmocka_unit_test(test_crank_accel_and_jerk_finite_at_both_dead_centres),
         cmocka_unit_test(test_pendulum_next_stroke_mirrors_with_the_same_ram_motion),
+        cmocka_unit_test(test_coining_springs_back_on_the_way_up),
         cmocka_unit_test(test_point_table_spline_passes_through_points_and_joins_strokes),
         cmocka_unit_test(test_ram_velocity_at_a_key_point_is_met),
         cmocka_unit_test(test_invalid_files_are_rejected_with_their_reason),

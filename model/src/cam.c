@@ -114,8 +114,15 @@ void cam_eval_stroke(const cam_table_t *c, unsigned long k, double t_s, cam_samp
 
 double cam_force(const cam_table_t *c, double s_m, double v_m_s)
 {
-    if (!(v_m_s < 0.0) || c->n_force < 2)
+    if (c->n_force < 2)
         return 0.0;
+    if (!(v_m_s < 0.0)) {
+        if (!(c->unloading_stiffness_N_m > 0.0) || !(c->bottom_force_N > 0.0))
+            return 0.0;
+        double F =
+            c->bottom_force_N - c->unloading_stiffness_N_m * fmax(0.0, s_m - c->bottom_height_m);
+        return F > 0.0 ? F : 0.0;
+    }
     if (s_m > c->force_h_m[0] || s_m < c->force_h_m[c->n_force - 1])
         return 0.0;
     /* Binary search over decreasing heights: no loop proportional to the table in the cycle

@@ -458,6 +458,12 @@ int prof_compile(const prof_profile_t *p, const cfg_press_t *cfg, cam_table_t *o
             out->al[j] = v[2];
         }
     }
+    /* Springback (cam_force): the stroke's lowest height and the loading force there. */
+    out->unloading_stiffness_N_m = p->n_force > 0 ? p->force_unloading_N_m : 0.0;
+    out->bottom_height_m = INFINITY;
+    for (size_t j = 0; !bad && j < out->n; j++)
+        out->bottom_height_m = fmin(out->bottom_height_m, kin_s(kin, out->theta[j]));
+    out->bottom_force_N = bad ? 0.0 : cam_force(out, out->bottom_height_m, -1.0);
 out:
     if (bad && out->theta != NULL)
         cam_fini(out);

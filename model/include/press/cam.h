@@ -55,6 +55,10 @@ typedef struct cam_table {
     double force_h_m[CAM_MAX_FORCE_POINTS];
     double force_N[CAM_MAX_FORCE_POINTS];
     double contact_height_m;
+    /* Springback on the way up (the profile's force.unloading_stiffness_N_m, 0 = none): from the
+     * stroke's lowest height and the loading force there (set by the compiler). */
+    double unloading_stiffness_N_m;
+    double bottom_height_m, bottom_force_N;
     /* Limits carried by the profile (0 = use the press config's). */
     double fe_window_m;
     double tonnage_limit_N; /* flat tonnage envelope, 0 = capacity curve x config ratio */
@@ -73,7 +77,10 @@ void cam_eval(const cam_table_t *c, double t_s, cam_sample_t *out);
  * mirrors odd strokes. */
 void cam_eval_stroke(const cam_table_t *c, unsigned long k, double t_s, cam_sample_t *out);
 
-/* Expected forming force at ram height s moving with ram velocity v (force only when v < 0). */
+/* Expected forming force at ram height s moving with ram velocity v: on the way down (v < 0)
+ * the scenario's loading curve; at rest or on the way up the elastic springback from the stroke's
+ * lowest point, max(0, F_bottom - k (s - s_bottom)) (k = unloading_stiffness_N_m; the plant's
+ * workpiece law for a blank pressed to the bottom: a dwell there holds F_bottom). */
 double cam_force(const cam_table_t *c, double s_m, double v_m_s);
 
 #endif
