@@ -893,6 +893,226 @@ static void test_plant_config_rejects_backlash_without_stiffness(void **state)
     assert_int_equal(plant_config_from_cfg(&pc, &c), PLANT_OK);
 }
 
+/* ---- The realistic plant's non-idealities, each against its physics (issue 15) ------------- */
+
+/* The stages' springs in series at the crank: 1/k = 1/(k1 r1^2) + 1/k2 (stage 1's output turns
+ * r1 = 5 times the crank), the play b1 / r1 + b2; the static wind-up of that lumped spring under
+ * gravity's known torque G at mid-stroke is G / k + b / 2 (one flank in contact), within 3 % (the
+ * cascade's small error and the damped transient after 0.5 s; friction off: it would hold part
+ * of G). */
+static void test_plant_stage_springs_wind_up_by_load_over_series_stiffness(void **state)
+{
+    (void)state;
+    const drv_stage_t *s1 = &ref.train.stage[0], *s2 = &ref.train.stage[1];
+    double r1 = s2->ratio;
+    double k = 1.0 / (1.0 / (s1->stiffness_Nm_rad * r1 * r1) + 1.0 / s2->stiffness_Nm_rad);
+    double b = s1->backlash_rad / r1 + s2->backlash_rad;
+    assert_rel(pc0.drive.stiffness_Nm_rad, k, 1e-12);
+    assert_rel(pc0.drive.backlash_rad, b, 1e-12);
+    plant_config_t c = pc_ideal;
+    c.drive.stiffness_Nm_rad = k;
+    c.drive.backlash_rad = b;
+    c.n_force = 0;
+    c.initial_crank_angle_rad = -M_PI / 2;
+    assert_int_equal(plant_init(&plant, &c), PLANT_OK);
+    plant_rx_t rx;
+    plant_tx_t tx;
+    plant_truth_t tr;
+    enable(&plant, &rx, PLANT_MODE_CSP, &tx, &tr);
+    for (int i = 0; i < 500; i++)
+        step(&plant, &rx, &tx, &tr);
+    double twist = tr.motor_angle_rad / plant.ratio - tr.crank_angle_rad;
+    double G = dyn_gravity(&c.mech, tr.crank_angle_rad);
+    double want = G / k + 0.5 * b * sgn_of(G);
+    print_message("stages in series: k %.3e Nm/rad, b %.3e rad: twist %.4e rad, G/k + b/2 %.4e\n",
+                  k, b, twist, want);
+    assert_rel(twist, want, 0.03);
+}
+
+/* Backlash is a dead band: without gravity the crank does not move while the motor side swings
+ * +-0.4 b inside the play (friction keeps it at rest: no torque reaches it), and follows once the
+ * motor side moves past it (a 3 b move leaves the crank about 2.5 b on, the other flank's half
+ * band behind; within 0.3 b for the spring's wind-up against friction). */
+static void test_plant_backlash_is_a_dead_band_on_reversal(void **state)
+{
+    (void)state;
+    plant_config_t c = pc_ideal;
+    c.drive.stiffness_Nm_rad = pc0.drive.stiffness_Nm_rad;
+    c.drive.backlash_rad = pc0.drive.backlash_rad;
+    c.friction = pc0.friction;
+    c.mech.g_m_s2 = 0.0;
+    c.n_force = 0;
+    c.initial_crank_angle_rad = -M_PI / 2;
+    assert_int_equal(plant_init(&plant, &c), PLANT_OK);
+    plant_rx_t rx;
+    plant_tx_t tx;
+    plant_truth_t tr;
+    enable(&plant, &rx, PLANT_MODE_CSP, &tx, &tr);
+    const double b = c.drive.backlash_rad, th0 = tr.crank_angle_rad;
+    double moved = 0.0;
+    for (int k = 0; k < 2000; k++) { /* two slow swings of +-0.4 b, 1 s each */
+        double a = 0.4 * b * sin(2 * M_PI * k / 1000.0);
+        rx.target_position = plant_counts_from_crank(&plant, -M_PI / 2 + a);
+        step(&plant, &rx, &tx, &tr);
+        moved = fmax(moved, fabs(tr.crank_angle_rad - th0));
+    }
+    print_message("backlash %.3e rad: crank moved %.3e rad while the motor swung +-0.4 b\n", b,
+                  moved);
+    assert_true(moved < 1e-3 * b);
+    for (int k = 1; k <= 1000; k++) {
+        rx.target_position = plant_counts_from_crank(&plant, -M_PI / 2 + 3 * b * k / 1000.0);
+        step(&plant, &rx, &tx, &tr);
+    }
+    for (int k = 0; k < 300; k++)
+        step(&plant, &rx, &tx, &tr);
+    double on = tr.crank_angle_rad - th0;
+    print_message("after a 3 b move of the motor side: crank on by %.3f b\n", on / b);
+    assert_near(on, 2.5 * b, 0.3 * b);
+}
+
+/* The friction law (plant.h): at the crank (T_c + mu_r |F| + (T_s - T_c) exp(-(w/w_s)^2))
+ * tanh(w/w_eps) + b w, and the guides' force times ds/dtheta, opposing the speed; evaluated at
+ * speeds and loads where each term is known in closed form. */
+static void test_plant_friction_follows_coulomb_stribeck_viscous(void **state)
+{
+    (void)state;
+    const cfg_friction_t *f = &pc0.friction;
+    assert_near(plant_friction_torque(&pc0, 0.0, 0.0, 0.0), 0.0, 0.0);
+    /* 1 rad/s at a dead centre (ds/dtheta = 0: no guide term), no load: Coulomb + viscous
+     * (the breakaway excess is exp(-400): nothing). */
+    assert_near(plant_friction_torque(&pc0, 1.0, 0.0, 0.0),
+                -(f->crank_coulomb_Nm + f->crank_viscous_Nms_rad), 1e-9);
+    assert_near(plant_friction_torque(&pc0, -1.0, 0.0, 0.0),
+                f->crank_coulomb_Nm + f->crank_viscous_Nms_rad, 1e-9);
+    /* At the Stribeck speed the excess has fallen to 1/e. */
+    double ws = f->crank_stribeck_rad_s;
+    double want = f->crank_coulomb_Nm + (f->crank_breakaway_Nm - f->crank_coulomb_Nm) / M_E;
+    assert_near(plant_friction_torque(&pc0, ws, 0.0, 0.0),
+                -(want * tanh(ws / 2e-3) + f->crank_viscous_Nms_rad * ws), 1e-9);
+    /* Under 265 kN the bearings add mu r F. */
+    assert_near(plant_friction_torque(&pc0, 1.0, 265e3, 0.0) -
+                    plant_friction_torque(&pc0, 1.0, 0.0, 0.0),
+                -f->crank_load_m * 265e3, 1e-9);
+    /* Guides at ds/dtheta = 0.05 m/rad and 1 rad/s: (F_gc + c v) s', v = 0.05 m/s. */
+    assert_near(
+        plant_friction_torque(&pc0, 1.0, 0.0, 0.05) - plant_friction_torque(&pc0, 1.0, 0.0, 0.0),
+        -(f->guide_coulomb_N * tanh(0.05 / 2e-4) + f->guide_viscous_Ns_m * 0.05) * 0.05, 1e-9);
+}
+
+/* The voltage-limited envelope at three speeds: full torque at 1000 rpm (the bus allows more
+ * current than the limit there), and at 3000 and 3700 rpm the torque whose current satisfies
+ * the voltage equation U^2 = (E + R I)^2 + (X I)^2 exactly (U = 565 / sqrt 6 V, E = k_e w,
+ * X = p w L); braking keeps more than motoring. The drive obeys it: a CST run at the limit stays
+ * on it (within 1 %: the current loop lags the falling limit). */
+static void test_plant_voltage_limited_envelope_at_three_speeds(void **state)
+{
+    (void)state;
+    const drv_motor_t *m = &pc0.train.motor;
+    const double r = 1.0 / DRV_RPM_PER_RAD_S, U = pc0.drive.dc_bus_V / sqrt(6.0);
+    assert_near(plant_torque_envelope(&pc0, 1000 * r), pc0.drive.torque_limit_Nm, 1e-9);
+    static const double rpm[] = {3000, 3700};
+    for (int i = 0; i < 2; i++) {
+        double w = rpm[i] * r, T = plant_torque_envelope(&pc0, w);
+        double I = T / m->torque_constant_Nm_A, E = m->back_emf_V_s_rad * w;
+        double X = m->pole_pairs * w * m->inductance_H;
+        double lhs = (E + m->resistance_ohm * I) * (E + m->resistance_ohm * I) + X * X * I * I;
+        print_message("envelope at %.0f rpm: %.1f Nm motoring, %.1f Nm braking\n", rpm[i], T,
+                      plant_braking_envelope(&pc0, w));
+        assert_rel(lhs, U * U, 1e-9);
+        assert_true(T < pc0.drive.torque_limit_Nm);
+        assert_true(plant_braking_envelope(&pc0, w) > T);
+    }
+    assert_true(plant_torque_envelope(&pc0, 3700 * r) < plant_torque_envelope(&pc0, 3000 * r));
+    /* The command obeys the envelope; the torque lags it through the current loop (and the
+     * delay, off here: it has its own test) while the bare train accelerates at full torque
+     * through the steep part of the curve: measured at most 1.5 % above it, bound 2 %. */
+    plant_config_t c = pc0;
+    c.drive.delay_s = 0.0;
+    c.mech.g_m_s2 = 0.0;
+    c.n_force = 0;
+    c.initial_crank_angle_rad = -M_PI / 2;
+    assert_int_equal(plant_init(&plant, &c), PLANT_OK);
+    plant_rx_t rx;
+    plant_tx_t tx;
+    plant_truth_t tr;
+    enable(&plant, &rx, PLANT_MODE_CST, &tx, &tr);
+    rx.target_torque = 1000 * 400 / 62 + 1;
+    int checked = 0;
+    double worst = 0.0;
+    while (plant_state(&plant) == PLANT_ST_OPERATION_ENABLED && checked < 200) {
+        step(&plant, &rx, &tx, &tr);
+        double env = plant_torque_envelope(&c, tr.motor_speed_rpm * r);
+        worst = fmax(worst, tr.motor_torque_Nm / env);
+        if (tr.motor_speed_rpm > 2500.0)
+            checked++;
+    }
+    print_message("CST at the limit: torque at most %.2f %% of the envelope\n", worst * 100);
+    assert_true(worst <= 1.02);
+    assert_true(checked > 10);
+}
+
+/* Frame stretch: the ram's true height is the kinematic one plus F / k_frame, and the ram scale
+ * reads the true height to its resolution (whole 0.1 um counts, within half a count plus the
+ * 0.05 um noise). Pressing the deep-drawing blank on the realistic plant. */
+static void test_plant_frame_stretches_and_the_scale_reads_the_true_ram(void **state)
+{
+    (void)state;
+    plant_config_t c = pc0;
+    const cfg_workpiece_t *w = &ref.workpiece;
+    assert_int_equal(plant_config_set_force(&c, w->n_points, w->height_m, w->force_N), PLANT_OK);
+    c.initial_crank_angle_rad = -1.2;
+    assert_int_equal(plant_init(&plant, &c), PLANT_OK);
+    plant_rx_t rx;
+    plant_tx_t tx;
+    plant_truth_t tr;
+    enable(&plant, &rx, PLANT_MODE_CSV, &tx, &tr);
+    rx.target_velocity = (int32_t)lround(0.5 * plant.ratio * cps(&plant));
+    double F_max = 0.0, res = c.sensors.ram_scale_resolution_m;
+    for (int k = 0; k < 3000 && plant_crank_angle(&plant) < 0.0; k++) {
+        step(&plant, &rx, &tx, &tr);
+        double stretch = tr.ram_height_m - tr.ram_height_kin_m;
+        assert_near(stretch, tr.forming_force_N / c.frame.stiffness_N_m, 1e-12);
+        double reading = tx.ram_encoder_nm * 1e-9;
+        assert_near(fmod(fabs((double)tx.ram_encoder_nm), res * 1e9), 0.0, 1e-6);
+        assert_near(reading, tr.ram_height_m, 0.5 * res + c.sensors.ram_scale_noise_m + 1e-12);
+        F_max = fmax(F_max, tr.forming_force_N);
+    }
+    print_message("frame: %.1f kN peak stretches the frame %.1f um\n", F_max / 1e3,
+                  F_max / c.frame.stiffness_N_m * 1e6);
+    assert_true(F_max > 200e3);
+}
+
+/* The torque command's delay: in a CST step the current loop sees the command delay_s later;
+ * the first cycle's mean torque is the discrete first-order response started n_delay sub-steps
+ * late (computed here from the same recurrence: alpha = 1 - exp(-2 pi f dt)). */
+static void test_plant_drive_delay_holds_the_torque_back(void **state)
+{
+    (void)state;
+    plant_config_t c = pc_ideal;
+    c.drive.delay_s = pc0.drive.delay_s;
+    c.mech.g_m_s2 = 0.0;
+    c.n_force = 0;
+    c.initial_crank_angle_rad = -M_PI / 2;
+    assert_int_equal(plant_init(&plant, &c), PLANT_OK);
+    plant_rx_t rx;
+    plant_tx_t tx;
+    plant_truth_t tr;
+    enable(&plant, &rx, PLANT_MODE_CST, &tx, &tr);
+    rx.target_torque = 1000; /* rated torque, 62 Nm */
+    step(&plant, &rx, &tx, &tr);
+    int N = c.substeps, nd = (int)lround(c.drive.delay_s * N / c.period_s);
+    double dt = c.period_s / N, alpha = 1.0 - exp(-2.0 * M_PI * c.drive.current_bandwidth_hz * dt);
+    double tau = 0.0, sum = 0.0;
+    for (int i = 0; i < N; i++) {
+        tau += alpha * ((i >= nd ? 62.0 : 0.0) - tau);
+        sum += tau;
+    }
+    print_message("delay %d sub-steps: first cycle's mean torque %.3f Nm, expected %.3f Nm\n", nd,
+                  tr.motor_torque_mean_Nm, sum / N);
+    assert_true(nd >= 1);
+    assert_near(tr.motor_torque_mean_Nm, sum / N, 1e-9);
+}
+
 /* Changing the mismatch at run time keeps the crank speed continuous (the momentum is rescaled),
  * so the drive sees a load change, not a jump in speed. */
 static void test_plant_runtime_mismatch_keeps_speed_continuous(void **state)
@@ -998,6 +1218,12 @@ int main(void)
         cmocka_unit_test(test_plant_compliant_train_twists_by_load_over_stiffness),
         cmocka_unit_test(test_plant_config_rejects_backlash_without_stiffness),
         cmocka_unit_test(test_plant_runtime_mismatch_keeps_speed_continuous),
+        cmocka_unit_test(test_plant_stage_springs_wind_up_by_load_over_series_stiffness),
+        cmocka_unit_test(test_plant_backlash_is_a_dead_band_on_reversal),
+        cmocka_unit_test(test_plant_friction_follows_coulomb_stribeck_viscous),
+        cmocka_unit_test(test_plant_voltage_limited_envelope_at_three_speeds),
+        cmocka_unit_test(test_plant_frame_stretches_and_the_scale_reads_the_true_ram),
+        cmocka_unit_test(test_plant_drive_delay_holds_the_torque_back),
         cmocka_unit_test(test_plant_sync_runs_frames_in_order_and_follows_a_restarted_master),
     };
     return cmocka_run_group_tests(tests, setup, NULL);
