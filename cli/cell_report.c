@@ -289,9 +289,9 @@ void report_print(FILE *f, const report_t *r, bool paper)
     ROW("cycle time", "3 s", "%.3f s", r->cycle_time_s);
     ROW("strokes per minute", "20 spm", "%.2f spm", r->spm);
     ROW("max crank speed", "~7 rad/s (67 rpm)", "%.2f rad/s", r->crank_speed_max_rad_s);
-    ROW("following error, touch, measured (scale)", "< 0.025 mm (prototype)", "%.5f mm (%.2f um)",
+    ROW("following error, touch (measured)", "< 0.025 mm (prototype)", "%.5f mm (%.2f um)",
         r->following_error_touch_max_m * 1e3, r->following_error_touch_max_m * 1e6);
-    ROW("following error, stroke, measured", "-", "%.5f mm (%.2f um)",
+    ROW("following error, stroke (measured)", "-", "%.5f mm (%.2f um)",
         r->following_error_max_m * 1e3, r->following_error_max_m * 1e6);
     ROW("motor torque RMS over the cycle", "110 Nm (< 126 Nm)", "%.1f Nm", r->motor_torque_rms_Nm);
     ROW("motor torque peak", "<= 400 Nm (peak rating)", "%.1f Nm", r->motor_torque_peak_Nm);

@@ -968,11 +968,16 @@ int main(int argc, char **argv)
         if (rc == CELL_OK)
             rc = rrc;
     }
-    if (c.o.demo && rc == CELL_OK)
+    if (c.o.demo && rc == CELL_OK) {
+        printf("\nThe plant above is %s; the same on the %s plant: build/bin/press-cell --demo%s\n",
+               r.plant,
+               strcmp(r.plant, "ideal") == 0 ? "realistic" : "ideal (the runtime's own model)",
+               strcmp(r.plant, "ideal") == 0 ? "" : " --plant-arg --ideal");
         printf("\nRun the cell live with the web HMI (Ctrl-C stops at TDC):\n"
                "  build/bin/press-cell --live --hmi --mode realtime\n"
                "and open http://%s/ in a browser.\n",
                c.o.listen);
+    }
     if (rc != CELL_OK)
         fprintf(stderr, "press-cell: exit %d: %s\n", rc, cell_exit_str(rc));
     if (c.domain_fd >= 0)
