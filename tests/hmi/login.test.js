@@ -41,7 +41,7 @@ test('a viewer sees the press but no command buttons, and its POSTs are refused'
   assert.equal(await p.locator('#btn-power-on').isVisible(), false);
   assert.equal(await p.locator('#btn-estop').isVisible(), false);
   assert.equal(await p.locator('#btn-upload').isVisible(), false);
-  assert.equal(await p.locator('#axis-state').textContent(), 'DISABLED');
+  assert.equal(await p.locator('#axis-state').textContent(), 'Disabled');
   const r = await fetch(url + 'api/command', {
     method: 'POST',
     headers: { 'Content-Type': 'application/json', Authorization: `Bearer ${VI}` },
