@@ -928,6 +928,10 @@ static int write_report(cell_t *c, report_t *r)
     const press_RuntimeStatus *s = &c->cl.status;
     snprintf(r->mode, sizeof r->mode, "%s", c->o.mode);
     snprintf(r->profile, sizeof r->profile, "%s", c->profile_name);
+    int ideal = 0; /* press-plant --ideal among the plant's arguments */
+    for (int i = 0; i < c->o.n_plant_args; i++)
+        ideal |= strcmp(c->o.plant_args[i], "--ideal") == 0;
+    snprintf(r->plant, sizeof r->plant, "%s", ideal ? "ideal" : "realistic");
     r->cycle_time_s = c->cycle_time_s;
     r->spm = c->cycle_time_s > 0 ? 60.0 / c->cycle_time_s : 0;
     r->cycles = s->stats.cycles;
@@ -1073,11 +1077,16 @@ int main(int argc, char **argv)
         if (rc == CELL_OK)
             rc = rrc;
     }
-    if (c.o.demo && rc == CELL_OK)
+    if (c.o.demo && rc == CELL_OK) {
+        printf("\nThe plant above is %s; the same on the %s plant: build/bin/press-cell --demo%s\n",
+               r.plant,
+               strcmp(r.plant, "ideal") == 0 ? "realistic" : "ideal (the runtime's own model)",
+               strcmp(r.plant, "ideal") == 0 ? "" : " --plant-arg --ideal");
         printf("\nRun the cell live with the web HMI (Ctrl-C stops at TDC):\n"
                "  build/bin/press-cell --live --hmi --mode realtime\n"
                "and open http://%s/ in a browser.\n",
                c.o.listen);
+    }
     if (rc != CELL_OK)
         fprintf(stderr, "press-cell: exit %d: %s\n", rc, cell_exit_str(rc));
     if (c.domain_fd >= 0)

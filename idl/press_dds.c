@@ -23,7 +23,7 @@ static const struct {
 } topics[PDDS_TOPIC_COUNT] = {
     [PDDS_DRIVE_OUTPUTS] = {"press_DriveOutputs", &press_DriveOutputs_desc},
     [PDDS_DRIVE_INPUTS] = {"press_DriveInputs", &press_DriveInputs_desc},
-    [PDDS_PLANT_TRUTH] = {"press_PlantTruth", &press_PlantTruth_desc},
+    [PDDS_PLANT_TRUTH] = {"press_PlantTruth_v3", &press_PlantTruth_desc},
     [PDDS_PRESS_STATE] = {"press_PressState_v2", &press_PressState_desc},
     [PDDS_RUNTIME_STATUS] = {"press_RuntimeStatus", &press_RuntimeStatus_desc},
     [PDDS_ALARM] = {"press_Alarm", &press_Alarm_desc},
