@@ -719,9 +719,22 @@ static void read_inputs(rt_t *rt, rt_cyc_t *c)
                    fabs(d_drive - (double)d_echo) < 0.5;
         /* More drive cycles than echoes: the drive's clock ran cycles past the echoed one on
          * its extrapolated setpoint (frames that did not come in time) and sampled these values
-         * at the end of the last of them. */
-        if (d_drive - (double)d_echo > 0.5)
-            ahead = (uint64_t)llround(d_drive - (double)d_echo);
+         * at the end of the last of them. Counted from the answer in hand, which was itself
+         * sampled a_prev = last_ref - last_echo cycles after its echo: of the d_drive cycles
+         * since, the ones up to the new echo's frame advanced the master's cycles one for one
+         * (d_echo - a_prev of them), the rest ran after it:
+         *     ahead = a_prev + d_drive - d_echo.
+         * A drive that ran fewer cycles than echoes skipped setpoints (it is behind): its values
+         * belong to the echoed frame (ahead 0). The extrapolated cycles all count in
+         * frames_missed, which bounds ahead from above, so that an answer in hand whose a_prev
+         * was wrong (one from before the drive's first frame) is not carried on. */
+        double a_prev = (double)(rt->last_ref - rt->last_echo);
+        double a = a_prev + d_drive - (double)d_echo;
+        double missed = (double)(uint32_t)(in->frames_missed - rt->in.frames_missed);
+        if (a > missed)
+            a = missed;
+        if (a > 0.5)
+            ahead = (uint64_t)llround(a);
     }
     if (rt->fresh && !followed)
         rt->force_settle = rt->force_settle_cycles;
