@@ -35,7 +35,7 @@
     X(3, CELL_ESTART, "a child failed to start (or ended before the cell was up)")                 \
     X(4, CELL_ECHILD, "a child died while the cell was running (the others are stopped)")          \
     X(5, CELL_ETIMEOUT, "timeout: no runtime status, no answer to a command, or no progress")      \
-    X(6, CELL_EFAULT, "the press faulted (ErrorStop) or refused a command")                        \
+    X(6, CELL_EFAULT, "the press faulted (ErrorStop) or refused a command (not with --live)")      \
     X(7, CELL_EPROFILE, "the runtime rejected the profile")                                        \
     X(8, CELL_EINTR, "interrupted before the strokes were done")
 
@@ -80,6 +80,8 @@ typedef struct cell_opts {
     const char *cpu; /* lockstep: "auto" (default), "none" or a CPU number */
     unsigned long strokes;
     bool live, hmi, demo;
+    bool mode_given; /* --mode on the command line (else --live picks it, see pick_live_mode) */
+    bool paced;      /* lockstep paced to real time (--live on a kernel without PREEMPT_RT) */
     int domain;
     double timeout_s;
     const char *plant_args[16]; /* extra arguments for press-plant (fault injection, ...) */
@@ -149,7 +151,15 @@ static void usage(FILE *f)
         " cycles; every lost frame is counted)\n"
         "  --out DIR        output folder (default: out/cell-<date>-<time>): cycles.csv (every\n"
         "                   PressState), summary.json, *.png plots, the children's logs\n"
+        "  --live           run until Ctrl-C or SIGTERM (stop at TDC, then shut down) or a\n"
+        "                   child dies; ErrorStop, drive faults and refused commands leave the\n"
+        "                   cell up for the operator (reset from the web HMI or `pressctl cmd\n"
+        "                   reset`). Without --mode: realtime on a PREEMPT_RT kernel, else\n"
+        "                   lockstep paced to real time (the plant steps on the runtime's frames)\n"
+        "  --strokes N      run N strokes (default 3), then stop at TDC and shut down\n"
         "  --hmi            also start press-hmi-bridge on --listen (default 127.0.0.1:8080)\n"
+        "  --listen ADDR    the bridge's address (with --hmi)\n"
+        "  --press ID       the press id of every child and topic (default press-1)\n"
         "  --domain N       DDS domain (default: a free one, reserved for this run)\n"
         "  --timeout S      discovery, answer and progress timeout (default 20 s)\n"
         "  --demo           3 soft-motion strokes in lockstep and a table beside the paper\n"
@@ -217,6 +227,7 @@ static int parse_opts(int argc, char **argv, cell_opts_t *o)
             }
         } else if (strcmp(a, "--mode") == 0) {
             o->mode = argv[++i];
+            o->mode_given = true;
             if (strcmp(o->mode, "lockstep") != 0 && strcmp(o->mode, "realtime") != 0) {
                 fprintf(stderr, "press-cell: --mode %s: lockstep or realtime\n", o->mode);
                 return CELL_EUSAGE;
@@ -276,6 +287,13 @@ static int parse_opts(int argc, char **argv, cell_opts_t *o)
         fprintf(stderr, "press-cell: --demo runs 3 strokes in lockstep; drop --live/--mode\n");
         return CELL_EUSAGE;
     }
+    /* --live without --mode: the 1 kHz clocks where the kernel can hold them (PREEMPT_RT),
+     * else lockstep paced to real time: the plant still steps on the runtime's frames, so a
+     * stall of the host delays both sides alike instead of tripping the press. */
+    if (o->live && !o->mode_given) {
+        o->mode = pdds_kernel_is_rt() ? "realtime" : "lockstep";
+        o->paced = !pdds_kernel_is_rt();
+    }
     return CELL_OK;
 }
 
@@ -334,19 +352,6 @@ static int spawn_child(cell_t *c, int which, const char *prog, const char *const
     return CELL_OK;
 }
 
-/* A PREEMPT_RT kernel says so in /sys/kernel/realtime. */
-static bool kernel_is_rt(void)
-{
-    FILE *f = fopen("/sys/kernel/realtime", "r");
-    int v = 0;
-    if (f != NULL) {
-        if (fscanf(f, "%d", &v) != 1)
-            v = 0;
-        fclose(f);
-    }
-    return v == 1;
-}
-
 /* Starts the plant (plant_only) or the runtime and the bridge. */
 static int start_children(cell_t *c, bool plant_only)
 {
@@ -358,7 +363,7 @@ static int start_children(cell_t *c, bool plant_only)
         plant[np++] = "--cpu";
         plant[np++] = c->cpu_arg;
     }
-    bool widen = strcmp(c->o.mode, "realtime") == 0 && !kernel_is_rt();
+    bool widen = strcmp(c->o.mode, "realtime") == 0 && !pdds_kernel_is_rt();
     if (widen) {
         plant[np++] = "--pd-loss-cycles";
         plant[np++] = CELL_RT_PD_LOSS_CYCLES;
@@ -376,6 +381,10 @@ static int start_children(cell_t *c, bool plant_only)
          * down, not count a slow answer as a lost frame (that would make two runs differ). */
         rt[nr++] = "--lockstep-timeout-ms";
         rt[nr++] = CELL_LOCKSTEP_TIMEOUT_MS;
+        if (c->o.paced) {
+            rt[nr++] = "--lockstep-max-speed";
+            rt[nr++] = "1";
+        }
     } else if (widen) {
         rt[nr++] = "--watchdog-cycles";
         rt[nr++] = CELL_RT_WATCHDOG_CYCLES;
@@ -672,6 +681,101 @@ static int run_strokes(cell_t *c)
     }
 }
 
+/* ---- live ------------------------------------------------------------------------------ */
+
+static bool axis_moving(press_AxisState st)
+{
+    return st == press_AXIS_HOMING || st == press_AXIS_DISCRETE_MOTION ||
+           st == press_AXIS_SYNCHRONIZED_MOTION || st == press_AXIS_STOPPING;
+}
+
+/* --live: runs until Ctrl-C / SIGTERM or a child dies. An ErrorStop, a drive fault or a refused
+ * command is the operator's to handle (reset from the web HMI or `pressctl cmd reset`): the cell
+ * says so and stays up. Ctrl-C stops a moving press at TDC and then shuts down (a press at rest
+ * or in ErrorStop at once); a second Ctrl-C shuts down at once. `started` says whether the
+ * start-up sequence ended in continuous strokes. Returns CELL_OK, or CELL_ECHILD when a child
+ * died. */
+static int run_live(cell_t *c, bool started)
+{
+    c->stroke0 = c->cl.status.stroke_count;
+    c->wall0 = client_now_s();
+    c->cycle0 = c->cl.status.cycle;
+    press_AxisState shown = started ? press_AXIS_SYNCHRONIZED_MOTION : c->cl.status.axis_state;
+    bool stop_sent = false, stale_said = false;
+    unsigned long n_at_stop = 0;
+    double stop_deadline = 0, last_status_wall = client_now_s();
+    int handled = interrupts;
+    if (!started || shown == press_AXIS_ERROR_STOP)
+        fprintf(stderr,
+                "press-cell: the cell stays up (live): reset from the web HMI or "
+                "`pressctl cmd reset --domain %d`, then power on, home and start\n",
+                c->domain);
+    for (;;) {
+        int rc = supervise(c);
+        if (rc != CELL_OK)
+            return rc;
+        const press_RuntimeStatus *s = &c->cl.status;
+        if (client_poll_status(&c->cl)) {
+            last_status_wall = client_now_s();
+            stale_said = false;
+            track_speed(c);
+        }
+        c->cycle1 = s->cycle;
+        c->wall1 = client_now_s();
+        if (s->axis_state != shown) {
+            if (s->axis_state == press_AXIS_ERROR_STOP) {
+                end_progress(c);
+                fprintf(stderr,
+                        "press-cell: the press went to ErrorStop%s%s; the cell stays up: reset "
+                        "from the web HMI or `pressctl cmd reset --domain %d`\n",
+                        c->last_alarm[0] ? ": " : "", c->last_alarm, c->domain);
+            }
+            shown = s->axis_state;
+        }
+        if (interrupts > handled) {
+            handled = interrupts;
+            end_progress(c);
+            if (stop_sent || !axis_moving(s->axis_state)) {
+                fprintf(stderr, "press-cell: shutting down (axis %s)\n",
+                        client_axis_state_str(s->axis_state));
+                return CELL_OK;
+            }
+            fprintf(stderr, "press-cell: stopping at TDC (Ctrl-C again to shut down at once)\n");
+            press_CommandResult r;
+            client_rc_t crc = client_command(&c->cl, press_CMD_STOP, 0, false, NULL, &r);
+            if (crc != CLIENT_OK) {
+                fprintf(stderr, "press-cell: stop: %s; shutting down\n",
+                        crc == CLIENT_REFUSED ? r.reason : client_rc_str(crc));
+                return CELL_OK;
+            }
+            stop_sent = true;
+            n_at_stop = c->cl.n_status;
+            stop_deadline = client_now_s() + 2.0 * c->cycle_time_s + c->o.timeout_s;
+        }
+        if (stop_sent && c->cl.n_status > n_at_stop + 1 && !axis_moving(s->axis_state)) {
+            progress(c, true);
+            end_progress(c);
+            fprintf(stderr, "press-cell: stopped (axis %s); shutting down\n",
+                    client_axis_state_str(s->axis_state));
+            return CELL_OK;
+        }
+        if (stop_sent && client_now_s() > stop_deadline) {
+            end_progress(c);
+            fprintf(stderr, "press-cell: the press did not stop within %.1f s; shutting down\n",
+                    2.0 * c->cycle_time_s + c->o.timeout_s);
+            return CELL_ETIMEOUT;
+        }
+        if (!stale_said && client_now_s() - last_status_wall > c->o.timeout_s) {
+            end_progress(c);
+            fprintf(stderr, "press-cell: no RuntimeStatus for %.1f s (the cell stays up)\n",
+                    c->o.timeout_s);
+            stale_said = true;
+        }
+        progress(c, false);
+        client_sleep_ms(20);
+    }
+}
+
 /* ---- the sequence ------------------------------------------------------------------------ */
 
 /* Waits until the plant's DriveOutputs reader is up (seen through a writer of ours that never
@@ -908,22 +1012,32 @@ int main(int argc, char **argv)
     sigaction(SIGHUP, &sa, NULL);
     signal(SIGPIPE, SIG_IGN);
 
-    printf("press-cell: %s, %s, %s on DDS domain %d, output in %s\n", c.o.profile, c.o.mode,
+    printf("press-cell: %s, %s, %s on DDS domain %d, output in %s\n", c.o.profile,
+           c.o.paced ? "lockstep paced to real time" : c.o.mode,
            c.o.live ? "live" : "counted strokes", c.domain, c.out_dir);
+    if (c.o.paced)
+        printf("press-cell: this kernel is not PREEMPT_RT: the live cell runs in lockstep paced to "
+               "real time (the plant steps on the runtime's frames, so a stall of the machine "
+               "delays both alike); --mode realtime runs the 1 kHz clocks\n");
     if (c.cpu >= 0)
         printf("press-cell: press-runtime and press-plant exchange on CPU %d\n", c.cpu);
     if (c.o.hmi)
         printf("press-cell: web HMI at http://%s/\n", c.o.listen);
     fflush(stdout);
 
-    /* The fixed sequence; the first failure skips to the shutdown. */
+    /* The fixed sequence; the first failure skips to the shutdown, except in a live cell, where
+     * what the press refuses or faults on is left to the operator. */
     rc = bring_up(&c);
     if (rc == CELL_OK)
         rc = upload_profile(&c);
     if (rc == CELL_OK)
         rc = power_on_and_home(&c);
-    if (rc == CELL_OK)
+    if (rc == CELL_OK && !c.o.live)
         rc = run_strokes(&c);
+    else if (c.o.live && c.up && rc != CELL_EINTR && rc != CELL_ECHILD) {
+        bool started = rc == CELL_OK && command(&c, press_CMD_START, 0, true) == CELL_OK;
+        rc = run_live(&c, started);
+    }
     bool ran = c.wall1 > c.wall0;
     if (c.cl_open)
         client_poll_status(&c.cl);

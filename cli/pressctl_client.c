@@ -234,8 +234,8 @@ static void print_status_json(const press_RuntimeStatus *s)
 
 static void print_status_text(FILE *f, const press_RuntimeStatus *s, const char *eol)
 {
-    fprintf(f, "press %s  cycle %llu  mode %s%s", s->press_id, (unsigned long long)s->cycle,
-            s->mode, eol);
+    fprintf(f, "press %s  cycle %llu  mode %s%s%s%s", s->press_id, (unsigned long long)s->cycle,
+            s->mode, s->timing[0] ? "  timing: " : "", s->timing, eol);
     fprintf(f, "axis %s  drive %s (statusword 0x%04x, error 0x%04x)  %s%s",
             client_axis_state_str(s->axis_state), s->drive_state, s->statusword,
             s->drive_error_code, s->homed ? "homed" : "not homed", eol);
@@ -256,13 +256,23 @@ static void print_status_text(FILE *f, const press_RuntimeStatus *s, const char 
             s->stats.exchange_p99_us, eol);
 }
 
-/* The newest raised message of each active alarm, from the Alarm history (transient-local:
- * delivered on joining, like the status). */
+/* The message of each active alarm: the status carries them (alarm_messages, one line each in
+ * the order of active_alarms); the Alarm history (transient-local, delivered on joining, but
+ * perhaps not yet, and only the newest 64 events) fills in one a runtime without that field
+ * left out. */
 static void print_active_alarms(client_t *c, FILE *f)
 {
     const press_RuntimeStatus *s = &c->status;
     char msg[8][257];
     memset(msg, 0, sizeof msg);
+    const char *p = s->alarm_messages;
+    for (unsigned i = 0; i < s->n_alarms && i < 8 && *p != '\0'; i++) {
+        size_t len = strcspn(p, "\n");
+        snprintf(msg[i], sizeof msg[i], "%.*s", (int)(len < 256 ? len : 256), p);
+        p += len;
+        if (*p == '\n')
+            p++;
+    }
     press_Alarm al;
     void *buf[1] = {&al};
     dds_sample_info_t si;
@@ -270,7 +280,7 @@ static void print_active_alarms(client_t *c, FILE *f)
         if (!si.valid_data || strcmp(al.press_id, c->press_id) != 0 || !al.active)
             continue;
         for (unsigned i = 0; i < s->n_alarms && i < 8; i++)
-            if (s->active_alarms[i] == al.code)
+            if (s->active_alarms[i] == al.code && msg[i][0] == '\0')
                 memcpy(msg[i], al.message, sizeof msg[i]);
     }
     for (unsigned i = 0; i < s->n_alarms && i < 8; i++)

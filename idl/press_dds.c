@@ -347,3 +347,15 @@ void pdds_move_thread(const char *prog, const cpu_set_t *set)
         fprintf(stderr, "%s: warning: moving the main thread off the cycle's CPU: %s\n", prog,
                 strerror(errno));
 }
+
+int pdds_kernel_is_rt(void)
+{
+    FILE *f = fopen("/sys/kernel/realtime", "r");
+    int v = 0;
+    if (f != NULL) {
+        if (fscanf(f, "%d", &v) != 1)
+            v = 0;
+        fclose(f);
+    }
+    return v == 1;
+}

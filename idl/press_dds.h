@@ -74,6 +74,9 @@ void pdds_move_thread(const char *prog, const cpu_set_t *set);
 /* The CPUs in *set as a list ("0-3,6"), for messages; returns buf. */
 const char *pdds_cpu_list(const cpu_set_t *set, char *buf, size_t n);
 
+/* 1 on a PREEMPT_RT kernel (it says so in /sys/kernel/realtime), else 0. */
+int pdds_kernel_is_rt(void);
+
 /* Copies a C string into a bounded IDL string field (char[n]), always terminated. */
 void pdds_strlcpy(char *dst, const char *src, size_t n);
 

@@ -1,6 +1,8 @@
 #include "press_json.h"
 
 #include <math.h>
+#include <stdio.h>
+#include <string.h>
 
 static void add_num(cJSON *o, const char *k, double v)
 {
@@ -46,5 +48,17 @@ cJSON *press_json_status(const press_RuntimeStatus *s, const char *axis_state_na
     add_num(st, "latency_p999_us", s->stats.latency_p999_us);
     cJSON_AddNumberToObject(st, "wakeups", (double)s->stats.wakeups);
     cJSON_AddNumberToObject(st, "late_wakeups", (double)s->stats.late_wakeups);
+    add_num(o, "lockstep_max_speed", s->lockstep_max_speed);
+    cJSON_AddStringToObject(o, "timing", s->timing);
+    cJSON *msgs = cJSON_AddArrayToObject(o, "alarm_messages");
+    for (const char *p = s->alarm_messages; *p != '\0';) {
+        size_t len = strcspn(p, "\n");
+        char line[257];
+        snprintf(line, sizeof line, "%.*s", (int)(len < 256 ? len : 256), p);
+        cJSON_AddItemToArray(msgs, cJSON_CreateString(line));
+        p += len;
+        if (*p == '\n')
+            p++;
+    }
     return o;
 }

@@ -69,3 +69,20 @@ wait_status() {
     "$BIN/pressctl" status --domain "$PRESS_DOMAIN" --timeout 5
     fail "the status never matched '$1'"
 }
+
+# wait_cell_stroking LOG: waits (at most 30 s) until press-cell $CELL_PID has the press stroking
+# (its log LOG is shown when it ends first) and sets PLANT_PID and RUNTIME_PID to its children.
+wait_cell_stroking() {
+    for _ in $(seq 150); do
+        if "$BIN/pressctl" status --json --domain "$PRESS_DOMAIN" --timeout 1 2>/dev/null |
+            grep -q '"axis_state":[[:space:]]*"SynchronizedMotion"'; then
+            break
+        fi
+        kill -0 "$CELL_PID" 2>/dev/null || { cat "$1"; fail "press-cell ended early"; }
+        sleep 0.2
+    done
+    PLANT_PID=$(ps -o pid= -o comm= --ppid "$CELL_PID" | awk '$2 == "press-plant" {print $1}')
+    RUNTIME_PID=$(ps -o pid= -o comm= --ppid "$CELL_PID" | awk '$2 == "press-runtime" {print $1}')
+    [ -n "$PLANT_PID" ] && [ -n "$RUNTIME_PID" ] || fail "children of press-cell not found"
+    STARTED_PIDS+=("$PLANT_PID" "$RUNTIME_PID")
+}

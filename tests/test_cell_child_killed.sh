@@ -12,18 +12,7 @@ start_cell() {
         >"$WORK/$1.log" 2>&1 &
     CELL_PID=$!
     STARTED_PIDS+=("$CELL_PID")
-    for _ in $(seq 150); do
-        if "$BIN/pressctl" status --json --domain "$PRESS_DOMAIN" --timeout 1 2>/dev/null |
-            grep -q '"axis_state":[[:space:]]*"SynchronizedMotion"'; then
-            break
-        fi
-        kill -0 "$CELL_PID" 2>/dev/null || { cat "$WORK/$1.log"; fail "press-cell ended early"; }
-        sleep 0.2
-    done
-    PLANT_PID=$(ps -o pid= -o comm= --ppid "$CELL_PID" | awk '$2 == "press-plant" {print $1}')
-    RUNTIME_PID=$(ps -o pid= -o comm= --ppid "$CELL_PID" | awk '$2 == "press-runtime" {print $1}')
-    [ -n "$PLANT_PID" ] && [ -n "$RUNTIME_PID" ] || fail "children of press-cell not found"
-    STARTED_PIDS+=("$PLANT_PID" "$RUNTIME_PID")
+    wait_cell_stroking "$WORK/$1.log"
     echo "$1: press-cell $CELL_PID, press-plant $PLANT_PID, press-runtime $RUNTIME_PID"
 }
 

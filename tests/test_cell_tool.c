@@ -10,7 +10,10 @@
  *                                      exits 1 when one fails
  *   test_cell_tool csv FILE.csv        checks that every line of a CSV has the header's number
  *                                      of fields (a torn last line without newline is allowed);
- *                                      prints the number of rows */
+ *                                      prints the number of rows
+ *   test_cell_tool plant-fault CODE    raises drive fault CODE in press-plant (press-1 on
+ *                                      $PRESS_DOMAIN) through PlantControl, waiting up to 10 s
+ *                                      for the plant's reader */
 #include <errno.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -140,8 +143,32 @@ static int check_csv(const char *path)
     return rc;
 }
 
+/* PlantControl with raise_fault; every other field as a plant without faults has them. */
+static int plant_fault(const char *code)
+{
+    const char *d = getenv("PRESS_DOMAIN");
+    dds_entity_t pp = pdds_participant(d ? atoi(d) : pdds_domain_from_env(-1));
+    dds_entity_t wr = pp < 0 ? pp : pdds_writer(pp, PDDS_PLANT_CONTROL);
+    if (wr < 0 || pdds_wait_matched_writer(wr, 1, 10000) != DDS_RETCODE_OK) {
+        fprintf(stderr, "test_cell_tool: no press-plant reads PlantControl\n");
+        return 1;
+    }
+    press_PlantControl c;
+    memset(&c, 0, sizeof c);
+    pdds_strlcpy(c.press_id, "press-1", sizeof c.press_id);
+    c.force_scale = 1.0;
+    c.seq = (uint32_t)getpid();
+    c.raise_fault = (uint16_t)strtoul(code, NULL, 0);
+    dds_return_t rc = dds_write(wr, &c);
+    dds_sleepfor(DDS_MSECS(500)); /* reliable: let it be delivered before the participant goes */
+    dds_delete(pp);
+    return rc == 0 ? 0 : 1;
+}
+
 int main(int argc, char **argv)
 {
+    if (argc == 3 && strcmp(argv[1], "plant-fault") == 0)
+        return plant_fault(argv[2]);
     if (argc >= 3 && strcmp(argv[1], "domain") == 0)
         return run_in_domain(argv + 2);
     if (argc >= 4 && strcmp(argv[1], "check") == 0)

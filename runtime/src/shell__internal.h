@@ -98,6 +98,8 @@ typedef struct shell {
     FILE *record;
     FILE *trace; /* $PRESS_RUNTIME_TRACE: cycle, echo, fresh, state per record (diagnosis) */
     unsigned long records_written;
+    char alarm_msg[SUP_ALARM_COUNT][256]; /* the raised message of each active alarm */
+    char timing[96];                      /* RuntimeStatus.timing, made once */
 } shell_t;
 
 /* shell_rt.c: the lockstep exchange state (before the DDS entities: the DriveInputs reader is
@@ -116,6 +118,8 @@ int shell_preload(shell_t *sh, const char *path); /* --profile FILE */
 int shell_record_open(shell_t *sh);
 void shell_nrt_poll(shell_t *sh);   /* one pass: records, events, commands, uploads */
 void shell_nrt_status(shell_t *sh); /* RuntimeStatus (10 Hz) and the record flush */
+/* RuntimeStatus.timing: how the cycle is paced (mode, --lockstep-max-speed) and the kernel. */
+void shell_timing(const shell_t *sh, char *buf, size_t n);
 void shell_nrt_fini(shell_t *sh);
 
 #endif

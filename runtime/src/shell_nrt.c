@@ -399,6 +399,11 @@ static void publish_alarm(shell_t *sh, const rt_event_t *e)
         sh->active_alarms |= 1u << (unsigned)e->alarm;
     else
         sh->active_alarms &= ~(1u << (unsigned)e->alarm);
+    /* The status carries the message of every active alarm: a client that joins late gets it
+     * with the status, whatever the Alarm history (64 samples, info events among them) kept. */
+    if ((unsigned)e->alarm < SUP_ALARM_COUNT)
+        pdds_strlcpy(sh->alarm_msg[e->alarm], e->active ? a.message : "",
+                     sizeof sh->alarm_msg[e->alarm]);
 }
 
 /* Profile hand-overs as info events (not latched alarms), with the cycle they happened in. */
@@ -624,6 +629,20 @@ void shell_nrt_poll(shell_t *sh)
     }
 }
 
+void shell_timing(const shell_t *sh, char *buf, size_t n)
+{
+    const char *kernel = pdds_kernel_is_rt() ? "PREEMPT_RT kernel" : "kernel without PREEMPT_RT";
+    double x = sh->o.lockstep_max_speed;
+    if (!sh->lockstep)
+        snprintf(buf, n, "realtime: %.0f Hz clocks (%s)", 1.0 / sh->rt.period_s, kernel);
+    else if (x > 0.999 && x < 1.001)
+        snprintf(buf, n, "lockstep paced to real time (%s)", kernel);
+    else if (x > 0)
+        snprintf(buf, n, "lockstep at most %.3g x real time (%s)", x, kernel);
+    else
+        snprintf(buf, n, "lockstep as fast as the plant answers (%s)", kernel);
+}
+
 void shell_nrt_status(shell_t *sh)
 {
     shell_stats_t *st = sh->stats;
@@ -645,9 +664,22 @@ void shell_nrt_status(shell_t *sh)
     s.strokes_remaining = (uint32_t)r->strokes_remaining;
     s.continuous = r->continuous != 0;
     s.spm = sh->active[0] != '\0' ? sh->active_spm : 0.0;
-    for (unsigned a = 1; a < SUP_ALARM_COUNT && s.n_alarms < 8; a++)
-        if (sh->active_alarms & (1u << a))
-            s.active_alarms[s.n_alarms++] = a;
+    size_t used = 0;
+    for (unsigned a = 1; a < SUP_ALARM_COUNT && s.n_alarms < 8; a++) {
+        if (!(sh->active_alarms & (1u << a)))
+            continue;
+        s.active_alarms[s.n_alarms++] = a;
+        int w = snprintf(s.alarm_messages + used, sizeof s.alarm_messages - used, "%s\n",
+                         sh->alarm_msg[a][0] ? sh->alarm_msg[a] : sup_alarm_name((sup_alarm_t)a));
+        if (w > 0 && (size_t)w < sizeof s.alarm_messages - used)
+            used += (size_t)w;
+        else
+            s.alarm_messages[used] = '\0'; /* a line that does not fit is left out whole */
+    }
+    s.lockstep_max_speed = sh->lockstep ? sh->o.lockstep_max_speed : 0.0;
+    if (sh->timing[0] == '\0')
+        shell_timing(sh, sh->timing, sizeof sh->timing);
+    pdds_strlcpy(s.timing, sh->timing, sizeof s.timing);
     stored_list(sh, s.stored_profiles, sizeof s.stored_profiles);
     s.stats.cycles = atomic_load(&st->cycles);
     s.stats.overruns = (uint32_t)atomic_load(&st->overruns);
