@@ -6,6 +6,10 @@
 #                      fake runtime: two browsers, buttons, upload result, reconnect
 #   hmi_e2e_browser    headless Chromium against the real cell (press-plant, press-runtime,
 #                      press-hmi-bridge); skipped (77) while those programs are not built
+#   hmi_live_cell      headless Chromium on `press-cell --live --hmi`: E-stop, reset and start
+#                      from the page with the cell up (77 likewise)
+#   hmi_soak           (label soak, not in `make test`; `make soak`): the live cell for
+#                      SOAK_MINUTES (30) with the page, 3 DDS readers, uploads and commands
 # The browser tests need Debian's chromium and hmi-bridge/web/node_modules (.ci/install-deps).
 find_program(NODE_EXE node)
 
@@ -32,6 +36,11 @@ if(NODE_EXE)
   set_tests_properties(hmi_protocol hmi_page hmi_e2e_browser PROPERTIES
     ENVIRONMENT "${HMI_TEST_ENV}" TIMEOUT 120)
   set_tests_properties(hmi_e2e_browser PROPERTIES SKIP_RETURN_CODE 77)
+  # press-cell --live --hmi from the page: E-stop, ErrorStop and its alarm with the cell up, then
+  # Reset, Power on, Start back to stroking (tests/hmi/live_cell.js).
+  add_test(NAME hmi_live_cell COMMAND ${NODE_EXE} ${CMAKE_CURRENT_SOURCE_DIR}/hmi/live_cell.js)
+  set_tests_properties(hmi_live_cell PROPERTIES ENVIRONMENT "${HMI_TEST_ENV}" TIMEOUT 180
+    SKIP_RETURN_CODE 77 RESOURCE_LOCK hmi_browser)
   # Each browser test starts Chromium (heavy on 2 cores): never two at once.
   set_tests_properties(hmi_page hmi_e2e_browser PROPERTIES RESOURCE_LOCK hmi_browser)
 endif()
