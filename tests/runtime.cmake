@@ -13,6 +13,8 @@ runtime_sim_test(test_cia402_master test_cia402_master.c)
 runtime_sim_test(test_supervision test_supervision.c)
 # Comparisons against the sampled cycle with the drive 1-10 cycles ahead or behind.
 runtime_sim_test(test_runtime_ahead test_runtime_ahead.c)
+# Loss of the link answered with Quick stop (CiA 402 0x6007 / 0x605A).
+runtime_sim_test(test_runtime_link test_runtime_link.c)
 # No allocation in the cycle: the allocator wrapped at link time, counting while the core runs.
 runtime_sim_test(test_runtime_noalloc test_runtime_noalloc.c)
 target_link_options(test_runtime_noalloc PRIVATE -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=free)

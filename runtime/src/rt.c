@@ -641,7 +641,10 @@ static cia402_request_t drive_request(const rt_t *rt)
     cia402_state_t ds = rt->drive.state;
     switch (rt->state) {
     case PLC_ERROR_STOP:
-        return cia402_powered(ds) ? CIA402_REQ_QUICK_STOP : CIA402_REQ_DISABLE;
+        /* Quick stop while the drive is, or may be, powered: with the link lost its state is
+         * unknown, and a drive that sees these frames again must ramp down on its quick-stop
+         * deceleration (CiA 402 0x6007 = 3, 0x605A), not drop its power stage onto the brake. */
+        return cia402_powered(ds) || !rt->link_up ? CIA402_REQ_QUICK_STOP : CIA402_REQ_DISABLE;
     case PLC_DISABLED:
         return rt->power_req ? CIA402_REQ_ENABLE : CIA402_REQ_DISABLE;
     case PLC_STOPPING:
