@@ -17,7 +17,7 @@ target_link_libraries(test_cell_tool PRIVATE press_dds PkgConfig::CJSON)
 if(TARGET press-runtime AND TARGET press-plant)
 foreach(t test_cell_lockstep test_cell_child_killed test_cell_exit_codes test_pressctl_upload
           test_pressctl_refused test_pressctl_record test_cell_cpu
-          test_pressctl_reset_stats test_cell_live)
+          test_pressctl_reset_stats test_cell_live test_pressctl_select_full)
   add_test(NAME ${t}
            COMMAND ${CMAKE_BINARY_DIR}/bin/test_cell_tool domain bash
                    ${CMAKE_CURRENT_SOURCE_DIR}/${t}.sh ${CMAKE_BINARY_DIR}/bin ${PRESS_SOURCE_DIR}
@@ -25,4 +25,6 @@ foreach(t test_cell_lockstep test_cell_child_killed test_cell_exit_codes test_pr
   # Each runs well under a minute; the timeout only catches a hang.
   set_tests_properties(${t} PROPERTIES TIMEOUT 120 ENVIRONMENT "PRESS_SOURCE_DIR=${PRESS_SOURCE_DIR}")
 endforeach()
+# Needs a user and mount namespace (unshare -rm) for its tmpfs; skipped where not permitted.
+set_tests_properties(test_pressctl_select_full PROPERTIES SKIP_RETURN_CODE 77)
 endif()

@@ -130,12 +130,23 @@ static int post_stored(shell_t *sh, const shell_profile_t *sp, char *why, size_t
     return 0;
 }
 
-static void write_active(shell_t *sh, const char *name)
+/* Names `name` as the active profile in the store (DIR/active, atomically): what a restarted
+ * runtime runs. Returns 0, or -1 with the reason in why. */
+static int store_active(shell_t *sh, const char *name, char *why, size_t wn)
 {
     char path[1100];
     snprintf(path, sizeof path, "%s/active", sh->state_dir);
-    if (fio_write_atomic(path, name, strlen(name)) != 0)
-        fprintf(stderr, "press-runtime: %s: %s\n", path, strerror(errno));
+    if (fio_write_atomic(path, name, strlen(name)) == 0)
+        return 0;
+    snprintf(why, wn, "the selection cannot be stored (%s: %s)", path, strerror(errno));
+    return -1;
+}
+
+static void write_active(shell_t *sh, const char *name)
+{
+    char why[1200];
+    if (store_active(sh, name, why, sizeof why) != 0)
+        fprintf(stderr, "press-runtime: %s\n", why);
 }
 
 static int json_only(const struct dirent *e)
@@ -230,6 +241,14 @@ static int accept_profile(shell_t *sh, const char *name, const char *text, size_
     if (!activate) {
         cam_fini(&cam);
         return 0;
+    }
+    /* The selection is stored before the core gets the profile: one that a restart would
+     * forget is refused, never taken silently. */
+    char why[1200];
+    if (store_active(sh, name, why, sizeof why) != 0) {
+        diag_add(d, "%s: stored, but not activated: %s", source, why);
+        cam_fini(&cam);
+        return 1;
     }
     rt_profile_t *p = rt_profile_new(&cam);
     if (p == NULL || rt_post_profile(&sh->rt, p) != 0) {
@@ -517,7 +536,17 @@ static void on_command(shell_t *sh, const press_PressCommand *pc)
             publish_result(sh, &c, 0, reason, st);
             return;
         }
+        /* Stored first (what a restart runs), then handed over; the old name is put back when
+         * the hand-over fails. */
+        if (store_active(sh, name, why, sizeof why) != 0) {
+            snprintf(reason, sizeof reason, "select refused: %.150s; '%.63s' stays active", why,
+                     sh->active[0] ? sh->active : "none");
+            publish_result(sh, &c, 0, reason, st);
+            return;
+        }
         if (post_stored(sh, sp, why, sizeof why) != 0) {
+            if (sh->active[0] != '\0')
+                write_active(sh, sh->active);
             snprintf(reason, sizeof reason, "select refused: %.230s", why);
             publish_result(sh, &c, 0, reason, st);
             return;
