@@ -257,6 +257,12 @@ typedef struct shell {
     unsigned long overruns;    /* realtime: the plant itself woke more than a period late */
     unsigned long stale;       /* realtime: frames for a cycle already given up on */
     unsigned long new_masters; /* realtime: frames from a master other than the last one's */
+    /* Lockstep: the last frame run (cycle, master) and the inputs it was answered with, for the
+     * master's heartbeat while its axis rests (handle_outputs). */
+    int have_run;
+    uint64_t run_cycle, run_master;
+    press_DriveInputs last_di;
+    unsigned long heartbeats;
 } shell_t;
 
 static void to_rx(const press_DriveOutputs *s, plant_rx_t *rx)
@@ -287,6 +293,7 @@ static void publish(shell_t *sh, const plant_tx_t *tx, const plant_truth_t *tr)
     di.ram_encoder_nm = tx->ram_encoder_nm;
     di.drive_time_ns = tx->drive_time_ns;
     di.frames_missed = tx->frames_missed;
+    sh->last_di = di;
     link_t *l = &sh->link;
     /* Delayed answers go to the ring and leave delay_cycles frames later. */
     if (l->delay_pct > 0.0 && l->delay_cycles > 0 && link_u01(l) * 100.0 < l->delay_pct &&
@@ -424,9 +431,23 @@ static void handle_outputs(shell_t *sh)
     while (!done(sh) && dds_take(sh->rd_out, &ptr, &si, 1, 1) > 0) {
         if (!si.valid_data || strcmp(s.press_id, sh->o->press) != 0)
             continue;
+        if (sh->have_run && s.cycle == sh->run_cycle && si.publication_handle == sh->run_master) {
+            /* The frame run last, again from its master: its heartbeat while the axis rests (or
+             * a frame sent again before the link was up). Answered with the same inputs, without
+             * a simulated cycle: simulated time stands still, the master sees the drive alive. */
+            if (!frozen(sh)) {
+                dds_write(sh->wr_in, &sh->last_di);
+                sh->heartbeats++;
+            }
+            continue;
+        }
         plant_rx_t rx;
         to_rx(&s, &rx);
         exchange(sh, &rx);
+        /* Only a frame the drive saw and answered (not one lost on the bus by --drop-pct). */
+        sh->have_run = sh->last_di.cycle_echo == s.cycle;
+        sh->run_cycle = s.cycle;
+        sh->run_master = si.publication_handle;
     }
 }
 

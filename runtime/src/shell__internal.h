@@ -69,7 +69,15 @@ typedef struct shell_lockstep {
     rt_drive_in_t in;
     int have_in;
     int64_t written[SHELL_WRITE_RING]; /* wall-clock ns at which cycle k's frame was written */
+    /* The link supervised at rest: while no cycle runs the last frame goes out again every
+     * SHELL_HEARTBEAT_NS (the plant answers it without a simulated cycle); no answer within the
+     * lockstep timeout is a lost link: cycles run again, unanswered, until the watchdog trips. */
+    int hb_waiting;  /* a heartbeat is out */
+    int hb_answered; /* an answer to the pending frame came (heartbeat or not) */
+    int hb_lost;     /* the last heartbeat was not answered in time */
+    int64_t hb_sent_ns;
 } shell_lockstep_t;
+#define SHELL_HEARTBEAT_NS 100000000LL
 
 typedef struct shell {
     shell_opts_t o;

@@ -182,6 +182,8 @@ static int ls_take(shell_t *sh, shell_lockstep_t *ls)
     int hit = 0;
     if (take_inputs(sh, &ls->in, ls->pending, &hit, ls->written))
         ls->have_in = 1;
+    if (hit)
+        ls->hb_answered = 1; /* also the answer to a heartbeat */
     return ls->waiting && hit;
 }
 
@@ -235,6 +237,41 @@ static void ls_wait(shell_t *sh, shell_lockstep_t *ls, dds_entity_t ws, int64_t 
         ls->waiting = 0;
 }
 
+/* While the core rests (no cycle runs): the heartbeat. Sends the last frame again every
+ * SHELL_HEARTBEAT_NS and returns 1 once one went unanswered for timeout_ns (the link is lost:
+ * cycles must run for the watchdog to see it), until the link is down or an answer comes. */
+static int ls_heartbeat_lost(shell_t *sh, shell_lockstep_t *ls, int64_t timeout_ns)
+{
+    if (!sh->rt.link_up) {
+        ls->hb_lost = ls->hb_waiting = 0;
+        return 0;
+    }
+    if (!ls->listener)
+        (void)ls_take(sh, ls);
+    int64_t now = now_ns();
+    if (ls->hb_answered) {
+        ls->hb_answered = 0;
+        ls->hb_waiting = 0;
+        ls->hb_lost = 0;
+    }
+    if (ls->hb_lost)
+        return 1;
+    if (ls->hb_waiting && now - ls->hb_sent_ns > timeout_ns) {
+        ls->hb_waiting = 0;
+        ls->hb_lost = 1;
+        return 1;
+    }
+    int64_t last = ls->hb_sent_ns > ls->sent_ns ? ls->hb_sent_ns : ls->sent_ns;
+    if (!ls->hb_waiting && now - last >= SHELL_HEARTBEAT_NS) {
+        ls->hb_answered = 0;
+        ls->hb_waiting = 1;
+        ls->hb_sent_ns = now;
+        ls->written[ls->pending % SHELL_WRITE_RING] = wall_ns();
+        dds_write(sh->wr_out, &ls->frame);
+    }
+    return 0;
+}
+
 static void run_lockstep(shell_t *sh)
 {
     shell_lockstep_t *ls = &sh->ls;
@@ -266,7 +303,8 @@ static void run_lockstep(shell_t *sh)
             ls->waiting = 0; /* a lost frame: the next cycle runs on the feedback it has */
         }
         int matched = plant_matched(sh);
-        if (rt_quiescent(&sh->rt) && !(matched && !sh->rt.link_up)) {
+        if (rt_quiescent(&sh->rt) && !(matched && !sh->rt.link_up) &&
+            !ls_heartbeat_lost(sh, ls, timeout_ns)) {
             rt_idle(&sh->rt);
             ls_sleep_1ms(ls);
             continue;
@@ -279,7 +317,9 @@ static void run_lockstep(shell_t *sh)
             continue;
         }
         ls_send(sh, ls);
-        if (!matched) {
+        if (!matched || ls->hb_lost) {
+            /* No plant to wait for: the cycle runs on a 1 ms clock, its frames unanswered (the
+             * watchdog counts them). */
             ls->waiting = 0;
             ls_sleep_1ms(ls);
             (void)take_inputs(sh, &ls->in, ls->pending, &(int){0}, NULL);
