@@ -6,7 +6,7 @@ BUILD ?= build
 JOBS  ?= $(shell nproc 2>/dev/null || echo 2)
 WERROR := $(if $(CI),ON,OFF)
 
-.PHONY: all build deps configure test test-realtime demo bench fuzz format clean
+.PHONY: all build deps configure test test-realtime soak demo bench fuzz format clean
 
 all: build
 
@@ -20,12 +20,17 @@ build: configure
 	@cmake --build $(BUILD) -j $(JOBS)
 
 test: deps build
-	@cd $(BUILD) && { ctest --output-on-failure -j $(JOBS) -LE realtime $(CTEST_ARGS) 2>&1 | tee ctest-output.txt; \
+	@cd $(BUILD) && { ctest --output-on-failure -j $(JOBS) -LE 'realtime|soak' $(CTEST_ARGS) 2>&1 | tee ctest-output.txt; \
 	  rc=$${PIPESTATUS[0]}; ../.ci/print-counts . ctest-output.txt; exit $$rc; }
 
 # The fault scenarios with both processes on 1 kHz clocks (see tests/faults.cmake).
 test-realtime: deps build
 	@cd $(BUILD) && ctest --output-on-failure -L realtime $(CTEST_ARGS)
+
+# The shift-long soak of the live cell with the page (tests/hmi/soak.js): 30 minutes, or
+# SOAK_MINUTES=N.
+soak: deps build
+	@cd $(BUILD) && ctest --output-on-failure -V -L soak $(CTEST_ARGS)
 
 demo: deps build
 	@./$(BUILD)/bin/press-cell --demo

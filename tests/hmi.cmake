@@ -41,6 +41,11 @@ if(NODE_EXE)
   add_test(NAME hmi_live_cell COMMAND ${NODE_EXE} ${CMAKE_CURRENT_SOURCE_DIR}/hmi/live_cell.js)
   set_tests_properties(hmi_live_cell PROPERTIES ENVIRONMENT "${HMI_TEST_ENV}" TIMEOUT 180
     SKIP_RETURN_CODE 77 RESOURCE_LOCK hmi_browser)
+  # The shift-long soak: label soak, left out of `make test`, run by `make soak` (SOAK_MINUTES=3
+  # make soak for a short one).
+  add_test(NAME hmi_soak COMMAND ${NODE_EXE} ${CMAKE_CURRENT_SOURCE_DIR}/hmi/soak.js)
+  set_tests_properties(hmi_soak PROPERTIES ENVIRONMENT "${HMI_TEST_ENV}" TIMEOUT 7200
+    SKIP_RETURN_CODE 77 RESOURCE_LOCK hmi_browser LABELS soak)
   # Each browser test starts Chromium (heavy on 2 cores): never two at once.
   set_tests_properties(hmi_page hmi_e2e_browser PROPERTIES RESOURCE_LOCK hmi_browser)
 endif()

@@ -57,7 +57,28 @@ static void usage(FILE *f)
                "  [--state-dir DIR] [--record FILE.csv] [--profile FILE] [--period-us N] "
                "[--cpu N]\n"
                "  [--prio P] [--lockstep-timeout-ms N] [--watchdog-cycles N] [--max-cycles N]\n"
-               "  [--wait listener|waitset] [--lockstep-max-speed X] [--quiet]\n");
+               "  [--wait listener|waitset] [--lockstep-max-speed X] [--quiet]\n"
+               "\n"
+               "  --config FILE          the press (default config/press-50t.ini, $PRESS_CONFIG)\n"
+               "  --press ID             press id of every topic (default press-1)\n"
+               "  --domain N             DDS domain (default $PRESS_DOMAIN or 0)\n"
+               "  --mode M               lockstep (default: each cycle waits for the plant's\n"
+               "                         answer; a heartbeat every 100 ms at rest) or realtime\n"
+               "  --state-dir DIR        profile store (default $PRESS_STATE_DIR, else\n"
+               "                         /tmp/press-runtime/<press id>)\n"
+               "  --record FILE.csv      every state record as a CSV row\n"
+               "  --profile FILE         compile, store and activate a profile at start\n"
+               "  --period-us N          cycle period (default the config's [runtime] period_s)\n"
+               "  --cpu N                the CPU of the cycle (lockstep: and of DDS's threads)\n"
+               "  --prio P               realtime: SCHED_FIFO priority of the cycle (default 49)\n"
+               "  --lockstep-timeout-ms N  lockstep: wait for an answer (default 200 ms)\n"
+               "  --watchdog-cycles N    cycles without fresh feedback that lose the link\n"
+               "                         (default the config's [runtime] watchdog_cycles)\n"
+               "  --max-cycles N         stop after N cycles\n"
+               "  --wait W               lockstep: listener (the cycle in Cyclone's callback,\n"
+               "                         default) or waitset\n"
+               "  --lockstep-max-speed X lockstep: at most X times real time (1: paced)\n"
+               "  --quiet                fewer log lines\n");
 }
 
 static int num(const char *opt, const char *s, double lo, double hi, double *out)
