@@ -61,11 +61,11 @@ else()
 endif()
 
 # ---- Cell-level fault scenarios against the real processes ------------------------------------
-add_executable(test_fault_cell test_fault_cell.c test_fault_hostile.c faults/fx.c)
+add_executable(test_fault_cell test_fault_cell.c test_fault_hostile.c test_fault_truth.c faults/fx.c)
 target_include_directories(test_fault_cell PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(test_fault_cell PRIVATE pressclient press_dds pressmodel pthread m)
 foreach(sc plant-killed plant-killed-lockstep runtime-killed frame-loss overload following-error
-           estop-forming hostile hostile-realtime)
+           estop-forming hostile hostile-realtime realtime-truth)
   add_test(NAME test_fault_${sc}
            COMMAND test_fault_cell ${sc} ${CMAKE_BINARY_DIR}/bin ${PRESS_SOURCE_DIR}
                    ${CMAKE_CURRENT_BINARY_DIR}/fault-${sc})
@@ -89,3 +89,7 @@ endforeach()
 # runs (tests/faults/README-faults.md, "Realtime").
 set_tests_properties(test_fault_plant-killed test_fault_hostile-realtime
                      PROPERTIES LABELS realtime)
+# realtime-truth (40 s stroking on the clocks with profile swaps): every trip must be one the
+# plant's truth confirms (tests/test_fault_truth.c). On the clocks of a kernel without PREEMPT_RT:
+# label realtime too.
+set_tests_properties(test_fault_realtime-truth PROPERTIES LABELS realtime)

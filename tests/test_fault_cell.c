@@ -16,6 +16,8 @@
  *   following-error  plant parameter mismatch: the ram's following error leaves its window.
  *   estop-forming    emergency stop while the ram forms the part.
  *   hostile          malformed and hostile profiles and commands against a live, running cell.
+ *   realtime-truth   40 s on the clocks with profile swaps: every trip confirmed by the plant
+ *                    (test_fault_truth.c).
  *
  * The numbers each scenario measures are printed ("measured: ...") for the README table
  * (tests/faults/README-faults.md). */
@@ -754,6 +756,7 @@ static int estop_forming(fx_t *fx)
 
 /* ---- 5. hostile input ---------------------------------------------------------------------- */
 int fault_hostile(fx_t *fx, const char *mode); /* test_fault_hostile.c */
+int fault_truth(fx_t *fx);                     /* test_fault_truth.c */
 
 int main(int argc, char **argv)
 {
@@ -787,6 +790,8 @@ int main(int argc, char **argv)
         rc = fault_hostile(&fx, "lockstep");
     else if (strcmp(sc, "hostile-realtime") == 0)
         rc = fault_hostile(&fx, "realtime");
+    else if (strcmp(sc, "realtime-truth") == 0)
+        rc = fault_truth(&fx);
     else {
         fprintf(stderr, "test_fault_cell: unknown scenario %s\n", sc);
         rc = 2;

@@ -201,7 +201,7 @@ async function main() {
     const rows = [];
     for (const r of readers) {
       if (r.p.exitCode === null) r.p.kill('SIGTERM');
-      const { code, sig } = await r.done;
+      const { code, sig } = await r.p.done;
       const n = fs.existsSync(r.out) ? fs.readFileSync(r.out, 'utf8').split('\n').length - 2 : 0;
       rows.push(n);
       if (!(code === 0 || sig === 'SIGTERM') || n <= 0) failures.push(`reader ${r.out}: exit ${code} ${sig}, ${n} rows: ${r.p.log}`);
