@@ -59,8 +59,13 @@ static const char *cell_exit_str(int rc)
 
 enum { CHILD_PLANT, CHILD_RUNTIME, CHILD_HMI, CHILD_COUNT };
 
-/* How long press-runtime waits for each plant answer in lockstep (its default is 100 ms). */
-#define CELL_LOCKSTEP_TIMEOUT_MS "2000"
+/* How long press-runtime waits for each plant answer in lockstep (its default is 200 ms). The
+ * live cell, paced to real time for an operator, waits longer: on this shared 2-vCPU VM single
+ * answers took up to 1.9 s under load (a soak's longest exchange), and in lockstep a slow answer
+ * only delays both sides; a dead plant ends the cell at once (a dead child), a hung one is
+ * noticed after the watchdog's cycles of these. */
+#define CELL_LOCKSTEP_TIMEOUT_MS      "2000"
+#define CELL_LIVE_LOCKSTEP_TIMEOUT_MS "5000"
 /* Realtime mode runs both 1 kHz clocks on this machine's kernel, which is not PREEMPT_RT: single
  * stalls of several (under load, tens of) milliseconds happen (shared/notes: cyclictest max
  * 2.7-8.8 ms; measured here up to ~20 ms). The cell widens the runtime's watchdog and the
@@ -155,7 +160,9 @@ static void usage(FILE *f)
         "                   child dies; ErrorStop, drive faults and refused commands leave the\n"
         "                   cell up for the operator (reset from the web HMI or `pressctl cmd\n"
         "                   reset`). Without --mode: realtime on a PREEMPT_RT kernel, else\n"
-        "                   lockstep paced to real time (the plant steps on the runtime's frames)\n"
+        "                   lockstep paced to real time (the plant steps on the runtime's\n"
+        "                   frames; it waits up to " CELL_LIVE_LOCKSTEP_TIMEOUT_MS
+        " ms for each answer)\n"
         "  --strokes N      run N strokes (default 3), then stop at TDC and shut down\n"
         "  --hmi            also start press-hmi-bridge on --listen (default 127.0.0.1:8080)\n"
         "  --listen ADDR    the bridge's address (with --hmi)\n"
@@ -380,7 +387,7 @@ static int start_children(cell_t *c, bool plant_only)
         /* Lockstep is for reproducible runs: on a loaded machine the simulation should slow
          * down, not count a slow answer as a lost frame (that would make two runs differ). */
         rt[nr++] = "--lockstep-timeout-ms";
-        rt[nr++] = CELL_LOCKSTEP_TIMEOUT_MS;
+        rt[nr++] = c->o.paced ? CELL_LIVE_LOCKSTEP_TIMEOUT_MS : CELL_LOCKSTEP_TIMEOUT_MS;
         if (c->o.paced) {
             rt[nr++] = "--lockstep-max-speed";
             rt[nr++] = "1";

@@ -70,11 +70,13 @@ typedef struct shell_lockstep {
     int have_in;
     int64_t written[SHELL_WRITE_RING]; /* wall-clock ns at which cycle k's frame was written */
     /* The link supervised at rest: while no cycle runs the last frame goes out again every
-     * SHELL_HEARTBEAT_NS (the plant answers it without a simulated cycle); no answer within the
-     * lockstep timeout is a lost link: cycles run again, unanswered, until the watchdog trips. */
-    int hb_waiting;  /* a heartbeat is out */
-    int hb_answered; /* an answer to the pending frame came (heartbeat or not) */
-    int hb_lost;     /* the last heartbeat was not answered in time */
+     * SHELL_HEARTBEAT_NS (the plant answers it without a simulated cycle); as many heartbeats in
+     * a row as the watchdog's cycles, each unanswered within the lockstep timeout, are a lost
+     * link: cycles run again, unanswered, until the watchdog trips. */
+    int hb_waiting;   /* a heartbeat is out */
+    int hb_answered;  /* an answer to the pending frame came (heartbeat or not) */
+    unsigned hb_miss; /* heartbeats in a row not answered in time */
+    int hb_lost;      /* hb_miss reached the watchdog's cycles */
     int64_t hb_sent_ns;
 } shell_lockstep_t;
 #define SHELL_HEARTBEAT_NS 100000000LL

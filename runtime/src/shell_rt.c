@@ -238,12 +238,15 @@ static void ls_wait(shell_t *sh, shell_lockstep_t *ls, dds_entity_t ws, int64_t 
 }
 
 /* While the core rests (no cycle runs): the heartbeat. Sends the last frame again every
- * SHELL_HEARTBEAT_NS and returns 1 once one went unanswered for timeout_ns (the link is lost:
- * cycles must run for the watchdog to see it), until the link is down or an answer comes. */
+ * SHELL_HEARTBEAT_NS; one unanswered for timeout_ns is missed, and as many missed in a row as
+ * the watchdog's cycles (a stall of the machine delays an answer, a dead plant never gives one)
+ * return 1: the link is lost, cycles must run for the watchdog to see it, until the link is
+ * down or an answer comes. */
 static int ls_heartbeat_lost(shell_t *sh, shell_lockstep_t *ls, int64_t timeout_ns)
 {
     if (!sh->rt.link_up) {
         ls->hb_lost = ls->hb_waiting = 0;
+        ls->hb_miss = 0;
         return 0;
     }
     if (!ls->listener)
@@ -252,14 +255,17 @@ static int ls_heartbeat_lost(shell_t *sh, shell_lockstep_t *ls, int64_t timeout_
     if (ls->hb_answered) {
         ls->hb_answered = 0;
         ls->hb_waiting = 0;
+        ls->hb_miss = 0;
         ls->hb_lost = 0;
     }
     if (ls->hb_lost)
         return 1;
     if (ls->hb_waiting && now - ls->hb_sent_ns > timeout_ns) {
         ls->hb_waiting = 0;
-        ls->hb_lost = 1;
-        return 1;
+        if (++ls->hb_miss >= sh->rt.sup.lim.watchdog_cycles) {
+            ls->hb_lost = 1;
+            return 1;
+        }
     }
     int64_t last = ls->hb_sent_ns > ls->sent_ns ? ls->hb_sent_ns : ls->sent_ns;
     if (!ls->hb_waiting && now - last >= SHELL_HEARTBEAT_NS) {

@@ -1,6 +1,7 @@
 // The live cell from the operator's page: `press-cell --live --hmi` (its own start-up: upload,
 // power on, home, continuous strokes), headless Chromium on the page. EMERGENCY STOP from the
-// page: the page shows ErrorStop and the alarm, and every process of the cell stays up; Reset,
+// page (answered "accepted" by the runtime, twice): the page shows ErrorStop and the alarm, and
+// every process of the cell stays up; Reset,
 // Power on and Start (continuous) from the page bring the press back to stroking (the stroke
 // counter goes on). SIGTERM then stops at TDC and ends press-cell with exit 0.
 // Exit 0 pass, 1 fail, 77 skipped (the cell's programs are not built).
@@ -35,8 +36,20 @@ async function main() {
     await axis('SynchronizedMotion');
     step(`page: axis ${await text('axis-state')}, strokes ${await text('stroke-count')}`);
 
-    await page.click('#btn-estop');
+    // The reply to the E-stop is the runtime's acceptance, every time (not a gateway timeout of a
+    // runtime that went away with the cell): once while stroking, once more in ErrorStop.
+    const estopReply = async () => {
+      await page.locator('#cmd-result').evaluate((el) => { el.textContent = '-'; });
+      await page.click('#btn-estop');
+      await page.locator('#cmd-result', { hasText: /estop/i }).waitFor({ timeout: 15000 });
+      const t = await text('cmd-result');
+      assert.match(t, /estop.*accepted/i, `the E-stop reply: ${t}`);
+      return t;
+    };
+    const reply1 = await estopReply();
     await axis('ErrorStop');
+    const reply2 = await estopReply();
+    step(`E-stop replies: "${reply1}", then in ErrorStop "${reply2}"`);
     await page.locator('#alarms li', { hasText: /emergency stop/i }).first().waitFor({ timeout: 10000 });
     const alarms = await page.locator('#alarms li').allTextContents();
     step(`after EMERGENCY STOP: axis ${await text('axis-state')}, alarms: ${alarms.slice(0, 3).join(' | ')}`);
@@ -77,11 +90,13 @@ async function main() {
       await page.screenshot({ path: path.join(ART, 'hmi-live-failed.png'), fullPage: true }).catch(() => {});
     }
     step(`press-cell output:\n${c.cell.child.log.slice(-30).join('\n')}`);
+    c.keep = true;
+    step(`kept ${c.out} (the children's logs)`);
     throw e;
   } finally {
     if (browser) await browser.close();
     await stopCell(c, 20000);
-    fs.rmSync(c.out, { recursive: true, force: true });
+    if (!c.keep) fs.rmSync(c.out, { recursive: true, force: true });
   }
 }
 

@@ -249,12 +249,13 @@ async function main() {
       await page.screenshot({ path: path.join(ART, 'hmi-soak-failed.png'), fullPage: true }).catch(() => {});
     }
     step(`press-cell output:\n${c.cell.child.log.slice(-30).join('\n')}`);
+    c.keep = true;
     throw e;
   } finally {
     if (browser) await browser.close();
     for (const r of readers) r.p.kill('SIGKILL');
     await stopCell(c, 30000);
-    if (!process.env.SOAK_KEEP) fs.rmSync(c.out, { recursive: true, force: true });
+    if (!process.env.SOAK_KEEP && !c.keep) fs.rmSync(c.out, { recursive: true, force: true });
     else step(`kept ${c.out}`);
   }
 }
