@@ -206,7 +206,7 @@ async function main() {
       rows.push(n);
       if (!(code === 0 || sig === 'SIGTERM') || n <= 0) failures.push(`reader ${r.out}: exit ${code} ${sig}, ${n} rows: ${r.p.log}`);
     }
-    const r = await stopCell(c, 120000);
+    const r = await stopCell(c, 600000); // the report of a 30-minute recording takes a while
 
     // Trips: every alarm raised in the runtime's log; only the emergency stop was asked for.
     const rtLog = fs.readFileSync(path.join(c.out, 'cell', 'press-runtime.log'), 'utf8');
