@@ -28,7 +28,8 @@ static void usage(FILE *f)
         "                          every PressState for S seconds, a CSV row each\n"
         "\n"
         "client commands take --press ID (default press-1), --domain N (default\n"
-        "$PRESS_DOMAIN or 0) and --timeout S (how long to wait for the runtime, default 5).\n"
+        "$PRESS_DOMAIN or 0), --timeout S (how long to wait for the runtime, default 5),\n"
+        "--dds-config FILE and --security DIR/ROLE (after the command).\n"
         "exit codes: 0 ok, 1 checks failed / refused, 2 usage or input error, 3 no runtime "
         "answered\n");
 }
