@@ -443,6 +443,12 @@ static int start_children(cell_t *c, bool plant_only)
         rt[nr++] = "--lockstep-timeout-ms";
         rt[nr++] = c->o.paced ? CELL_LIVE_LOCKSTEP_TIMEOUT_MS : CELL_LOCKSTEP_TIMEOUT_MS;
         if (c->o.paced) {
+            /* A frame or answer lost on a loaded machine is sent again, not counted lost: three
+             * in a row tripped the watchdog of a 30-minute soak at 0.12 x real time. */
+            rt[nr++] = "--lockstep-resend-ms";
+            rt[nr++] = "100";
+        }
+        if (c->o.paced) {
             rt[nr++] = "--lockstep-max-speed";
             rt[nr++] = "1";
         }

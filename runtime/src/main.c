@@ -57,7 +57,8 @@ static void usage(FILE *f)
                "  [--state-dir DIR] [--record FILE.csv] [--profile FILE] [--period-us N] "
                "[--cpu N]\n"
                "  [--prio P] [--lockstep-timeout-ms N] [--watchdog-cycles N] [--max-cycles N]\n"
-               "  [--wait listener|waitset] [--lockstep-max-speed X] [--quiet]\n"
+               "  [--wait listener|waitset] [--lockstep-max-speed X] [--lockstep-resend-ms N]\n"
+               "  [--quiet]\n"
                "\n"
                "  --config FILE          the press (default config/press-50t.ini, $PRESS_CONFIG)\n"
                "  --press ID             press id of every topic (default press-1)\n"
@@ -72,6 +73,9 @@ static void usage(FILE *f)
                "  --cpu N                the CPU of the cycle (lockstep: and of DDS's threads)\n"
                "  --prio P               realtime: SCHED_FIFO priority of the cycle (default 49)\n"
                "  --lockstep-timeout-ms N  lockstep: wait for an answer (default 200 ms)\n"
+               "  --lockstep-resend-ms N lockstep: send an unanswered frame again every N ms\n"
+               "                         within the timeout (the plant answers a frame it ran\n"
+               "                         again without a new cycle; default 0: never)\n"
                "  --watchdog-cycles N    cycles without fresh feedback that lose the link\n"
                "                         (default the config's [runtime] watchdog_cycles)\n"
                "  --max-cycles N         stop after N cycles\n"
@@ -129,6 +133,8 @@ static int parse(int argc, char **argv, shell_opts_t *o)
             r = num(a, v, 1, 98, &x), o->prio = (int)x;
         else if (!strcmp(a, "--lockstep-timeout-ms"))
             r = num(a, v, 1, 10000, &x), o->lockstep_timeout_ms = (long)x;
+        else if (!strcmp(a, "--lockstep-resend-ms"))
+            r = num(a, v, 0, 10000, &x), o->lockstep_resend_ms = (long)x;
         else if (!strcmp(a, "--lockstep-max-speed"))
             r = num(a, v, 0, 1e6, &x), o->lockstep_max_speed = x;
         else if (!strcmp(a, "--watchdog-cycles"))

@@ -24,7 +24,8 @@ typedef struct shell_opts {
     int cpu;        /* -1: no affinity */
     int prio;       /* SCHED_FIFO priority */
     long lockstep_timeout_ms;
-    double lockstep_max_speed;     /* lockstep: at most this many times real time (0: unlimited) */
+    long lockstep_resend_ms;   /* lockstep: an unanswered frame sent again after this (0: never) */
+    double lockstep_max_speed; /* lockstep: at most this many times real time (0: unlimited) */
     unsigned long long max_cycles; /* 0: unlimited (tests) */
     unsigned watchdog_cycles;      /* 0: the config's */
     int quiet;
@@ -64,6 +65,7 @@ typedef struct shell_lockstep {
     int waiting;        /* a frame is out and its answer not yet in */
     uint64_t pending;   /* that frame's cycle */
     int64_t sent_ns;    /* when it was (last) sent, monotonic */
+    int64_t first_ns;   /* when it was first sent (the answer timeout counts from here) */
     int64_t spacing_ns; /* --lockstep-max-speed: the least time between two frames (0: none) */
     press_DriveOutputs frame;
     rt_drive_in_t in;

@@ -171,7 +171,7 @@ static void ls_send(shell_t *sh, shell_lockstep_t *ls)
     ls->written[out.cycle % SHELL_WRITE_RING] = wall_ns();
     ls->pending = out.cycle;
     ls->waiting = 1;
-    ls->sent_ns = t1;
+    ls->sent_ns = ls->first_ns = t1;
     dds_write(sh->wr_out, &ls->frame);
     shell_stats_reset_if_requested(st);
 }
@@ -288,10 +288,17 @@ static void run_lockstep(shell_t *sh)
         dds_waitset_attach(ws, rc, sh->rd_in);
     }
     int64_t timeout_ns = sh->o.lockstep_timeout_ms * 1000000LL;
+    int64_t resend_ns = sh->o.lockstep_resend_ms * 1000000LL;
     pthread_mutex_lock(&ls->mu);
     while (!done(sh)) {
         if (ls->waiting) {
+            int64_t give_up = ls->first_ns + timeout_ns;
             int64_t deadline = ls->sent_ns + (sh->rt.link_up ? timeout_ns : LINKUP_RESEND_NS);
+            if (sh->rt.link_up) {
+                deadline = give_up;
+                if (resend_ns > 0 && ls->sent_ns + resend_ns < deadline)
+                    deadline = ls->sent_ns + resend_ns;
+            }
             if (now_ns() < deadline) {
                 ls_wait(sh, ls, ws, deadline);
                 if (!ls->waiting && ls_may_run(sh) && !ls_early(ls))
@@ -302,6 +309,14 @@ static void run_lockstep(shell_t *sh)
              * discovery may not have finished in both directions, and the number of recorded
              * cycles must not depend on how long it takes. */
             if (!sh->rt.link_up && spsc_count(&sh->rt.cmds) == 0) {
+                ls->sent_ns = now_ns();
+                dds_write(sh->wr_out, &ls->frame);
+                continue;
+            }
+            /* --lockstep-resend-ms: within the timeout the frame goes out again (lost on the way
+             * there, the plant runs it now; its answer lost, the plant answers it again without
+             * a new cycle): in lockstep a lost message only delays the exchange. */
+            if (sh->rt.link_up && resend_ns > 0 && now_ns() < give_up) {
                 ls->sent_ns = now_ns();
                 dds_write(sh->wr_out, &ls->frame);
                 continue;
