@@ -41,7 +41,8 @@ async function main() {
     const estopReply = async () => {
       await page.locator('#cmd-result').evaluate((el) => { el.textContent = '-'; });
       await page.click('#btn-estop');
-      await page.locator('#cmd-result', { hasText: /estop/i }).waitFor({ timeout: 15000 });
+      // The final reply (the page first says the command was sent).
+      await page.locator('#cmd-result', { hasText: /estop.*(accepted|refused|error|fail)/i }).waitFor({ timeout: 15000 });
       const t = await text('cmd-result');
       assert.match(t, /estop.*accepted/i, `the E-stop reply: ${t}`);
       return t;
