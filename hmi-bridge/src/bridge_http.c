@@ -17,6 +17,7 @@
 
 #include "bridge.h"
 #include "bridge_auth.h"
+#include "bridge_foxglove.h"
 
 #define CAPACITY_POINTS 121
 
@@ -435,6 +436,9 @@ bridge_err_t bridge_http_init(bridge_http_t *h, const bridge_config_t *cfg, brid
     int n = mg_get_server_ports(h->ctx, 4, ports);
     h->port = n > 0 ? ports[0].port : -1;
     bridge_stream_attach(stream, h->ctx, h->port);
+    /* A WebSocket on "/" with the subprotocol foxglove.websocket.v1: standard viewers. */
+    if (bridge_foxglove_attach(h->ctx, dds, cfg) != 0)
+        fprintf(stderr, "press-hmi-bridge: warning: Foxglove protocol not available\n");
     mg_set_request_handler(h->ctx, "/", h_static, h);
     bridge_conns_start(&h->conns, h->port);
     char msg[300];
@@ -456,6 +460,7 @@ void bridge_http_fini(bridge_http_t *h)
         bridge_conns_stop(&h->conns);
         mg_stop(h->ctx);
         h->ctx = NULL;
+        bridge_foxglove_detach();
         mg_exit_library();
         bridge_conns_fini(&h->conns);
     }
