@@ -628,6 +628,18 @@ void pdds_move_thread(const char *prog, const cpu_set_t *set)
                 strerror(errno));
 }
 
+int pdds_kernel_is_rt(void)
+{
+    FILE *f = fopen("/sys/kernel/realtime", "r");
+    int v = 0;
+    if (f != NULL) {
+        if (fscanf(f, "%d", &v) != 1)
+            v = 0;
+        fclose(f);
+    }
+    return v == 1;
+}
+
 const char *pdds_axis_state_name(press_AxisState s)
 {
     static const char *const names[] = {

@@ -10,6 +10,10 @@
 #                      client) against the real bridge and the fake runtime
 #   hmi_e2e_browser    headless Chromium against the real cell (press-plant, press-runtime,
 #                      press-hmi-bridge); skipped (77) while those programs are not built
+#   hmi_live_cell      headless Chromium on `press-cell --live --hmi`: E-stop, reset and start
+#                      from the page with the cell up (77 likewise)
+#   hmi_soak           (label soak, not in `make test`; `make soak`): the live cell for
+#                      SOAK_MINUTES (30) with the page, 3 DDS readers, uploads and commands
 # The browser tests need Debian's chromium and hmi-bridge/web/node_modules (.ci/install-deps).
 find_program(NODE_EXE node)
 
@@ -57,6 +61,16 @@ if(NODE_EXE)
   # tests get more time before ctest kills them (a kill limit, not a figure any test asserts).
   set_tests_properties(hmi_page hmi_operator hmi_rebind hmi_e2e_browser PROPERTIES TIMEOUT 400)
   set_tests_properties(hmi_e2e_browser PROPERTIES SKIP_RETURN_CODE 77)
+  # press-cell --live --hmi from the page: E-stop, ErrorStop and its alarm with the cell up, then
+  # Reset, Power on, Start back to stroking (tests/hmi/live_cell.js).
+  add_test(NAME hmi_live_cell COMMAND ${NODE_EXE} ${CMAKE_CURRENT_SOURCE_DIR}/hmi/live_cell.js)
+  set_tests_properties(hmi_live_cell PROPERTIES ENVIRONMENT "${HMI_TEST_ENV}" TIMEOUT 180
+    SKIP_RETURN_CODE 77 RESOURCE_LOCK hmi_browser)
+  # The shift-long soak: label soak, left out of `make test`, run by `make soak` (SOAK_MINUTES=3
+  # make soak for a short one).
+  add_test(NAME hmi_soak COMMAND ${NODE_EXE} ${CMAKE_CURRENT_SOURCE_DIR}/hmi/soak.js)
+  set_tests_properties(hmi_soak PROPERTIES ENVIRONMENT "${HMI_TEST_ENV}" TIMEOUT 7200
+    SKIP_RETURN_CODE 77 RESOURCE_LOCK hmi_browser LABELS soak)
   # Each browser test starts Chromium (heavy on 2 cores): never two at once.
   set_tests_properties(hmi_page hmi_operator hmi_rebind hmi_e2e_browser PROPERTIES RESOURCE_LOCK hmi_browser)
 endif()

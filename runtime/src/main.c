@@ -64,8 +64,33 @@ static void usage(FILE *f)
                "  [--state-dir DIR] [--record FILE.csv] [--profile FILE] [--period-us N] "
                "[--cpu N]\n"
                "  [--prio P] [--lockstep-timeout-ms N] [--watchdog-cycles N] [--max-cycles N]\n"
-               "  [--wait listener|waitset] [--lockstep-max-speed X] [--status-retention-s S]\n"
-               "  [--quiet]\n");
+               "  [--wait listener|waitset] [--lockstep-max-speed X] [--lockstep-resend-ms N]\n"
+               "  [--status-retention-s S] [--quiet]\n"
+               "\n"
+               "  --config FILE          the press (default config/press-50t.ini, $PRESS_CONFIG)\n"
+               "  --press ID             press id of every topic (default press-1)\n"
+               "  --domain N             DDS domain (default $PRESS_DOMAIN or 0)\n"
+               "  --mode M               lockstep (default: each cycle waits for the plant's\n"
+               "                         answer; a heartbeat every 100 ms at rest) or realtime\n"
+               "  --state-dir DIR        profile store (default $PRESS_STATE_DIR, else\n"
+               "                         /tmp/press-runtime/<press id>)\n"
+               "  --record FILE.csv      every state record as a CSV row\n"
+               "  --profile FILE         compile, store and activate a profile at start\n"
+               "  --period-us N          cycle period (default the config's [runtime] period_s)\n"
+               "  --cpu N                the CPU of the cycle (lockstep: and of DDS's threads)\n"
+               "  --prio P               realtime: SCHED_FIFO priority of the cycle (default 49)\n"
+               "  --lockstep-timeout-ms N  lockstep: wait for an answer (default 200 ms)\n"
+               "  --lockstep-resend-ms N lockstep: send an unanswered frame again every N ms\n"
+               "                         within the timeout (the plant answers a frame it ran\n"
+               "                         again without a new cycle; default 0: never)\n"
+               "  --watchdog-cycles N    cycles without fresh feedback that lose the link\n"
+               "                         (default the config's [runtime] watchdog_cycles)\n"
+               "  --max-cycles N         stop after N cycles\n"
+               "  --wait W               lockstep: listener (the cycle in Cyclone's callback,\n"
+               "                         default) or waitset\n"
+               "  --lockstep-max-speed X lockstep: at most X times real time (1: paced)\n"
+               "  --status-retention-s S how long a rejected upload's status is kept\n"
+               "  --quiet                fewer log lines\n");
     fputs(PDDS_OPTIONS_HELP, f);
 }
 
@@ -117,6 +142,8 @@ static int parse(int argc, char **argv, shell_opts_t *o)
             r = num(a, v, 1, 98, &x), o->prio = (int)x;
         else if (!strcmp(a, "--lockstep-timeout-ms"))
             r = num(a, v, 1, 10000, &x), o->lockstep_timeout_ms = (long)x;
+        else if (!strcmp(a, "--lockstep-resend-ms"))
+            r = num(a, v, 0, 10000, &x), o->lockstep_resend_ms = (long)x;
         else if (!strcmp(a, "--lockstep-max-speed"))
             r = num(a, v, 0, 1e6, &x), o->lockstep_max_speed = x;
         else if (!strcmp(a, "--watchdog-cycles"))

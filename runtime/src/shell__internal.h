@@ -29,7 +29,8 @@ typedef struct shell_opts {
     int cpu;        /* -1: no affinity */
     int prio;       /* SCHED_FIFO priority */
     long lockstep_timeout_ms;
-    double lockstep_max_speed;     /* lockstep: at most this many times real time (0: unlimited) */
+    long lockstep_resend_ms;   /* lockstep: an unanswered frame sent again after this (0: never) */
+    double lockstep_max_speed; /* lockstep: at most this many times real time (0: unlimited) */
     unsigned long long max_cycles; /* 0: unlimited (tests) */
     unsigned watchdog_cycles;      /* 0: the config's */
     int quiet;
@@ -79,12 +80,23 @@ typedef struct shell_lockstep {
     int waiting;        /* a frame is out and its answer not yet in */
     uint64_t pending;   /* that frame's cycle */
     int64_t sent_ns;    /* when it was (last) sent, monotonic */
+    int64_t first_ns;   /* when it was first sent (the answer timeout counts from here) */
     int64_t spacing_ns; /* --lockstep-max-speed: the least time between two frames (0: none) */
     press_DriveOutputs frame;
     rt_drive_in_t in;
     int have_in;
     int64_t written[SHELL_WRITE_RING]; /* wall-clock ns at which cycle k's frame was written */
+    /* The link supervised at rest: while no cycle runs the last frame goes out again every
+     * SHELL_HEARTBEAT_NS (the plant answers it without a simulated cycle); as many heartbeats in
+     * a row as the watchdog's cycles, each unanswered within the lockstep timeout, are a lost
+     * link: cycles run again, unanswered, until the watchdog trips. */
+    int hb_waiting;   /* a heartbeat is out */
+    int hb_answered;  /* an answer to the pending frame came (heartbeat or not) */
+    unsigned hb_miss; /* heartbeats in a row not answered in time */
+    int hb_lost;      /* hb_miss reached the watchdog's cycles */
+    int64_t hb_sent_ns;
 } shell_lockstep_t;
+#define SHELL_HEARTBEAT_NS 100000000LL
 
 typedef struct shell_truth shell_truth_t;
 
@@ -134,6 +146,8 @@ typedef struct shell {
     FILE *trace; /* $PRESS_RUNTIME_TRACE: cycle, echo, fresh, state per record (diagnosis) */
     unsigned long records_written;
     shell_truth_t *truth; /* the plant's truth joined into the recording (shell_truth.c) */
+    char alarm_msg[SUP_ALARM_COUNT][256]; /* the raised message of each active alarm */
+    char timing[96];                      /* RuntimeStatus.timing, made once */
 } shell_t;
 
 /* shell_rt.c: the lockstep exchange state (before the DDS entities: the DriveInputs reader is
@@ -156,6 +170,8 @@ int shell_record_open(shell_t *sh);
 int shell_nrt_poll(shell_t *sh);
 void shell_nrt_requests(shell_t *sh); /* request thread, one pass: events, commands, uploads */
 void shell_nrt_status(shell_t *sh);   /* RuntimeStatus (10 Hz) and the record flush */
+/* RuntimeStatus.timing: how the cycle is paced (mode, --lockstep-max-speed) and the kernel. */
+void shell_timing(const shell_t *sh, char *buf, size_t n);
 void shell_nrt_fini(shell_t *sh);
 /* shell_nrt.c, for shell_req.c: the store (the request thread's; callers change it under mu). */
 shell_profile_t *shell_find_profile(shell_t *sh, const char *name);

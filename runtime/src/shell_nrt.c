@@ -183,12 +183,23 @@ int shell_profile_figures(shell_t *sh, shell_profile_t *sp)
     return n == 0 ? 0 : -1;
 }
 
-static void write_active(shell_t *sh, const char *name)
+/* Names `name` as the active profile in the store (DIR/active, atomically): what a restarted
+ * runtime runs. Returns 0, or -1 with the reason in why. */
+static int store_active(shell_t *sh, const char *name, char *why, size_t wn)
 {
     char path[1100];
     snprintf(path, sizeof path, "%s/active", sh->state_dir);
-    if (fio_write_atomic(path, name, strlen(name)) != 0)
-        fprintf(stderr, "press-runtime: %s: %s\n", path, strerror(errno));
+    if (fio_write_atomic(path, name, strlen(name)) == 0)
+        return 0;
+    snprintf(why, wn, "the selection cannot be stored (%s: %s)", path, strerror(errno));
+    return -1;
+}
+
+static void write_active(shell_t *sh, const char *name)
+{
+    char why[1200];
+    if (store_active(sh, name, why, sizeof why) != 0)
+        fprintf(stderr, "press-runtime: %s\n", why);
 }
 
 static int json_only(const struct dirent *e)
@@ -292,6 +303,14 @@ static int accept_profile(shell_t *sh, const char *name, const char *text, size_
     if (!activate) {
         cam_fini(&cam);
         return 0;
+    }
+    /* The selection is stored before the core gets the profile: one that a restart would
+     * forget is refused, never taken silently. */
+    char why[1200];
+    if (store_active(sh, name, why, sizeof why) != 0) {
+        diag_add(d, "%s: stored, but not activated: %s", source, why);
+        cam_fini(&cam);
+        return 1;
     }
     rt_profile_t *p = rt_profile_new(&cam);
     if (p == NULL || rt_post_profile(&sh->rt, p) != 0) {
@@ -476,6 +495,11 @@ static void publish_alarm(shell_t *sh, const rt_event_t *e)
         sh->active_alarms |= 1u << (unsigned)e->alarm;
     else
         sh->active_alarms &= ~(1u << (unsigned)e->alarm);
+    /* The status carries the message of every active alarm: a client that joins late gets it
+     * with the status, whatever the Alarm history (64 samples, info events among them) kept. */
+    if ((unsigned)e->alarm < SUP_ALARM_COUNT)
+        pdds_strlcpy(sh->alarm_msg[e->alarm], e->active ? a.message : "",
+                     sizeof sh->alarm_msg[e->alarm]);
     pthread_mutex_unlock(&sh->mu);
 }
 
@@ -606,7 +630,17 @@ static void on_command(shell_t *sh, const press_PressCommand *pc)
             publish_result(sh, &c, 0, reason, st);
             return;
         }
+        /* Stored first (what a restart runs), then handed over; the old name is put back when
+         * the hand-over fails. */
+        if (store_active(sh, name, why, sizeof why) != 0) {
+            snprintf(reason, sizeof reason, "select refused: %.150s; '%.63s' stays active", why,
+                     sh->active[0] ? sh->active : "none");
+            publish_result(sh, &c, 0, reason, st);
+            return;
+        }
         if (post_stored(sh, sp, why, sizeof why) != 0) {
+            if (sh->active[0] != '\0')
+                write_active(sh, sh->active);
             snprintf(reason, sizeof reason, "select refused: %.230s", why);
             publish_result(sh, &c, 0, reason, st);
             return;
@@ -740,6 +774,20 @@ void shell_nrt_requests(shell_t *sh)
     }
 }
 
+void shell_timing(const shell_t *sh, char *buf, size_t n)
+{
+    const char *kernel = pdds_kernel_is_rt() ? "PREEMPT_RT kernel" : "kernel without PREEMPT_RT";
+    double x = sh->o.lockstep_max_speed;
+    if (!sh->lockstep)
+        snprintf(buf, n, "realtime: %.0f Hz clocks (%s)", 1.0 / sh->rt.period_s, kernel);
+    else if (x > 0.999 && x < 1.001)
+        snprintf(buf, n, "lockstep paced to real time (%s)", kernel);
+    else if (x > 0)
+        snprintf(buf, n, "lockstep at most %.3g x real time (%s)", x, kernel);
+    else
+        snprintf(buf, n, "lockstep as fast as the plant answers (%s)", kernel);
+}
+
 void shell_nrt_status(shell_t *sh)
 {
     shell_stats_t *st = sh->stats;
@@ -762,9 +810,22 @@ void shell_nrt_status(shell_t *sh)
     pdds_strlcpy(s.active_profile, sh->active, sizeof s.active_profile);
     pdds_strlcpy(s.queued_profile, sh->queued, sizeof s.queued_profile);
     s.spm = sh->active[0] != '\0' ? sh->active_spm : 0.0;
-    for (unsigned a = 1; a < SUP_ALARM_COUNT && s.n_alarms < 8; a++)
-        if (sh->active_alarms & (1u << a))
-            s.active_alarms[s.n_alarms++] = a;
+    size_t used = 0;
+    for (unsigned a = 1; a < SUP_ALARM_COUNT && s.n_alarms < 8; a++) {
+        if (!(sh->active_alarms & (1u << a)))
+            continue;
+        s.active_alarms[s.n_alarms++] = a;
+        int w = snprintf(s.alarm_messages + used, sizeof s.alarm_messages - used, "%s\n",
+                         sh->alarm_msg[a][0] ? sh->alarm_msg[a] : sup_alarm_name((sup_alarm_t)a));
+        if (w > 0 && (size_t)w < sizeof s.alarm_messages - used)
+            used += (size_t)w;
+        else
+            s.alarm_messages[used] = '\0'; /* a line that does not fit is left out whole */
+    }
+    s.lockstep_max_speed = sh->lockstep ? sh->o.lockstep_max_speed : 0.0;
+    if (sh->timing[0] == '\0')
+        shell_timing(sh, sh->timing, sizeof sh->timing);
+    pdds_strlcpy(s.timing, sh->timing, sizeof s.timing);
     stored_list(sh, s.stored_profiles, sizeof s.stored_profiles);
     pthread_mutex_unlock(&sh->mu);
     s.stats.cycles = atomic_load(&st->cycles);

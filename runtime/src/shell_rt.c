@@ -171,7 +171,7 @@ static void ls_send(shell_t *sh, shell_lockstep_t *ls)
     ls->written[out.cycle % SHELL_WRITE_RING] = wall_ns();
     ls->pending = out.cycle;
     ls->waiting = 1;
-    ls->sent_ns = t1;
+    ls->sent_ns = ls->first_ns = t1;
     dds_write(sh->wr_out, &ls->frame);
     shell_stats_reset_if_requested(st);
 }
@@ -182,6 +182,8 @@ static int ls_take(shell_t *sh, shell_lockstep_t *ls)
     int hit = 0;
     if (take_inputs(sh, &ls->in, ls->pending, &hit, ls->written))
         ls->have_in = 1;
+    if (hit)
+        ls->hb_answered = 1; /* also the answer to a heartbeat */
     return ls->waiting && hit;
 }
 
@@ -235,6 +237,47 @@ static void ls_wait(shell_t *sh, shell_lockstep_t *ls, dds_entity_t ws, int64_t 
         ls->waiting = 0;
 }
 
+/* While the core rests (no cycle runs): the heartbeat. Sends the last frame again every
+ * SHELL_HEARTBEAT_NS; one unanswered for timeout_ns is missed, and as many missed in a row as
+ * the watchdog's cycles (a stall of the machine delays an answer, a dead plant never gives one)
+ * return 1: the link is lost, cycles must run for the watchdog to see it, until the link is
+ * down or an answer comes. */
+static int ls_heartbeat_lost(shell_t *sh, shell_lockstep_t *ls, int64_t timeout_ns)
+{
+    if (!sh->rt.link_up) {
+        ls->hb_lost = ls->hb_waiting = 0;
+        ls->hb_miss = 0;
+        return 0;
+    }
+    if (!ls->listener)
+        (void)ls_take(sh, ls);
+    int64_t now = now_ns();
+    if (ls->hb_answered) {
+        ls->hb_answered = 0;
+        ls->hb_waiting = 0;
+        ls->hb_miss = 0;
+        ls->hb_lost = 0;
+    }
+    if (ls->hb_lost)
+        return 1;
+    if (ls->hb_waiting && now - ls->hb_sent_ns > timeout_ns) {
+        ls->hb_waiting = 0;
+        if (++ls->hb_miss >= sh->rt.sup.lim.watchdog_cycles) {
+            ls->hb_lost = 1;
+            return 1;
+        }
+    }
+    int64_t last = ls->hb_sent_ns > ls->sent_ns ? ls->hb_sent_ns : ls->sent_ns;
+    if (!ls->hb_waiting && now - last >= SHELL_HEARTBEAT_NS) {
+        ls->hb_answered = 0;
+        ls->hb_waiting = 1;
+        ls->hb_sent_ns = now;
+        ls->written[ls->pending % SHELL_WRITE_RING] = wall_ns();
+        dds_write(sh->wr_out, &ls->frame);
+    }
+    return 0;
+}
+
 static void run_lockstep(shell_t *sh)
 {
     shell_lockstep_t *ls = &sh->ls;
@@ -245,10 +288,17 @@ static void run_lockstep(shell_t *sh)
         dds_waitset_attach(ws, rc, sh->rd_in);
     }
     int64_t timeout_ns = sh->o.lockstep_timeout_ms * 1000000LL;
+    int64_t resend_ns = sh->o.lockstep_resend_ms * 1000000LL;
     pthread_mutex_lock(&ls->mu);
     while (!done(sh)) {
         if (ls->waiting) {
+            int64_t give_up = ls->first_ns + timeout_ns;
             int64_t deadline = ls->sent_ns + (sh->rt.link_up ? timeout_ns : LINKUP_RESEND_NS);
+            if (sh->rt.link_up) {
+                deadline = give_up;
+                if (resend_ns > 0 && ls->sent_ns + resend_ns < deadline)
+                    deadline = ls->sent_ns + resend_ns;
+            }
             if (now_ns() < deadline) {
                 ls_wait(sh, ls, ws, deadline);
                 if (!ls->waiting && ls_may_run(sh) && !ls_early(ls))
@@ -263,10 +313,19 @@ static void run_lockstep(shell_t *sh)
                 dds_write(sh->wr_out, &ls->frame);
                 continue;
             }
+            /* --lockstep-resend-ms: within the timeout the frame goes out again (lost on the way
+             * there, the plant runs it now; its answer lost, the plant answers it again without
+             * a new cycle): in lockstep a lost message only delays the exchange. */
+            if (sh->rt.link_up && resend_ns > 0 && now_ns() < give_up) {
+                ls->sent_ns = now_ns();
+                dds_write(sh->wr_out, &ls->frame);
+                continue;
+            }
             ls->waiting = 0; /* a lost frame: the next cycle runs on the feedback it has */
         }
         int matched = plant_matched(sh);
-        if (rt_quiescent(&sh->rt) && !(matched && !sh->rt.link_up)) {
+        if (rt_quiescent(&sh->rt) && !(matched && !sh->rt.link_up) &&
+            !ls_heartbeat_lost(sh, ls, timeout_ns)) {
             rt_idle(&sh->rt);
             ls_sleep_1ms(ls);
             continue;
@@ -279,7 +338,9 @@ static void run_lockstep(shell_t *sh)
             continue;
         }
         ls_send(sh, ls);
-        if (!matched) {
+        if (!matched || ls->hb_lost) {
+            /* No plant to wait for: the cycle runs on a 1 ms clock, its frames unanswered (the
+             * watchdog counts them). */
             ls->waiting = 0;
             ls_sleep_1ms(ls);
             (void)take_inputs(sh, &ls->in, ls->pending, &(int){0}, NULL);
