@@ -26,3 +26,21 @@ foreach(t test_cell_lockstep test_cell_child_killed test_cell_exit_codes test_pr
   set_tests_properties(${t} PROPERTIES TIMEOUT 120 ENVIRONMENT "PRESS_SOURCE_DIR=${PRESS_SOURCE_DIR}")
 endforeach()
 endif()
+
+# Die protection (issue 16): a double blank stops stroke 7; 100 strokes with scatter do not trip
+# (about a minute alone in lockstep: a longer timeout).
+if(TARGET press-runtime AND TARGET press-plant)
+foreach(v double_blank scatter)
+  set(arg "")
+  if(v STREQUAL scatter)
+    set(arg --scatter)
+  endif()
+  add_test(NAME test_cell_die_protection_${v}
+           COMMAND ${CMAKE_BINARY_DIR}/bin/test_cell_tool domain bash
+                   ${CMAKE_CURRENT_SOURCE_DIR}/test_cell_die_protection.sh ${CMAKE_BINARY_DIR}/bin
+                   ${PRESS_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/test_cell_die_protection_${v}
+                   ${arg})
+  set_tests_properties(test_cell_die_protection_${v} PROPERTIES TIMEOUT 400
+                       ENVIRONMENT "PRESS_SOURCE_DIR=${PRESS_SOURCE_DIR}")
+endforeach()
+endif()

@@ -64,6 +64,10 @@ static void test_cfg_second_press_is_describable(void **state)
     assert_string_equal(c.name, "press-25t-compact");
     assert_near(cfg_stroke_m(&c), 0.12, 1e-12);
     assert_true(c.nominal_force_N < 3e5);
+    /* It has no [die_protection]: the defaults of that optional section. */
+    assert_near(c.diepro.enabled, 1.0, 0.0);
+    assert_near(c.diepro.learn_strokes, 4.0, 0.0);
+    assert_near(c.diepro.min_band_ratio, 0.25, 0.0);
 }
 
 /* One edit of the reference text (replace `from` by `to`) and the message the loader must give. */
@@ -105,6 +109,12 @@ static const bad_case_t bad[] = {
     {"negative force", "0, 110000, 188000", "0, -110000, 188000",
      "forces_N item 2 = -110000: must be >= 0"},
     {"not ini", "[press]", "[press\n", "not an INI line"},
+    {"optional flag not 0/1", "enabled = 1                     ; 1 on",
+     "enabled = 2                     ; 1 on", "[die_protection] enabled = 2: must be 0 or 1"},
+    {"optional count", "learn_strokes = 4 ", "learn_strokes = 0 ",
+     "[die_protection] learn_strokes = 0: must be a whole number >= 1"},
+    {"optional unknown key", "[die_protection]", "[die_protection]\nk_sigmaa = 3",
+     "[die_protection] k_sigmaa: unknown key"},
 };
 
 static void test_cfg_every_rule_has_a_named_error(void **state)

@@ -19,6 +19,7 @@ typedef enum rule {
     R_NONNEG, /* >= 0 */
     R_EFF,    /* (0, 1] */
     R_COUNT,  /* whole number >= 1 */
+    R_BOOL,   /* 0 or 1 */
 } rule_t;
 
 static const char *rule_text[] = {
@@ -26,6 +27,7 @@ static const char *rule_text[] = {
     [R_NONNEG] = "must be >= 0",
     [R_EFF] = "must be in (0, 1]",
     [R_COUNT] = "must be a whole number >= 1",
+    [R_BOOL] = "must be 0 or 1",
 };
 
 typedef struct key {
@@ -89,6 +91,28 @@ static const cfg_key_t keys[] = {
 };
 #define N_KEYS (sizeof keys / sizeof keys[0])
 
+/* Keys that may be left out: their defaults apply (a config written before they existed keeps
+ * working). Same rules and messages as the required ones. */
+typedef struct opt_key {
+    cfg_key_t key;
+    double dflt;
+} opt_key_t;
+
+#define O(sec, nm, field, rl, d)                                                                   \
+    {                                                                                              \
+        K(sec, nm, field, rl), d                                                                   \
+    }
+
+static const opt_key_t opt_keys[] = {
+    O("die_protection", "enabled", diepro.enabled, R_BOOL, 1.0),
+    O("die_protection", "learn_strokes", diepro.learn_strokes, R_COUNT, 4.0),
+    O("die_protection", "k_sigma", diepro.k_sigma, R_POS, 4.0),
+    O("die_protection", "min_band_N", diepro.min_band_N, R_POS, 25000.0),
+    O("die_protection", "min_band_ratio", diepro.min_band_ratio, R_NONNEG, 0.25),
+    O("die_protection", "height_max_m", diepro.height_max_m, R_POS, 0.05),
+};
+#define N_OPT_KEYS (sizeof opt_keys / sizeof opt_keys[0])
+
 static const char *stage_keys[] = {"name", "ratio", "efficiency", "inertia_kgm2"};
 #define N_STAGE_KEYS 4
 
@@ -97,6 +121,7 @@ typedef struct parse_ctx {
     cfg_press_t *out;
     diag_t *diag;
     unsigned char seen[N_KEYS];
+    unsigned char opt_seen[N_OPT_KEYS];
     unsigned char stage_seen[DRV_MAX_STAGES][N_STAGE_KEYS];
     int stage_present[DRV_MAX_STAGES];
     int press_name_seen, motor_name_seen, wp_h_seen, wp_f_seen, wp_nh, wp_nf;
@@ -150,6 +175,9 @@ static int check_rule(parse_ctx_t *c, const char *sec, const char *name, const c
     case R_COUNT:
         ok = x >= 1.0 && floor(x) == x;
         break;
+    case R_BOOL:
+        ok = x == 0.0 || x == 1.0;
+        break;
     }
     if (!ok)
         diag_add(c->diag, "%s: [%s] %s = %s: %s", c->src, sec, name, v, rule_text[r]);
@@ -190,6 +218,20 @@ static int parse_list(parse_ctx_t *c, const char *sec, const char *name, const c
 static void copy_name(char *dst, size_t n, const char *v)
 {
     snprintf(dst, n, "%s", v);
+}
+
+/* A numeric key's value: counted (twice is a problem), parsed, checked against its rule, set. */
+static void set_key(parse_ctx_t *c, const cfg_key_t *k, unsigned char *seen, const char *v)
+{
+    if ((*seen)++)
+        diag_add(c->diag, "%s: [%s] %s: given twice", c->src, k->section, k->name);
+    double x;
+    if (parse_number(v, &x) != 0) {
+        diag_add(c->diag, "%s: [%s] %s = '%s': not a number", c->src, k->section, k->name, v);
+        return;
+    }
+    if (check_rule(c, k->section, k->name, v, x, k->rule))
+        *(double *)((char *)c->out + k->offset) = x;
 }
 
 static int on_entry(void *user, const char *sec, const char *name, const char *v)
@@ -258,21 +300,23 @@ static int on_entry(void *user, const char *sec, const char *name, const char *v
         return 1;
     }
     int known_section = strcmp(sec, "workpiece") == 0;
+    for (size_t i = 0; i < N_OPT_KEYS; i++) {
+        const cfg_key_t *k = &opt_keys[i].key;
+        if (strcmp(sec, k->section) != 0)
+            continue;
+        known_section = 1;
+        if (strcmp(name, k->name) != 0)
+            continue;
+        set_key(c, k, &c->opt_seen[i], v);
+        return 1;
+    }
     for (size_t i = 0; i < N_KEYS; i++) {
         if (strcmp(sec, keys[i].section) != 0)
             continue;
         known_section = 1;
         if (strcmp(name, keys[i].name) != 0)
             continue;
-        if (c->seen[i]++)
-            diag_add(c->diag, "%s: [%s] %s: given twice", c->src, sec, name);
-        double x;
-        if (parse_number(v, &x) != 0) {
-            diag_add(c->diag, "%s: [%s] %s = '%s': not a number", c->src, sec, name, v);
-            return 1;
-        }
-        if (check_rule(c, sec, name, v, x, keys[i].rule))
-            *(double *)((char *)c->out + keys[i].offset) = x;
+        set_key(c, &keys[i], &c->seen[i], v);
         return 1;
     }
     if (known_section)
@@ -361,6 +405,8 @@ int cfg_parse(const char *text, const char *source, cfg_press_t *out, diag_t *di
     c.src = source;
     c.out = out;
     c.diag = diag;
+    for (size_t i = 0; i < N_OPT_KEYS; i++)
+        *(double *)((char *)out + opt_keys[i].key.offset) = opt_keys[i].dflt;
     int before = diag->count;
     int rc = ini_parse_string(text, on_entry, &c);
     if (rc > 0)

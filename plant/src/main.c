@@ -9,6 +9,7 @@
  *               [--freeze-after N] [--fault-at-cycle N [--fault-code X]]
  *               [--encoder-noise-counts N] [--ram-noise-nm N] [--mismatch-pct P]
  *               [--force-scale K] [--no-blank] [--scatter-pct P] [--seed N]
+ *               [--double-blank-at-stroke N]
  *               [--initial-angle RAD] [--encoder-offset COUNTS] [--max-cycles N] [--quiet]
  *               [--wait listener|waitset] [--cpu N]
  *
@@ -51,6 +52,7 @@ typedef struct opts {
     unsigned long delay_cycles;
     unsigned long long freeze_after, fault_at_cycle, max_cycles, seed;
     unsigned fault_code;
+    unsigned long double_blank_at_stroke;
 } opts_t;
 
 /* Link-level injection state of the shell (drop, delay, freeze). */
@@ -84,6 +86,8 @@ static void usage(FILE *f)
                "  [--fault-at-cycle N [--fault-code X]] [--encoder-noise-counts N] "
                "[--ram-noise-nm N]\n"
                "  [--mismatch-pct P] [--force-scale K] [--no-blank] [--scatter-pct P] [--seed N]\n"
+               "  [--double-blank-at-stroke N]  the workpiece force doubles in stroke N (counted\n"
+               "                              from the first blank the ram meets, 1 = the first)\n"
                "  [--pd-loss-cycles N] (override [drive] pd_loss_cycles)\n"
                "  [--initial-angle RAD] [--encoder-offset COUNTS] [--max-cycles N] [--quiet]\n"
                "  [--wait listener|waitset]   lockstep: answer inside Cyclone's data-available\n"
@@ -150,6 +154,8 @@ static int parse(int argc, char **argv, opts_t *o)
             r = num(a, v, 0, 100, &o->force_scale);
         else if (!strcmp(a, "--scatter-pct"))
             r = num(a, v, 0, 100, &o->scatter_pct);
+        else if (!strcmp(a, "--double-blank-at-stroke"))
+            r = num(a, v, 1, 1e9, &x), o->double_blank_at_stroke = (unsigned long)x;
         else if (!strcmp(a, "--seed"))
             r = num(a, v, 0, 1e18, &x), o->seed = (unsigned long long)x;
         else if (!strcmp(a, "--initial-angle"))
@@ -237,6 +243,7 @@ static int setup_plant(const opts_t *o, cfg_press_t *cfg, plant_config_t *pc)
     f->seed = o->seed;
     f->fault_at_cycle = o->fault_at_cycle;
     f->fault_code = (uint16_t)o->fault_code;
+    f->double_blank_at_stroke = o->double_blank_at_stroke;
     return 0;
 }
 

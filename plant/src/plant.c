@@ -178,6 +178,10 @@ static void new_blank(plant_t *p, double s)
     p->wp_s_min = s;
     p->wp_F_min = 0.0;
     p->wp_factor = 1.0 + p->cfg.faults.scatter_pct / 100.0 * rng_sym(&p->rng);
+    p->wp_blanks++;
+    if (p->cfg.faults.double_blank_at_stroke != 0 &&
+        p->wp_blanks == p->cfg.faults.double_blank_at_stroke)
+        p->wp_factor *= 2.0; /* two blanks on top of each other: twice the force */
 }
 
 /* Loading along the scenario below the lowest point reached; elastic unloading above it. */

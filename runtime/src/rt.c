@@ -43,6 +43,7 @@ rt_err_t rt_init(rt_t *rt, const cfg_press_t *cfg, double period_s)
     rt->home_lim.j_max = cfg->runtime.home_jerk_rad_s3;
     cia402_init(&rt->drive);
     sup_init(&rt->sup, &rt->cfg);
+    diepro_init(&rt->diepro, &rt->cfg.diepro);
     if (spsc_init(&rt->cmds, sizeof(rt_command_t), RT_COMMAND_RING) != 0 ||
         spsc_init(&rt->events, sizeof(rt_event_t), RT_EVENT_RING) != 0 ||
         spsc_init(&rt->records, sizeof(rt_record_t), RT_RECORD_RING) != 0 ||
@@ -151,8 +152,16 @@ static void retire(rt_t *rt, rt_profile_t *p)
         (void)spsc_push(&rt->prof_out, &p);
 }
 
+/* A profile became active: what was learned for the last one does not hold for it. */
+static void learned_reset(rt_t *rt)
+{
+    diepro_reset(&rt->diepro);
+}
+
 static void profile_event(rt_t *rt, rt_event_kind_t kind, const rt_profile_t *p)
 {
+    if (kind == RT_EV_PROFILE_ACTIVE)
+        learned_reset(rt);
     rt_event_t e;
     memset(&e, 0, sizeof e);
     e.kind = kind;
@@ -162,7 +171,8 @@ static void profile_event(rt_t *rt, rt_event_kind_t kind, const rt_profile_t *p)
     push_event(rt, &e);
 }
 
-static void alarm_event(rt_t *rt, sup_alarm_t a, int active, double value, double limit, double h)
+static void alarm_event(rt_t *rt, sup_alarm_t a, int active, double value, double limit, double h,
+                        double limit_lo)
 {
     rt_event_t e;
     memset(&e, 0, sizeof e);
@@ -172,6 +182,7 @@ static void alarm_event(rt_t *rt, sup_alarm_t a, int active, double value, doubl
     e.value = value;
     e.limit = limit;
     e.height_m = h;
+    e.limit_lo = limit_lo;
     push_event(rt, &e);
 }
 
@@ -208,7 +219,7 @@ static void error_stop(rt_t *rt, const sup_trip_t *t)
     uint32_t bit = 1u << (unsigned)t->alarm;
     if (!(rt->alarms & bit)) {
         rt->alarms |= bit;
-        alarm_event(rt, t->alarm, 1, t->value, t->limit, t->height_m);
+        alarm_event(rt, t->alarm, 1, t->value, t->limit, t->height_m, t->limit_lo);
     }
     if (rt->state != PLC_ERROR_STOP) {
         rt->state = PLC_ERROR_STOP;
@@ -322,6 +333,7 @@ static void begin_cam(rt_t *rt)
     rt->motion = RT_M_CAM;
     rt->state = PLC_SYNCHRONIZED_MOTION;
     rt->start_after_move = 0;
+    diepro_stroke_begin(&rt->diepro);
 }
 
 /* The run-up into a cam that starts with crank speed w0 and acceleration al0: the time reverse
@@ -461,7 +473,7 @@ static void apply_command(rt_t *rt, const rt_command_t *c)
          * Disabled (and powers up again if power is still requested). */
         for (unsigned a = 1; a < SUP_ALARM_COUNT; a++)
             if (rt->alarms & (1u << a))
-                alarm_event(rt, (sup_alarm_t)a, 0, 0, 0, rt->s_act);
+                alarm_event(rt, (sup_alarm_t)a, 0, 0, 0, rt->s_act, 0);
         rt->alarms = 0;
         rt->no_drive_cycles = 0;
         rt->reset_cycles = 0;
@@ -589,6 +601,7 @@ static void move_done(rt_t *rt)
 static void stroke_end(rt_t *rt)
 {
     rt->stroke_count++;
+    diepro_stroke_end(&rt->diepro, 1); /* a stroke with a trip never gets here */
     if (!rt->continuous && rt->strokes_left > 0)
         rt->strokes_left--;
     int more = !rt->stop_at_end && (rt->continuous || rt->strokes_left > 0);
@@ -915,6 +928,17 @@ static void make_feedforward(rt_t *rt)
     }
 }
 
+/* In ErrorStop the setpoint follows the actual position and no feedforward is sent. */
+static void stop_setpoints(rt_t *rt)
+{
+    if (rt->state == PLC_ERROR_STOP) {
+        rt->motion = RT_M_NONE;
+        rt->sp_end.th = rt->sp_mid.th = rt->th_act;
+        rt->sp_end.w = rt->sp_end.al = rt->sp_mid.w = rt->sp_mid.al = 0.0;
+        rt->tau_ff = 0.0;
+    }
+}
+
 /* 7. Supervision: following errors (ram encoder, motor), torque saturation, tonnage envelope
  *    against ram height, overspeed. A trip is ErrorStop with a quick stop in this cycle. */
 static void supervise(rt_t *rt, rt_cyc_t *c)
@@ -960,11 +984,19 @@ static void supervise(rt_t *rt, rt_cyc_t *c)
         if (sup_check(&rt->sup, &si, &tr))
             error_stop(rt, &tr);
     }
-    if (rt->state == PLC_ERROR_STOP) {
-        rt->motion = RT_M_NONE;
-        rt->sp_end.th = rt->sp_mid.th = rt->th_act;
-        rt->sp_end.w = rt->sp_end.al = rt->sp_mid.w = rt->sp_mid.al = 0.0;
-        rt->tau_ff = 0.0;
+    stop_setpoints(rt);
+}
+
+/* 7b. Die protection (diepro.h): the force of the down stroke against the envelope learned from
+ *     the profile's first strokes; leaving it is ErrorStop in this cycle, like a trip of 7. */
+static void protect_die(rt_t *rt, const rt_cyc_t *c)
+{
+    sup_trip_t tr;
+    if (rt->state == PLC_ERROR_STOP || !rt->force_valid || !rt->ref->cam || !(c->v_cmd < 0.0))
+        return;
+    if (diepro_sample(&rt->diepro, rt->s_act, rt->force_meas, &tr)) {
+        error_stop(rt, &tr);
+        stop_setpoints(rt);
     }
 }
 
@@ -1072,6 +1104,7 @@ void rt_cycle(rt_t *rt, const rt_drive_in_t *in, rt_drive_out_t *out)
     make_setpoints(rt, &c);     /* 5. target and mid-cycle setpoints */
     make_feedforward(rt);       /* 6. velocity and torque offsets, Eq. (7) + (13) */
     supervise(rt, &c);          /* 7. following errors, torque, tonnage, speed */
+    protect_die(rt, &c);        /* 7b. the force against the learned envelope */
     write_outputs(rt, &c, out); /* 8. controlword, target, offsets */
     record_state(rt, &c);       /* 9. the snapshot for the non-realtime side */
     end_cycle(rt, &c);          /* 10. history and clocks advance */

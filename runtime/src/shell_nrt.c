@@ -388,7 +388,8 @@ static void publish_alarm(shell_t *sh, const rt_event_t *e)
     alarm_head(sh, e, e->alarm, &a);
     a.active = e->active != 0;
     if (e->active)
-        sup_format(a.message, sizeof a.message, e->alarm, e->value, e->limit, e->height_m);
+        sup_format_band(a.message, sizeof a.message, e->alarm, e->value, e->limit_lo, e->limit,
+                        e->height_m);
     else
         snprintf(a.message, sizeof a.message, "%s cleared by reset", sup_alarm_name(e->alarm));
     dds_write(sh->wr_alarm, &a);

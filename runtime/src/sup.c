@@ -193,3 +193,14 @@ size_t sup_format(char *buf, size_t n, sup_alarm_t a, double value, double limit
     }
     return k < 0 ? 0 : (size_t)k;
 }
+
+size_t sup_format_band(char *buf, size_t n, sup_alarm_t a, double value, double limit_lo,
+                       double limit, double height_m)
+{
+    if (a != SUP_DIE_PROTECTION)
+        return sup_format(buf, n, a, value, limit, height_m);
+    int k = snprintf(buf, n, "%s: %.1f kN outside the band %.1f .. %.1f kN at ram height %.3f mm",
+                     sup_alarm_name(a), value * 1e-3, limit_lo * 1e-3, limit * 1e-3,
+                     height_m * 1e3);
+    return k < 0 ? 0 : (size_t)k;
+}

@@ -57,6 +57,18 @@ typedef struct cfg_workpiece {
     double contact_height_m; /* highest height with force */
 } cfg_workpiece_t;
 
+/* Die protection (tonnage signature, runtime/diepro.h): the force envelope against ram height
+ * learned from the first learn_strokes good strokes of a profile. Optional section
+ * [die_protection]; every key has a default (config/press-50t.ini). */
+typedef struct cfg_diepro {
+    double enabled;        /* 1 on, 0 off */
+    double learn_strokes;  /* good strokes learned before the envelope is armed */
+    double k_sigma;        /* band half-width = k sigma of the learned strokes, at least... */
+    double min_band_N;     /* ...this many newtons... */
+    double min_band_ratio; /* ...and this fraction of the learned mean force */
+    double height_max_m;   /* watched below this ram height only */
+} cfg_diepro_t;
+
 typedef struct cfg_press {
     char name[64];
     char source[256];       /* the file it came from */
@@ -66,6 +78,7 @@ typedef struct cfg_press {
     cfg_drive_t drive;
     cfg_runtime_t runtime;
     cfg_workpiece_t workpiece;
+    cfg_diepro_t diepro; /* [die_protection], optional */
 } cfg_press_t;
 
 /* Parses `text` (a whole INI file; `source` names it in messages). Returns 0 when valid, or the

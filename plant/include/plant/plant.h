@@ -232,6 +232,9 @@ typedef struct plant_faults {
     uint64_t seed;               /* PRNG seed (noise and scatter); deterministic */
     uint64_t fault_at_cycle;     /* 0 = never; else raise PLANT_ERR_INJECTED at that cycle */
     uint16_t fault_code;         /* code for the injected fault (0 = PLANT_ERR_INJECTED) */
+    /* 0 = never; else the workpiece force doubles in this stroke (a double blank, for the die
+     * protection), strokes counted as the blanks the ram meets from the plant's start. */
+    unsigned long double_blank_at_stroke;
 } plant_faults_t;
 
 typedef struct plant_config {
@@ -316,6 +319,7 @@ typedef struct plant {
     double i2t_rate;          /* dt / i2t time constant */
     int wp_seg;               /* force curve segment of the last lookup */
     int ref_was_fresh;        /* the last cycle's target came in a frame (not extrapolated) */
+    unsigned long wp_blanks;  /* blanks met so far (strokes through the contact height) */
 } plant_t;
 
 /* Initialises the plant at rest at cfg->initial_crank_angle_rad, drive in Not ready to switch

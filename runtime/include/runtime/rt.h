@@ -31,6 +31,7 @@
 #include "press/cfg.h"
 #include "press/traj.h"
 #include "runtime/cia402.h"
+#include "runtime/diepro.h"
 #include "runtime/plc.h"
 #include "runtime/spsc.h"
 #include "runtime/sup.h"
@@ -113,6 +114,7 @@ typedef struct rt_event {
     double value, limit, height_m;
     /* RT_EV_PROFILE_*: the name; value is its strokes per minute */
     char name[CAM_NAME_LEN];
+    double limit_lo; /* RT_EV_ALARM with a band (SUP_DIE_PROTECTION): its lower edge */
 } rt_event_t;
 
 /* One cycle's snapshot (the fields of PressState, then the runtime's own). */
@@ -264,6 +266,9 @@ typedef struct rt {
     int stop_at_end;
     int start_after_move; /* a move to the profile start precedes the cam */
     unsigned long stroke_count;
+
+    /* Learned from stroke to stroke (issue 16): the die protection's envelope (diepro.h). */
+    diepro_t diepro;
 } rt_t;
 
 typedef enum rt_err {

@@ -33,7 +33,8 @@
     X(SUP_HOMING_FAILED, 11, 2, "homing failed")                                                   \
     X(SUP_DRIVE_LOST_POWER, 12, 2, "drive left Operation enabled")                                 \
     X(SUP_PROFILE_QUEUED, 13, 0, "profile queued for the next TDC")                                \
-    X(SUP_PROFILE_ACTIVE, 14, 0, "profile active")
+    X(SUP_PROFILE_ACTIVE, 14, 0, "profile active")                                                \
+    X(SUP_DIE_PROTECTION, 15, 2, "die protection: force outside the learned envelope")
 
 #define SUP_ALARM_ENUM(code, num, sev, name) code = num,
 typedef enum sup_alarm { SUP_ALARMS(SUP_ALARM_ENUM) SUP_ALARM_COUNT } sup_alarm_t;
@@ -89,6 +90,7 @@ typedef struct sup_input {
 typedef struct sup_trip {
     sup_alarm_t alarm;
     double value, limit, height_m;
+    double limit_lo; /* a band's lower edge (SUP_DIE_PROTECTION: limit is its upper edge) */
 } sup_trip_t;
 
 typedef struct sup {
@@ -125,5 +127,10 @@ int sup_check(sup_t *s, const sup_input_t *in, sup_trip_t *trip);
 
 /* "ram following error 0.612 mm exceeds the window 0.500 mm at ram height 12.300 mm". */
 size_t sup_format(char *buf, size_t n, sup_alarm_t a, double value, double limit, double height_m);
+/* The same for an alarm with a band [limit_lo, limit] (SUP_DIE_PROTECTION): "die protection:
+ * force outside the learned envelope: 231.4 kN outside the band 98.2 .. 131.6 kN at ram height
+ * 30.000 mm"; any other alarm as sup_format. */
+size_t sup_format_band(char *buf, size_t n, sup_alarm_t a, double value, double limit_lo,
+                       double limit, double height_m);
 
 #endif
