@@ -304,6 +304,7 @@ static const char *const cmd_words[] = {
     [press_CMD_RESET] = "reset",
     [press_CMD_SELECT] = "select",
     [press_CMD_RESET_STATS] = "reset-stats",
+    [press_CMD_LEARN] = "learn",
 };
 
 const char *client_command_str(press_CommandKind k)

@@ -39,7 +39,8 @@ static void usage(FILE *f)
     fprintf(f,
             "usage: pressctl upload FILE [--activate]\n"
             "       pressctl cmd power-on|power-off|home|start [--strokes N|--continuous]|stop|\n"
-            "                    halt|quick-stop|estop|reset|select NAME|reset-stats\n"
+            "                    halt|quick-stop|estop|reset|select NAME|reset-stats|\n"
+            "                    learn on|off|reset\n"
             "       pressctl status [--json]\n"
             "       pressctl watch [--seconds S]\n"
             "       pressctl record --seconds S --out FILE.csv\n"
@@ -195,7 +196,15 @@ static int do_cmd(client_t *c, const args_t *a)
         fprintf(stderr, "pressctl cmd select: needs the profile NAME\n");
         return 2;
     }
-    if (kind != press_CMD_SELECT && a->n_pos != 1) {
+    int has_arg = kind == press_CMD_SELECT || kind == press_CMD_LEARN;
+    if (kind == press_CMD_LEARN &&
+        (a->n_pos != 2 || (strcmp(a->pos[1], "on") != 0 && strcmp(a->pos[1], "off") != 0 &&
+                           strcmp(a->pos[1], "reset") != 0))) {
+        fprintf(stderr, "pressctl cmd learn: needs on, off or reset%s%s\n",
+                a->n_pos >= 2 ? ", not " : "", a->n_pos >= 2 ? a->pos[1] : "");
+        return 2;
+    }
+    if (!has_arg && a->n_pos != 1) {
         fprintf(stderr, "pressctl cmd %s: unexpected argument %s\n", a->pos[0], a->pos[1]);
         return 2;
     }
@@ -210,7 +219,7 @@ static int do_cmd(client_t *c, const args_t *a)
     press_CommandResult r;
     uint32_t count = a->strokes > 0 ? (uint32_t)a->strokes : 0;
     client_rc_t rc = client_command(c, kind, count, a->continuous,
-                                    kind == press_CMD_SELECT ? a->pos[1] : NULL, &r);
+                                    has_arg ? a->pos[1] : NULL, &r);
     if (rc == CLIENT_OK)
         printf("%s: accepted (axis %s)\n", a->pos[0], client_axis_state_str(r.axis_state));
     else if (rc == CLIENT_REFUSED && strstr(r.reason, "refused") != NULL)

@@ -46,5 +46,10 @@ cJSON *press_json_status(const press_RuntimeStatus *s, const char *axis_state_na
     add_num(st, "latency_p999_us", s->stats.latency_p999_us);
     cJSON_AddNumberToObject(st, "wakeups", (double)s->stats.wakeups);
     cJSON_AddNumberToObject(st, "late_wakeups", (double)s->stats.late_wakeups);
+    cJSON_AddBoolToObject(o, "learn_on", s->learn_on);
+    cJSON_AddNumberToObject(o, "learn_strokes", s->learn_strokes);
+    add_num(o, "learn_update_rms_N", s->learn_update_rms_N);
+    cJSON_AddBoolToObject(o, "diepro_armed", s->diepro_armed);
+    cJSON_AddNumberToObject(o, "diepro_strokes", s->diepro_strokes);
     return o;
 }

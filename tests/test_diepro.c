@@ -180,8 +180,7 @@ static void test_diepro_double_blank_stops_in_the_crossing_cycle(void **state)
     sim_t *s = calloc(1, sizeof *s);
     sim_init_at(s, &c, -M_PI, 0);
     s->pc.faults.double_blank_at_stroke = 3;
-    plant_fini(&s->plant);
-    assert_int_equal(plant_init(&s->plant, &s->pc), PLANT_OK);
+    sim_replant(s);
     rt_post_profile(&s->rt, sim_profile(&c, "soft-motion.json"));
     sim_power_and_home(s);
     db_watch_t w = {.s = s};

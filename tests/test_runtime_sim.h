@@ -53,6 +53,13 @@ static inline void sim_init_at(sim_t *s, const cfg_press_t *cfg, double th0, int
     assert_int_equal(rt_init(&s->rt, &s->cfg, 0.0), RT_OK);
 }
 
+/* Restarts the plant with s->pc as changed since sim_init_at (its faults, say). */
+static inline void sim_replant(sim_t *s)
+{
+    plant_fini(&s->plant);
+    assert_int_equal(plant_init(&s->plant, &s->pc), PLANT_OK);
+}
+
 static inline void sim_fini(sim_t *s)
 {
     rt_profile_t *p;

@@ -110,6 +110,10 @@ static const opt_key_t opt_keys[] = {
     O("die_protection", "min_band_N", diepro.min_band_N, R_POS, 25000.0),
     O("die_protection", "min_band_ratio", diepro.min_band_ratio, R_NONNEG, 0.25),
     O("die_protection", "height_max_m", diepro.height_max_m, R_POS, 0.05),
+    O("learning", "enabled", learn.enabled, R_BOOL, 1.0),
+    O("learning", "gain", learn.gain, R_EFF, 0.5),
+    O("learning", "forgetting", learn.forgetting, R_EFF, 0.99),
+    O("learning", "height_max_m", learn.height_max_m, R_POS, 0.1),
 };
 #define N_OPT_KEYS (sizeof opt_keys / sizeof opt_keys[0])
 

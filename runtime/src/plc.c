@@ -15,7 +15,7 @@ const char *plc_cmd_name(plc_cmd_t c)
 {
     static const char *names[PLC_CMD_COUNT] = {
         "power-on",   "power-off", "home",  "start",  "stop", "halt",
-        "quick-stop", "estop",     "reset", "select", "jog",
+        "quick-stop", "estop",     "reset", "select", "jog",  "learn",
     };
     return (unsigned)c < PLC_CMD_COUNT ? names[c] : "unknown";
 }
@@ -51,6 +51,10 @@ plc_reason_t plc_check(const plc_view_t *v, plc_cmd_t cmd)
     case PLC_CMD_QUICK_STOP:
     case PLC_CMD_ESTOP:
     case PLC_CMD_SELECT:
+        return PLC_ACCEPTED;
+    case PLC_CMD_LEARN:
+        /* Takes effect at the next stroke's start in any state (the stroke under way keeps the
+         * feedforward it began with only in the sense that its samples are dropped). */
         return PLC_ACCEPTED;
     case PLC_CMD_POWER_ON:
         /* MC_Power: from ErrorStop only after MC_Reset; when powered already it is a no-op. */

@@ -44,6 +44,7 @@ rt_err_t rt_init(rt_t *rt, const cfg_press_t *cfg, double period_s)
     cia402_init(&rt->drive);
     sup_init(&rt->sup, &rt->cfg);
     diepro_init(&rt->diepro, &rt->cfg.diepro);
+    learn_init(&rt->learn, &rt->cfg.learn);
     if (spsc_init(&rt->cmds, sizeof(rt_command_t), RT_COMMAND_RING) != 0 ||
         spsc_init(&rt->events, sizeof(rt_event_t), RT_EVENT_RING) != 0 ||
         spsc_init(&rt->records, sizeof(rt_record_t), RT_RECORD_RING) != 0 ||
@@ -156,6 +157,7 @@ static void retire(rt_t *rt, rt_profile_t *p)
 static void learned_reset(rt_t *rt)
 {
     diepro_reset(&rt->diepro);
+    learn_reset(&rt->learn);
 }
 
 static void profile_event(rt_t *rt, rt_event_kind_t kind, const rt_profile_t *p)
@@ -334,6 +336,7 @@ static void begin_cam(rt_t *rt)
     rt->state = PLC_SYNCHRONIZED_MOTION;
     rt->start_after_move = 0;
     diepro_stroke_begin(&rt->diepro);
+    learn_stroke_begin(&rt->learn);
 }
 
 /* The run-up into a cam that starts with crank speed w0 and acceleration al0: the time reverse
@@ -482,6 +485,12 @@ static void apply_command(rt_t *rt, const rt_command_t *c)
         rt->motion = RT_M_NONE;
         break;
     }
+    case PLC_CMD_LEARN:
+        if (c->count == 2)
+            learn_reset(&rt->learn);
+        else
+            learn_set_on(&rt->learn, c->count == 1);
+        break;
     case PLC_CMD_SELECT:
     case PLC_CMD_COUNT:
         break;
@@ -602,6 +611,7 @@ static void stroke_end(rt_t *rt)
 {
     rt->stroke_count++;
     diepro_stroke_end(&rt->diepro, 1); /* a stroke with a trip never gets here */
+    learn_stroke_end(&rt->learn, 1);
     if (!rt->continuous && rt->strokes_left > 0)
         rt->strokes_left--;
     int more = !rt->stop_at_end && (rt->continuous || rt->strokes_left > 0);
@@ -919,9 +929,15 @@ static void make_feedforward(rt_t *rt)
     rt->force_ff = rt->active != NULL && rt->motion != RT_M_NONE
                        ? cam_force(&rt->active->cam, s_mid, v_mid)
                        : 0.0;
+    /* The force the torque feedforward expects: the table corrected by what the strokes before
+     * measured (learn.h), bounded by the capacity limit. */
+    rt->force_learn = rt->motion == RT_M_CAM || rt->motion == RT_M_CAM_HALT
+                          ? learn_force(&rt->learn, s_mid, v_mid, rt->force_ff,
+                                        sup_tonnage_limit(&rt->sup, s_mid))
+                          : rt->force_ff;
     if (rt->motion != RT_M_NONE) {
         ff_load_t ld;
-        ff_eval(&rt->cfg, rt->sp_mid.th, rt->sp_mid.w, rt->sp_mid.al, rt->force_ff, &ld);
+        ff_eval(&rt->cfg, rt->sp_mid.th, rt->sp_mid.w, rt->sp_mid.al, rt->force_learn, &ld);
         rt->tau_ff = ld.motor_torque_Nm;
     } else {
         rt->tau_ff = 0.0;
@@ -1000,6 +1016,16 @@ static void protect_die(rt_t *rt, const rt_cyc_t *c)
     }
 }
 
+/* 7c. Learning (learn.h): the force measured in this cycle against the table's for the same
+ *     instant, at the height of the mid-cycle setpoint the estimate belongs to. */
+static void learn_force_sample(rt_t *rt, const rt_cyc_t *c)
+{
+    if (rt->state == PLC_ERROR_STOP || !rt->force_valid || !rt->ref->cam)
+        return;
+    learn_sample(&rt->learn, kin_s(&rt->cfg.mech.kin, rt->ref->mid.th), c->v_cmd, rt->force_meas,
+                 rt->ref->force_ff);
+}
+
 /* 8. Write outputs: the controlword that walks the drive to what the axis needs, the target
  *    position in counts (wrapping like the drive's), the offsets in drive units. */
 static void write_outputs(rt_t *rt, rt_cyc_t *c, rt_drive_out_t *out)
@@ -1059,6 +1085,12 @@ static void record_state(rt_t *rt, const rt_cyc_t *c)
     r.force_meas_N = rt->force_valid ? rt->force_meas : 0.0;
     r.frames_lost = rt->frames_lost;
     r.records_dropped = spsc_dropped(&rt->records);
+    r.force_learned_N = rt->ref->force_learn;
+    r.learn_on = rt->learn.on;
+    r.learn_strokes = rt->learn.strokes;
+    r.learn_update_rms_N = rt->learn.last_update_rms_N;
+    r.diepro_armed = rt->diepro.armed;
+    r.diepro_strokes = rt->diepro.learned;
     (void)spsc_push(&rt->records, &r);
 }
 
@@ -1072,6 +1104,7 @@ static void end_cycle(rt_t *rt, const rt_cyc_t *c)
     h->mid = rt->sp_mid;
     h->tau_ff = rt->tau_ff;
     h->force_ff = rt->force_ff;
+    h->force_learn = rt->force_learn;
     h->controlled = rt->motion != RT_M_NONE && c->ds == CIA402_OPERATION_ENABLED;
     h->cam = rt->motion == RT_M_CAM || rt->motion == RT_M_CAM_HALT;
     /* Quiescence needs the crank at rest for a while, the brake or the hold settled. */
@@ -1105,6 +1138,7 @@ void rt_cycle(rt_t *rt, const rt_drive_in_t *in, rt_drive_out_t *out)
     make_feedforward(rt);       /* 6. velocity and torque offsets, Eq. (7) + (13) */
     supervise(rt, &c);          /* 7. following errors, torque, tonnage, speed */
     protect_die(rt, &c);        /* 7b. the force against the learned envelope */
+    learn_force_sample(rt, &c); /* 7c. the force measured, for the next strokes' feedforward */
     write_outputs(rt, &c, out); /* 8. controlword, target, offsets */
     record_state(rt, &c);       /* 9. the snapshot for the non-realtime side */
     end_cycle(rt, &c);          /* 10. history and clocks advance */

@@ -345,6 +345,7 @@ static void publish_state(shell_t *sh, const rt_record_t *r)
     s.stroke_phase = r->stroke_phase;
     s.statusword = r->statusword;
     s.in_touch = r->in_touch != 0;
+    s.force_learned_N = r->force_learned_N;
     dds_write(sh->wr_state, &s);
 }
 
@@ -366,8 +367,10 @@ static void publish_result_kind(shell_t *sh, press_CommandKind kind, const rt_co
 static void publish_result(shell_t *sh, const rt_command_t *c, int accepted, const char *reason,
                            plc_state_t st)
 {
-    publish_result_kind(sh, (press_CommandKind)(c->cmd < PLC_CMD_JOG ? c->cmd : PLC_CMD_SELECT), c,
-                        accepted, reason, st);
+    press_CommandKind k = c->cmd == PLC_CMD_LEARN ? press_CMD_LEARN
+                          : c->cmd < PLC_CMD_JOG   ? (press_CommandKind)c->cmd
+                                                   : press_CMD_SELECT;
+    publish_result_kind(sh, k, c, accepted, reason, st);
 }
 
 /* An Alarm sample for event e with the given code: key, sequence, cycle, severity. */
@@ -476,10 +479,10 @@ static void on_command(shell_t *sh, const press_PressCommand *pc)
     c.continuous = pc->continuous;
     char reason[256];
     plc_state_t st = sh->have_last ? sh->last.axis_state : PLC_DISABLED;
-    if ((unsigned)pc->kind > (unsigned)press_CMD_RESET_STATS) {
+    if ((unsigned)pc->kind > (unsigned)press_CMD_LEARN) {
         c.cmd = PLC_CMD_SELECT;
         snprintf(reason, sizeof reason, "unknown command kind %d (known: 0 to %d)", (int)pc->kind,
-                 (int)press_CMD_RESET_STATS);
+                 (int)press_CMD_LEARN);
         publish_result(sh, &c, 0, reason, st);
         return;
     }
@@ -492,7 +495,23 @@ static void on_command(shell_t *sh, const press_PressCommand *pc)
                             st);
         return;
     }
-    c.cmd = (plc_cmd_t)pc->kind;
+    if (pc->kind == press_CMD_LEARN) {
+        /* The learned forming force: on, off or reset, in the cycle (learn.h). */
+        static const char *const ops[3] = {"off", "on", "reset"};
+        c.cmd = PLC_CMD_LEARN;
+        c.count = 3;
+        for (uint32_t i = 0; i < 3; i++)
+            if (strncmp(pc->name, ops[i], sizeof pc->name) == 0)
+                c.count = i;
+        if (c.count == 3) {
+            snprintf(reason, sizeof reason, "learn refused: '%.64s' is not on, off or reset",
+                     pc->name);
+            publish_result(sh, &c, 0, reason, st);
+            return;
+        }
+    } else {
+        c.cmd = (plc_cmd_t)pc->kind;
+    }
     if (c.cmd == PLC_CMD_START && !pc->continuous && pc->count > START_COUNT_MAX) {
         snprintf(reason, sizeof reason, "start refused: count %u exceeds %u strokes",
                  (unsigned)pc->count, START_COUNT_MAX);
@@ -664,6 +683,11 @@ void shell_nrt_status(shell_t *sh)
     s.stats.wakeups = hist_count(&st->latency);
     /* Later than one period: in the bins from the period's microseconds on (bin i is [i, i+1)). */
     s.stats.late_wakeups = hist_count_from(&st->latency, (int)lround(sh->rt.period_s * 1e6));
+    s.learn_on = r->learn_on != 0;
+    s.learn_strokes = (uint32_t)r->learn_strokes;
+    s.learn_update_rms_N = r->learn_update_rms_N;
+    s.diepro_armed = r->diepro_armed != 0;
+    s.diepro_strokes = (uint32_t)r->diepro_strokes;
     dds_write(sh->wr_status, &s);
     if (sh->record != NULL)
         fflush(sh->record);

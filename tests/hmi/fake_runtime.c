@@ -86,7 +86,8 @@ static bool apply(fake_t *f, const press_PressCommand *c, char *reason, size_t n
 {
     reason[0] = '\0';
     if (f->axis == press_AXIS_ERROR_STOP && c->kind != press_CMD_RESET &&
-        c->kind != press_CMD_ESTOP && c->kind != press_CMD_RESET_STATS) {
+        c->kind != press_CMD_ESTOP && c->kind != press_CMD_RESET_STATS &&
+        c->kind != press_CMD_LEARN) {
         snprintf(reason, n, "axis in ERROR_STOP: reset first");
         return false;
     }
@@ -157,6 +158,7 @@ static bool apply(fake_t *f, const press_PressCommand *c, char *reason, size_t n
         pdds_strlcpy(f->queued, c->name, sizeof f->queued);
         return true;
     case press_CMD_RESET_STATS: /* as the runtime: not an axis command, in any state */
+    case press_CMD_LEARN:       /* as the runtime: in any state */
         return true;
     }
     snprintf(reason, n, "unknown command kind %d", (int)c->kind);

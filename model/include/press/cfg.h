@@ -69,6 +69,15 @@ typedef struct cfg_diepro {
     double height_max_m;   /* watched below this ram height only */
 } cfg_diepro_t;
 
+/* The forming force learned from stroke to stroke (runtime/learn.h). Optional section
+ * [learning]; every key has a default (config/press-50t.ini). */
+typedef struct cfg_learn {
+    double enabled;      /* 1 on at start-up, 0 off (pressctl cmd learn on|off) */
+    double gain;         /* learning gain gamma, (0, 1] */
+    double forgetting;   /* forgetting factor lambda, (0, 1] */
+    double height_max_m; /* learned below this ram height only */
+} cfg_learn_t;
+
 typedef struct cfg_press {
     char name[64];
     char source[256];       /* the file it came from */
@@ -79,6 +88,7 @@ typedef struct cfg_press {
     cfg_runtime_t runtime;
     cfg_workpiece_t workpiece;
     cfg_diepro_t diepro; /* [die_protection], optional */
+    cfg_learn_t learn;   /* [learning], optional */
 } cfg_press_t;
 
 /* Parses `text` (a whole INI file; `source` names it in messages). Returns 0 when valid, or the

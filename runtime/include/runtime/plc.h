@@ -34,6 +34,7 @@ typedef enum plc_cmd {
     PLC_CMD_RESET,
     PLC_CMD_SELECT, /* a stored profile by name (checked off the cycle) */
     PLC_CMD_JOG,    /* relative jerk-limited crank move (not in CommandKind: tests and tools) */
+    PLC_CMD_LEARN,  /* the learned forming force: count 0 off, 1 on, 2 reset (= CMD_LEARN) */
     PLC_CMD_COUNT
 } plc_cmd_t;
 

@@ -32,6 +32,7 @@
 #include "press/traj.h"
 #include "runtime/cia402.h"
 #include "runtime/diepro.h"
+#include "runtime/learn.h"
 #include "runtime/plc.h"
 #include "runtime/spsc.h"
 #include "runtime/sup.h"
@@ -90,6 +91,7 @@ typedef struct rt_command {
     uint32_t count; /* start: N strokes (0 = single) */
     int continuous; /* start: until stop */
     double jog_rad; /* jog: relative crank move */
+    /* learn: count 0 off, 1 on, 2 reset */
     uint32_t seq;
     char client_id[33];
 } rt_command_t;
@@ -151,6 +153,12 @@ typedef struct rt_record {
     double force_meas_N;  /* force estimated from the drive's torque (supervision) */
     unsigned long frames_lost;
     unsigned long records_dropped; /* records the ring could not take so far */
+    double force_learned_N; /* force feedforward sent: the table + the learned correction */
+    int learn_on;
+    unsigned long learn_strokes;
+    double learn_update_rms_N;
+    int diepro_armed;
+    unsigned long diepro_strokes;
 } rt_record_t;
 
 typedef enum rt_motion {
@@ -187,7 +195,8 @@ typedef struct rt_sp {
 typedef struct rt_hist {
     rt_sp_t end, mid;
     double tau_ff, force_ff;
-    int controlled; /* the master's setpoint with the drive enabled */
+    double force_learn; /* the force in the torque feedforward (force_ff + learned, bounded) */
+    int controlled;     /* the master's setpoint with the drive enabled */
     int cam;        /* from the cam */
 } rt_hist_t;
 
@@ -231,7 +240,7 @@ typedef struct rt {
 
     /* Setpoints of this cycle: end = at (k+1) T (the target), mid = at (k + 1/2) T. */
     rt_sp_t sp_end, sp_mid;
-    double tau_ff, force_ff;
+    double tau_ff, force_ff, force_learn;
     rt_motion_t motion;
     /* What the last RT_HIST cycles sent: feedback answering cycle e is compared with hist[e]. */
     rt_hist_t hist[RT_HIST];
@@ -267,8 +276,10 @@ typedef struct rt {
     int start_after_move; /* a move to the profile start precedes the cam */
     unsigned long stroke_count;
 
-    /* Learned from stroke to stroke (issue 16): the die protection's envelope (diepro.h). */
+    /* Learned from stroke to stroke (issue 16): the die protection's envelope (diepro.h), the
+     * forming force (learn.h). */
     diepro_t diepro;
+    learn_t learn;
 } rt_t;
 
 typedef enum rt_err {
