@@ -17,7 +17,7 @@ target_link_libraries(test_cell_tool PRIVATE press_dds PkgConfig::CJSON)
 if(TARGET press-runtime AND TARGET press-plant)
 foreach(t test_cell_lockstep test_cell_child_killed test_cell_exit_codes test_pressctl_upload
           test_pressctl_refused test_pressctl_record test_cell_cpu
-          test_pressctl_reset_stats test_pressctl_learn)
+          test_pressctl_reset_stats test_pressctl_learn test_cell_tonnage)
   add_test(NAME ${t}
            COMMAND ${CMAKE_BINARY_DIR}/bin/test_cell_tool domain bash
                    ${CMAKE_CURRENT_SOURCE_DIR}/${t}.sh ${CMAKE_BINARY_DIR}/bin ${PRESS_SOURCE_DIR}

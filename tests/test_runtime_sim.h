@@ -82,6 +82,8 @@ static inline void sim_copy_in(rt_drive_in_t *in, const plant_tx_t *tx)
     in->ram_encoder_nm = tx->ram_encoder_nm;
     in->drive_time_ns = tx->drive_time_ns;
     in->frames_missed = tx->frames_missed;
+    in->tonnage_N = tx->tonnage_N;
+    in->tonnage_status = tx->tonnage_status;
 }
 
 static inline void sim_copy_out(plant_rx_t *rx, const rt_drive_out_t *o)

@@ -278,9 +278,9 @@ static void on_tonnage(void *ctx, const rt_record_t *r, const plant_truth_t *t)
 {
     (void)t;
     trip_watch_t *w = ctx;
-    if (w->crossed || r->force_meas_N == 0.0)
+    if (w->crossed || r->force_tonnage_N == 0.0)
         return;
-    if (r->force_meas_N > sup_tonnage_limit(&w->s->rt.sup, r->ram_height_act_m))
+    if (r->force_tonnage_N > sup_tonnage_limit(&w->s->rt.sup, r->ram_height_act_m))
         note_crossing(w, r);
 }
 

@@ -9,7 +9,8 @@
  *               [--freeze-after N] [--fault-at-cycle N [--fault-code X]]
  *               [--encoder-noise-counts N] [--ram-noise-nm N] [--mismatch-pct P]
  *               [--force-scale K] [--no-blank] [--scatter-pct P] [--seed N]
- *               [--double-blank-at-stroke N]
+ *               [--double-blank-at-stroke N] [--tonnage-gain-error-pct P]
+ *               [--tonnage-noise-N N] [--no-tonnage]
  *               [--initial-angle RAD] [--encoder-offset COUNTS] [--max-cycles N] [--quiet]
  *               [--wait listener|waitset] [--cpu N]
  *
@@ -53,6 +54,8 @@ typedef struct opts {
     unsigned long long freeze_after, fault_at_cycle, max_cycles, seed;
     unsigned fault_code;
     unsigned long double_blank_at_stroke;
+    double tonnage_gain_pct, tonnage_noise_N; /* NAN: the plant's defaults */
+    int no_tonnage;
 } opts_t;
 
 /* Link-level injection state of the shell (drop, delay, freeze). */
@@ -88,6 +91,10 @@ static void usage(FILE *f)
                "  [--mismatch-pct P] [--force-scale K] [--no-blank] [--scatter-pct P] [--seed N]\n"
                "  [--double-blank-at-stroke N]  the workpiece force doubles in stroke N (counted\n"
                "                              from the first blank the ram meets, 1 = the first)\n"
+               "  [--tonnage-gain-error-pct P] [--tonnage-noise-N N]  the tonnage channel (frame\n"
+               "                              strain gauges): gain error (default -1 %%) and\n"
+               "                              uniform noise (default +-1000 N)\n"
+               "  [--no-tonnage]              a press without the tonnage channel\n"
                "  [--pd-loss-cycles N] (override [drive] pd_loss_cycles)\n"
                "  [--initial-angle RAD] [--encoder-offset COUNTS] [--max-cycles N] [--quiet]\n"
                "  [--wait listener|waitset]   lockstep: answer inside Cyclone's data-available\n"
@@ -114,6 +121,7 @@ static int parse(int argc, char **argv, opts_t *o)
     o->cpu = -1;
     o->force_scale = 1.0;
     o->seed = 1;
+    o->tonnage_gain_pct = o->tonnage_noise_N = NAN;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
         double x = 0.0;
@@ -156,6 +164,12 @@ static int parse(int argc, char **argv, opts_t *o)
             r = num(a, v, 0, 100, &o->scatter_pct);
         else if (!strcmp(a, "--double-blank-at-stroke"))
             r = num(a, v, 1, 1e9, &x), o->double_blank_at_stroke = (unsigned long)x;
+        else if (!strcmp(a, "--tonnage-gain-error-pct"))
+            r = num(a, v, -50, 50, &o->tonnage_gain_pct);
+        else if (!strcmp(a, "--tonnage-noise-N"))
+            r = num(a, v, 0, 1e6, &o->tonnage_noise_N);
+        else if (!strcmp(a, "--no-tonnage"))
+            o->no_tonnage = 1, used = 0;
         else if (!strcmp(a, "--seed"))
             r = num(a, v, 0, 1e18, &x), o->seed = (unsigned long long)x;
         else if (!strcmp(a, "--initial-angle"))
@@ -244,6 +258,11 @@ static int setup_plant(const opts_t *o, cfg_press_t *cfg, plant_config_t *pc)
     f->fault_at_cycle = o->fault_at_cycle;
     f->fault_code = (uint16_t)o->fault_code;
     f->double_blank_at_stroke = o->double_blank_at_stroke;
+    if (!isnan(o->tonnage_gain_pct))
+        f->tonnage_gain_error_pct = o->tonnage_gain_pct;
+    if (!isnan(o->tonnage_noise_N))
+        f->tonnage_noise_N = o->tonnage_noise_N;
+    f->no_tonnage = o->no_tonnage;
     return 0;
 }
 
@@ -294,6 +313,8 @@ static void publish(shell_t *sh, const plant_tx_t *tx, const plant_truth_t *tr)
     di.ram_encoder_nm = tx->ram_encoder_nm;
     di.drive_time_ns = tx->drive_time_ns;
     di.frames_missed = tx->frames_missed;
+    di.tonnage_N = tx->tonnage_N;
+    di.tonnage_status = tx->tonnage_status;
     link_t *l = &sh->link;
     /* Delayed answers go to the ring and leave delay_cycles frames later. */
     if (l->delay_pct > 0.0 && l->delay_cycles > 0 && link_u01(l) * 100.0 < l->delay_pct &&

@@ -106,6 +106,8 @@ plant_err_t plant_config_from_cfg(plant_config_t *out, const cfg_press_t *cfg)
     out->workpiece_stiffness_N_m = 5e8;
     out->faults.force_scale = 1.0;
     out->faults.seed = 1;
+    out->faults.tonnage_gain_error_pct = -1.0;
+    out->faults.tonnage_noise_N = 1000.0;
     const cfg_workpiece_t *w = &cfg->workpiece;
     plant_err_t e = plant_config_set_force(out, w->n_points, w->height_m, w->force_N);
     if (e != PLANT_OK)
@@ -401,6 +403,7 @@ plant_err_t plant_init(plant_t *p, const plant_config_t *cfg)
     p->state = PLANT_ST_NOT_READY;
     p->mode = PLANT_MODE_CSP;
     p->rng = cfg->faults.seed;
+    p->rng_gauge = cfg->faults.seed ^ 0x9E3779B97F4A7C15ull;
     double s = kin_s(&p->mech_true.kin, p->theta_c);
     if (cfg->n_force >= 2 && s <= cfg->contact_height_m)
         new_blank(p, s);
@@ -710,6 +713,11 @@ void plant_step(plant_t *p, const plant_rx_t *rx, plant_tx_t *tx, plant_truth_t 
         tx->ram_encoder_nm = (int32_t)lround(ram_nm);
         tx->drive_time_ns = p->cycles * (uint64_t)llround(c->period_s * 1e9);
         tx->frames_missed = p->frames_missed;
+        const plant_faults_t *f = &c->faults;
+        double g = p->force_N * (1.0 + f->tonnage_gain_error_pct / 100.0) +
+                   (f->tonnage_noise_N > 0.0 ? f->tonnage_noise_N * rng_sym(&p->rng_gauge) : 0.0);
+        tx->tonnage_N = f->no_tonnage ? 0 : (int32_t)lround(clamp(g, -2e9, 2e9));
+        tx->tonnage_status = f->no_tonnage ? 0 : 1;
     }
     if (truth != NULL) {
         truth->cycle = p->last_rx_cycle;

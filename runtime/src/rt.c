@@ -955,6 +955,21 @@ static void stop_setpoints(rt_t *rt)
     }
 }
 
+/* The force the tonnage monitor checks: whichever sees it, the larger of the estimate from the
+ * drive's torque (where it is valid) and the frame strain gauges when the drive has the channel.
+ * The gauges see the force everywhere, also in the last ~0.27 mm above BDC where the estimate is
+ * blind (sup.h); the estimate needs no calibration (a gauge 1 % low would let the torque
+ * saturate first where the capacity curve, not the rating, is the limit). */
+static void tonnage_source(rt_t *rt, sup_input_t *si)
+{
+    if (rt->in.tonnage_status == 1) {
+        double g = (double)rt->in.tonnage_N;
+        si->force_N = si->force_valid && si->force_N > g ? si->force_N : g;
+        si->force_valid = 1;
+    }
+    rt->force_tonnage = si->force_valid ? si->force_N : 0.0;
+}
+
 /* 7. Supervision: following errors (ram encoder, motor), torque saturation, tonnage envelope
  *    against ram height, overspeed. A trip is ErrorStop with a quick stop in this cycle. */
 static void supervise(rt_t *rt, rt_cyc_t *c)
@@ -970,6 +985,7 @@ static void supervise(rt_t *rt, rt_cyc_t *c)
     c->controlled =
         rt->motion != RT_M_NONE && rt->ref->controlled && c->ds == CIA402_OPERATION_ENABLED;
     rt->force_valid = 0;
+    rt->force_tonnage = 0.0;
     if (c->controlled && rt->fresh && rt->angle_known && rt->force_settle == 0)
         rt->force_valid = sup_force_estimate(&rt->sup, rt->ref->mid.th, rt->ref->mid.w,
                                              rt->ref->mid.al, rt->tau_act, &rt->force_meas);
@@ -993,6 +1009,7 @@ static void supervise(rt_t *rt, rt_cyc_t *c)
             .force_N = rt->force_meas,
             .force_valid = rt->force_valid,
         };
+        tonnage_source(rt, &si);
         rt->sup.lim.fe_ram_m = rt->active != NULL && rt->active->cam.fe_window_m > 0
                                    ? rt->active->cam.fe_window_m
                                    : rt->cfg.runtime.fe_window_ram_m;
@@ -1091,6 +1108,7 @@ static void record_state(rt_t *rt, const rt_cyc_t *c)
     r.learn_update_rms_N = rt->learn.last_update_rms_N;
     r.diepro_armed = rt->diepro.armed;
     r.diepro_strokes = rt->diepro.learned;
+    r.force_tonnage_N = rt->force_tonnage;
     (void)spsc_push(&rt->records, &r);
 }
 

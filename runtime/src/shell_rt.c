@@ -56,6 +56,8 @@ static void from_dds(const press_DriveInputs *d, rt_drive_in_t *i)
     i->ram_encoder_nm = d->ram_encoder_nm;
     i->drive_time_ns = d->drive_time_ns;
     i->frames_missed = d->frames_missed;
+    i->tonnage_N = d->tonnage_N;
+    i->tonnage_status = d->tonnage_status;
 }
 
 /* Wall-clock times (ns) at which the last cycles' outputs were written, by cycle: the exchange

@@ -199,6 +199,8 @@ typedef struct plant_tx {           /* DriveInputs: drive to master */
     int32_t ram_encoder_nm;         /* ram height above BDC, nm */
     uint64_t drive_time_ns;         /* simulated time at the cycle's end */
     uint32_t frames_missed;         /* cycles run without fresh outputs (plant_missing_frame) */
+    int32_t tonnage_N;              /* frame strain gauges: the forming force, N (see faults) */
+    uint8_t tonnage_status;         /* 0 no channel (faults.no_tonnage), 1 valid */
 } plant_tx_t;
 
 typedef struct plant_truth { /* PlantTruth */
@@ -235,6 +237,15 @@ typedef struct plant_faults {
     /* 0 = never; else the workpiece force doubles in this stroke (a double blank, for the die
      * protection), strokes counted as the blanks the ram meets from the plant's start. */
     unsigned long double_blank_at_stroke;
+    /* The tonnage channel (frame strain gauges on the press's uprights): the forming force the
+     * frame carries x (1 + tonnage_gain_error_pct / 100) + uniform +- tonnage_noise_N, in whole
+     * newtons; no_tonnage: a press without it (tonnage_status 0). Defaults (plant_config_from_cfg):
+     * -1 % (a gauge calibrated 1 % low, the side that lets a real overload through; strain-gauge
+     * tonnage monitors are specified to +-1 % of rated tonnage) and +-1 kN (0.2 % of 490 kN). Its
+     * noise has a stream of its own, so the other streams (scatter, encoders) do not change. */
+    double tonnage_gain_error_pct;
+    double tonnage_noise_N;
+    int no_tonnage;
 } plant_faults_t;
 
 typedef struct plant_config {
@@ -320,6 +331,7 @@ typedef struct plant {
     int wp_seg;               /* force curve segment of the last lookup */
     int ref_was_fresh;        /* the last cycle's target came in a frame (not extrapolated) */
     unsigned long wp_blanks;  /* blanks met so far (strokes through the contact height) */
+    uint64_t rng_gauge;       /* the tonnage channel's noise */
 } plant_t;
 
 /* Initialises the plant at rest at cfg->initial_crank_angle_rad, drive in Not ready to switch

@@ -77,6 +77,8 @@ typedef struct rt_drive_in {
     int32_t ram_encoder_nm;
     uint64_t drive_time_ns;
     uint32_t frames_missed;
+    int32_t tonnage_N;      /* frame strain gauges, N */
+    uint8_t tonnage_status; /* 0 none, 1 valid */
 } rt_drive_in_t;
 
 /* A compiled, validated profile as the cycle uses it. */
@@ -159,6 +161,7 @@ typedef struct rt_record {
     double learn_update_rms_N;
     int diepro_armed;
     unsigned long diepro_strokes;
+    double force_tonnage_N; /* the force the tonnage monitor checked (gauges or estimate), or 0 */
 } rt_record_t;
 
 typedef enum rt_motion {
@@ -234,6 +237,7 @@ typedef struct rt {
     /* Measurements at t = k T. */
     double th_act, w_act, s_act, tau_act, fe_motor_rad, force_meas;
     int force_valid;
+    double force_tonnage; /* what the tonnage monitor checked in this cycle (0: nothing) */
     /* The force estimate needs a drive that ran every setpoint: cycles left until it is used
      * again after one that did not, and that wait (from the config). */
     unsigned force_settle, force_settle_cycles;

@@ -2,7 +2,9 @@
  *
  * sup_check() compares one cycle's measurements with the limits: following error on the ram's
  * linear encoder and on the motor, torque saturation, the tonnage envelope against ram height
- * (the force estimated from the drive's torque, Eq. 7 solved for F), overspeed, and counts missing
+ * (the larger of the force estimated from the drive's torque, Eq. 7 solved for F, and the force
+ * of the drive's tonnage channel, frame strain gauges, when it has one: rt.c), overspeed, and
+ * counts missing
  * feedback for the watchdog. It returns the first trip with its value and limit; the cycle turns
  * a trip into ErrorStop in the same cycle. Messages are formatted off the cycle (sup_format).
  *
