@@ -151,16 +151,17 @@ typedef struct db_watch {
     uint16_t cw_at_cross;
 } db_watch_t;
 
-/* The first record whose force (drive torque, Eq. 7) is outside the armed envelope. */
+/* The first record whose force (the one die protection takes: the frame strain gauges) is
+ * outside the armed envelope. */
 static void on_band(void *ctx, const rt_record_t *r, const plant_truth_t *t)
 {
     (void)t;
     db_watch_t *w = ctx;
     double lo, hi;
-    if (w->crossed || r->force_meas_N == 0.0 || !(r->ram_speed_m_s < 0.0) ||
+    if (w->crossed || r->force_sensed_N == 0.0 || !(r->ram_speed_m_s < 0.0) ||
         !(r->ram_height_act_m < w->s->cfg.diepro.height_max_m) ||
         !diepro_band(&w->s->rt.diepro, r->ram_height_act_m, &lo, &hi, NULL) ||
-        (r->force_meas_N >= lo && r->force_meas_N <= hi))
+        (r->force_sensed_N >= lo && r->force_sensed_N <= hi))
         return;
     w->crossed = 1;
     w->cross_cycle = r->cycle;
@@ -178,7 +179,7 @@ static void test_diepro_double_blank_stops_in_the_crossing_cycle(void **state)
     sim_load_cfg(&c);
     c.diepro.learn_strokes = 2;
     sim_t *s = calloc(1, sizeof *s);
-    sim_init_at(s, &c, -M_PI, 0);
+    sim_init_plant(s, &c, -M_PI, 0, 0, "soft-motion.json");
     s->pc.faults.double_blank_at_stroke = 3;
     sim_replant(s);
     rt_post_profile(&s->rt, sim_profile(&c, "soft-motion.json"));

@@ -66,9 +66,20 @@ typedef struct conv {
     int n;
 } conv_t;
 
+/* The plant's blank (the profile's force table) at height h, piecewise linear. */
+static double blank_force(const plant_config_t *pc, double h)
+{
+    for (int i = 0; i + 1 < pc->n_force; i++)
+        if (h <= pc->force_h_m[i] && h >= pc->force_h_m[i + 1]) {
+            double u = (pc->force_h_m[i] - h) / (pc->force_h_m[i] - pc->force_h_m[i + 1]);
+            return pc->force_N[i] + u * (pc->force_N[i + 1] - pc->force_N[i]);
+        }
+    return 0.0;
+}
+
 /* At each stroke end: the learned force of the down stroke against the plant's true force curve
- * (the config's workpiece, which the plant presses, x force_scale), RMS over 1-39 mm, over the
- * true peak. */
+ * (the blank the plant presses x force_scale), RMS over 1-39 mm, over the true peak. The table is
+ * the profile's (the same curve: the plant presses the profile's blank). */
 static void on_rec(void *ctx, const rt_record_t *r, const plant_truth_t *t)
 {
     (void)t;
@@ -76,12 +87,11 @@ static void on_rec(void *ctx, const rt_record_t *r, const plant_truth_t *t)
     if (r->stroke_count == c->stroke || c->n >= 16)
         return;
     c->stroke = r->stroke_count;
-    const cfg_press_t *cfg = &c->s->cfg;
     double sq = 0.0, peak = 0.0;
     int n = 0;
     for (double h = 0.001; h <= 0.039; h += 0.0001, n++) {
-        double table = cfg_workpiece_force(&cfg->workpiece, h);
-        double truth = c->s->pc.faults.force_scale * table;
+        double table = cam_force(&c->s->rt.active->cam, h, -0.1);
+        double truth = c->s->pc.faults.force_scale * blank_force(&c->s->pc, h);
         double F = learn_force(&c->s->rt.learn, h, -0.1, table, 1e12);
         sq += (F - truth) * (F - truth);
         peak = fmax(peak, truth);
@@ -96,7 +106,7 @@ static void test_learn_converges_on_a_plant_force_that_is_not_the_table(void **s
     cfg_press_t cfg;
     sim_load_cfg(&cfg);
     sim_t *s = calloc(1, sizeof *s);
-    sim_init_at(s, &cfg, -M_PI, 0);
+    sim_init_plant(s, &cfg, -M_PI, 0, 0, "soft-motion.json");
     s->pc.faults.force_scale = 1.3;
     sim_replant(s);
     /* The profile's table is the config's workpiece (Fig. 2); the blank needs 1.3 x it. */
@@ -107,7 +117,19 @@ static void test_learn_converges_on_a_plant_force_that_is_not_the_table(void **s
     s->ctx = &c;
     assert_int_equal(sim_cmd(s, PLC_CMD_START, 6, 0), PLC_ACCEPTED);
     assert_true(sim_until_state(s, PLC_SYNCHRONIZED_MOTION, 5000) > 0);
-    assert_true(sim_until_state(s, PLC_STANDSTILL, 7 * 3000) > 0);
+    int n = sim_until_state(s, PLC_STANDSTILL, 7 * 3000);
+    if (n < 0)
+        print_error("not at rest: state %s, alarms 0x%x, strokes %lu\n",
+                    plc_state_name(s->last.axis_state), (unsigned)s->last.alarms,
+                    s->last.stroke_count);
+    for (int i = 0; i < s->n_events; i++)
+        if (s->events[i].kind == RT_EV_ALARM && s->events[i].active) {
+            char m[256];
+            const rt_event_t *e = &s->events[i];
+            sup_format_band(m, sizeof m, e->alarm, e->value, e->limit_lo, e->limit, e->height_m);
+            print_error("alarm: %s\n", m);
+        }
+    assert_true(n > 0);
     assert_int_equal(s->last.stroke_count, 6);
     assert_int_equal(s->last.alarms, 0);
     assert_int_equal(c.n, 7);

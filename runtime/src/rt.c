@@ -1020,27 +1020,50 @@ static void supervise(rt_t *rt, rt_cyc_t *c)
     stop_setpoints(rt);
 }
 
+/* The forming force measured in this cycle for the die protection and the learning: the frame
+ * strain gauges when the drive has the tonnage channel (the force itself, at t = k T: no model
+ * and no train dynamics in it, and valid through BDC), else the estimate from the drive's torque
+ * (Eq. 7, at mid-cycle) where it is valid. Returns 0 when neither is; *at_end tells which. */
+static int measured_force(const rt_t *rt, double *F, int *at_end)
+{
+    if (rt->fresh && rt->in.tonnage_status == 1) {
+        *F = (double)rt->in.tonnage_N;
+        *at_end = 1;
+        return 1;
+    }
+    *F = rt->force_meas;
+    *at_end = 0;
+    return rt->force_valid;
+}
+
 /* 7b. Die protection (diepro.h): the force of the down stroke against the envelope learned from
  *     the profile's first strokes; leaving it is ErrorStop in this cycle, like a trip of 7. */
 static void protect_die(rt_t *rt, const rt_cyc_t *c)
 {
     sup_trip_t tr;
-    if (rt->state == PLC_ERROR_STOP || !rt->force_valid || !rt->ref->cam || !(c->v_cmd < 0.0))
+    double F;
+    int at_end;
+    if (rt->state == PLC_ERROR_STOP || !rt->ref->cam || !(c->v_cmd < 0.0) ||
+        !measured_force(rt, &F, &at_end))
         return;
-    if (diepro_sample(&rt->diepro, rt->s_act, rt->force_meas, &tr)) {
+    if (diepro_sample(&rt->diepro, rt->s_act, F, &tr)) {
         error_stop(rt, &tr);
         stop_setpoints(rt);
     }
 }
 
-/* 7c. Learning (learn.h): the force measured in this cycle against the table's for the same
- *     instant, at the height of the mid-cycle setpoint the estimate belongs to. */
+/* 7c. Learning (learn.h): the force measured in this cycle against the table's at the same
+ *     instant, at the setpoint's height then (the feedforward looks the force up by the
+ *     setpoint's height too): the end of the cycle for the gauges, mid-cycle for the estimate. */
 static void learn_force_sample(rt_t *rt, const rt_cyc_t *c)
 {
-    if (rt->state == PLC_ERROR_STOP || !rt->force_valid || !rt->ref->cam)
+    double F;
+    int at_end;
+    if (rt->state == PLC_ERROR_STOP || !rt->ref->cam || rt->active == NULL ||
+        !measured_force(rt, &F, &at_end))
         return;
-    learn_sample(&rt->learn, kin_s(&rt->cfg.mech.kin, rt->ref->mid.th), c->v_cmd, rt->force_meas,
-                 rt->ref->force_ff);
+    double h = kin_s(&rt->cfg.mech.kin, at_end ? rt->ref->end.th : rt->ref->mid.th);
+    learn_sample(&rt->learn, h, c->v_cmd, F, cam_force(&rt->active->cam, h, c->v_cmd));
 }
 
 /* 8. Write outputs: the controlword that walks the drive to what the axis needs, the target
@@ -1109,6 +1132,9 @@ static void record_state(rt_t *rt, const rt_cyc_t *c)
     r.diepro_armed = rt->diepro.armed;
     r.diepro_strokes = rt->diepro.learned;
     r.force_tonnage_N = rt->force_tonnage;
+    double Fs;
+    int at_end;
+    r.force_sensed_N = measured_force(rt, &Fs, &at_end) ? Fs : 0.0;
     (void)spsc_push(&rt->records, &r);
 }
 

@@ -162,6 +162,7 @@ typedef struct rt_record {
     int diepro_armed;
     unsigned long diepro_strokes;
     double force_tonnage_N; /* the force the tonnage monitor checked (gauges or estimate), or 0 */
+    double force_sensed_N;  /* the force die protection and learning took (rt.c), or 0 */
 } rt_record_t;
 
 typedef enum rt_motion {
