@@ -18,16 +18,21 @@ echo "cycles.csv: $rows rows, identical in both runs"
 [ "$rows" -ge 9000 ] || fail "only $rows rows in cycles.csv"
 
 # The realistic plant (issue 15): the strokes complete without a trip. Its touch following error
-# (measured 141 um: frame stretch under 265 kN and the train's twist, before issue 16's
-# compensation) stays inside the 0.5 mm window with margin.
+# (measured 141 um: frame stretch under 265 kN and the train's twist; 38.9 um with issue 16's
+# compliance-aware feedforward) stays inside the 0.5 mm window with margin.
 "$BIN/test_cell_tool" check "$WORK/a/summary.json" strokes_completed=3 frames_lost=0 \
     'following_error_touch_max_m<2.5e-4' 'sim_speed_factor>0' mode==lockstep \
     profile==soft-motion final_state==Standstill ||
     fail "summary.json of the realistic run misses its figures"
 
 # Issue 7 acceptance on the ideal plant. The following-error bound is the paper's prototype
-# (0.025 mm); the torque feedforward must explain the drive's torque within 5 % RMS.
+# (0.025 mm); the torque feedforward must explain the drive's torque within 5 % RMS. The ideal
+# plant has no compliance: the runtime is told so ([control] compliance_ff = 0), else it would
+# add the config's wind-up and stretch to a rigid press (measured 130.7 um).
+sed 's/^compliance_ff = 1 /compliance_ff = 0 /' "$SRC/config/press-50t.ini" >"$WORK/rigid.ini"
+grep -q '^compliance_ff = 0 ' "$WORK/rigid.ini" || fail "no [control] compliance_ff in the config"
 expect_exit 0 "$BIN/press-cell" --domain "$PRESS_DOMAIN" --mode lockstep --strokes 3 \
+    --config "$WORK/rigid.ini" \
     --profile "$SRC/profiles/soft-motion.json" --out "$WORK/ideal" --plant-arg --ideal
 "$BIN/test_cell_tool" check "$WORK/ideal/summary.json" strokes_completed=3 frames_lost=0 \
     'following_error_touch_max_m<2.5e-5' 'torque_ff_error_rms_ratio<0.05' \

@@ -134,6 +134,7 @@ static const opt_key_t opt_keys[] = {
     O("learning", "gain", learn.gain, R_EFF, 0.5),
     O("learning", "forgetting", learn.forgetting, R_EFF, 0.99),
     O("learning", "height_max_m", learn.height_max_m, R_POS, 0.1),
+    O("control", "compliance_ff", control.compliance_ff, R_BOOL, 1.0),
 };
 #define N_OPT_KEYS (sizeof opt_keys / sizeof opt_keys[0])
 

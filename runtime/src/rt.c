@@ -45,6 +45,7 @@ rt_err_t rt_init(rt_t *rt, const cfg_press_t *cfg, double period_s)
     sup_init(&rt->sup, &rt->cfg);
     diepro_init(&rt->diepro, &rt->cfg.diepro);
     learn_init(&rt->learn, &rt->cfg.learn);
+    comp_init(&rt->comp, &rt->cfg);
     if (spsc_init(&rt->cmds, sizeof(rt_command_t), RT_COMMAND_RING) != 0 ||
         spsc_init(&rt->events, sizeof(rt_event_t), RT_EVENT_RING) != 0 ||
         spsc_init(&rt->records, sizeof(rt_record_t), RT_RECORD_RING) != 0 ||
@@ -939,6 +940,9 @@ static void make_feedforward(rt_t *rt)
         ff_load_t ld;
         ff_eval(&rt->cfg, rt->sp_mid.th, rt->sp_mid.w, rt->sp_mid.al, rt->force_learn, &ld);
         rt->tau_ff = ld.motor_torque_Nm;
+        /* The wind-up, backlash and frame stretch the load causes, added to the target. */
+        rt->comp_rad = comp_slew(rt->comp_rad, comp_offset(&rt->comp, rt->sp_end.th,
+                                                           ld.crank_torque_Nm, rt->force_learn));
     } else {
         rt->tau_ff = 0.0;
     }
@@ -1072,7 +1076,9 @@ static void write_outputs(rt_t *rt, rt_cyc_t *c, rt_drive_out_t *out)
 {
     c->cw = cia402_step(&rt->drive, rt->link_up ? rt->in.statusword : 0, drive_request(rt));
     rt->drive.state = c->ds;
-    double tgt = round((rt->sp_end.th - rt->off_rad) * rt->counts_per_rad);
+    if (rt->motion == RT_M_NONE)
+        rt->comp_rad = 0.0; /* the setpoint follows the actual position: nothing to add */
+    double tgt = round((rt->sp_end.th + rt->comp_rad - rt->off_rad) * rt->counts_per_rad);
     double vo = rt->motion != RT_M_NONE ? round(rt->sp_mid.w * rt->counts_per_rad) : 0.0;
     double to = round(rt->tau_ff / rt->per_mille_Nm);
     out->cycle = rt->cycle;

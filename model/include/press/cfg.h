@@ -110,6 +110,11 @@ typedef struct cfg_learn {
     double height_max_m; /* learned below this ram height only */
 } cfg_learn_t;
 
+/* The runtime's control options (runtime/comp.h). Optional section [control]. */
+typedef struct cfg_control {
+    double compliance_ff; /* 1: the expected wind-up, backlash and frame stretch in the target */
+} cfg_control_t;
+
 typedef struct cfg_press {
     char name[64];
     char source[256];       /* the file it came from */
@@ -124,6 +129,7 @@ typedef struct cfg_press {
     cfg_sensors_t sensors;
     cfg_diepro_t diepro; /* [die_protection], optional */
     cfg_learn_t learn;   /* [learning], optional */
+    cfg_control_t control; /* [control], optional */
 } cfg_press_t;
 
 /* Parses `text` (a whole INI file; `source` names it in messages). Returns 0 when valid, or the

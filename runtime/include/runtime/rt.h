@@ -31,6 +31,7 @@
 #include "press/cfg.h"
 #include "press/traj.h"
 #include "runtime/cia402.h"
+#include "runtime/comp.h"
 #include "runtime/diepro.h"
 #include "runtime/learn.h"
 #include "runtime/plc.h"
@@ -285,6 +286,9 @@ typedef struct rt {
      * forming force (learn.h). */
     diepro_t diepro;
     learn_t learn;
+    /* Compliance-aware feedforward (comp.h): the crank angle added to the target, slewed. */
+    comp_t comp;
+    double comp_rad;
 } rt_t;
 
 typedef enum rt_err {

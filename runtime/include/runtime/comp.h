@@ -1,0 +1,46 @@
+/* comp: compliance-aware feedforward (issue 16, item 2). The motor-side position loop holds the
+ * motor on its target; under load the train winds up, its backlash is crossed on each torque
+ * reversal, and the frame stretches, so the ram sits off the kinematic command by
+ *     the wind-up  tau_crank / k_crank  and half the backlash  b / 2 sign(tau_crank)  (crank rad),
+ *     the stretch  F / k_frame  (m of ram height, upward under the forming force F).
+ * comp_offset() returns the crank angle to add to the target so that the ram meets the command:
+ *     d_theta = tau_crank / k_crank + b / 2 tanh(tau_crank / COMP_BACKLASH_TAU_NM)
+ *               - (F / k_frame) ds/dtheta / ((ds/dtheta)^2 + COMP_DS_MIN_M_RAD^2)
+ * with the feedforward's crank torque and force (the reversal is predicted from the feedforward
+ * torque's sign, the tanh smooths it over a few Nm) and the stiffnesses of the config
+ * (drv_stiffness_at_crank, drv_backlash_at_crank, [frame] stiffness_N_m). Near the dead centres
+ * ds/dtheta -> 0 and no crank angle moves the ram (on either side of BDC the angle that would
+ * lower the ram points the other way): the stretch term is 1 / (ds/dtheta) far from the dead
+ * centre and blends smoothly to 0 through it (at most F / k_frame / (2 COMP_DS_MIN_M_RAD)), and
+ * the whole offset is limited to COMP_MAX_RAD: no division by ~0, a bounded offset without a
+ * jump. Within the band the motor-side loop holds the kinematic angle; the stretch there is what
+ * BDC compensation would have to take up. comp_slew() limits its change per cycle (power on, a
+ * profile's start, the backlash crossing: no step into the drive).
+ *
+ * comp_init() is set-up only; comp_offset() and comp_slew() are realtime-safe (pure arithmetic). */
+#ifndef RUNTIME_COMP_H
+#define RUNTIME_COMP_H
+
+#include "press/cfg.h"
+
+#define COMP_BACKLASH_TAU_NM 50.0 /* crank torque over which the backlash term turns over */
+#define COMP_DS_MIN_M_RAD    0.01 /* ds/dtheta of the blend (about 0.4 mm above BDC) */
+#define COMP_MAX_RAD         0.01 /* the offset's bound, crank rad (0.57 deg) */
+#define COMP_SLEW_RAD        2e-4 /* per cycle, crank rad */
+
+typedef struct comp {
+    int on;
+    double k_crank_Nm_rad; /* 0 = rigid */
+    double backlash_rad;
+    double k_frame_N_m; /* 0 = rigid */
+    const kin_params_t *kin;
+} comp_t;
+
+void comp_init(comp_t *c, const cfg_press_t *cfg);
+/* The crank angle to add to the target at crank angle theta under the feedforward's crank torque
+ * and forming force. 0 when off. */
+double comp_offset(const comp_t *c, double theta, double tau_crank_Nm, double force_N);
+/* prev moved towards want by at most COMP_SLEW_RAD. */
+double comp_slew(double prev, double want);
+
+#endif
