@@ -276,8 +276,11 @@ static void test_runtime_jog_moves_the_crank_by_the_asked_angle(void **state)
     assert_int_equal(s->last.axis_state, PLC_DISCRETE_MOTION);
     assert_true(sim_until_state(s, PLC_STANDSTILL, 5000) > 0);
     sim_run(s, 20);
-    /* 1e-5 rad: the drive's position loop settles to counts (1.2e-7 rad of crank each). */
-    assert_near(s->last.crank_angle_act_rad, -M_PI + 0.5, 1e-5);
+    /* 1e-5 rad: the drive's position loop settles to counts (1.2e-7 rad of crank each). The
+     * motor (the crank angle the runtime reads) leads the command by the compliance feedforward:
+     * the train's expected wind-up under the holding torque and half its backlash (comp.h). */
+    assert_near(s->last.crank_angle_cmd_rad, -M_PI + 0.5, 1e-5);
+    assert_near(s->last.crank_angle_act_rad, -M_PI + 0.5 + s->rt.comp_rad, 1e-5);
     sim_fini(s);
     free(s);
 }

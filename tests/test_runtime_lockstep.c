@@ -127,6 +127,57 @@ static void start_runtime(cell_t *c)
     start_runtime_with(c, NULL);
 }
 
+static char *slurp(const char *path, size_t *len)
+{
+    char *t = NULL, err[256];
+    if (fio_read_file(path, 64u << 20, &t, len, err, sizeof err) != 0)
+        fail_msg("%s", err);
+    return t;
+}
+
+/* press-runtime for the ideal plant: told the press is rigid ([control] compliance_ff = 0, a
+ * copy of the reference config in the cell's folder), so that it adds no wind-up or stretch that
+ * the ideal plant does not have (comp.h). */
+static void start_runtime_rigid(cell_t *c)
+{
+    char src[512], dst[300], dom[16], path[512];
+    snprintf(src, sizeof src, "%s/config/press-50t.ini", PRESS_SOURCE_DIR);
+    assert_true(snprintf(dst, sizeof dst, "%s/rigid.ini", c->dir) < (int)sizeof dst);
+    FILE *in = fopen(src, "rb"), *out = fopen(dst, "wb");
+    assert_non_null(in);
+    assert_non_null(out);
+    char line[1024];
+    int changed = 0;
+    while (fgets(line, sizeof line, in) != NULL) {
+        if (strncmp(line, "compliance_ff = 1", 17) == 0) {
+            line[16] = '0';
+            changed = 1;
+        }
+        fputs(line, out);
+    }
+    fclose(in);
+    fclose(out);
+    assert_true(changed);
+    snprintf(dom, sizeof dom, "%d", c->domain);
+    snprintf(path, sizeof path, "%s/press-runtime", bin_dir);
+    char *argv[] = {path,
+                    "--domain",
+                    dom,
+                    "--mode",
+                    "lockstep",
+                    "--state-dir",
+                    c->state,
+                    "--record",
+                    c->csv,
+                    "--quiet",
+                    "--lockstep-timeout-ms",
+                    "2000",
+                    "--config",
+                    dst,
+                    NULL};
+    c->runtime = spawn(argv);
+}
+
 static void open_client(cell_t *c)
 {
     client_config_t cc = {
@@ -408,7 +459,7 @@ static void test_runtime_lockstep_soft_motion_swap_at_tdc_and_rejected_upload(vo
      * through them; the realistic plant's tracking is measured in test_runtime, and the two
      * identical runs below use the realistic plant. */
     start_plant_as(c, 1);
-    start_runtime(c);
+    start_runtime_rigid(c);
     open_client(c);
     client_upload_result_t up;
     assert_int_equal(client_upload_file(&c->cl, profile_path("soft-motion.json"), true, &up),
@@ -570,14 +621,6 @@ static void power_home_run(cell_t *c, uint32_t n)
     assert_true(wait_status(c, homed_standstill, NULL, 20));
     assert_int_equal(client_command(&c->cl, press_CMD_START, n, false, NULL, &res), CLIENT_OK);
     assert_true(wait_status(c, strokes_done, &n, 30));
-}
-
-static char *slurp(const char *path, size_t *len)
-{
-    char *t = NULL, err[256];
-    if (fio_read_file(path, 64u << 20, &t, len, err, sizeof err) != 0)
-        fail_msg("%s", err);
-    return t;
 }
 
 static void test_runtime_lockstep_two_runs_record_identical_csv(void **state)

@@ -42,7 +42,8 @@ static inline void sim_load_cfg(cfg_press_t *cfg)
 }
 
 /* The plant at crank angle th0 (rad, 0 at BDC); encoder_offset moves the drive's count origin.
- * ideal: plant_config_ideal() (the runtime's own model), else the config's realistic plant.
+ * ideal: plant_config_ideal() (the runtime's own model; the runtime's [control] compliance_ff off),
+ * else the config's realistic plant.
  * blank: a profile file in profiles/ whose force table the plant presses (press-cell gives the
  * plant the profile the same way), NULL for no workpiece. */
 static inline void sim_init_plant(sim_t *s, const cfg_press_t *cfg, double th0, int32_t enc_offset,
@@ -51,8 +52,11 @@ static inline void sim_init_plant(sim_t *s, const cfg_press_t *cfg, double th0, 
     memset(s, 0, sizeof *s);
     s->cfg = *cfg;
     assert_int_equal(plant_config_from_cfg(&s->pc, &s->cfg), PLANT_OK);
-    if (ideal)
+    if (ideal) {
         plant_config_ideal(&s->pc);
+        /* The runtime is told the press is rigid: no wind-up or stretch to add (comp.h). */
+        s->cfg.control.compliance_ff = 0;
+    }
     if (blank != NULL) {
         char path[512];
         const char *src = getenv("PRESS_SOURCE_DIR");
