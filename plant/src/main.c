@@ -12,6 +12,7 @@
  *               [--double-blank-at-stroke N] [--tonnage-gain-error-pct P]
  *               [--tonnage-noise-N N] [--no-tonnage]
  *               [--initial-angle RAD] [--encoder-offset COUNTS] [--max-cycles N] [--quiet]
+ *               [--dds-config FILE] [--security DIR/ROLE]
  *               [--wait listener|waitset] [--cpu N] [--ideal] [--without WHAT]...
  *               [--workpiece NAME|FILE]
  *
@@ -116,6 +117,7 @@ static void usage(FILE *f)
            "                              scenario, or a JSON file {\"heights_m\": [...],\n"
            "                              \"forces_N\": [...], \"unloading_stiffness_N_m\": K};\n"
            "                              default: what --profile declares, else none\n");
+    fputs(PDDS_OPTIONS_HELP, f);
 }
 
 static int num(const char *opt, const char *s, double lo, double hi, double *out)
@@ -212,6 +214,8 @@ static int parse(int argc, char **argv, opts_t *o)
             o->no_blank = 1, used = 0;
         else if (!strcmp(a, "--quiet"))
             o->quiet = 1, used = 0;
+        else if ((r = pdds_option("press-plant", a, v)) != 0)
+            r = r < 0 ? -1 : 0;
         else if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
             usage(stdout);
             exit(0);
@@ -676,6 +680,7 @@ int main(int argc, char **argv)
     sh.link.delay_cycles = o.delay_cycles;
     sh.link.rng = o.seed ^ 0xA5A5A5A5u;
     int domain = pdds_domain_from_env(o.domain);
+    pdds_set_press(o.press);
     int rc = 1;
     cpu_set_t others;
     if (o.cpu >= 0 && pdds_pin_threads("press-plant", o.cpu, &others) != 0)
@@ -707,9 +712,9 @@ int main(int argc, char **argv)
         goto err_entities;
     }
     if (!o.quiet)
-        fprintf(stderr, "press-plant: %s on domain %d, %s mode%s, %d sub-steps per %.3f ms\n",
+        fprintf(stderr, "press-plant: %s on domain %d, %s mode%s, %d sub-steps per %.3f ms; %s\n",
                 o.press, domain, o.mode, listen ? " (listener)" : "", pc.substeps,
-                pc.period_s * 1e3);
+                pc.period_s * 1e3, pdds_security_banner());
     if (rt) {
         go_realtime(o.quiet);
         run_realtime(&sh);
