@@ -177,7 +177,7 @@ static void test_bridge_view_json_keeps_recent_alarms_in_order_and_nulls_nonfini
         .cycle = 7, .t_s = 0.007, .h_act_m = 0.1, .force_act_N = NAN, .force_h_m = 0.05};
     cJSON *o = bridge_view_json(&v, &pt, 1);
     cJSON *st = cJSON_GetObjectItem(o, "state");
-    assert_string_equal(cJSON_GetObjectItem(st, "axis_state")->valuestring, "ERROR_STOP");
+    assert_string_equal(cJSON_GetObjectItem(st, "axis_state")->valuestring, "ErrorStop");
     assert_true(cJSON_IsNull(cJSON_GetObjectItem(st, "force_est_N")));
     assert_true(cJSON_IsNull(cJSON_GetObjectItem(o, "status")));
     cJSON *recent = cJSON_GetObjectItem(cJSON_GetObjectItem(o, "alarms"), "recent");
@@ -248,10 +248,70 @@ static void test_bridge_capacity_envelope_is_the_lower_of_torque_and_rated_force
     cJSON_Delete(o);
 }
 
+static void test_bridge_refuses_control_characters_in_json_strings(void **state)
+{
+    (void)state;
+    char msg[256];
+    bridge_cmd_t c;
+    /* cJSON would have cut "halt\u0000x" to "halt". */
+    assert_int_equal(parse("{\"command\":\"halt\\u0000x\"}", &c, msg), BRIDGE_E_INPUT);
+    assert_non_null(strstr(msg, "control character (\\u0000)"));
+    static const char *const bad[] = {
+        "{\"a\":\"\\u001f\"}", "{\"a\":\"\\n\"}",  "{\"a\":\"\\u007F\"}",
+        "{\"a\":\"\\u0085\"}", "{\"a\":\"x\ty\"}", "{\"a\":\"\xc2\x85\"}",
+    };
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++)
+        assert_false(bridge_json_text_ok(bad[i], strlen(bad[i]), msg, sizeof msg));
+    static const char nul[] = "{\"a\":1}\0";
+    assert_false(bridge_json_text_ok(nul, sizeof nul - 1, msg, sizeof msg));
+    /* White space between tokens, escaped quotes and backslashes, and other escapes pass. */
+    static const char *const good[] = {
+        "{\n\t\"a\" : \"b\\\"c\\\\\",\r\n \"d\": \"\\u00e9\\/\"}",
+        "{\"a\":\"\xc3\xa9\"}",
+    };
+    for (size_t i = 0; i < sizeof good / sizeof good[0]; i++)
+        assert_true(bridge_json_text_ok(good[i], strlen(good[i]), msg, sizeof msg));
+}
+
+static void test_bridge_guard_accepts_only_its_own_names(void **state)
+{
+    (void)state;
+    bridge_guard_t g;
+    char msg[300];
+    static const char allow[1][BRIDGE_ORIGIN_LEN] = {"http://press-hmi.local:8088"};
+    assert_int_equal(bridge_guard_init(&g, "127.0.0.1:0", 8080, allow, 1, msg, sizeof msg),
+                     BRIDGE_OK);
+    assert_true(bridge_guard_host_ok(&g, "127.0.0.1:8080", msg, sizeof msg));
+    assert_true(bridge_guard_host_ok(&g, "localhost:8080", msg, sizeof msg));
+    assert_true(bridge_guard_host_ok(&g, "[::1]:8080", msg, sizeof msg));
+    assert_true(bridge_guard_host_ok(&g, "press-hmi.local:8088", msg, sizeof msg));
+    assert_false(bridge_guard_host_ok(&g, "press-hmi.attacker.example:8080", msg, sizeof msg));
+    assert_non_null(strstr(msg, "is not this bridge"));
+    assert_false(bridge_guard_host_ok(&g, "127.0.0.1:8081", msg, sizeof msg));
+    assert_false(bridge_guard_host_ok(&g, "10.0.0.2:8080", msg, sizeof msg));
+    assert_false(bridge_guard_host_ok(&g, NULL, msg, sizeof msg));
+    assert_true(bridge_guard_origin_ok(&g, NULL, msg, sizeof msg));
+    assert_true(bridge_guard_origin_ok(&g, "http://127.0.0.1:8080", msg, sizeof msg));
+    assert_true(bridge_guard_origin_ok(&g, "http://press-hmi.local:8088", msg, sizeof msg));
+    assert_false(
+        bridge_guard_origin_ok(&g, "http://press-hmi.attacker.example:8080", msg, sizeof msg));
+    assert_false(bridge_guard_origin_ok(&g, "null", msg, sizeof msg));
+    /* Every address: any IP literal with the port, still no names. */
+    assert_int_equal(bridge_guard_init(&g, "0.0.0.0:8080", 8080, NULL, 0, msg, sizeof msg),
+                     BRIDGE_OK);
+    assert_true(bridge_guard_host_ok(&g, "10.0.0.2:8080", msg, sizeof msg));
+    assert_false(bridge_guard_host_ok(&g, "press.example:8080", msg, sizeof msg));
+    static const char bad[1][BRIDGE_ORIGIN_LEN] = {"press-hmi.local"};
+    assert_int_equal(bridge_guard_init(&g, "127.0.0.1:0", 8080, bad, 1, msg, sizeof msg),
+                     BRIDGE_E_USAGE);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_bridge_parses_every_command_name),
+        cmocka_unit_test(test_bridge_refuses_control_characters_in_json_strings),
+        cmocka_unit_test(test_bridge_guard_accepts_only_its_own_names),
         cmocka_unit_test(test_bridge_refuses_bad_commands_with_a_message),
         cmocka_unit_test(test_bridge_takes_profile_name_from_query_then_body),
         cmocka_unit_test(test_bridge_refuses_profile_over_the_format_limit),

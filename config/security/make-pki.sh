@@ -10,7 +10,7 @@
 #   runtime   publishes DriveOutputs, PressState, RuntimeStatus, Alarm, CommandResult,
 #             ProfileStatus; subscribes DriveInputs, PressCommand, ProfileUpload, RuntimeStatus
 #             (the last to see another runtime with its press id)
-#   plant     publishes DriveInputs, PlantTruth; subscribes DriveOutputs, PlantControl
+#   plant     publishes DriveInputs, PlantTruth_v3; subscribes DriveOutputs, PlantControl
 #   bridge    the HMI bridge: operator rights plus ProfileUpload (the HMI page uploads profiles;
 #             which browser user may do what is the bridge's login, see hmi-bridge/README.md)
 #   operator  publishes PressCommand; subscribes PressState, RuntimeStatus, Alarm, CommandResult,
@@ -91,7 +91,7 @@ R
       <rtps_protection_kind>NONE</rtps_protection_kind>
       <topic_access_rules>
 G
-    rule press_PressCommand ENCRYPT
+    rule press_PressCommand_v2 ENCRYPT
     rule press_ProfileUpload ENCRYPT
     rule press_PlantControl ENCRYPT
     rule 'press_*' SIGN
@@ -151,17 +151,18 @@ identity() {
     rm -f "$role/cert.csr"
 }
 
-state="PressState RuntimeStatus Alarm"
-client_sub="$state CommandResult ProfileStatus"
+# Topic names of contract v3 (idl/README.md): a renamed topic must be renamed here too.
+state="PressState_v2 RuntimeStatus Alarm Contract"
+client_sub="$state CommandResult_v2 ProfileStatus ProfileList"
 for r in runtime plant bridge operator engineer viewer; do identity $r; done
 permissions runtime "$presses" \
-    "DriveOutputs PressState RuntimeStatus Alarm CommandResult ProfileStatus" \
-    "DriveInputs PressCommand ProfileUpload RuntimeStatus"
-permissions plant "$presses" "DriveInputs PlantTruth" "DriveOutputs PlantControl"
-permissions bridge "$presses" "PressCommand ProfileUpload" "$client_sub PlantTruth"
-permissions operator "$op_presses" "PressCommand" "$client_sub"
-permissions engineer "$presses" "PressCommand ProfileUpload PlantControl" \
-    "$client_sub PlantTruth DriveOutputs DriveInputs PlantControl"
+    "DriveOutputs PressState_v2 RuntimeStatus Alarm CommandResult_v2 ProfileStatus ProfileList Contract" \
+    "DriveInputs PressCommand_v2 ProfileUpload RuntimeStatus PlantTruth_v3"
+permissions plant "$presses" "DriveInputs PlantTruth_v3" "DriveOutputs PlantControl"
+permissions bridge "$presses" "PressCommand_v2 ProfileUpload" "$client_sub PlantTruth_v3"
+permissions operator "$op_presses" "PressCommand_v2" "$client_sub"
+permissions engineer "$presses" "PressCommand_v2 ProfileUpload PlantControl" \
+    "$client_sub PlantTruth_v3 DriveOutputs DriveInputs PlantControl"
 permissions viewer "$presses" "" "$state"
 rm -f identity_ca.srl
 echo "make-pki: $PWD: identity and permissions CAs, governance.p7s, roles runtime plant bridge" \

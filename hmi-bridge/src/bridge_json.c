@@ -29,11 +29,6 @@ static const char *const command_names[] = {
 };
 #define N_COMMANDS (sizeof command_names / sizeof command_names[0])
 
-static const char *const axis_names[] = {
-    "DISABLED", "STANDSTILL", "HOMING", "DISCRETE_MOTION", "SYNCHRONIZED_MOTION",
-    "STOPPING", "ERROR_STOP",
-};
-
 const char *bridge_command_name(press_CommandKind k)
 {
     return (unsigned)k < N_COMMANDS ? command_names[k] : "unknown";
@@ -41,7 +36,7 @@ const char *bridge_command_name(press_CommandKind k)
 
 const char *bridge_axis_state_name(press_AxisState s)
 {
-    return (unsigned)s < sizeof axis_names / sizeof axis_names[0] ? axis_names[s] : "UNKNOWN";
+    return pdds_axis_state_name(s); /* PLCopen names, as pressctl prints them */
 }
 
 const char *bridge_severity_name(int severity)
@@ -81,6 +76,9 @@ static bool valid_name(const char *s, char *msg, size_t msg_len)
 /* Parses `len` bytes as one JSON value (the body need not be NUL-terminated). */
 static cJSON *parse_bytes(const char *body, size_t len, char *msg, size_t msg_len)
 {
+    /* Before cJSON, which would cut a string at an escaped NUL (bridge_guard.c). */
+    if (!bridge_json_text_ok(body, len, msg, msg_len))
+        return NULL;
     const char *end = NULL;
     cJSON *root = cJSON_ParseWithLengthOpts(body, len, &end, false);
     if (root == NULL) {
@@ -271,7 +269,9 @@ static cJSON *state_json(const press_PressState *s)
     add_num(o, "time_s", s->time_s);
     add_num(o, "ram_height_cmd_m", s->ram_height_cmd_m);
     add_num(o, "ram_height_act_m", s->ram_height_act_m);
-    add_num(o, "ram_speed_m_s", s->ram_speed_m_s);
+    add_num(o, "ram_speed_cmd_m_s", s->ram_speed_cmd_m_s);
+    /* The v1 name, kept for the scripts that read it (idl/README.md, versioning). */
+    add_num(o, "ram_speed_m_s", s->ram_speed_cmd_m_s);
     add_num(o, "crank_angle_cmd_rad", s->crank_angle_cmd_rad);
     add_num(o, "crank_angle_act_rad", s->crank_angle_act_rad);
     add_num(o, "crank_speed_cmd_rad_s", s->crank_speed_cmd_rad_s);
@@ -374,21 +374,26 @@ cJSON *bridge_view_json(const bridge_view_t *v, const bridge_trace_point_t *pts,
 
     /* Trace: columns [cycle, t_s, h_cmd_m, h_act_m, tau_ff_Nm, tau_act_Nm, force_est_N,
      * force_act_N, force_h_m], one row per point, oldest first. */
-    if (pts != NULL) {
-        cJSON *tr = cJSON_AddArrayToObject(o, "trace");
-        for (int i = 0; i < n_pts; i++) {
-            const bridge_trace_point_t *p = &pts[i];
-            double row[9] = {(double)p->cycle, p->t_s,         p->h_cmd_m,
-                             p->h_act_m,       p->tau_ff_Nm,   p->tau_act_Nm,
-                             p->force_est_N,   p->force_act_N, p->force_h_m};
-            cJSON *r = cJSON_CreateArray();
-            for (int j = 0; j < 9; j++)
-                cJSON_AddItemToArray(r, isfinite(row[j]) ? cJSON_CreateNumber(row[j])
-                                                         : cJSON_CreateNull());
-            cJSON_AddItemToArray(tr, r);
-        }
-    }
+    if (pts != NULL)
+        cJSON_AddItemToObject(o, "trace", bridge_trace_json(pts, n_pts));
     return o;
+}
+
+cJSON *bridge_trace_json(const bridge_trace_point_t *pts, int n_pts)
+{
+    cJSON *tr = cJSON_CreateArray();
+    for (int i = 0; i < n_pts; i++) {
+        const bridge_trace_point_t *p = &pts[i];
+        double row[9] = {(double)p->cycle, p->t_s,         p->h_cmd_m,
+                         p->h_act_m,       p->tau_ff_Nm,   p->tau_act_Nm,
+                         p->force_est_N,   p->force_act_N, p->force_h_m};
+        cJSON *r = cJSON_CreateArray();
+        for (int j = 0; j < 9; j++)
+            cJSON_AddItemToArray(r, isfinite(row[j]) ? cJSON_CreateNumber(row[j])
+                                                     : cJSON_CreateNull());
+        cJSON_AddItemToArray(tr, r);
+    }
+    return tr;
 }
 
 cJSON *bridge_cmd_result_json(const bridge_cmd_t *cmd, const bridge_cmd_result_t *r)
@@ -400,6 +405,18 @@ cJSON *bridge_cmd_result_json(const bridge_cmd_t *cmd, const bridge_cmd_result_t
     cJSON_AddStringToObject(o, "reason", r->reason);
     cJSON_AddStringToObject(o, "axis_state", bridge_axis_state_name(r->axis_state));
     return o;
+}
+
+void bridge_state_wait_json(cJSON *o, const bridge_state_wait_t *w)
+{
+    if (!w->has_target)
+        return;
+    cJSON_AddStringToObject(o, "state_target", w->target);
+    cJSON_AddBoolToObject(o, "state_reached", w->reached);
+    cJSON_AddStringToObject(o, "state", w->state);
+    cJSON_AddStringToObject(o, "state_reason", w->reason);
+    if (w->reached)
+        add_num(o, "state_after_s", w->after_s);
 }
 
 cJSON *bridge_capacity_json(const cfg_press_t *c, const char *source, int n)
