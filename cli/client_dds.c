@@ -340,6 +340,7 @@ static const char *const cmd_words[] = {
     [press_CMD_SELECT] = "select",
     [press_CMD_RESET_STATS] = "reset-stats",
     [press_CMD_DELETE] = "delete",
+    [press_CMD_LEARN] = "learn",
 };
 
 const char *client_command_str(uint32_t k)

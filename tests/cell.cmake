@@ -18,7 +18,8 @@ if(TARGET press-runtime AND TARGET press-plant)
 foreach(t test_cell_lockstep test_cell_child_killed test_cell_exit_codes test_pressctl_upload
           test_pressctl_refused test_pressctl_record test_cell_cpu
           test_pressctl_reset_stats test_cell_live test_pressctl_select_full
-          test_pressctl_alarm_message test_pressctl_plant_dies_at_rest)
+          test_pressctl_alarm_message test_pressctl_plant_dies_at_rest
+          test_pressctl_learn test_cell_tonnage)
   add_test(NAME ${t}
            COMMAND ${CMAKE_BINARY_DIR}/bin/test_cell_tool domain bash
                    ${CMAKE_CURRENT_SOURCE_DIR}/${t}.sh ${CMAKE_BINARY_DIR}/bin ${PRESS_SOURCE_DIR}
@@ -28,4 +29,22 @@ foreach(t test_cell_lockstep test_cell_child_killed test_cell_exit_codes test_pr
 endforeach()
 # Needs a user and mount namespace (unshare -rm) for its tmpfs; skipped where not permitted.
 set_tests_properties(test_pressctl_select_full PROPERTIES SKIP_RETURN_CODE 77)
+endif()
+
+# Die protection (issue 16): a double blank stops stroke 7; 100 strokes with scatter do not trip
+# (about a minute alone in lockstep: a longer timeout).
+if(TARGET press-runtime AND TARGET press-plant)
+foreach(v double_blank scatter)
+  set(arg "")
+  if(v STREQUAL scatter)
+    set(arg --scatter)
+  endif()
+  add_test(NAME test_cell_die_protection_${v}
+           COMMAND ${CMAKE_BINARY_DIR}/bin/test_cell_tool domain bash
+                   ${CMAKE_CURRENT_SOURCE_DIR}/test_cell_die_protection.sh ${CMAKE_BINARY_DIR}/bin
+                   ${PRESS_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/test_cell_die_protection_${v}
+                   ${arg})
+  set_tests_properties(test_cell_die_protection_${v} PROPERTIES TIMEOUT 400
+                       ENVIRONMENT "PRESS_SOURCE_DIR=${PRESS_SOURCE_DIR}")
+endforeach()
 endif()

@@ -42,7 +42,8 @@ static inline void sim_load_cfg(cfg_press_t *cfg)
 }
 
 /* The plant at crank angle th0 (rad, 0 at BDC); encoder_offset moves the drive's count origin.
- * ideal: plant_config_ideal() (the runtime's own model), else the config's realistic plant.
+ * ideal: plant_config_ideal() (the runtime's own model; the runtime's [control] compliance_ff off),
+ * else the config's realistic plant.
  * blank: a profile file in profiles/ whose force table the plant presses (press-cell gives the
  * plant the profile the same way), NULL for no workpiece. */
 static inline void sim_init_plant(sim_t *s, const cfg_press_t *cfg, double th0, int32_t enc_offset,
@@ -51,8 +52,11 @@ static inline void sim_init_plant(sim_t *s, const cfg_press_t *cfg, double th0, 
     memset(s, 0, sizeof *s);
     s->cfg = *cfg;
     assert_int_equal(plant_config_from_cfg(&s->pc, &s->cfg), PLANT_OK);
-    if (ideal)
+    if (ideal) {
         plant_config_ideal(&s->pc);
+        /* The runtime is told the press is rigid: no wind-up or stretch to add (comp.h). */
+        s->cfg.control.compliance_ff = 0;
+    }
     if (blank != NULL) {
         char path[512];
         const char *src = getenv("PRESS_SOURCE_DIR");
@@ -79,6 +83,13 @@ static inline void sim_init_at(sim_t *s, const cfg_press_t *cfg, double th0, int
     sim_init_plant(s, cfg, th0, enc_offset, 0, NULL);
 }
 
+/* Restarts the plant with s->pc as changed since sim_init_at (its faults, say). */
+static inline void sim_replant(sim_t *s)
+{
+    plant_fini(&s->plant);
+    assert_int_equal(plant_init(&s->plant, &s->pc), PLANT_OK);
+}
+
 static inline void sim_fini(sim_t *s)
 {
     rt_profile_t *p;
@@ -101,6 +112,8 @@ static inline void sim_copy_in(rt_drive_in_t *in, const plant_tx_t *tx)
     in->ram_encoder_nm = tx->ram_encoder_nm;
     in->drive_time_ns = tx->drive_time_ns;
     in->frames_missed = tx->frames_missed;
+    in->tonnage_N = tx->tonnage_N;
+    in->tonnage_status = tx->tonnage_status;
 }
 
 static inline void sim_copy_out(plant_rx_t *rx, const rt_drive_out_t *o)

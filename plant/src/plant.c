@@ -110,6 +110,8 @@ plant_err_t plant_config_from_cfg(plant_config_t *out, const cfg_press_t *cfg)
     out->workpiece_stiffness_N_m = PLANT_UNLOADING_STIFFNESS_N_M;
     out->faults.force_scale = 1.0;
     out->faults.seed = 1;
+    out->faults.tonnage_gain_error_pct = -1.0;
+    out->faults.tonnage_noise_N = 1000.0;
     /* The stages' springs and play lumped at the crank with the [drive] ones (plant.h). */
     out->drive.stiffness_Nm_rad = drv_stiffness_at_crank(&cfg->train, cfg->drive.stiffness_Nm_rad);
     out->drive.backlash_rad = drv_backlash_at_crank(&cfg->train, cfg->drive.backlash_rad);
@@ -225,6 +227,10 @@ static void new_blank(plant_t *p, double s)
     p->wp_s_min = s;
     p->wp_F_min = 0.0;
     p->wp_factor = 1.0 + p->cfg.faults.scatter_pct / 100.0 * rng_sym(&p->rng);
+    p->wp_blanks++;
+    if (p->cfg.faults.double_blank_at_stroke != 0 &&
+        p->wp_blanks == p->cfg.faults.double_blank_at_stroke)
+        p->wp_factor *= 2.0; /* two blanks on top of each other: twice the force */
 }
 
 /* Loading along the scenario below the lowest point reached; elastic unloading above it. */
@@ -476,6 +482,7 @@ plant_err_t plant_init(plant_t *p, const plant_config_t *cfg)
     p->quantised = cfg->drive.speed_filter_s > 0.0;
     p->speed_beta = p->quantised ? 1.0 - exp(-p->dt_s / cfg->drive.speed_filter_s) : 1.0;
     p->phi_fb_prev = p->phi_m;
+    p->rng_gauge = cfg->faults.seed ^ 0x9E3779B97F4A7C15ull;
     double s = kin_s(&p->mech_true.kin, p->theta_c);
     p->s_true = s;
     if (cfg->n_force >= 2 && s <= cfg->contact_height_m)
@@ -838,6 +845,13 @@ void plant_step(plant_t *p, const plant_rx_t *rx, plant_tx_t *tx, plant_truth_t 
         tx->ram_encoder_nm = (int32_t)lround(ram_nm);
         tx->drive_time_ns = p->cycles * (uint64_t)llround(c->period_s * 1e9);
         tx->frames_missed = p->frames_missed;
+        const plant_faults_t *f = &c->faults;
+        /* Counter-based noise, as the ram scale's: a function of (seed, master cycle) alone. */
+        uint64_t gs = p->rng_gauge ^ (p->last_rx_cycle * 0xD1B54A32D192ED03ull);
+        double g = p->force_N * (1.0 + f->tonnage_gain_error_pct / 100.0) +
+                   (f->tonnage_noise_N > 0.0 ? f->tonnage_noise_N * rng_sym(&gs) : 0.0);
+        tx->tonnage_N = f->no_tonnage ? 0 : (int32_t)lround(clamp(g, -2e9, 2e9));
+        tx->tonnage_status = f->no_tonnage ? 0 : 1;
     }
     if (truth != NULL) {
         truth->cycle = p->last_rx_cycle;

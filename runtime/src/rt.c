@@ -43,6 +43,9 @@ rt_err_t rt_init(rt_t *rt, const cfg_press_t *cfg, double period_s)
     rt->home_lim.j_max = cfg->runtime.home_jerk_rad_s3;
     cia402_init(&rt->drive);
     sup_init(&rt->sup, &rt->cfg);
+    diepro_init(&rt->diepro, &rt->cfg.diepro);
+    learn_init(&rt->learn, &rt->cfg.learn);
+    comp_init(&rt->comp, &rt->cfg);
     if (spsc_init(&rt->cmds, sizeof(rt_command_t), RT_COMMAND_RING) != 0 ||
         spsc_init(&rt->events, sizeof(rt_event_t), RT_EVENT_RING) != 0 ||
         spsc_init(&rt->records, sizeof(rt_record_t), RT_RECORD_RING) != 0 ||
@@ -151,8 +154,17 @@ static void retire(rt_t *rt, rt_profile_t *p)
         (void)spsc_push(&rt->prof_out, &p);
 }
 
+/* A profile became active: what was learned for the last one does not hold for it. */
+static void learned_reset(rt_t *rt)
+{
+    diepro_reset(&rt->diepro);
+    learn_reset(&rt->learn);
+}
+
 static void profile_event(rt_t *rt, rt_event_kind_t kind, const rt_profile_t *p)
 {
+    if (kind == RT_EV_PROFILE_ACTIVE)
+        learned_reset(rt);
     rt_event_t e;
     memset(&e, 0, sizeof e);
     e.kind = kind;
@@ -162,7 +174,8 @@ static void profile_event(rt_t *rt, rt_event_kind_t kind, const rt_profile_t *p)
     push_event(rt, &e);
 }
 
-static void alarm_event(rt_t *rt, sup_alarm_t a, int active, double value, double limit, double h)
+static void alarm_event(rt_t *rt, sup_alarm_t a, int active, double value, double limit, double h,
+                        double limit_lo)
 {
     rt_event_t e;
     memset(&e, 0, sizeof e);
@@ -172,6 +185,7 @@ static void alarm_event(rt_t *rt, sup_alarm_t a, int active, double value, doubl
     e.value = value;
     e.limit = limit;
     e.height_m = h;
+    e.limit_lo = limit_lo;
     push_event(rt, &e);
 }
 
@@ -208,7 +222,7 @@ static void error_stop(rt_t *rt, const sup_trip_t *t)
     uint32_t bit = 1u << (unsigned)t->alarm;
     if (!(rt->alarms & bit)) {
         rt->alarms |= bit;
-        alarm_event(rt, t->alarm, 1, t->value, t->limit, t->height_m);
+        alarm_event(rt, t->alarm, 1, t->value, t->limit, t->height_m, t->limit_lo);
     }
     if (rt->state != PLC_ERROR_STOP) {
         rt->state = PLC_ERROR_STOP;
@@ -322,6 +336,8 @@ static void begin_cam(rt_t *rt)
     rt->motion = RT_M_CAM;
     rt->state = PLC_SYNCHRONIZED_MOTION;
     rt->start_after_move = 0;
+    diepro_stroke_begin(&rt->diepro);
+    learn_stroke_begin(&rt->learn);
 }
 
 /* The run-up into a cam that starts with crank speed w0 and acceleration al0: the time reverse
@@ -461,7 +477,7 @@ static void apply_command(rt_t *rt, const rt_command_t *c)
          * Disabled (and powers up again if power is still requested). */
         for (unsigned a = 1; a < SUP_ALARM_COUNT; a++)
             if (rt->alarms & (1u << a))
-                alarm_event(rt, (sup_alarm_t)a, 0, 0, 0, rt->s_act);
+                alarm_event(rt, (sup_alarm_t)a, 0, 0, 0, rt->s_act, 0);
         rt->alarms = 0;
         rt->no_drive_cycles = 0;
         rt->reset_cycles = 0;
@@ -470,6 +486,12 @@ static void apply_command(rt_t *rt, const rt_command_t *c)
         rt->motion = RT_M_NONE;
         break;
     }
+    case PLC_CMD_LEARN:
+        if (c->count == 2)
+            learn_reset(&rt->learn);
+        else
+            learn_set_on(&rt->learn, c->count == 1);
+        break;
     case PLC_CMD_SELECT:
     case PLC_CMD_COUNT:
         break;
@@ -589,6 +611,8 @@ static void move_done(rt_t *rt)
 static void stroke_end(rt_t *rt)
 {
     rt->stroke_count++;
+    diepro_stroke_end(&rt->diepro, 1); /* a stroke with a trip never gets here */
+    learn_stroke_end(&rt->learn, 1);
     if (!rt->continuous && rt->strokes_left > 0)
         rt->strokes_left--;
     int more = !rt->stop_at_end && (rt->continuous || rt->strokes_left > 0);
@@ -922,13 +946,48 @@ static void make_feedforward(rt_t *rt)
     rt->force_ff = rt->active != NULL && rt->motion != RT_M_NONE
                        ? cam_force(&rt->active->cam, s_mid, v_mid)
                        : 0.0;
+    /* The force the torque feedforward expects: the table corrected by what the strokes before
+     * measured (learn.h), bounded by the capacity limit. */
+    rt->force_learn = rt->motion == RT_M_CAM || rt->motion == RT_M_CAM_HALT
+                          ? learn_force(&rt->learn, s_mid, v_mid, rt->force_ff,
+                                        sup_tonnage_limit(&rt->sup, s_mid))
+                          : rt->force_ff;
     if (rt->motion != RT_M_NONE) {
         ff_load_t ld;
-        ff_eval(&rt->cfg, rt->sp_mid.th, rt->sp_mid.w, rt->sp_mid.al, rt->force_ff, &ld);
+        ff_eval(&rt->cfg, rt->sp_mid.th, rt->sp_mid.w, rt->sp_mid.al, rt->force_learn, &ld);
         rt->tau_ff = ld.motor_torque_Nm;
+        /* The wind-up, backlash and frame stretch the load causes, added to the target. */
+        rt->comp_rad = comp_slew(rt->comp_rad, comp_offset(&rt->comp, rt->sp_end.th,
+                                                           ld.crank_torque_Nm, rt->force_learn));
     } else {
         rt->tau_ff = 0.0;
     }
+}
+
+/* In ErrorStop the setpoint follows the actual position and no feedforward is sent. */
+static void stop_setpoints(rt_t *rt)
+{
+    if (rt->state == PLC_ERROR_STOP) {
+        rt->motion = RT_M_NONE;
+        rt->sp_end.th = rt->sp_mid.th = rt->th_act;
+        rt->sp_end.w = rt->sp_end.al = rt->sp_mid.w = rt->sp_mid.al = 0.0;
+        rt->tau_ff = 0.0;
+    }
+}
+
+/* The force the tonnage monitor checks: whichever sees it, the larger of the estimate from the
+ * drive's torque (where it is valid) and the frame strain gauges when the drive has the channel.
+ * The gauges see the force everywhere, also in the last ~0.27 mm above BDC where the estimate is
+ * blind (sup.h); the estimate needs no calibration (a gauge 1 % low would let the torque
+ * saturate first where the capacity curve, not the rating, is the limit). */
+static void tonnage_source(rt_t *rt, sup_input_t *si)
+{
+    if (rt->in.tonnage_status == 1) {
+        double g = (double)rt->in.tonnage_N;
+        si->force_N = si->force_valid && si->force_N > g ? si->force_N : g;
+        si->force_valid = 1;
+    }
+    rt->force_tonnage = si->force_valid ? si->force_N : 0.0;
 }
 
 /* 7. Supervision: following errors (ram encoder, motor), torque saturation, tonnage envelope
@@ -946,6 +1005,7 @@ static void supervise(rt_t *rt, rt_cyc_t *c)
     c->controlled =
         rt->motion != RT_M_NONE && rt->ref->controlled && c->ds == CIA402_OPERATION_ENABLED;
     rt->force_valid = 0;
+    rt->force_tonnage = 0.0;
     if (c->controlled && rt->fresh && rt->angle_known && rt->force_settle == 0)
         rt->force_valid = sup_force_estimate(&rt->sup, rt->ref->mid.th, rt->ref->mid.w,
                                              rt->ref->mid.al, rt->tau_act, &rt->force_meas);
@@ -969,6 +1029,7 @@ static void supervise(rt_t *rt, rt_cyc_t *c)
             .force_N = rt->force_meas,
             .force_valid = rt->force_valid,
         };
+        tonnage_source(rt, &si);
         rt->sup.lim.fe_ram_m = rt->active != NULL && rt->active->cam.fe_window_m > 0
                                    ? rt->active->cam.fe_window_m
                                    : rt->cfg.runtime.fe_window_ram_m;
@@ -976,12 +1037,53 @@ static void supervise(rt_t *rt, rt_cyc_t *c)
         if (sup_check(&rt->sup, &si, &tr))
             error_stop(rt, &tr);
     }
-    if (rt->state == PLC_ERROR_STOP) {
-        rt->motion = RT_M_NONE;
-        rt->sp_end.th = rt->sp_mid.th = rt->th_act;
-        rt->sp_end.w = rt->sp_end.al = rt->sp_mid.w = rt->sp_mid.al = 0.0;
-        rt->tau_ff = 0.0;
+    stop_setpoints(rt);
+}
+
+/* The forming force measured in this cycle for the die protection and the learning: the frame
+ * strain gauges when the drive has the tonnage channel (the force itself, at t = k T: no model
+ * and no train dynamics in it, and valid through BDC), else the estimate from the drive's torque
+ * (Eq. 7, at mid-cycle) where it is valid. Returns 0 when neither is; *at_end tells which. */
+static int measured_force(const rt_t *rt, double *F, int *at_end)
+{
+    if (rt->fresh && rt->in.tonnage_status == 1) {
+        *F = (double)rt->in.tonnage_N;
+        *at_end = 1;
+        return 1;
     }
+    *F = rt->force_meas;
+    *at_end = 0;
+    return rt->force_valid;
+}
+
+/* 7b. Die protection (diepro.h): the force of the down stroke against the envelope learned from
+ *     the profile's first strokes; leaving it is ErrorStop in this cycle, like a trip of 7. */
+static void protect_die(rt_t *rt, const rt_cyc_t *c)
+{
+    sup_trip_t tr;
+    double F;
+    int at_end;
+    if (rt->state == PLC_ERROR_STOP || !rt->ref->cam || !(c->v_cmd < 0.0) ||
+        !measured_force(rt, &F, &at_end))
+        return;
+    if (diepro_sample(&rt->diepro, rt->s_act, F, &tr)) {
+        error_stop(rt, &tr);
+        stop_setpoints(rt);
+    }
+}
+
+/* 7c. Learning (learn.h): the force measured in this cycle against the table's at the same
+ *     instant, at the setpoint's height then (the feedforward looks the force up by the
+ *     setpoint's height too): the end of the cycle for the gauges, mid-cycle for the estimate. */
+static void learn_force_sample(rt_t *rt, const rt_cyc_t *c)
+{
+    double F;
+    int at_end;
+    if (rt->state == PLC_ERROR_STOP || !rt->ref->cam || rt->active == NULL ||
+        !measured_force(rt, &F, &at_end))
+        return;
+    double h = kin_s(&rt->cfg.mech.kin, at_end ? rt->ref->end.th : rt->ref->mid.th);
+    learn_sample(&rt->learn, h, c->v_cmd, F, cam_force(&rt->active->cam, h, c->v_cmd));
 }
 
 /* 8. Write outputs: the controlword that walks the drive to what the axis needs, the target
@@ -990,7 +1092,9 @@ static void write_outputs(rt_t *rt, rt_cyc_t *c, rt_drive_out_t *out)
 {
     c->cw = cia402_step(&rt->drive, rt->link_up ? rt->in.statusword : 0, drive_request(rt));
     rt->drive.state = c->ds;
-    double tgt = round((rt->sp_end.th - rt->off_rad) * rt->counts_per_rad);
+    if (rt->motion == RT_M_NONE)
+        rt->comp_rad = 0.0; /* the setpoint follows the actual position: nothing to add */
+    double tgt = round((rt->sp_end.th + rt->comp_rad - rt->off_rad) * rt->counts_per_rad);
     double vo = rt->motion != RT_M_NONE ? round(rt->sp_mid.w * rt->counts_per_rad) : 0.0;
     double to = round(rt->tau_ff / rt->per_mille_Nm);
     out->cycle = rt->cycle;
@@ -1043,6 +1147,16 @@ static void record_state(rt_t *rt, const rt_cyc_t *c)
     r.force_meas_N = rt->force_valid ? rt->force_meas : 0.0;
     r.frames_lost = rt->frames_lost;
     r.records_dropped = spsc_dropped(&rt->records);
+    r.force_learned_N = rt->ref->force_learn;
+    r.learn_on = rt->learn.on;
+    r.learn_strokes = rt->learn.strokes;
+    r.learn_update_rms_N = rt->learn.last_update_rms_N;
+    r.diepro_armed = rt->diepro.armed;
+    r.diepro_strokes = rt->diepro.learned;
+    r.force_tonnage_N = rt->force_tonnage;
+    double Fs;
+    int at_end;
+    r.force_sensed_N = measured_force(rt, &Fs, &at_end) ? Fs : 0.0;
     (void)spsc_push(&rt->records, &r);
 }
 
@@ -1056,6 +1170,7 @@ static void end_cycle(rt_t *rt, const rt_cyc_t *c)
     h->mid = rt->sp_mid;
     h->tau_ff = rt->tau_ff;
     h->force_ff = rt->force_ff;
+    h->force_learn = rt->force_learn;
     h->controlled = rt->motion != RT_M_NONE && c->ds == CIA402_OPERATION_ENABLED;
     h->cam = rt->motion == RT_M_CAM || rt->motion == RT_M_CAM_HALT;
     /* Quiescence needs the crank at rest for a while, the brake or the hold settled. */
@@ -1088,6 +1203,8 @@ void rt_cycle(rt_t *rt, const rt_drive_in_t *in, rt_drive_out_t *out)
     make_setpoints(rt, &c);     /* 5. target and mid-cycle setpoints */
     make_feedforward(rt);       /* 6. velocity and torque offsets, Eq. (7) + (13) */
     supervise(rt, &c);          /* 7. following errors, torque, tonnage, speed */
+    protect_die(rt, &c);        /* 7b. the force against the learned envelope */
+    learn_force_sample(rt, &c); /* 7c. the force measured, for the next strokes' feedforward */
     write_outputs(rt, &c, out); /* 8. controlword, target, offsets */
     record_state(rt, &c);       /* 9. the snapshot for the non-realtime side */
     end_cycle(rt, &c);          /* 10. history and clocks advance */

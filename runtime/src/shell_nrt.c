@@ -440,6 +440,7 @@ static void publish_state(shell_t *sh, const rt_record_t *r)
     s.stroke_phase = r->stroke_phase;
     s.statusword = r->statusword;
     s.in_touch = r->in_touch != 0;
+    s.force_learned_N = r->force_learned_N;
     dds_write(sh->wr_state, &s);
 }
 
@@ -461,8 +462,9 @@ static void publish_result_kind(shell_t *sh, uint32_t kind, const rt_command_t *
 static void publish_result(shell_t *sh, const rt_command_t *c, int accepted, const char *reason,
                            plc_state_t st)
 {
-    publish_result_kind(sh, (uint32_t)(c->cmd < PLC_CMD_JOG ? c->cmd : PLC_CMD_SELECT), c, accepted,
-                        reason, st);
+    uint32_t k = c->cmd == PLC_CMD_LEARN ? (uint32_t)press_CMD_LEARN
+                 : (uint32_t)(c->cmd < PLC_CMD_JOG ? c->cmd : PLC_CMD_SELECT);
+    publish_result_kind(sh, k, c, accepted, reason, st);
 }
 
 /* An Alarm sample for event e with the given code: key, sequence, cycle, severity. */
@@ -483,7 +485,8 @@ static void publish_alarm(shell_t *sh, const rt_event_t *e)
     alarm_head(sh, e, e->alarm, &a);
     a.active = e->active != 0;
     if (e->active)
-        sup_format(a.message, sizeof a.message, e->alarm, e->value, e->limit, e->height_m);
+        sup_format_band(a.message, sizeof a.message, e->alarm, e->value, e->limit_lo, e->limit,
+                        e->height_m);
     else
         snprintf(a.message, sizeof a.message, "%s cleared by reset", sup_alarm_name(e->alarm));
     dds_write(sh->wr_alarm, &a);
@@ -587,9 +590,9 @@ static void on_command(shell_t *sh, const press_PressCommand *pc)
     c.continuous = pc->continuous;
     char reason[256];
     plc_state_t st = (plc_state_t)atomic_load(&sh->last_axis);
-    if (pc->kind > (uint32_t)press_CMD_DELETE) {
+    if (pc->kind > (uint32_t)press_CMD_LEARN) {
         snprintf(reason, sizeof reason, "unknown command kind %u (known: 0 to %d)",
-                 (unsigned)pc->kind, (int)press_CMD_DELETE);
+                 (unsigned)pc->kind, (int)press_CMD_LEARN);
         publish_result_kind(sh, pc->kind, &c, 0, reason, st);
         return;
     }
@@ -609,7 +612,23 @@ static void on_command(shell_t *sh, const press_PressCommand *pc)
                             st);
         return;
     }
-    c.cmd = (plc_cmd_t)pc->kind;
+    if (pc->kind == press_CMD_LEARN) {
+        /* The learned forming force: on, off or reset, in the cycle (learn.h). */
+        static const char *const ops[3] = {"off", "on", "reset"};
+        c.cmd = PLC_CMD_LEARN;
+        c.count = 3;
+        for (uint32_t i = 0; i < 3; i++)
+            if (strncmp(pc->name, ops[i], sizeof pc->name) == 0)
+                c.count = i;
+        if (c.count == 3) {
+            snprintf(reason, sizeof reason, "learn refused: '%.64s' is not on, off or reset",
+                     pc->name);
+            publish_result(sh, &c, 0, reason, st);
+            return;
+        }
+    } else {
+        c.cmd = (plc_cmd_t)pc->kind;
+    }
     if (c.cmd == PLC_CMD_START && !pc->continuous && pc->count > START_COUNT_MAX) {
         snprintf(reason, sizeof reason, "start refused: count %u exceeds %u strokes",
                  (unsigned)pc->count, START_COUNT_MAX);
@@ -842,6 +861,11 @@ void shell_nrt_status(shell_t *sh)
     s.stats.wakeups = hist_count(&st->latency);
     /* Later than one period: in the bins from the period's microseconds on (bin i is [i, i+1)). */
     s.stats.late_wakeups = hist_count_from(&st->latency, (int)lround(sh->rt.period_s * 1e6));
+    s.learn_on = r->learn_on != 0;
+    s.learn_strokes = (uint32_t)r->learn_strokes;
+    s.learn_update_rms_N = r->learn_update_rms_N;
+    s.diepro_armed = r->diepro_armed != 0;
+    s.diepro_strokes = (uint32_t)r->diepro_strokes;
     dds_write(sh->wr_status, &s);
     if (sh->record != NULL)
         fflush(sh->record);

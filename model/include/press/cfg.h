@@ -89,6 +89,32 @@ typedef struct cfg_workpiece {
     double contact_height_m; /* highest height with force */
 } cfg_workpiece_t;
 
+/* Die protection (tonnage signature, runtime/diepro.h): the force envelope against ram height
+ * learned from the first learn_strokes good strokes of a profile. Optional section
+ * [die_protection]; every key has a default (config/press-50t.ini). */
+typedef struct cfg_diepro {
+    double enabled;        /* 1 on, 0 off */
+    double learn_strokes;  /* good strokes learned before the envelope is armed */
+    double k_sigma;        /* band half-width = k sigma of the learned strokes, at least... */
+    double min_band_N;     /* ...this many newtons... */
+    double min_band_ratio; /* ...and this fraction of the learned mean force */
+    double height_max_m;   /* watched below this ram height only */
+} cfg_diepro_t;
+
+/* The forming force learned from stroke to stroke (runtime/learn.h). Optional section
+ * [learning]; every key has a default (config/press-50t.ini). */
+typedef struct cfg_learn {
+    double enabled;      /* 1 on at start-up, 0 off (pressctl cmd learn on|off) */
+    double gain;         /* learning gain gamma, (0, 1] */
+    double forgetting;   /* forgetting factor lambda, (0, 1] */
+    double height_max_m; /* learned below this ram height only */
+} cfg_learn_t;
+
+/* The runtime's control options (runtime/comp.h). Optional section [control]. */
+typedef struct cfg_control {
+    double compliance_ff; /* 1: the expected wind-up, backlash and frame stretch in the target */
+} cfg_control_t;
+
 typedef struct cfg_press {
     char name[64];
     char source[256];       /* the file it came from */
@@ -101,6 +127,9 @@ typedef struct cfg_press {
     cfg_frame_t frame;
     cfg_friction_t friction;
     cfg_sensors_t sensors;
+    cfg_diepro_t diepro; /* [die_protection], optional */
+    cfg_learn_t learn;   /* [learning], optional */
+    cfg_control_t control; /* [control], optional */
 } cfg_press_t;
 
 /* Parses `text` (a whole INI file; `source` names it in messages). Returns 0 when valid, or the

@@ -227,6 +227,8 @@ typedef struct plant_tx {           /* DriveInputs: drive to master */
     int32_t ram_encoder_nm;         /* ram height above BDC, nm */
     uint64_t drive_time_ns;         /* simulated time at the cycle's end */
     uint32_t frames_missed;         /* cycles run without fresh outputs (plant_missing_frame) */
+    int32_t tonnage_N;              /* frame strain gauges: the forming force, N (see faults) */
+    uint8_t tonnage_status;         /* 0 no channel (faults.no_tonnage), 1 valid */
 } plant_tx_t;
 
 typedef struct plant_truth { /* PlantTruth */
@@ -265,6 +267,19 @@ typedef struct plant_faults {
     uint64_t seed;               /* PRNG seed (noise and scatter); deterministic */
     uint64_t fault_at_cycle;     /* 0 = never; else raise PLANT_ERR_INJECTED at that cycle */
     uint16_t fault_code;         /* code for the injected fault (0 = PLANT_ERR_INJECTED) */
+    /* 0 = never; else the workpiece force doubles in this stroke (a double blank, for the die
+     * protection), strokes counted as the blanks the ram meets from the plant's start. */
+    unsigned long double_blank_at_stroke;
+    /* The tonnage channel (frame strain gauges on the press's uprights): the forming force the
+     * frame carries x (1 + tonnage_gain_error_pct / 100) + uniform +- tonnage_noise_N, in whole
+     * newtons; no_tonnage: a press without it (tonnage_status 0). Defaults (plant_config_from_cfg):
+     * -1 % (a gauge calibrated 1 % low, the side that lets a real overload through; strain-gauge
+     * tonnage monitors are specified to +-1 % of rated tonnage) and +-1 kN (0.2 % of 490 kN). Its
+     * noise is a function of the seed and the master's cycle (the other streams do not change,
+     * and lost start-up frames in lockstep cannot shift it). */
+    double tonnage_gain_error_pct;
+    double tonnage_noise_N;
+    int no_tonnage;
 } plant_faults_t;
 
 typedef struct plant_config {
@@ -392,6 +407,8 @@ typedef struct plant {
     double speed_beta;   /* speed filter: 1 - exp(-dt / tau) */
     int quantised;       /* feedback from counts (speed_filter_s > 0) */
     double bus_energy_J; /* of the current cycle (for the mean bus power) */
+    unsigned long wp_blanks;  /* blanks met so far (strokes through the contact height) */
+    uint64_t rng_gauge;       /* the tonnage channel's noise: its seed (with the master cycle) */
 } plant_t;
 
 /* Initialises the plant at rest at cfg->initial_crank_angle_rad, drive in Not ready to switch

@@ -31,6 +31,9 @@
 #include "press/cfg.h"
 #include "press/traj.h"
 #include "runtime/cia402.h"
+#include "runtime/comp.h"
+#include "runtime/diepro.h"
+#include "runtime/learn.h"
 #include "runtime/plc.h"
 #include "runtime/spsc.h"
 #include "runtime/sup.h"
@@ -75,6 +78,8 @@ typedef struct rt_drive_in {
     int32_t ram_encoder_nm;
     uint64_t drive_time_ns;
     uint32_t frames_missed;
+    int32_t tonnage_N;      /* frame strain gauges, N */
+    uint8_t tonnage_status; /* 0 none, 1 valid */
 } rt_drive_in_t;
 
 /* A compiled, validated profile as the cycle uses it. */
@@ -89,6 +94,7 @@ typedef struct rt_command {
     uint32_t count; /* start: N strokes (0 = single) */
     int continuous; /* start: until stop */
     double jog_rad; /* jog: relative crank move */
+    /* learn: count 0 off, 1 on, 2 reset */
     uint32_t seq;
     char client_id[33];
 } rt_command_t;
@@ -113,6 +119,7 @@ typedef struct rt_event {
     double value, limit, height_m;
     /* RT_EV_PROFILE_*: the name; value is its strokes per minute */
     char name[CAM_NAME_LEN];
+    double limit_lo; /* RT_EV_ALARM with a band (SUP_DIE_PROTECTION): its lower edge */
 } rt_event_t;
 
 /* One cycle's snapshot (the fields of PressState, then the runtime's own). */
@@ -149,6 +156,14 @@ typedef struct rt_record {
     double force_meas_N;  /* force estimated from the drive's torque (supervision) */
     unsigned long frames_lost;
     unsigned long records_dropped; /* records the ring could not take so far */
+    double force_learned_N; /* force feedforward sent: the table + the learned correction */
+    int learn_on;
+    unsigned long learn_strokes;
+    double learn_update_rms_N;
+    int diepro_armed;
+    unsigned long diepro_strokes;
+    double force_tonnage_N; /* the force the tonnage monitor checked (gauges or estimate), or 0 */
+    double force_sensed_N;  /* the force die protection and learning took (rt.c), or 0 */
 } rt_record_t;
 
 typedef enum rt_motion {
@@ -185,7 +200,8 @@ typedef struct rt_sp {
 typedef struct rt_hist {
     rt_sp_t end, mid;
     double tau_ff, force_ff;
-    int controlled; /* the master's setpoint with the drive enabled */
+    double force_learn; /* the force in the torque feedforward (force_ff + learned, bounded) */
+    int controlled;     /* the master's setpoint with the drive enabled */
     int cam;        /* from the cam */
 } rt_hist_t;
 
@@ -223,13 +239,14 @@ typedef struct rt {
     /* Measurements at t = k T. */
     double th_act, w_act, s_act, tau_act, fe_motor_rad, force_meas;
     int force_valid;
+    double force_tonnage; /* what the tonnage monitor checked in this cycle (0: nothing) */
     /* The force estimate needs a drive that ran every setpoint: cycles left until it is used
      * again after one that did not, and that wait (from the config). */
     unsigned force_settle, force_settle_cycles;
 
     /* Setpoints of this cycle: end = at (k+1) T (the target), mid = at (k + 1/2) T. */
     rt_sp_t sp_end, sp_mid;
-    double tau_ff, force_ff;
+    double tau_ff, force_ff, force_learn;
     rt_motion_t motion;
     /* What the last RT_HIST cycles sent: feedback answering cycle e is compared with hist[e]. */
     rt_hist_t hist[RT_HIST];
@@ -264,6 +281,14 @@ typedef struct rt {
     int stop_at_end;
     int start_after_move; /* a move to the profile start precedes the cam */
     unsigned long stroke_count;
+
+    /* Learned from stroke to stroke (issue 16): the die protection's envelope (diepro.h), the
+     * forming force (learn.h). */
+    diepro_t diepro;
+    learn_t learn;
+    /* Compliance-aware feedforward (comp.h): the crank angle added to the target, slewed. */
+    comp_t comp;
+    double comp_rad;
 } rt_t;
 
 typedef enum rt_err {
