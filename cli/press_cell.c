@@ -180,7 +180,8 @@ static void usage(FILE *f)
         "                   (one CPU: no wake-up across CPUs per frame); auto (default) takes\n"
         "                   the idlest allowed CPU when there are two or more, none leaves it\n"
         "                   to the kernel; the runtime's clients and recording use the others\n"
-        "  --plant-arg ARG, --runtime-arg ARG  pass ARG on to that child (repeatable)\n"
+        "  --plant-arg ARG, --runtime-arg ARG  pass ARG on to that child (repeatable);\n"
+        "                   --plant-arg --ideal also gives press-runtime --rigid\n"
         "  --dds-config FILE  Cyclone DDS network configuration for the cell and every child\n"
         "                   (default config/cyclonedds-local.xml, loopback)\n"
         "  --security DIR   DDS Security with the PKI in DIR (make pki DIR=...): press-plant as\n"
@@ -431,7 +432,7 @@ static int start_children(cell_t *c, bool plant_only)
     }
     for (int i = 0; i < c->o.n_plant_args; i++)
         plant[np++] = c->o.plant_args[i];
-    const char *rt[28] = {"--record", c->csv_path, "--state-dir", state_dir};
+    const char *rt[32] = {"--record", c->csv_path, "--state-dir", state_dir};
     int nr = 4;
     if (c->cpu >= 0) {
         rt[nr++] = "--cpu";
@@ -456,6 +457,13 @@ static int start_children(cell_t *c, bool plant_only)
         rt[nr++] = "--watchdog-cycles";
         rt[nr++] = CELL_RT_WATCHDOG_CYCLES;
     }
+    /* The ideal plant's train and frame do not deflect: the runtime is told the press is rigid,
+     * else its compliance feedforward would add a wind-up that is not there. */
+    for (int i = 0; i < c->o.n_plant_args; i++)
+        if (strcmp(c->o.plant_args[i], "--ideal") == 0) {
+            rt[nr++] = "--rigid";
+            break;
+        }
     for (int i = 0; i < c->o.n_runtime_args; i++)
         rt[nr++] = c->o.runtime_args[i];
     const char *hmi[2] = {"--listen", c->o.listen};

@@ -27,15 +27,17 @@ echo "cycles.csv: $rows rows, identical in both runs"
 
 # Issue 7 acceptance on the ideal plant. The following-error bound is the paper's prototype
 # (0.025 mm); the torque feedforward must explain the drive's torque within 5 % RMS. The ideal
-# plant has no compliance: the runtime is told so ([control] compliance_ff = 0), else it would
-# add the config's wind-up and stretch to a rigid press (measured 130.7 um).
-sed 's/^compliance_ff = 1 /compliance_ff = 0 /' "$SRC/config/press-50t.ini" >"$WORK/rigid.ini"
-grep -q '^compliance_ff = 0 ' "$WORK/rigid.ini" || fail "no [control] compliance_ff in the config"
+# plant has no compliance: press-cell tells the runtime so (--plant-arg --ideal gives it
+# --rigid), else it would add the config's wind-up and stretch to a rigid press (measured
+# 130.7 um); the same command as the realistic run's, with the default config (issue 15). It
+# must reproduce the ideal figures (measured: touch 0.10 um, feedforward error 0.0003): the
+# bound of 0.002 catches an ideal plant whose strain gauges keep their calibration error, which
+# the force learning then feeds forward (0.0053 measured before --ideal turned them ideal).
 expect_exit 0 "$BIN/press-cell" --domain "$PRESS_DOMAIN" --mode lockstep --strokes 3 \
-    --config "$WORK/rigid.ini" \
     --profile "$SRC/profiles/soft-motion.json" --out "$WORK/ideal" --plant-arg --ideal
 "$BIN/test_cell_tool" check "$WORK/ideal/summary.json" strokes_completed=3 frames_lost=0 \
     'following_error_touch_max_m<2.5e-5' 'torque_ff_error_rms_ratio<0.05' \
+    'torque_ff_error_rms_ratio<0.002' plant==ideal \
     'sim_speed_factor>0' mode==lockstep profile==soft-motion final_state==Standstill ||
     fail "summary.json misses the acceptance figures"
 for p in ram_height following_error motor_torque force_capacity; do

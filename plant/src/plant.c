@@ -141,6 +141,8 @@ void plant_config_without(plant_config_t *c, unsigned bits)
         memset(&c->sensors, 0, sizeof c->sensors);
     if (bits & PLANT_REAL_COGGING)
         c->train.motor.cogging_Nm = 0.0;
+    if (bits & PLANT_REAL_TONNAGE)
+        c->faults.tonnage_gain_error_pct = 0.0, c->faults.tonnage_noise_N = 0.0;
 }
 
 void plant_config_ideal(plant_config_t *c)
@@ -157,7 +159,7 @@ unsigned plant_real_bit(const char *name)
              {"frame", PLANT_REAL_FRAME},           {"friction", PLANT_REAL_FRICTION},
              {"delay", PLANT_REAL_DELAY},           {"voltage", PLANT_REAL_VOLTAGE},
              {"feedback", PLANT_REAL_FEEDBACK},     {"ram-scale", PLANT_REAL_RAM_SCALE},
-             {"cogging", PLANT_REAL_COGGING}};
+             {"cogging", PLANT_REAL_COGGING},       {"tonnage", PLANT_REAL_TONNAGE}};
     for (size_t i = 0; i < sizeof t / sizeof t[0]; i++)
         if (strcmp(name, t[i].name) == 0)
             return t[i].bit;

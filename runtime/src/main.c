@@ -6,7 +6,7 @@
  *                 [--state-dir DIR] [--record FILE.csv] [--profile FILE] [--period-us N]
  *                 [--cpu N] [--prio P] [--lockstep-timeout-ms N] [--watchdog-cycles N]
  *                 [--max-cycles N] [--wait listener|waitset] [--lockstep-max-speed X]
- *                 [--status-retention-s S] [--quiet] [--dds-config FILE]
+ *                 [--status-retention-s S] [--rigid] [--quiet] [--dds-config FILE]
  *                 [--security DIR/ROLE]
  *
  * Threads: the cycle (shell_rt.c), the main thread (PressState, RuntimeStatus, --record) and the
@@ -65,7 +65,7 @@ static void usage(FILE *f)
                "[--cpu N]\n"
                "  [--prio P] [--lockstep-timeout-ms N] [--watchdog-cycles N] [--max-cycles N]\n"
                "  [--wait listener|waitset] [--lockstep-max-speed X] [--lockstep-resend-ms N]\n"
-               "  [--status-retention-s S] [--quiet]\n"
+               "  [--status-retention-s S] [--rigid] [--quiet]\n"
                "\n"
                "  --config FILE          the press (default config/press-50t.ini, $PRESS_CONFIG)\n"
                "  --press ID             press id of every topic (default press-1)\n"
@@ -90,6 +90,9 @@ static void usage(FILE *f)
                "                         default) or waitset\n"
                "  --lockstep-max-speed X lockstep: at most X times real time (1: paced)\n"
                "  --status-retention-s S how long a rejected upload's status is kept\n"
+               "  --rigid                the press is rigid: no compliance feedforward (the\n"
+               "                         config's [control] compliance_ff off; for press-plant\n"
+               "                         --ideal, whose train and frame do not deflect)\n"
                "  --quiet                fewer log lines\n");
     fputs(PDDS_OPTIONS_HELP, f);
 }
@@ -154,6 +157,8 @@ static int parse(int argc, char **argv, shell_opts_t *o)
             r = num(a, v, 0, 1e15, &x), o->max_cycles = (unsigned long long)x;
         else if (!strcmp(a, "--quiet"))
             o->quiet = 1, used = 0;
+        else if (!strcmp(a, "--rigid"))
+            o->rigid = 1, used = 0;
         else if ((r = pdds_option("press-runtime", a, v)) != 0)
             r = r < 0 ? -1 : 0;
         else if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
@@ -270,6 +275,8 @@ int main(int argc, char **argv)
     diag_fini(&d);
     if (n != 0)
         return 1;
+    if (sh.o.rigid)
+        sh.cfg.control.compliance_ff = 0;
     sh.lockstep = strcmp(sh.o.mode, "lockstep") == 0;
     rt_err_t e = rt_init(&sh.rt, &sh.cfg, (double)sh.o.period_us * 1e-6);
     if (e != RT_OK) {

@@ -34,6 +34,7 @@ typedef struct shell_opts {
     unsigned long long max_cycles; /* 0: unlimited (tests) */
     unsigned watchdog_cycles;      /* 0: the config's */
     int quiet;
+    int rigid; /* --rigid: [control] compliance_ff off (the press has no compliance to feed) */
     double status_retention_s; /* a rejected upload's ProfileStatus is disposed this much later */
 } shell_opts_t;
 

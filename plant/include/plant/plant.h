@@ -322,7 +322,8 @@ typedef enum plant_real_bit {
     PLANT_REAL_FEEDBACK = 1 << 6,   /* encoder quantisation and speed from counts */
     PLANT_REAL_RAM_SCALE = 1 << 7,  /* ram scale resolution and noise (1 nm, no noise) */
     PLANT_REAL_COGGING = 1 << 8,
-    PLANT_REAL_ALL = (1 << 9) - 1
+    PLANT_REAL_TONNAGE = 1 << 9, /* the frame strain gauges' calibration error and noise */
+    PLANT_REAL_ALL = (1 << 10) - 1
 } plant_real_bit_t;
 
 /* Turns the non-idealities in `bits` off. plant_config_ideal(c) = plant_config_without(c,
@@ -330,10 +331,11 @@ typedef enum plant_real_bit {
 void plant_config_without(plant_config_t *c, unsigned bits);
 void plant_config_ideal(plant_config_t *c);
 /* The bit of a name ("compliance", "backlash", "frame", "friction", "delay", "voltage",
- * "feedback", "ram-scale", "cogging"), 0 for an unknown name. PLANT_REAL_NAMES lists them. */
+ * "feedback", "ram-scale", "cogging", "tonnage"), 0 for an unknown name. PLANT_REAL_NAMES lists
+ * them. */
 unsigned plant_real_bit(const char *name);
 #define PLANT_REAL_NAMES                                                                           \
-    "compliance, backlash, frame, friction, delay, voltage, feedback, ram-scale, cogging"
+    "compliance, backlash, frame, friction, delay, voltage, feedback, ram-scale, cogging, tonnage"
 
 /* Replaces the force scenario (e.g. from a profile's cam table, or the config's named
  * [workpiece]). n <= PLANT_MAX_FORCE_POINTS, heights decreasing. Set-up only. */
@@ -402,13 +404,13 @@ typedef struct plant {
     double tau_fric; /* friction torque at the crank of the last sub-step */
     double tau_delay[PLANT_MAX_DELAY_SUBSTEPS]; /* torque commands on their way (ring) */
     int n_delay, i_delay;                       /* delay in sub-steps, ring index */
-    double w_fb;         /* the drive's speed feedback (filtered from counts, or true) */
-    double phi_fb_prev;  /* last sub-step's position feedback */
-    double speed_beta;   /* speed filter: 1 - exp(-dt / tau) */
-    int quantised;       /* feedback from counts (speed_filter_s > 0) */
-    double bus_energy_J; /* of the current cycle (for the mean bus power) */
-    unsigned long wp_blanks;  /* blanks met so far (strokes through the contact height) */
-    uint64_t rng_gauge;       /* the tonnage channel's noise: its seed (with the master cycle) */
+    double w_fb;             /* the drive's speed feedback (filtered from counts, or true) */
+    double phi_fb_prev;      /* last sub-step's position feedback */
+    double speed_beta;       /* speed filter: 1 - exp(-dt / tau) */
+    int quantised;           /* feedback from counts (speed_filter_s > 0) */
+    double bus_energy_J;     /* of the current cycle (for the mean bus power) */
+    unsigned long wp_blanks; /* blanks met so far (strokes through the contact height) */
+    uint64_t rng_gauge;      /* the tonnage channel's noise: its seed (with the master cycle) */
 } plant_t;
 
 /* Initialises the plant at rest at cfg->initial_crank_angle_rad, drive in Not ready to switch
