@@ -224,7 +224,9 @@ function showState(m) {
     $('axis-state').dataset.state = st.axis_state;
     $('drive-state').textContent = st.drive_state;
     $('homed').textContent = st.homed ? 'yes' : 'no';
-    $('mode').textContent = st.mode || '-';
+    // The header says how the cell keeps time (e.g. lockstep paced to real time on a kernel
+    // without PREEMPT_RT), from RuntimeStatus.timing; the bare mode where the runtime gives none.
+    $('mode').textContent = st.timing || st.mode || '-';
     $('stroke-count').textContent = String(st.stroke_count);
     $('strokes-remaining').textContent = st.continuous ? 'continuous' : String(st.strokes_remaining);
     $('spm').textContent = fmt(st.spm, 1);

@@ -35,6 +35,13 @@ async function main() {
     await page.locator('#conn-state', { hasText: 'connected' }).waitFor({ timeout: 20000 });
     await axis('SynchronizedMotion');
     step(`page: axis ${await text('axis-state')}, strokes ${await text('stroke-count')}`);
+    // The header states how the live cell keeps time: on a kernel without PREEMPT_RT, lockstep
+    // paced to real time (issue 17); on a realtime kernel, the 1 kHz clocks.
+    const kernelRt = fs.existsSync('/sys/kernel/realtime') &&
+      fs.readFileSync('/sys/kernel/realtime', 'utf8').trim() === '1';
+    const mode = await text('mode');
+    step(`page header mode: ${mode}`);
+    assert.match(mode, kernelRt ? /realtime/ : /lockstep paced to real time/, 'the header says how the cell keeps time');
 
     // The reply to the E-stop is the runtime's acceptance, every time (not a gateway timeout of a
     // runtime that went away with the cell): once while stroking, once more in ErrorStop.
