@@ -52,6 +52,15 @@ int main(int argc, char **argv)
         fprintf(stderr, "bench_answer: no runtime answered on domain %d\n", cc.domain);
         return 3;
     }
+    /* One command and one upload before the timed ones: the first of each also waits for this
+     * client's writer and reader to match the runtime's (discovery, 130-170 ms measured here),
+     * which is the client's start-up, not the runtime's answer. */
+    {
+        press_CommandResult r0;
+        static client_upload_result_t u0;
+        (void)client_command(&c, press_CMD_HOME, 0, false, NULL, &r0);
+        (void)client_upload_text(&c, "bench-answer-warm-up", "{\"format_version\": 1}", false, &u0);
+    }
     double *cmd = calloc((size_t)count, sizeof *cmd), *up = calloc((size_t)count, sizeof *up);
     int nc = 0, nu = 0, lost = 0;
     for (int i = 0; i < count; i++) {
