@@ -65,18 +65,27 @@ in_ns() { # in_ns ROLE CMD...: CMD on that host
     shift
     ip netns exec "$n" "$@"
 }
+# in_ns_bg ROLE CMD... &: the same for a process in the background. exec, so that $! is the
+# program itself (ip netns exec execs it in turn) and cleanup's kill reaches it; without it $!
+# was the subshell, and the programs outlived the test.
+in_ns_bg() {
+    local n
+    n=$(ns "$1")
+    shift
+    exec ip netns exec "$n" "$@"
+}
 COMMON=(--domain "$PRESS_DOMAIN" --dds-config "$CFG")
-in_ns plant "$BIN/press-plant" "${COMMON[@]}" --security "$PKI/plant" >"$WORK/plant.log" 2>&1 &
+in_ns_bg plant "$BIN/press-plant" "${COMMON[@]}" --security "$PKI/plant" >"$WORK/plant.log" 2>&1 &
 STARTED_PIDS+=($!)
 # Lockstep at most 2x real time: a stroke takes 1.5 s, so the link goes down mid-stroke. A plant
 # answer not there within 1 s is a lost frame; [runtime] watchdog_cycles (3) of them in a row trip
 # the watchdog, 3 s into the 5 s outage (1 s and not less: a loaded machine delays an answer by a
 # few hundred ms now and then, seen with 200 ms: a trip while homing, exchange p99 20 ms).
-in_ns runtime "$BIN/press-runtime" "${COMMON[@]}" --security "$PKI/runtime" \
+in_ns_bg runtime "$BIN/press-runtime" "${COMMON[@]}" --security "$PKI/runtime" \
     --lockstep-timeout-ms 1000 --lockstep-max-speed 2 --state-dir "$WORK/state" \
     >"$WORK/runtime.log" 2>&1 &
 STARTED_PIDS+=($!)
-in_ns bridge "$BIN/press-hmi-bridge" "${COMMON[@]}" --security "$PKI/bridge" \
+in_ns_bg bridge "$BIN/press-hmi-bridge" "${COMMON[@]}" --security "$PKI/bridge" \
     --listen "$NET.3:8080" >"$WORK/bridge.log" 2>&1 &
 STARTED_PIDS+=($!)
 
