@@ -284,8 +284,12 @@ static void test_plant_lockstep_freezes_after_n_cycles(void **state)
     (void)state;
     master_t *m = &M;
     master_open(m, (const char *const[]){"--freeze-after", "20", NULL});
-    for (int k = 0; k < 20; k++)
-        exchange_ok(m);
+    /* The plant freezes after its own 20th cycle. A retry of exchange_ok is a new cycle the plant
+     * also runs, so 20 calls of it could reach the freeze before 20 answers came (seen once on a
+     * fresh clone: a lost answer early, then "no DriveInputs for cycle 25"). The plant's clock in
+     * its answers tells how many cycles it ran: exchange until it says 20 (bounded). */
+    for (int k = 0; k < 40 && m->in.drive_time_ns < 20 * 1000000ull; k++)
+        (void)exchange(m, 3000);
     assert_int_equal(m->in.drive_time_ns, 20 * 1000000ull);
     for (int k = 0; k < 5; k++)
         assert_false(exchange(m, 50));
