@@ -52,6 +52,10 @@ typedef struct client {
     dds_entity_t pp;
     dds_entity_t rd_status, rd_result, rd_pstatus, rd_alarm, rd_state, rd_plist;
     dds_entity_t wr_cmd, wr_upload;
+    /* Waitsets on rd_result and rd_pstatus (data in the reader): an answer wakes its wait at
+     * once, with no polling delay (0 when the reader is not permitted). */
+    dds_entity_t ws_result, ws_pstatus;
+    int trace; /* $PRESS_TRACE_REQUESTS set: each request's times on stderr (client_dds.c) */
     /* Newest RuntimeStatus of our press seen by client_poll_status(). */
     press_RuntimeStatus status;
     unsigned long n_status; /* samples seen so far; 0 = none yet */

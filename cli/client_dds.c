@@ -11,8 +11,8 @@
 #include "press/fileio.h"
 #include "press/profile.h"
 
-/* How often the waits look for an answer. 10 ms keeps a command round trip short without
- * spinning (the runtime answers within a cycle or two). */
+/* How often the waits for a status or a profile list look (the answers to commands and
+ * uploads wake their waits at once: answer_wait). */
 #define CLIENT_POLL_MS 10
 
 static const char *const rc_strs[] = {
@@ -58,6 +58,36 @@ void client_sleep_ms(int ms)
     nanosleep(&ts, NULL);
 }
 
+/* A waitset that triggers while `rd` holds a sample (0 when rd is not permitted). */
+static dds_entity_t answer_waitset(dds_entity_t pp, dds_entity_t rd)
+{
+    if (rd < 0)
+        return 0;
+    dds_entity_t ws = dds_create_waitset(pp);
+    dds_entity_t rc = dds_create_readcondition(rd, DDS_ANY_STATE);
+    if (ws < 0 || rc < 0)
+        return ws < 0 ? ws : rc;
+    dds_return_t r = dds_waitset_attach(ws, rc, rd);
+    return r < 0 ? r : ws;
+}
+
+/* Waits until an answer may have arrived in the reader of ws, or `end` (client_now_s) */
+static void answer_wait(dds_entity_t ws, double end)
+{
+    double left_s = end - client_now_s();
+    if (left_s > 0)
+        dds_waitset_wait(ws, NULL, 0, (dds_duration_t)(left_s * 1e9));
+}
+
+/* $PRESS_TRACE_REQUESTS: one line per step of a request, with the monotonic clock (the same on
+ * every process of the machine as press-runtime's trace): where an answer's time goes. */
+static void trace(const client_t *c, const char *what, uint32_t seq)
+{
+    if (c->trace)
+        fprintf(stderr, "press-trace client %s %s %u %.6f\n", what, c->client_id, (unsigned)seq,
+                client_now_s());
+}
+
 client_rc_t client_init(client_t *c, const client_config_t *cfg)
 {
     memset(c, 0, sizeof *c);
@@ -95,6 +125,10 @@ client_rc_t client_init(client_t *c, const client_config_t *cfg)
     for (size_t i = 0; i < sizeof all / sizeof all[0]; i++)
         if (all[i] < 0 && all[i] != DDS_RETCODE_NOT_ALLOWED_BY_SECURITY)
             goto err_entities;
+    if ((c->ws_result = answer_waitset(c->pp, c->rd_result)) < 0 ||
+        (c->ws_pstatus = answer_waitset(c->pp, c->rd_pstatus)) < 0)
+        goto err_entities;
+    c->trace = getenv("PRESS_TRACE_REQUESTS") != NULL;
     return CLIENT_OK;
 
 err_entities:
@@ -153,6 +187,7 @@ static client_rc_t wait_matched(client_t *c, dds_entity_t wr, dds_entity_t rd)
     if (pdds_wait_matched_writer(wr, 1, c->timeout_ms) != DDS_RETCODE_OK ||
         pdds_wait_matched_reader(rd, 1, c->timeout_ms) != DDS_RETCODE_OK)
         return CLIENT_ENOANSWER;
+    trace(c, "matched", 0);
     return CLIENT_OK;
 }
 
@@ -174,6 +209,7 @@ client_rc_t client_command(client_t *c, press_CommandKind kind, uint32_t count, 
     cmd.count = count;
     cmd.continuous = continuous;
     pdds_strlcpy(cmd.name, name ? name : "", sizeof cmd.name);
+    trace(c, "command-write", cmd.seq);
     if (dds_write(c->wr_cmd, &cmd) < 0)
         return CLIENT_EDDS;
 
@@ -186,12 +222,15 @@ client_rc_t client_command(client_t *c, press_CommandKind kind, uint32_t count, 
             if (si.valid_data && r.seq == cmd.seq && strcmp(r.client_id, cmd.client_id) == 0 &&
                 strcmp(r.press_id, cmd.press_id) == 0) {
                 *out = r;
+                trace(c, "command-answer", cmd.seq);
                 return r.accepted ? CLIENT_OK : CLIENT_REFUSED;
             }
         }
-        if (client_now_s() > end)
+        if (client_now_s() > end) {
+            trace(c, "command-timeout", cmd.seq);
             return CLIENT_ENOANSWER;
-        client_sleep_ms(CLIENT_POLL_MS);
+        }
+        answer_wait(c->ws_result, end);
     }
 }
 
@@ -213,6 +252,7 @@ client_rc_t client_upload_text(client_t *c, const char *name, const char *text, 
     up.seq = ++c->seq;
     up.activate = activate;
     up.text = (char *)text; /* dds_write only reads it */
+    trace(c, "upload-write", up.seq);
     if (dds_write(c->wr_upload, &up) < 0)
         return CLIENT_EDDS;
 
@@ -237,13 +277,16 @@ client_rc_t client_upload_text(client_t *c, const char *name, const char *text, 
                 /* Done with this name: the runtime's reader can let go of the instance (a
                  * long-lived client uploading many names would otherwise keep them all there). */
                 dds_unregister_instance(c->wr_upload, &up);
+                trace(c, "upload-answer", up.seq);
                 return out->accepted ? CLIENT_OK : CLIENT_REFUSED;
             }
             buf[0] = NULL;
         }
-        if (client_now_s() > end)
+        if (client_now_s() > end) {
+            trace(c, "upload-timeout", up.seq);
             return CLIENT_ENOANSWER;
-        client_sleep_ms(CLIENT_POLL_MS);
+        }
+        answer_wait(c->ws_pstatus, end);
     }
 }
 

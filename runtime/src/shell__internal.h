@@ -20,6 +20,9 @@
 #define SHELL_RETENTION_S         60.0 /* default --status-retention-s */
 #define SHELL_CMDS_PER_PASS       16   /* commands taken per request-thread pass */
 #define SHELL_RENEW_AFTER         64   /* disposed ProfileStatus instances before a new writer */
+#define SHELL_HELD_MAX            64   /* commands held until their sender can hear the answer */
+#define SHELL_HOLD_S              3.0  /* the longest a command is held (then served anyway) */
+#define SHELL_HEARD_MAX           128  /* CommandResult readers told apart by participant */
 
 typedef struct shell_opts {
     const char *config, *press, *mode, *state_dir, *record, *profile;
@@ -69,6 +72,15 @@ typedef struct shell_rejected {
     char name[CAM_NAME_LEN];
     double expire_s;
 } shell_rejected_t;
+
+/* A command whose sender's CommandResult reader this runtime's writer has not matched yet
+ * (shell_req.c): discovery is not symmetric, and an answer written before that match reaches
+ * nobody (the topic is volatile). Held until the match or `expire_s` (monotonic). */
+typedef struct shell_held {
+    press_PressCommand pc;
+    dds_guid_t from; /* the sender's participant */
+    double expire_s;
+} shell_held_t;
 
 /* Lockstep exchange, shared by the cycle thread and (with --wait listener) Cyclone's receive
  * thread, which runs the next cycle inside the data-available callback as soon as the answer is
@@ -131,7 +143,20 @@ typedef struct shell {
     int n_forgotten; /* instances disposed on wr_pstatus since it was created */
     int req_busy;    /* the last pass took SHELL_CMDS_PER_PASS commands: more may wait */
     uint32_t plist_seq;
-    int plist_dirty; /* the store changed: ProfileList is written again */
+    int plist_dirty;                   /* the store changed: ProfileList is written again */
+    shell_held_t held[SHELL_HELD_MAX]; /* in the order taken */
+    int n_held;
+    /* The participants of the readers wr_result has matched, listed again when its matched
+     * counts change (heard_all: more than SHELL_HEARD_MAX, every sender counts as heard). */
+    dds_guid_t heard[SHELL_HEARD_MAX];
+    int n_heard, heard_valid, heard_all;
+    uint32_t heard_total;
+    uint32_t heard_current;
+    /* A replaced ProfileStatus writer, deleted once its readers acknowledged what it wrote or at
+     * retire_until_s (so that the request thread never waits for it). */
+    dds_entity_t wr_pstatus_old;
+    double retire_until_s;
+    int trace_req; /* $PRESS_TRACE_REQUESTS set: shell_req_trace lines on stderr */
 
     /* Non-realtime state. */
     char state_dir[1024];
@@ -189,6 +214,16 @@ void shell_req_status_written(shell_t *sh, const char *name, int accepted);
  * the reason (refusal or confirmation) in reason[n]. */
 int shell_req_delete(shell_t *sh, const char *name, char *reason, size_t n);
 void shell_req_publish_list(shell_t *sh);
+/* A command taken from PressCommand (writer: the sample's publication_handle): served at once
+ * when its sender can hear the answer, else held (see shell_held_t); release serves the held
+ * ones that can be heard now or waited SHELL_HOLD_S. Request thread. */
+void shell_req_command(shell_t *sh, const press_PressCommand *pc, dds_instance_handle_t writer);
+void shell_req_release(shell_t *sh);
+/* $PRESS_TRACE_REQUESTS: "press-trace runtime WHAT CLIENT SEQ T" on stderr, T the monotonic
+ * clock in seconds (the client's trace uses the same clock): take, hold, serve, result. */
+void shell_req_trace(const shell_t *sh, const char *what, const char *client_id, uint32_t seq);
+/* shell_nrt.c: judges and answers one command (or posts it to the core). */
+void shell_nrt_command(shell_t *sh, const press_PressCommand *pc);
 
 /* One cycles.csv row: the record and, from the plant's truth, the true forming force, ram
  * height and bus power (NULL or NaN: none). */

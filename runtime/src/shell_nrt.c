@@ -457,6 +457,7 @@ static void publish_result_kind(shell_t *sh, uint32_t kind, const rt_command_t *
     pdds_strlcpy(r.reason, reason, sizeof r.reason);
     r.axis_state = (press_AxisState)st;
     dds_write(sh->wr_result, &r);
+    shell_req_trace(sh, "command-result", r.client_id, r.seq);
 }
 
 static void publish_result(shell_t *sh, const rt_command_t *c, int accepted, const char *reason,
@@ -580,7 +581,7 @@ static void stored_list(const shell_t *sh, char *buf, size_t n)
     }
 }
 
-static void on_command(shell_t *sh, const press_PressCommand *pc)
+void shell_nrt_command(shell_t *sh, const press_PressCommand *pc)
 {
     rt_command_t c;
     memset(&c, 0, sizeof c);
@@ -686,6 +687,7 @@ static void on_upload(shell_t *sh, const press_ProfileUpload *u)
     pdds_strlcpy(ps.name, u->name, sizeof ps.name);
     pdds_strlcpy(ps.client_id, u->client_id, sizeof ps.client_id);
     ps.seq = u->seq;
+    shell_req_trace(sh, "upload-take", ps.client_id, ps.seq);
     char *reasons = calloc(1, REASONS_MAX);
     if (reasons == NULL)
         return;
@@ -727,6 +729,7 @@ static void on_upload(shell_t *sh, const press_ProfileUpload *u)
     ps.figures.force_peak_N = fig.force_peak_N;
     ps.figures.force_capacity_ratio = fig.force_capacity_ratio;
     dds_write(sh->wr_pstatus, &ps);
+    shell_req_trace(sh, "upload-result", ps.client_id, ps.seq);
     if (name_len < CAM_NAME_LEN)
         shell_req_status_written(sh, ps.name, ps.accepted);
     if (!sh->o.quiet)
@@ -779,12 +782,14 @@ void shell_nrt_requests(shell_t *sh)
     while (n < SHELL_CMDS_PER_PASS && dds_take(sh->rd_cmd, &ptr, &si, 1, 1) > 0) {
         n++;
         if (si.valid_data && strcmp(pc.press_id, sh->o.press) == 0)
-            on_command(sh, &pc);
+            shell_req_command(sh, &pc, si.publication_handle);
     }
     sh->req_busy = n == SHELL_CMDS_PER_PASS;
+    shell_req_release(sh);
 
     void *buf[1] = {NULL};
-    while (dds_take(sh->rd_upload, buf, &si, 1, 1) > 0) {
+    /* Not while a replaced ProfileStatus writer retires (shell_req.c status_writer_renew). */
+    while (sh->wr_pstatus_old == 0 && dds_take(sh->rd_upload, buf, &si, 1, 1) > 0) {
         const press_ProfileUpload *u = buf[0];
         if (si.valid_data && strcmp(u->press_id, sh->o.press) == 0)
             on_upload(sh, u);

@@ -49,15 +49,33 @@ static void status_forget(shell_t *sh, const char *name)
  * (measured: 5000 distinct rejected names grew the runtime by 5-7 MB even so). Only deleting the
  * writer frees that; so after SHELL_RENEW_AFTER disposals a new ProfileStatus writer takes over:
  * it writes the accepted status of every stored profile again (client_id "press-runtime", seq
- * 0, their figures), the old one is deleted once its readers acknowledged what it wrote, and the
- * rejected statuses it still kept go with it (early, before their retention window ends). */
+ * 0, their figures), the old one is deleted once its readers acknowledged what it wrote or
+ * RETIRE_S later (status_writer_retire, on later passes: measured, the acknowledgements take
+ * 130-250 ms), and the rejected statuses it still kept go with it (early, before their retention
+ * window ends). Until then uploads wait in their reader (shell_nrt_requests), as they waited
+ * before for the acknowledgements here: deleting writers with samples not yet acknowledged
+ * instead grew the runtime's memory by 0.4-0.6 MB more over test_contract_lifecycle's 5000
+ * rejected uploads. Commands do not wait: the wait here held every command behind it (the
+ * command answer outliers of bench_answer, which uploads a rejected profile under a new name
+ * between its commands). */
+#define RETIRE_S 0.5
+
+static void status_writer_retire(shell_t *sh, int now)
+{
+    if (sh->wr_pstatus_old == 0)
+        return;
+    if (!now && now_s() < sh->retire_until_s &&
+        dds_wait_for_acks(sh->wr_pstatus_old, 0) != DDS_RETCODE_OK)
+        return;
+    dds_delete(sh->wr_pstatus_old);
+    sh->wr_pstatus_old = 0;
+}
+
 static void status_writer_renew(shell_t *sh)
 {
     dds_entity_t nw = pdds_writer(sh->pp, PDDS_PROFILE_STATUS);
     if (nw < 0)
         return;
-    dds_entity_t old = sh->wr_pstatus;
-    pdds_wait_matched_writer(nw, 1, 0);
     for (int i = 0; i < sh->n_profiles; i++) {
         const shell_profile_t *p = &sh->profiles[i];
         press_ProfileStatus ps;
@@ -77,9 +95,9 @@ static void status_writer_renew(shell_t *sh)
         ps.figures.force_capacity_ratio = p->fig.force_capacity_ratio;
         dds_write(nw, &ps);
     }
+    sh->wr_pstatus_old = sh->wr_pstatus;
+    sh->retire_until_s = now_s() + RETIRE_S;
     sh->wr_pstatus = nw;
-    dds_wait_for_acks(old, DDS_MSECS(500));
-    dds_delete(old);
     sh->n_rejected = 0;
     sh->n_forgotten = 0;
 }
@@ -207,6 +225,123 @@ static void publish_contract(shell_t *sh)
     dds_write(sh->wr_contract, &c);
 }
 
+/* ---- commands held until their sender can hear the answer ---------------------------------
+ * A client waits until its PressCommand writer and its CommandResult reader are matched
+ * (idl/README.md) and then writes. That the runtime's reader has the command does not mean the
+ * runtime's CommandResult writer has matched the client's reader: the two endpoints are
+ * announced separately, and under load the second announcement was measured to arrive after
+ * the command had been judged and answered, with the writer matched to no reader at all; the
+ * answer then reached nobody (volatile topic) and pressctl waited its whole timeout (1 fresh
+ * pressctl in 100-600 here). So a command is served only once the writer has matched a
+ * CommandResult reader of the sender's participant, or after SHELL_HOLD_S (a sender that
+ * reads no answers); in the order taken, so that a sender's commands stay in its order. */
+
+void shell_req_trace(const shell_t *sh, const char *what, const char *client_id, uint32_t seq)
+{
+    if (sh->trace_req)
+        fprintf(stderr, "press-trace runtime %s %.32s %u %.6f\n", what, client_id, (unsigned)seq,
+                now_s());
+}
+
+static int guid_eq(const dds_guid_t *a, const dds_guid_t *b)
+{
+    return memcmp(a->v, b->v, sizeof a->v) == 0;
+}
+
+/* Lists the participants of wr_result's matched readers again when its matched counts
+ * changed since the last listing. */
+static void heard_refresh(shell_t *sh)
+{
+    dds_publication_matched_status_t st;
+    if (dds_get_publication_matched_status(sh->wr_result, &st) != DDS_RETCODE_OK)
+        return;
+    if (sh->heard_valid && st.total_count == sh->heard_total &&
+        st.current_count == sh->heard_current)
+        return;
+    dds_instance_handle_t h[SHELL_HEARD_MAX];
+    dds_return_t n = dds_get_matched_subscriptions(sh->wr_result, h, SHELL_HEARD_MAX);
+    if (n < 0)
+        return;
+    sh->heard_all = n > SHELL_HEARD_MAX;
+    sh->n_heard = 0;
+    for (int i = 0; i < n && i < SHELL_HEARD_MAX; i++) {
+        dds_builtintopic_endpoint_t *ep = dds_get_matched_subscription_data(sh->wr_result, h[i]);
+        if (ep == NULL)
+            continue;
+        sh->heard[sh->n_heard++] = ep->participant_key;
+        dds_builtintopic_free_endpoint(ep);
+    }
+    sh->heard_total = st.total_count;
+    sh->heard_current = st.current_count;
+    sh->heard_valid = 1;
+}
+
+static int heard_by(const shell_t *sh, const dds_guid_t *pp)
+{
+    if (sh->heard_all)
+        return 1;
+    for (int i = 0; i < sh->n_heard; i++)
+        if (guid_eq(&sh->heard[i], pp))
+            return 1;
+    return 0;
+}
+
+static int held_from(const shell_t *sh, const dds_guid_t *pp)
+{
+    for (int i = 0; i < sh->n_held; i++)
+        if (guid_eq(&sh->held[i].from, pp))
+            return 1;
+    return 0;
+}
+
+void shell_req_command(shell_t *sh, const press_PressCommand *pc, dds_instance_handle_t writer)
+{
+    shell_req_trace(sh, "command-take", pc->client_id, pc->seq);
+    dds_builtintopic_endpoint_t *ep = dds_get_matched_publication_data(sh->rd_cmd, writer);
+    if (ep == NULL) {
+        shell_nrt_command(sh, pc); /* the sender is gone already: nobody to hear it */
+        return;
+    }
+    dds_guid_t from = ep->participant_key;
+    dds_builtintopic_free_endpoint(ep);
+    heard_refresh(sh);
+    if ((heard_by(sh, &from) && !held_from(sh, &from)) || sh->n_held == SHELL_HELD_MAX) {
+        shell_nrt_command(sh, pc); /* nearly always; or a flood that fills the queue */
+        return;
+    }
+    shell_held_t *h = &sh->held[sh->n_held++];
+    h->pc = *pc;
+    h->from = from;
+    h->expire_s = now_s() + SHELL_HOLD_S;
+    shell_req_trace(sh, "command-hold", pc->client_id, pc->seq);
+}
+
+void shell_req_release(shell_t *sh)
+{
+    if (sh->n_held == 0)
+        return;
+    heard_refresh(sh);
+    double t = now_s();
+    int k = 0;
+    for (int i = 0; i < sh->n_held; i++) {
+        shell_held_t *h = &sh->held[i];
+        int heard = heard_by(sh, &h->from);
+        if (!heard && h->expire_s > t) {
+            sh->held[k++] = *h;
+            continue;
+        }
+        if (!heard && !sh->o.quiet)
+            fprintf(stderr,
+                    "press-runtime: command seq %u from %.32s served after %.1f s without a "
+                    "CommandResult reader of its sender matched: its answer may be lost\n",
+                    (unsigned)h->pc.seq, h->pc.client_id, SHELL_HOLD_S);
+        shell_req_trace(sh, heard ? "command-heard" : "command-unheard", h->pc.client_id,
+                        h->pc.seq);
+        shell_nrt_command(sh, &h->pc);
+    }
+    sh->n_held = k;
+}
+
 /* Normal priority and, when the cycle is pinned (--cpu), every other CPU the process may use. */
 static void req_placement(shell_t *sh)
 {
@@ -239,12 +374,17 @@ static void *req_main(void *arg)
         dds_take_guardcondition(sh->req_guard, &(bool){false});
         shell_nrt_requests(sh);
         rejected_expire(sh);
+        status_writer_retire(sh, 0);
         if (sh->n_forgotten >= SHELL_RENEW_AFTER)
             status_writer_renew(sh);
         if (sh->plist_dirty)
             shell_req_publish_list(sh);
         if (sh->req_busy) {
             struct timespec ms = {0, 5000000L}; /* a flood: 16 commands per 5 ms at most */
+            nanosleep(&ms, NULL);
+        } else if (sh->wr_pstatus_old != 0) {
+            /* Uploads wait in their reader (its data keeps the waitset triggered) */
+            struct timespec ms = {0, 1000000L};
             nanosleep(&ms, NULL);
         }
     }
@@ -253,6 +393,7 @@ static void *req_main(void *arg)
 
 int shell_req_start(shell_t *sh)
 {
+    sh->trace_req = getenv("PRESS_TRACE_REQUESTS") != NULL;
     sh->wr_plist = pdds_writer(sh->pp, PDDS_PROFILE_LIST);
     sh->wr_contract = pdds_writer(sh->pp, PDDS_CONTRACT);
     sh->req_ws = dds_create_waitset(sh->pp);
@@ -291,4 +432,5 @@ void shell_req_stop(shell_t *sh)
     dds_set_guardcondition(sh->req_guard, true);
     pthread_join(sh->req_thread, NULL);
     sh->req_started = 0;
+    status_writer_retire(sh, 1);
 }
