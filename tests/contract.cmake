@@ -6,6 +6,8 @@
 #   test_contract_lifecycle  5000 rejected uploads under distinct names: the runtime's RSS grows
 #                         less than 2 MB, a late joiner sees a bounded number of ProfileStatus
 #                         instances, pressctl lists 64 stored profiles completely, delete works
+#   test_command_answers  every command answered: 300 from one client and 100 from fresh pressctl
+#                         processes, at rest and while stroking (lockstep)
 # Fast DDS and fastddsgen come from Debian (libfastrtps-dev, fastddsgen: .ci/install-deps).
 find_program(FASTDDSGEN_EXE fastddsgen)
 find_package(fastrtps QUIET)
@@ -43,4 +45,15 @@ if(TARGET press-runtime)
                    ${CMAKE_BINARY_DIR}/bin/test_contract_lifecycle ${CMAKE_BINARY_DIR}/bin
                    ${PRESS_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/test_contract_lifecycle)
   set_tests_properties(test_contract_lifecycle PROPERTIES TIMEOUT 400)
+endif()
+
+if(TARGET press-runtime AND TARGET press-plant)
+  add_executable(test_answer_tool test_answer_tool.c)
+  target_link_libraries(test_answer_tool PRIVATE pressclient)
+  add_test(NAME test_command_answers
+           COMMAND ${CMAKE_BINARY_DIR}/bin/test_cell_tool domain bash
+                   ${CMAKE_CURRENT_SOURCE_DIR}/test_command_answers.sh ${CMAKE_BINARY_DIR}/bin
+                   ${PRESS_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/test_command_answers)
+  # About 2 minutes on a loaded machine; the timeout only catches a hang.
+  set_tests_properties(test_command_answers PROPERTIES TIMEOUT 400)
 endif()
