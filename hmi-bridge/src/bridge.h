@@ -151,6 +151,11 @@ typedef struct bridge_view {
     uint32_t n_alarms; /* events seen in all; the last BRIDGE_ALARMS_KEPT are kept */
     bridge_alarm_rec_t alarms[BRIDGE_ALARMS_KEPT]; /* ring indexed by event number */
     bridge_profile_rec_t profile;                  /* the last ProfileStatus seen (any client's) */
+    /* The stored profiles' names from the newest ProfileList: the complete store (the
+     * RuntimeStatus string stored_profiles is cut at 256 characters). */
+    bool have_plist;
+    uint32_t n_plist;
+    char plist[press_PROFILE_LIST_MAX][65];
 } bridge_view_t;
 
 /* ---- Requests to the runtime -------------------------------------------------------------- */
@@ -179,7 +184,7 @@ typedef struct bridge_pending {
 
 typedef struct bridge_dds {
     const bridge_config_t *cfg;
-    dds_entity_t pp, rd_state, rd_status, rd_alarm, rd_pstatus, rd_truth, rd_result;
+    dds_entity_t pp, rd_state, rd_status, rd_alarm, rd_pstatus, rd_truth, rd_result, rd_plist;
     dds_entity_t wr_cmd, wr_upload, waitset;
     char client_id[33];
     pthread_t thread;

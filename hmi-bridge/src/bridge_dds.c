@@ -201,6 +201,31 @@ static void take_results(bridge_dds_t *d)
     }
 }
 
+static void take_profile_list(bridge_dds_t *d)
+{
+    void *buf[1] = {NULL};
+    dds_sample_info_t si;
+    dds_return_t n;
+    /* ProfileList carries a sequence: take with a loan. */
+    while ((n = dds_take(d->rd_plist, buf, &si, 1, 1)) > 0) {
+        const press_ProfileList *l = buf[0];
+        if (si.valid_data && ours(d, l->press_id)) {
+            pthread_mutex_lock(&d->lock);
+            uint32_t k = l->profiles._length < press_PROFILE_LIST_MAX ? l->profiles._length
+                                                                      : press_PROFILE_LIST_MAX;
+            for (uint32_t i = 0; i < k; i++)
+                pdds_strlcpy(d->view.plist[i], l->profiles._buffer[i].name,
+                             sizeof d->view.plist[i]);
+            d->view.n_plist = k;
+            d->view.have_plist = true;
+            d->view.version++;
+            pthread_mutex_unlock(&d->lock);
+        }
+        dds_return_loan(d->rd_plist, buf, n);
+        buf[0] = NULL;
+    }
+}
+
 static void *dds_thread(void *arg)
 {
     bridge_dds_t *d = arg;
@@ -214,6 +239,7 @@ static void *dds_thread(void *arg)
         take_alarms(d);
         take_profile_status(d);
         take_results(d);
+        take_profile_list(d);
         nanosleep(&nap, NULL);
     }
     return NULL;
@@ -247,6 +273,7 @@ bridge_err_t bridge_dds_init(bridge_dds_t *d, const bridge_config_t *cfg)
         {&d->rd_alarm, PDDS_ALARM, true},        {&d->rd_pstatus, PDDS_PROFILE_STATUS, true},
         {&d->rd_truth, PDDS_PLANT_TRUTH, true},  {&d->rd_result, PDDS_COMMAND_RESULT, true},
         {&d->wr_cmd, PDDS_PRESS_COMMAND, false}, {&d->wr_upload, PDDS_PROFILE_UPLOAD, false},
+        {&d->rd_plist, PDDS_PROFILE_LIST, true},
     };
     d->waitset = dds_create_waitset(d->pp);
     if (d->waitset < 0)

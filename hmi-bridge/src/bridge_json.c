@@ -353,6 +353,14 @@ cJSON *bridge_view_json(const bridge_view_t *v, const bridge_trace_point_t *pts,
         add_num(o, "forming_force_N", v->truth.forming_force_N);
     else
         cJSON_AddNullToObject(o, "forming_force_N");
+    /* The stored profiles, complete (ProfileList); null before the first list arrived. */
+    if (v->have_plist) {
+        cJSON *pl = cJSON_AddArrayToObject(o, "profiles");
+        for (uint32_t i = 0; i < v->n_plist; i++)
+            cJSON_AddItemToArray(pl, cJSON_CreateString(v->plist[i]));
+    } else {
+        cJSON_AddNullToObject(o, "profiles");
+    }
 
     /* Recent alarm events, newest last. */
     cJSON *al = cJSON_AddObjectToObject(o, "alarms");

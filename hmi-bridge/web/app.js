@@ -237,7 +237,8 @@ function showState(m) {
     $('cycle-p99-label').textContent = rt ? 'Wake-up latency p99' : 'Cycle compute p99';
     $('cycle-p99').textContent = fmt(rt ? st.stats.latency_p99_us : st.stats.compute_p99_us, 0);
     if (s) measureSpm(st.stroke_count, s.time_s);
-    showStored(st.stored_profiles);
+    // The complete store from ProfileList (m.profiles); the runtime's cut string before it came.
+    showStored(m.profiles ? m.profiles.join(',') : st.stored_profiles);
     $('alarm-count').textContent = `${st.active_alarms.length} active`;
     setBadge($('alarm-count'), `${st.active_alarms.length} active`, st.active_alarms.length ? 'bad' : 'ok');
   } else if (s) {

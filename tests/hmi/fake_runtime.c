@@ -35,8 +35,11 @@ typedef struct fake {
     char press_id[33];
     bool answer;
     int answer_delay_ms;
-    dds_entity_t wr_state, wr_status, wr_truth, wr_alarm, wr_result, wr_pstatus;
+    dds_entity_t wr_state, wr_status, wr_truth, wr_alarm, wr_result, wr_pstatus, wr_plist;
     dds_entity_t rd_cmd, rd_upload;
+    /* Every stored name, for ProfileList (stored above is the status string, cut when full). */
+    char list[press_PROFILE_LIST_MAX][65];
+    uint32_t n_list;
     press_AxisState axis;
     bool homed, continuous, stopping;
     double homing_left_s;
@@ -68,6 +71,33 @@ static void raise_alarm(fake_t *f, uint32_t code, bool active, const char *msg)
     a.active = active;
     pdds_strlcpy(a.message, msg, sizeof a.message);
     dds_write(f->wr_alarm, &a);
+}
+
+/* ProfileList: the whole store, as press-runtime writes it on every change. */
+static void publish_list(fake_t *f)
+{
+    static press_ProfileEntry e[press_PROFILE_LIST_MAX];
+    press_ProfileList l;
+    memset(&l, 0, sizeof l);
+    memset(e, 0, sizeof e);
+    pdds_strlcpy(l.press_id, f->press_id, sizeof l.press_id);
+    pdds_strlcpy(l.active_profile, f->active, sizeof l.active_profile);
+    for (uint32_t i = 0; i < f->n_list; i++)
+        pdds_strlcpy(e[i].name, f->list[i], sizeof e[i].name);
+    l.profiles._length = l.profiles._maximum = f->n_list;
+    l.profiles._buffer = e;
+    dds_write(f->wr_plist, &l);
+}
+
+static void list_add(fake_t *f, const char *name)
+{
+    for (uint32_t i = 0; i < f->n_list; i++)
+        if (strcmp(f->list[i], name) == 0)
+            return;
+    if (f->n_list == press_PROFILE_LIST_MAX)
+        return;
+    pdds_strlcpy(f->list[f->n_list++], name, sizeof f->list[0]);
+    publish_list(f);
 }
 
 static bool stored_has(const fake_t *f, const char *name)
@@ -233,6 +263,7 @@ static void serve_uploads(fake_t *f)
                    st.accepted ? "accepted" : "refused");
             fflush(stdout);
             if (st.accepted) {
+                list_add(f, u->name);
                 if (!stored_has(f, u->name) &&
                     strlen(f->stored) + strlen(u->name) + 2 < sizeof f->stored) {
                     if (f->stored[0] != '\0')
@@ -399,13 +430,15 @@ int main(int argc, char **argv)
     f.wr_alarm = pdds_writer(pp, PDDS_ALARM);
     f.wr_result = pdds_writer(pp, PDDS_COMMAND_RESULT);
     f.wr_pstatus = pdds_writer(pp, PDDS_PROFILE_STATUS);
+    f.wr_plist = pdds_writer(pp, PDDS_PROFILE_LIST);
     f.rd_cmd = pdds_reader(pp, PDDS_PRESS_COMMAND);
     f.rd_upload = pdds_reader(pp, PDDS_PROFILE_UPLOAD);
     if (f.wr_state < 0 || f.wr_status < 0 || f.wr_truth < 0 || f.wr_alarm < 0 || f.wr_result < 0 ||
-        f.wr_pstatus < 0 || f.rd_cmd < 0 || f.rd_upload < 0) {
+        f.wr_pstatus < 0 || f.wr_plist < 0 || f.rd_cmd < 0 || f.rd_upload < 0) {
         fprintf(stderr, "fake_runtime: could not create the DDS entities\n");
         return 1;
     }
+    list_add(&f, "fake-default");
     if (alarm_flood) {
         char msg[251];
         memset(msg, 'w', sizeof msg - 1);

@@ -276,6 +276,18 @@ test('uploads return the runtime validation result', async () => {
   assert.equal(s.profile_status.name, 'too-fast');
 });
 
+test('the stored profiles come complete from ProfileList, where the status string is cut', async () => {
+  // 20 names of 30 characters: more than RuntimeStatus.stored_profiles' 256 characters hold.
+  const names = Array.from({ length: 20 }, (_, i) => `list-entry-with-a-long-name-${String(i).padStart(2, '0')}`);
+  for (const n of names) {
+    const r = await api(`/api/profile?name=${n}`, { method: 'POST', body: JSON.stringify({ cycle_time_s: 2.0 }) });
+    assert.equal(r.status, 200, `${n}: ${r.text}`);
+  }
+  const s = await until(async () => { const x = await status(); return x.profiles && x.profiles.includes(names[19]) ? x : null; }, 5000, 100, 'the last name on ProfileList');
+  for (const n of ['fake-default', 'good-one', ...names]) assert.ok(s.profiles.includes(n), `${n} in profiles`);
+  assert.ok(!s.status.stored_profiles.includes(names[19]), 'the status string alone is cut (the test shows the difference)');
+});
+
 test('bad uploads get a 4xx with a message and never reach DDS', async () => {
   const before = await settled();
   const big = '{"name":"big","pad":"' + 'x'.repeat(PROF_MAX_FILE_BYTES) + '"}';
