@@ -22,9 +22,9 @@
 #  7 memory: peak RSS (VmHWM) of every process;
 #  8 DDS Security: the lockstep exchange round trip with security on (make pki, every process
 #    under its role) against off, alternated sessions in this run, as a ratio;
-#  9 answer latency: commands and uploads answered by press-runtime in lockstep while stroking,
-#    with 0 and then 10 PressState subscriber processes in one session, as a ratio
-#    (bench_answer; answer.json beside results.json, one line under the table);
+#  9 answer latency: commands and uploads answered by press-runtime while stroking, in lockstep
+#    and in realtime, with 0 and then 10 PressState subscriber processes in one session per mode,
+#    as a ratio (bench_answer; answer.json beside results.json, one line per mode under the table);
 #  and, from bench_profile (issue 3), compiling a 10,000-point table and one cam_eval.
 #
 # Usage: press_bench.sh --bin DIR --src DIR --out DIR [--quick] [--report-only]
@@ -460,23 +460,27 @@ for rep in $(seq $HMI_REPS); do
     hmi_round "$rep"
 done
 
-# ---- 9: answer latency with 0 and 10 PressState subscribers, one session (issue 19) ---------
-log "answers: press-runtime lockstep, stroking; bench_answer with 0, then 10 bench_sub processes"
-session_start ans "$D_EXCH" lockstep
-ensure_stroking ans "$D_EXCH" 30 || log "ans: not stroking"
-"$BIN/bench_answer" --domain "$D_EXCH" --press $PRESS --count $ANS_N >"$RAW/answer0.json" \
-    2>"$RAW/answer0.err" || echo '{}' >"$RAW/answer0.json"
-lp=()
-for i in $(seq 10); do
-    "$BIN/bench_sub" --domain "$D_EXCH" --press $PRESS --seconds 300 >"$RAW/answer.sub$i.json" 2>&1 &
-    lp+=($!)
+# ---- 9: answer latency with 0 and 10 PressState subscribers, one session per mode (issue 19) ---
+# Lockstep (raw/answer0.json, answer10.json) and realtime (raw/answer_rt0.json, answer_rt10.json).
+for mode in lockstep realtime; do
+    sfx=; [ $mode = realtime ] && sfx=_rt
+    log "answers: press-runtime $mode, stroking; bench_answer with 0, then 10 bench_sub processes"
+    session_start ans$sfx "$D_EXCH" $mode
+    ensure_stroking ans$sfx "$D_EXCH" 30 || log "ans$sfx: not stroking"
+    "$BIN/bench_answer" --domain "$D_EXCH" --press $PRESS --count $ANS_N >"$RAW/answer${sfx}0.json" \
+        2>"$RAW/answer${sfx}0.err" || echo '{}' >"$RAW/answer${sfx}0.json"
+    lp=()
+    for i in $(seq 10); do
+        "$BIN/bench_sub" --domain "$D_EXCH" --press $PRESS --seconds 300 >"$RAW/answer$sfx.sub$i.json" 2>&1 &
+        lp+=($!)
+    done
+    PIDS+=("${lp[@]}")
+    sleep 2 # matched
+    "$BIN/bench_answer" --domain "$D_EXCH" --press $PRESS --count $ANS_N >"$RAW/answer${sfx}10.json" \
+        2>"$RAW/answer${sfx}10.err" || echo '{}' >"$RAW/answer${sfx}10.json"
+    for p in "${lp[@]}"; do stop_pid "$p"; done
+    session_stop ans$sfx "$D_EXCH"
 done
-PIDS+=("${lp[@]}")
-sleep 2 # matched
-"$BIN/bench_answer" --domain "$D_EXCH" --press $PRESS --count $ANS_N >"$RAW/answer10.json" \
-    2>"$RAW/answer10.err" || echo '{}' >"$RAW/answer10.json"
-for p in "${lp[@]}"; do stop_pid "$p"; done
-session_stop ans "$D_EXCH"
 
 }
 [ $REPORT_ONLY = 1 ] || measure
@@ -536,15 +540,19 @@ jq -n \
     -f "$SRC/tests/bench/results.jq" >"$OUT/results.json"
 
 jq -r -f "$SRC/tests/bench/table.jq" "$OUT/results.json" | tee "$OUT/table.md"
-# Item 9 (issue 19), beside the table: answer latency with 10 PressState subscribers over none.
-jq -n --argjson a "$(jf "$RAW/answer0.json")" --argjson b "$(jf "$RAW/answer10.json")" '
+# Item 9 (issue 19), beside the table: answer latency with 10 PressState subscribers over none,
+# lockstep (the top level, as before) and realtime ("realtime").
+jq -n --argjson a "$(jf "$RAW/answer0.json")" --argjson b "$(jf "$RAW/answer10.json")" \
+    --argjson ra "$(jf "$RAW/answer_rt0.json")" --argjson rb "$(jf "$RAW/answer_rt10.json")" '
     def r(x; y): if (x // 0) > 0 and y != null then (y / x * 100 | round / 100) else null end;
-    {none: $a, ten_subscribers: $b, target: "ratio <= 2, every answer <= 50 ms",
-     command_p50_ratio: r($a.command.p50_ms; $b.command.p50_ms),
-     command_p99_ratio: r($a.command.p99_ms; $b.command.p99_ms),
-     upload_p50_ratio: r($a.upload.p50_ms; $b.upload.p50_ms),
-     upload_p99_ratio: r($a.upload.p99_ms; $b.upload.p99_ms)}' >"$OUT/answer.json" 2>/dev/null &&
-    jq -r '"| answers (measured, lockstep, stroking) | command p50/p99 \(.none.command.p50_ms)/\(.none.command.p99_ms) ms -> \(.ten_subscribers.command.p50_ms)/\(.ten_subscribers.command.p99_ms) ms with 10 PressState subscribers (ratio \(.command_p50_ratio)/\(.command_p99_ratio)); upload p50/p99 \(.none.upload.p50_ms)/\(.none.upload.p99_ms) -> \(.ten_subscribers.upload.p50_ms)/\(.ten_subscribers.upload.p99_ms) ms (ratio \(.upload_p50_ratio)/\(.upload_p99_ratio)); target ratio <= 2, max <= 50 ms |"' \
+    def cmp(a; b): {none: a, ten_subscribers: b, target: "ratio <= 2, every answer <= 50 ms",
+     command_p50_ratio: r(a.command.p50_ms; b.command.p50_ms),
+     command_p99_ratio: r(a.command.p99_ms; b.command.p99_ms),
+     upload_p50_ratio: r(a.upload.p50_ms; b.upload.p50_ms),
+     upload_p99_ratio: r(a.upload.p99_ms; b.upload.p99_ms)};
+    cmp($a; $b) + {realtime: cmp($ra; $rb)}' >"$OUT/answer.json" 2>/dev/null &&
+    jq -r 'def line(m; x): "| answers (measured, \(m), stroking) | command p50/p99/max \(x.none.command.p50_ms)/\(x.none.command.p99_ms)/\(x.none.command.max_ms) ms -> \(x.ten_subscribers.command.p50_ms)/\(x.ten_subscribers.command.p99_ms)/\(x.ten_subscribers.command.max_ms) ms with 10 PressState subscribers (ratio \(x.command_p50_ratio)/\(x.command_p99_ratio)); upload p50/p99/max \(x.none.upload.p50_ms)/\(x.none.upload.p99_ms)/\(x.none.upload.max_ms) -> \(x.ten_subscribers.upload.p50_ms)/\(x.ten_subscribers.upload.p99_ms)/\(x.ten_subscribers.upload.max_ms) ms (ratio \(x.upload_p50_ratio)/\(x.upload_p99_ratio)); unanswered \(x.none.unanswered)/\(x.ten_subscribers.unanswered); target ratio <= 2, max <= 50 ms |";
+        line("lockstep"; .), line("realtime"; .realtime)' \
         "$OUT/answer.json" | tee -a "$OUT/table.md"
 log "results: $OUT/results.json (raw outputs in $RAW); $((SECONDS - T_START)) s"
 exit 0
