@@ -30,6 +30,13 @@ static double now_s(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
+void shell_req_trace(const shell_t *sh, const char *what, const char *client_id, uint32_t seq)
+{
+    if (sh->trace_req)
+        fprintf(stderr, "press-trace runtime %s %.32s %u %.6f\n", what, client_id, (unsigned)seq,
+                now_s());
+}
+
 /* Disposes and unregisters the ProfileStatus instance (press_id, name): readers see it
  * NOT_ALIVE_DISPOSED and the writer's transient-local history lets go of it, so late joiners do
  * not get it and the runtime's memory does not keep it. */
@@ -49,16 +56,17 @@ static void status_forget(shell_t *sh, const char *name)
  * (measured: 5000 distinct rejected names grew the runtime by 5-7 MB even so). Only deleting the
  * writer frees that; so after SHELL_RENEW_AFTER disposals a new ProfileStatus writer takes over:
  * it writes the accepted status of every stored profile again (client_id "press-runtime", seq
- * 0, their figures), the old one is deleted once its readers acknowledged what it wrote or
- * RETIRE_S later (status_writer_retire, on later passes: measured, the acknowledgements take
- * 130-250 ms), and the rejected statuses it still kept go with it (early, before their retention
- * window ends). Until then uploads wait in their reader (shell_nrt_requests), as they waited
- * before for the acknowledgements here: deleting writers with samples not yet acknowledged
- * instead grew the runtime's memory by 0.4-0.6 MB more over test_contract_lifecycle's 5000
- * rejected uploads. Commands do not wait: the wait here held every command behind it (the
- * command answer outliers of bench_answer, which uploads a rejected profile under a new name
- * between its commands). */
-#define RETIRE_S 0.5
+ * 0, their figures), the old one is deleted once its readers acknowledged what it wrote (or, if
+ * they never do, RETIRE_S later), and the rejected statuses it still kept go with it (early,
+ * before their retention window ends). Measured: the acknowledgements take 80-250 ms. Until then
+ * uploads wait in their reader (shell_nrt_requests); commands do not: waiting here (as this did,
+ * up to 500 ms) held every command behind it (the 110-250 ms command outliers of bench_answer,
+ * which uploads a rejected profile under a new name between its commands). The uploads must
+ * wait: a dds_delete of a writer whose samples are not yet acknowledged blocks (Cyclone 0.10.2
+ * lingers until they are), and keeping several replaced writers alive while uploads go on grew
+ * the runtime's memory over test_contract_lifecycle's 5000 rejected uploads by 3.0-3.4 MB
+ * (limit 2; with the wait 1.73-1.96 MB). */
+#define RETIRE_S 1.0
 
 static void status_writer_retire(shell_t *sh, int now)
 {
@@ -67,12 +75,14 @@ static void status_writer_retire(shell_t *sh, int now)
     if (!now && now_s() < sh->retire_until_s &&
         dds_wait_for_acks(sh->wr_pstatus_old, 0) != DDS_RETCODE_OK)
         return;
+    shell_req_trace(sh, "status-writer-retire", "-", 0);
     dds_delete(sh->wr_pstatus_old);
     sh->wr_pstatus_old = 0;
 }
 
 static void status_writer_renew(shell_t *sh)
 {
+    shell_req_trace(sh, "status-writer-renew", "-", 0);
     dds_entity_t nw = pdds_writer(sh->pp, PDDS_PROFILE_STATUS);
     if (nw < 0)
         return;
@@ -235,13 +245,6 @@ static void publish_contract(shell_t *sh)
  * pressctl in 100-600 here). So a command is served only once the writer has matched a
  * CommandResult reader of the sender's participant, or after SHELL_HOLD_S (a sender that
  * reads no answers); in the order taken, so that a sender's commands stay in its order. */
-
-void shell_req_trace(const shell_t *sh, const char *what, const char *client_id, uint32_t seq)
-{
-    if (sh->trace_req)
-        fprintf(stderr, "press-trace runtime %s %.32s %u %.6f\n", what, client_id, (unsigned)seq,
-                now_s());
-}
 
 static int guid_eq(const dds_guid_t *a, const dds_guid_t *b)
 {
