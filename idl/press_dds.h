@@ -52,6 +52,20 @@ int pdds_domain_from_env(int cli_domain);
     "  --security DIR/ROLE DDS Security with the identity DIR/ROLE made by `make pki` (default:\n" \
     "                      none, the domain is open)\n"
 int pdds_option(const char *prog, const char *opt, const char *val);
+/* The same two options as rows of a program's option table (press/opt.h), with the ids the
+ * program gives them; it calls pdds_set_config / pdds_set_security with the value. */
+#define PDDS_DDS_CONFIG_HELP                                                                       \
+    "Cyclone DDS network configuration (default\n"                                                 \
+    "config/cyclonedds-local.xml, loopback; config/cyclonedds-lan.xml,\n"                          \
+    "config/cyclonedds-peers.xml)"
+#define PDDS_SECURITY_HELP                                                                         \
+    "DDS Security with the identity DIR/ROLE made by `make pki`\n"                                 \
+    "(default: none, the domain is open)"
+#define PDDS_OPT_ROWS(id_dds_config, id_security)                                                  \
+    {(id_dds_config), "dds-config", OPT_ARG, 0, "FILE", PDDS_DDS_CONFIG_HELP},                     \
+    {                                                                                              \
+        (id_security), "security", OPT_ARG, 0, "DIR/ROLE", PDDS_SECURITY_HELP                      \
+    }
 /* The same as the options, for a program that has the values from elsewhere. */
 int pdds_set_config(const char *prog, const char *file);
 int pdds_set_security(const char *prog, const char *dir_role);
