@@ -6,6 +6,7 @@
  *                 [--state-dir DIR] [--record FILE.csv] [--profile FILE] [--period-us N]
  *                 [--cpu N] [--prio P] [--lockstep-timeout-ms N] [--watchdog-cycles N]
  *                 [--max-cycles N] [--wait listener|waitset] [--lockstep-max-speed X]
+ *                 [--lockstep-resend-ms N]
  *                 [--status-retention-s S] [--rigid] [--quiet] [--dds-config FILE]
  *                 [--security DIR/ROLE]
  *
@@ -48,6 +49,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "press/opt.h"
 #include "shell__internal.h"
 
 static volatile sig_atomic_t g_signal; /* the only global: set by the signal handler */
@@ -57,53 +59,88 @@ static void on_signal(int sig)
     g_signal = sig;
 }
 
-static void usage(FILE *f)
-{
-    fprintf(f, "usage: press-runtime [--config FILE] [--press ID] [--domain N] "
-               "[--mode lockstep|realtime]\n"
-               "  [--state-dir DIR] [--record FILE.csv] [--profile FILE] [--period-us N] "
-               "[--cpu N]\n"
-               "  [--prio P] [--lockstep-timeout-ms N] [--watchdog-cycles N] [--max-cycles N]\n"
-               "  [--wait listener|waitset] [--lockstep-max-speed X] [--lockstep-resend-ms N]\n"
-               "  [--status-retention-s S] [--rigid] [--quiet]\n"
-               "\n"
-               "  --config FILE          the press (default config/press-50t.ini, $PRESS_CONFIG)\n"
-               "  --press ID             press id of every topic (default press-1)\n"
-               "  --domain N             DDS domain (default $PRESS_DOMAIN or 0)\n"
-               "  --mode M               lockstep (default: each cycle waits for the plant's\n"
-               "                         answer; a heartbeat every 100 ms at rest) or realtime\n"
-               "  --state-dir DIR        profile store (default $PRESS_STATE_DIR, else\n"
-               "                         /tmp/press-runtime/<press id>)\n"
-               "  --record FILE.csv      every state record as a CSV row\n"
-               "  --profile FILE         compile, store and activate a profile at start\n"
-               "  --period-us N          cycle period (default the config's [runtime] period_s)\n"
-               "  --cpu N                the CPU of the cycle (lockstep: and of DDS's threads)\n"
-               "  --prio P               realtime: SCHED_FIFO priority of the cycle (default 49)\n"
-               "  --lockstep-timeout-ms N  lockstep: wait for an answer (default 200 ms)\n"
-               "  --lockstep-resend-ms N lockstep: send an unanswered frame again every N ms\n"
-               "                         within the timeout (the plant answers a frame it ran\n"
-               "                         again without a new cycle; default 0: never)\n"
-               "  --watchdog-cycles N    cycles without fresh feedback that lose the link\n"
-               "                         (default the config's [runtime] watchdog_cycles)\n"
-               "  --max-cycles N         stop after N cycles\n"
-               "  --wait W               lockstep: listener (the cycle in Cyclone's callback,\n"
-               "                         default) or waitset\n"
-               "  --lockstep-max-speed X lockstep: at most X times real time (1: paced)\n"
-               "  --status-retention-s S how long a rejected upload's status is kept\n"
-               "  --rigid                the press is rigid: no compliance feedforward (the\n"
-               "                         config's [control] compliance_ff off; for press-plant\n"
-               "                         --ideal, whose train and frame do not deflect)\n"
-               "  --quiet                fewer log lines\n");
-    fputs(PDDS_OPTIONS_HELP, f);
-}
+enum {
+    O_HELP,
+    O_CONFIG,
+    O_PRESS,
+    O_DOMAIN,
+    O_MODE,
+    O_STATE_DIR,
+    O_RECORD,
+    O_PROFILE,
+    O_PERIOD_US,
+    O_CPU,
+    O_PRIO,
+    O_LOCKSTEP_TIMEOUT_MS,
+    O_LOCKSTEP_RESEND_MS,
+    O_WATCHDOG_CYCLES,
+    O_MAX_CYCLES,
+    O_WAIT,
+    O_LOCKSTEP_MAX_SPEED,
+    O_STATUS_RETENTION_S,
+    O_RIGID,
+    O_QUIET,
+    O_DDS_CONFIG,
+    O_SECURITY,
+};
 
-static int num(const char *opt, const char *s, double lo, double hi, double *out)
+/* Every option, its --help line and (in parse) its range. */
+static const opt_t options[] = {
+    OPT_HELP_ROW(O_HELP),
+    {O_CONFIG, "config", OPT_ARG, 0, "FILE",
+     "the press (default config/press-50t.ini, $PRESS_CONFIG)"},
+    {O_PRESS, "press", OPT_ARG, 0, "ID",
+     "press id of every topic, 1 to 32 characters (default press-1)"},
+    {O_DOMAIN, "domain", OPT_ARG, 0, "N", "DDS domain, 0..230 (default $PRESS_DOMAIN or 0)"},
+    {O_MODE, "mode", OPT_ARG, 0, "M",
+     "lockstep (default: each cycle waits for the plant's\n"
+     "answer; a heartbeat every 100 ms at rest) or realtime"},
+    {O_STATE_DIR, "state-dir", OPT_ARG, 0, "DIR",
+     "profile store (default $PRESS_STATE_DIR, else\n/tmp/press-runtime/<press id>)"},
+    {O_RECORD, "record", OPT_ARG, 0, "FILE.csv", "every state record as a CSV row"},
+    {O_PROFILE, "profile", OPT_ARG, 0, "FILE", "compile, store and activate a profile at start"},
+    {O_PERIOD_US, "period-us", OPT_ARG, 0, "N",
+     "cycle period, 100..10000 us (default the config's\n[runtime] period_s)"},
+    {O_CPU, "cpu", OPT_ARG, 0, "N", "the CPU of the cycle (lockstep: and of DDS's threads)"},
+    {O_PRIO, "prio", OPT_ARG, 0, "P",
+     "realtime: SCHED_FIFO priority of the cycle, 1..98 (default 49)"},
+    {O_LOCKSTEP_TIMEOUT_MS, "lockstep-timeout-ms", OPT_ARG, 0, "N",
+     "lockstep: wait for an answer (default 200 ms)"},
+    {O_LOCKSTEP_RESEND_MS, "lockstep-resend-ms", OPT_ARG, 0, "N",
+     "lockstep: send an unanswered frame again every N ms\n"
+     "within the timeout (the plant answers a frame it ran\n"
+     "again without a new cycle; default 0: never)"},
+    {O_WATCHDOG_CYCLES, "watchdog-cycles", OPT_ARG, 0, "N",
+     "cycles without fresh feedback that lose the link\n"
+     "(default the config's [runtime] watchdog_cycles)"},
+    {O_MAX_CYCLES, "max-cycles", OPT_ARG, 0, "N", "stop after N cycles"},
+    {O_WAIT, "wait", OPT_ARG, 0, "W",
+     "lockstep: listener (the cycle in Cyclone's callback,\ndefault) or waitset"},
+    {O_LOCKSTEP_MAX_SPEED, "lockstep-max-speed", OPT_ARG, 0, "X",
+     "lockstep: at most X times real time (1: paced)"},
+    {O_STATUS_RETENTION_S, "status-retention-s", OPT_ARG, 0, "S",
+     "how long a rejected upload's status is kept (default 60)"},
+    {O_RIGID, "rigid", OPT_FLAG, 0, NULL,
+     "the press is rigid: no compliance feedforward (the\n"
+     "config's [control] compliance_ff off; for press-plant\n"
+     "--ideal, whose train and frame do not deflect)"},
+    {O_QUIET, "quiet", OPT_FLAG, 0, NULL, "fewer log lines"},
+    PDDS_OPT_ROWS(O_DDS_CONFIG, O_SECURITY),
+    OPT_END_ROW,
+};
+
+static const opt_spec_t spec = {"press-runtime",
+                                "[options]",
+                                "The press master: the 1 kHz cycle and its DDS side.",
+                                options,
+                                "exit codes: 0 ok, 1 start-up failed, 2 bad options",
+                                0};
+
+/* One option's value: a string, an integer or a number in its range. */
+static int take_integer(opt_parser_t *p, const char *arg, long long lo, long long hi,
+                        long long *out)
 {
-    char err[256];
-    int r = cfg_option_number(opt, s, lo, hi, out, err, sizeof err);
-    if (r != 0)
-        fprintf(stderr, "press-runtime: %s\n", err);
-    return r;
+    return opt_arg_integer(p, arg, lo, hi, out) == OPT_OK ? 0 : -1;
 }
 
 static int parse(int argc, char **argv, shell_opts_t *o)
@@ -117,61 +154,93 @@ static int parse(int argc, char **argv, shell_opts_t *o)
     o->prio = 49;
     o->lockstep_timeout_ms = SHELL_LOCKSTEP_TIMEOUT_MS;
     o->status_retention_s = SHELL_RETENTION_S;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
-        double x = 0.0;
-        int r = 0, used = 1;
-        if (!strcmp(a, "--config") && v)
-            o->config = v;
-        else if (!strcmp(a, "--press") && v)
-            o->press = v;
-        else if (!strcmp(a, "--mode") && v)
-            o->mode = v;
-        else if (!strcmp(a, "--state-dir") && v)
-            o->state_dir = v;
-        else if (!strcmp(a, "--record") && v)
-            o->record = v;
-        else if (!strcmp(a, "--profile") && v)
-            o->profile = v;
-        else if (!strcmp(a, "--wait") && v)
-            o->wait = v;
-        else if (!strcmp(a, "--domain"))
-            r = num(a, v, 0, 230, &x), o->domain = (int)x;
-        else if (!strcmp(a, "--period-us"))
-            r = num(a, v, 100, 10000, &x), o->period_us = (long)x;
-        else if (!strcmp(a, "--cpu"))
-            r = num(a, v, 0, 1023, &x), o->cpu = (int)x;
-        else if (!strcmp(a, "--prio"))
-            r = num(a, v, 1, 98, &x), o->prio = (int)x;
-        else if (!strcmp(a, "--lockstep-timeout-ms"))
-            r = num(a, v, 1, 10000, &x), o->lockstep_timeout_ms = (long)x;
-        else if (!strcmp(a, "--lockstep-resend-ms"))
-            r = num(a, v, 0, 10000, &x), o->lockstep_resend_ms = (long)x;
-        else if (!strcmp(a, "--lockstep-max-speed"))
-            r = num(a, v, 0, 1e6, &x), o->lockstep_max_speed = x;
-        else if (!strcmp(a, "--watchdog-cycles"))
-            r = num(a, v, 1, 1000, &x), o->watchdog_cycles = (unsigned)x;
-        else if (!strcmp(a, "--status-retention-s"))
-            r = num(a, v, 0, 86400, &x), o->status_retention_s = x;
-        else if (!strcmp(a, "--max-cycles"))
-            r = num(a, v, 0, 1e15, &x), o->max_cycles = (unsigned long long)x;
-        else if (!strcmp(a, "--quiet"))
-            o->quiet = 1, used = 0;
-        else if (!strcmp(a, "--rigid"))
-            o->rigid = 1, used = 0;
-        else if ((r = pdds_option("press-runtime", a, v)) != 0)
-            r = r < 0 ? -1 : 0;
-        else if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            usage(stdout);
+    opt_parser_t p;
+    if (opt_init(&p, &spec) != OPT_OK) {
+        fprintf(stderr, "%s\n", p.err);
+        return -1;
+    }
+    const char *v;
+    for (int id; (id = opt_next(&p, argc, argv, &v)) != OPT_END;) {
+        long long n = 0;
+        int r = 0;
+        switch (id) {
+        case O_HELP:
+            opt_print_help(&spec, stdout);
             exit(0);
-        } else {
-            fprintf(stderr, "press-runtime: unknown or incomplete option %s\n", a);
-            usage(stderr);
+        case O_CONFIG:
+            o->config = v;
+            break;
+        case O_PRESS:
+            o->press = v;
+            break;
+        case O_MODE:
+            o->mode = v;
+            break;
+        case O_STATE_DIR:
+            o->state_dir = v;
+            break;
+        case O_RECORD:
+            o->record = v;
+            break;
+        case O_PROFILE:
+            o->profile = v;
+            break;
+        case O_WAIT:
+            o->wait = v;
+            break;
+        case O_DOMAIN:
+            r = take_integer(&p, v, 0, 230, &n), o->domain = (int)n;
+            break;
+        case O_PERIOD_US:
+            r = take_integer(&p, v, 100, 10000, &n), o->period_us = (long)n;
+            break;
+        case O_CPU:
+            r = take_integer(&p, v, 0, 1023, &n), o->cpu = (int)n;
+            break;
+        case O_PRIO:
+            r = take_integer(&p, v, 1, 98, &n), o->prio = (int)n;
+            break;
+        case O_LOCKSTEP_TIMEOUT_MS:
+            r = take_integer(&p, v, 1, 10000, &n), o->lockstep_timeout_ms = (long)n;
+            break;
+        case O_LOCKSTEP_RESEND_MS:
+            r = take_integer(&p, v, 0, 10000, &n), o->lockstep_resend_ms = (long)n;
+            break;
+        case O_LOCKSTEP_MAX_SPEED:
+            r = opt_arg_number(&p, v, 0, 1e6, &o->lockstep_max_speed) == OPT_OK ? 0 : -1;
+            break;
+        case O_WATCHDOG_CYCLES:
+            r = take_integer(&p, v, 1, 1000, &n), o->watchdog_cycles = (unsigned)n;
+            break;
+        case O_STATUS_RETENTION_S:
+            r = opt_arg_number(&p, v, 0, 86400, &o->status_retention_s) == OPT_OK ? 0 : -1;
+            break;
+        case O_MAX_CYCLES:
+            r = take_integer(&p, v, 0, 1000000000000000LL, &n),
+            o->max_cycles = (unsigned long long)n;
+            break;
+        case O_QUIET:
+            o->quiet = 1;
+            break;
+        case O_RIGID:
+            o->rigid = 1;
+            break;
+        case O_DDS_CONFIG:
+            if (pdds_set_config("press-runtime", v) != 0)
+                return -1;
+            break;
+        case O_SECURITY:
+            if (pdds_set_security("press-runtime", v) != 0)
+                return -1;
+            break;
+        default: /* OPT_ERROR */
+            r = -1;
+            break;
+        }
+        if (r != 0) {
+            fprintf(stderr, "%s\n", p.err);
             return -1;
         }
-        if (r != 0)
-            return -1;
-        i += used;
     }
     if (strcmp(o->mode, "lockstep") != 0 && strcmp(o->mode, "realtime") != 0) {
         fprintf(stderr, "press-runtime: --mode %s: expected lockstep or realtime\n", o->mode);
