@@ -44,6 +44,7 @@
 
 #include "plant/plant.h"
 #include "press_dds.h"
+#include "press/opt.h"
 #include "press/profile.h"
 
 #define DELAY_RING 64 /* answers held back at most (delay_cycles is capped to this) */
@@ -90,44 +91,114 @@ static void on_signal(int sig)
     g_stop = 1;
 }
 
-static void usage(FILE *f)
-{
-    fprintf(
-        f, "usage: press-plant [--config FILE] [--press ID] [--domain N] "
-           "[--mode lockstep|realtime] [--profile FILE]\n"
-           "  [--drop-pct P] [--delay-pct P --delay-cycles N] [--freeze-after N]\n"
-           "  [--fault-at-cycle N [--fault-code X]] [--encoder-noise-counts N] "
-           "[--ram-noise-nm N]\n"
-           "  [--mismatch-pct P] [--force-scale K] [--no-blank] [--scatter-pct P] [--seed N]\n"
-           "  [--double-blank-at-stroke N]  the workpiece force doubles in stroke N (counted\n"
-           "                              from the first blank the ram meets, 1 = the first)\n"
-           "  [--tonnage-gain-error-pct P] [--tonnage-noise-N N]  the tonnage channel (frame\n"
-           "                              strain gauges): gain error (default -1 %%) and\n"
-           "                              uniform noise (default +-1000 N)\n"
-           "  [--no-tonnage]              a press without the tonnage channel\n"
-           "  [--pd-loss-cycles N] (override [drive] pd_loss_cycles)\n"
-           "  [--initial-angle RAD] [--encoder-offset COUNTS] [--max-cycles N] [--quiet]\n"
-           "  [--wait listener|waitset]   lockstep: answer inside Cyclone's data-available\n"
-           "                              listener (default) or wake on a waitset\n"
-           "  [--cpu N]                   every thread of the process on CPU N\n"
-           "  [--ideal]                   the ideal plant (the runtime's model): every\n"
-           "                              non-ideality of the config off\n"
-           "  [--without WHAT]            one non-ideality off (repeatable): " PLANT_REAL_NAMES "\n"
-           "  [--workpiece NAME|FILE]     the blank to press: the config's named [workpiece]\n"
-           "                              scenario, or a JSON file {\"heights_m\": [...],\n"
-           "                              \"forces_N\": [...], \"unloading_stiffness_N_m\": K};\n"
-           "                              default: what --profile declares, else none\n");
-    fputs(PDDS_OPTIONS_HELP, f);
-}
+enum {
+    O_HELP,
+    O_CONFIG,
+    O_PRESS,
+    O_DOMAIN,
+    O_MODE,
+    O_PROFILE,
+    O_DROP_PCT,
+    O_DELAY_PCT,
+    O_DELAY_CYCLES,
+    O_FREEZE_AFTER,
+    O_FAULT_AT_CYCLE,
+    O_FAULT_CODE,
+    O_ENCODER_NOISE_COUNTS,
+    O_RAM_NOISE_NM,
+    O_MISMATCH_PCT,
+    O_FORCE_SCALE,
+    O_NO_BLANK,
+    O_SCATTER_PCT,
+    O_SEED,
+    O_DOUBLE_BLANK_AT_STROKE,
+    O_TONNAGE_GAIN_ERROR_PCT,
+    O_TONNAGE_NOISE_N,
+    O_NO_TONNAGE,
+    O_PD_LOSS_CYCLES,
+    O_INITIAL_ANGLE,
+    O_ENCODER_OFFSET,
+    O_MAX_CYCLES,
+    O_QUIET,
+    O_WAIT,
+    O_CPU,
+    O_IDEAL,
+    O_WITHOUT,
+    O_WORKPIECE,
+    O_DDS_CONFIG,
+    O_SECURITY,
+};
 
-static int num(const char *opt, const char *s, double lo, double hi, double *out)
-{
-    char err[256];
-    int r = cfg_option_number(opt, s, lo, hi, out, err, sizeof err);
-    if (r != 0)
-        fprintf(stderr, "press-plant: %s\n", err);
-    return r;
-}
+/* Every option and its --help entry; the ranges are in parse(). */
+static const opt_t options[] = {
+    OPT_HELP_ROW(O_HELP),
+    {O_CONFIG, "config", OPT_ARG, 0, "FILE",
+     "the press (default config/press-50t.ini, $PRESS_CONFIG)"},
+    {O_PRESS, "press", OPT_ARG, 0, "ID", "press id of every topic (default press-1)"},
+    {O_DOMAIN, "domain", OPT_ARG, 0, "N", "DDS domain, 0..230 (default $PRESS_DOMAIN or 0)"},
+    {O_MODE, "mode", OPT_ARG, 0, "M",
+     "lockstep (default: one cycle per DriveOutputs frame) or\nrealtime (its own 1 kHz clock)"},
+    {O_PROFILE, "profile", OPT_ARG, 0, "FILE",
+     "the blank is what this profile declares (its force table)"},
+    {O_DROP_PCT, "drop-pct", OPT_ARG, 0, "P", "frames lost on the bus both ways, 0..100 %"},
+    {O_DELAY_PCT, "delay-pct", OPT_ARG, 0, "P",
+     "answers held back, 0..100 % (with --delay-cycles)"},
+    {O_DELAY_CYCLES, "delay-cycles", OPT_ARG, 0, "N", "by N frames, 0..63"},
+    {O_FREEZE_AFTER, "freeze-after", OPT_ARG, 0, "N",
+     "no answer at all once the plant ran N cycles"},
+    {O_FAULT_AT_CYCLE, "fault-at-cycle", OPT_ARG, 0, "N", "the drive faults in cycle N (0: never)"},
+    {O_FAULT_CODE, "fault-code", OPT_ARG, 0, "X",
+     "its error code, 0..0xFFFF, hex with 0x (default\nPLANT_ERR_INJECTED)"},
+    {O_ENCODER_NOISE_COUNTS, "encoder-noise-counts", OPT_ARG, 0, "N",
+     "uniform +- noise on the motor encoder"},
+    {O_RAM_NOISE_NM, "ram-noise-nm", OPT_ARG, 0, "N", "uniform +- noise on the ram linear encoder"},
+    {O_MISMATCH_PCT, "mismatch-pct", OPT_ARG, 0, "P",
+     "true masses and inertias = config x (1 + P/100),\n-90..900"},
+    {O_FORCE_SCALE, "force-scale", OPT_ARG, 0, "K", "workpiece force factor, 0..100 (default 1)"},
+    {O_NO_BLANK, "no-blank", OPT_FLAG, 0, NULL, "no workpiece, no force"},
+    {O_SCATTER_PCT, "scatter-pct", OPT_ARG, 0, "P",
+     "per-blank material scatter, uniform +- P %, 0..100"},
+    {O_SEED, "seed", OPT_ARG, 0, "N", "random seed of the noise and the link faults (default 1)"},
+    {O_DOUBLE_BLANK_AT_STROKE, "double-blank-at-stroke", OPT_ARG, 0, "N",
+     "the workpiece force doubles in stroke N (counted\n"
+     "from the first blank the ram meets, 1 = the first)"},
+    {O_TONNAGE_GAIN_ERROR_PCT, "tonnage-gain-error-pct", OPT_ARG, 0, "P",
+     "the tonnage channel (frame strain gauges): gain\nerror, -50..50 % (default -1 %)"},
+    {O_TONNAGE_NOISE_N, "tonnage-noise-N", OPT_ARG, 0, "N",
+     "the tonnage channel's uniform noise (default +-1000 N)"},
+    {O_NO_TONNAGE, "no-tonnage", OPT_FLAG, 0, NULL, "a press without the tonnage channel"},
+    {O_PD_LOSS_CYCLES, "pd-loss-cycles", OPT_ARG, 0, "N", "override [drive] pd_loss_cycles"},
+    {O_INITIAL_ANGLE, "initial-angle", OPT_ARG, 0, "RAD",
+     "the crank angle at start (default -pi, TDC)"},
+    {O_ENCODER_OFFSET, "encoder-offset", OPT_ARG, 0, "COUNTS",
+     "the motor encoder's offset (default 0)"},
+    {O_MAX_CYCLES, "max-cycles", OPT_ARG, 0, "N", "stop after N cycles"},
+    {O_QUIET, "quiet", OPT_FLAG, 0, NULL, "fewer log lines"},
+    {O_WAIT, "wait", OPT_ARG, 0, "W",
+     "lockstep: answer inside Cyclone's data-available\n"
+     "listener (default) or wake on a waitset"},
+    {O_CPU, "cpu", OPT_ARG, 0, "N", "every thread of the process on CPU N"},
+    {O_IDEAL, "ideal", OPT_FLAG, 0, NULL,
+     "the ideal plant (the runtime's model): every\nnon-ideality of the config off"},
+    {O_WITHOUT, "without", OPT_ARG, 0, "WHAT",
+     "one non-ideality off (repeatable): one of\n" PLANT_REAL_NAMES},
+    {O_WORKPIECE, "workpiece", OPT_ARG, 0, "NAME|FILE",
+     "the blank to press: the config's named [workpiece]\n"
+     "scenario, or a JSON file {\"heights_m\": [...],\n"
+     "\"forces_N\": [...], \"unloading_stiffness_N_m\": K};\n"
+     "default: what --profile declares, else none"},
+    PDDS_OPT_ROWS(O_DDS_CONFIG, O_SECURITY),
+    OPT_END_ROW,
+};
+
+static const opt_spec_t spec = {
+    "press-plant",
+    "[options]",
+    "The simulated drive, motor, reducer, mechanism and workpiece on DDS, with link-level\n"
+    "fault injection (drop, delay, freeze).",
+    options,
+    "exit codes: 0 ok, 1 start-up failed, 2 bad options",
+    0};
 
 static int parse(int argc, char **argv, opts_t *o)
 {
@@ -140,67 +211,109 @@ static int parse(int argc, char **argv, opts_t *o)
     o->force_scale = 1.0;
     o->seed = 1;
     o->tonnage_gain_pct = o->tonnage_noise_N = NAN;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
-        double x = 0.0;
-        int r = 0, used = 1;
-        if (!strcmp(a, "--config") && v)
+    opt_parser_t p;
+    if (opt_init(&p, &spec) != OPT_OK) {
+        fprintf(stderr, "%s\n", p.err);
+        return -1;
+    }
+    const char *v;
+    for (int id; (id = opt_next(&p, argc, argv, &v)) != OPT_END;) {
+        long long n = 0;
+        opt_err_t e = OPT_OK;
+        switch (id) {
+        case O_HELP:
+            opt_print_help(&spec, stdout);
+            exit(0);
+        case O_CONFIG:
             o->config = v;
-        else if (!strcmp(a, "--press") && v)
+            break;
+        case O_PRESS:
             o->press = v;
-        else if (!strcmp(a, "--profile") && v)
+            break;
+        case O_PROFILE:
             o->profile = v;
-        else if (!strcmp(a, "--mode") && v)
+            break;
+        case O_MODE:
             o->mode = v;
-        else if (!strcmp(a, "--wait") && v)
+            break;
+        case O_WAIT:
             o->wait = v;
-        else if (!strcmp(a, "--domain"))
-            r = num(a, v, 0, 230, &x), o->domain = (int)x;
-        else if (!strcmp(a, "--cpu"))
-            r = num(a, v, 0, 1023, &x), o->cpu = (int)x;
-        else if (!strcmp(a, "--drop-pct"))
-            r = num(a, v, 0, 100, &o->drop_pct);
-        else if (!strcmp(a, "--delay-pct"))
-            r = num(a, v, 0, 100, &o->delay_pct);
-        else if (!strcmp(a, "--delay-cycles"))
-            r = num(a, v, 0, DELAY_RING - 1, &x), o->delay_cycles = (unsigned long)x;
-        else if (!strcmp(a, "--freeze-after"))
-            r = num(a, v, 0, 1e15, &x), o->freeze_after = (unsigned long long)x;
-        else if (!strcmp(a, "--fault-at-cycle"))
-            r = num(a, v, 0, 1e15, &x), o->fault_at_cycle = (unsigned long long)x;
-        else if (!strcmp(a, "--fault-code") && v)
-            o->fault_code = (unsigned)strtoul(v, NULL, 0) & 0xFFFFu;
-        else if (!strcmp(a, "--encoder-noise-counts"))
-            r = num(a, v, 0, 1e6, &o->encoder_noise);
-        else if (!strcmp(a, "--ram-noise-nm"))
-            r = num(a, v, 0, 1e7, &o->ram_noise);
-        else if (!strcmp(a, "--mismatch-pct"))
-            r = num(a, v, -90, 900, &o->mismatch_pct);
-        else if (!strcmp(a, "--force-scale"))
-            r = num(a, v, 0, 100, &o->force_scale);
-        else if (!strcmp(a, "--scatter-pct"))
-            r = num(a, v, 0, 100, &o->scatter_pct);
-        else if (!strcmp(a, "--double-blank-at-stroke"))
-            r = num(a, v, 1, 1e9, &x), o->double_blank_at_stroke = (unsigned long)x;
-        else if (!strcmp(a, "--tonnage-gain-error-pct"))
-            r = num(a, v, -50, 50, &o->tonnage_gain_pct);
-        else if (!strcmp(a, "--tonnage-noise-N"))
-            r = num(a, v, 0, 1e6, &o->tonnage_noise_N);
-        else if (!strcmp(a, "--no-tonnage"))
-            o->no_tonnage = 1, used = 0;
-        else if (!strcmp(a, "--seed"))
-            r = num(a, v, 0, 1e18, &x), o->seed = (unsigned long long)x;
-        else if (!strcmp(a, "--initial-angle"))
-            r = num(a, v, -1e6, 1e6, &o->initial_angle), o->have_initial_angle = 1;
-        else if (!strcmp(a, "--encoder-offset"))
-            r = num(a, v, -2147483648.0, 2147483647.0, &x), o->encoder_offset = (long long)x;
-        else if (!strcmp(a, "--max-cycles"))
-            r = num(a, v, 0, 1e15, &x), o->max_cycles = (unsigned long long)x;
-        else if (!strcmp(a, "--pd-loss-cycles"))
-            r = num(a, v, 1, 100000, &o->pd_loss_cycles);
-        else if (!strcmp(a, "--workpiece") && v)
+            break;
+        case O_DOMAIN:
+            e = opt_arg_integer(&p, v, 0, 230, &n), o->domain = (int)n;
+            break;
+        case O_CPU:
+            e = opt_arg_integer(&p, v, 0, 1023, &n), o->cpu = (int)n;
+            break;
+        case O_DROP_PCT:
+            e = opt_arg_number(&p, v, 0, 100, &o->drop_pct);
+            break;
+        case O_DELAY_PCT:
+            e = opt_arg_number(&p, v, 0, 100, &o->delay_pct);
+            break;
+        case O_DELAY_CYCLES:
+            e = opt_arg_integer(&p, v, 0, DELAY_RING - 1, &n), o->delay_cycles = (unsigned long)n;
+            break;
+        case O_FREEZE_AFTER:
+            e = opt_arg_integer(&p, v, 0, 1000000000000000LL, &n);
+            o->freeze_after = (unsigned long long)n;
+            break;
+        case O_FAULT_AT_CYCLE:
+            e = opt_arg_integer(&p, v, 0, 1000000000000000LL, &n);
+            o->fault_at_cycle = (unsigned long long)n;
+            break;
+        case O_FAULT_CODE:
+            e = opt_arg_integer(&p, v, 0, 0xFFFF, &n), o->fault_code = (unsigned)n;
+            break;
+        case O_ENCODER_NOISE_COUNTS:
+            e = opt_arg_number(&p, v, 0, 1e6, &o->encoder_noise);
+            break;
+        case O_RAM_NOISE_NM:
+            e = opt_arg_number(&p, v, 0, 1e7, &o->ram_noise);
+            break;
+        case O_MISMATCH_PCT:
+            e = opt_arg_number(&p, v, -90, 900, &o->mismatch_pct);
+            break;
+        case O_FORCE_SCALE:
+            e = opt_arg_number(&p, v, 0, 100, &o->force_scale);
+            break;
+        case O_SCATTER_PCT:
+            e = opt_arg_number(&p, v, 0, 100, &o->scatter_pct);
+            break;
+        case O_DOUBLE_BLANK_AT_STROKE:
+            e = opt_arg_integer(&p, v, 1, 1000000000, &n);
+            o->double_blank_at_stroke = (unsigned long)n;
+            break;
+        case O_TONNAGE_GAIN_ERROR_PCT:
+            e = opt_arg_number(&p, v, -50, 50, &o->tonnage_gain_pct);
+            break;
+        case O_TONNAGE_NOISE_N:
+            e = opt_arg_number(&p, v, 0, 1e6, &o->tonnage_noise_N);
+            break;
+        case O_NO_TONNAGE:
+            o->no_tonnage = 1;
+            break;
+        case O_SEED:
+            e = opt_arg_integer(&p, v, 0, 1000000000000000000LL, &n),
+            o->seed = (unsigned long long)n;
+            break;
+        case O_INITIAL_ANGLE:
+            e = opt_arg_number(&p, v, -1e6, 1e6, &o->initial_angle), o->have_initial_angle = 1;
+            break;
+        case O_ENCODER_OFFSET:
+            e = opt_arg_integer(&p, v, INT32_MIN, INT32_MAX, &o->encoder_offset);
+            break;
+        case O_MAX_CYCLES:
+            e = opt_arg_integer(&p, v, 0, 1000000000000000LL, &n);
+            o->max_cycles = (unsigned long long)n;
+            break;
+        case O_PD_LOSS_CYCLES:
+            e = opt_arg_number(&p, v, 1, 100000, &o->pd_loss_cycles);
+            break;
+        case O_WORKPIECE:
             o->workpiece = v;
-        else if (!strcmp(a, "--without") && v) {
+            break;
+        case O_WITHOUT: {
             unsigned b = plant_real_bit(v);
             if (b == 0) {
                 fprintf(stderr, "press-plant: --without %s: expected one of %s\n", v,
@@ -208,25 +321,33 @@ static int parse(int argc, char **argv, opts_t *o)
                 return -1;
             }
             o->without |= b;
-        } else if (!strcmp(a, "--ideal"))
-            o->without = PLANT_REAL_ALL, used = 0;
-        else if (!strcmp(a, "--no-blank"))
-            o->no_blank = 1, used = 0;
-        else if (!strcmp(a, "--quiet"))
-            o->quiet = 1, used = 0;
-        else if ((r = pdds_option("press-plant", a, v)) != 0)
-            r = r < 0 ? -1 : 0;
-        else if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            usage(stdout);
-            exit(0);
-        } else {
-            fprintf(stderr, "press-plant: unknown or incomplete option %s\n", a);
-            usage(stderr);
+            break;
+        }
+        case O_IDEAL:
+            o->without = PLANT_REAL_ALL;
+            break;
+        case O_NO_BLANK:
+            o->no_blank = 1;
+            break;
+        case O_QUIET:
+            o->quiet = 1;
+            break;
+        case O_DDS_CONFIG:
+            if (pdds_set_config("press-plant", v) != 0)
+                return -1;
+            break;
+        case O_SECURITY:
+            if (pdds_set_security("press-plant", v) != 0)
+                return -1;
+            break;
+        default: /* OPT_ERROR */
+            e = p.e;
+            break;
+        }
+        if (e != OPT_OK) {
+            fprintf(stderr, "%s\n", p.err);
             return -1;
         }
-        if (r != 0)
-            return -1;
-        i += used;
     }
     if (strcmp(o->wait, "waitset") != 0 && strcmp(o->wait, "listener") != 0) {
         fprintf(stderr, "press-plant: --wait %s: expected waitset or listener\n", o->wait);
