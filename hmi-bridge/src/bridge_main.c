@@ -8,55 +8,94 @@
 
 #include "bridge.h"
 #include "bridge_auth.h"
+#include "press/opt.h"
 
 #ifndef PRESS_SOURCE_DIR
 #define PRESS_SOURCE_DIR "."
 #endif
 
-static void usage(FILE *f)
-{
-    fprintf(f,
-            "usage: press-hmi-bridge [--config FILE] [--press ID] [--domain N]\n"
-            "                        [--listen ADDR:PORT] [--web-root DIR] [--rate-hz HZ]\n"
-            "                        [--max-clients N] [--cmd-timeout-ms MS]\n"
-            "                        [--upload-timeout-ms MS] [--allow-origin URL]...\n"
-            "                        [--max-conn-per-addr N] [--state-timeout-ms MS]\n"
-            "\n"
-            "  --config FILE       press configuration (default $PRESS_CONFIG or "
-            "config/press-50t.ini)\n"
-            "  --press ID          press id on DDS (default press-1)\n"
-            "  --domain N          DDS domain (default $PRESS_DOMAIN or 0)\n"
-            "  --listen ADDR:PORT  HTTP/WebSocket address (default 127.0.0.1:8080; port 0 = any)\n"
-            "  --web-root DIR      the page's folder (default hmi-bridge/web of the source tree)\n"
-            "  --rate-hz HZ        WebSocket snapshots per second, 20..200 (default 30)\n"
-            "  --max-clients N     WebSocket clients at once, 1..%d (default 32)\n"
-            "  --cmd-timeout-ms MS    wait for a CommandResult (default 2000)\n"
-            "  --upload-timeout-ms MS wait for a ProfileStatus (default 10000)\n"
-            "  --allow-origin URL  also accept this origin (scheme://host[:port], e.g.\n"
-            "                      http://press-hmi.local:8080) and its host in Host headers;\n"
-            "                      repeatable, at most %d. Without it only the listen address\n"
-            "                      (and localhost on loopback) is accepted: DNS rebinding\n"
-            "  --max-conn-per-addr N  connections at once from one client address, 1..256\n"
-            "                      (default 16); more are closed at once\n"
-            "  --state-timeout-ms MS  an accepted command's answer waits this long for the\n"
-            "                      state it leads to (default 5000; 0 = answer at "
-            "once)\n" PDDS_OPTIONS_HELP,
-            BRIDGE_MAX_CLIENTS_LIMIT, BRIDGE_ALLOW_ORIGIN_MAX);
-    fputs("  --tls-cert FILE     HTTPS/WSS with this PEM (certificate and private key)\n"
-          "  --auth-tokens FILE  login: lines `operator|viewer TOKEN [NAME]`; every API call and\n"
-          "                      the WebSocket need a token (Authorization: Bearer TOKEN or\n"
-          "                      ?token=TOKEN, the page takes it from its URL); a viewer sees\n"
-          "                      no command buttons and its POSTs are refused (403)\n",
-          f);
-}
+/* The bounds in the help text, as strings. */
+#define BRIDGE_STR_(x)     #x
+#define BRIDGE_STR(x)      BRIDGE_STR_(x)
+#define ALLOW_ORIGIN_MAX_S BRIDGE_STR(BRIDGE_ALLOW_ORIGIN_MAX)
 
-static bool parse_int(const char *s, long lo, long hi, int *out)
+enum {
+    O_HELP,
+    O_CONFIG,
+    O_PRESS,
+    O_DOMAIN,
+    O_LISTEN,
+    O_WEB_ROOT,
+    O_RATE_HZ,
+    O_MAX_CLIENTS,
+    O_CMD_TIMEOUT_MS,
+    O_UPLOAD_TIMEOUT_MS,
+    O_ALLOW_ORIGIN,
+    O_MAX_CONN_PER_ADDR,
+    O_STATE_TIMEOUT_MS,
+    O_DDS_CONFIG,
+    O_SECURITY,
+    O_TLS_CERT,
+    O_AUTH_TOKENS,
+};
+
+static const opt_t options[] = {
+    OPT_HELP_ROW(O_HELP),
+    {O_CONFIG, "config", OPT_ARG, 0, "FILE",
+     "press configuration (default $PRESS_CONFIG or config/press-50t.ini)"},
+    {O_PRESS, "press", OPT_ARG, 0, "ID", "press id on DDS, 1 to 32 characters (default press-1)"},
+    {O_DOMAIN, "domain", OPT_ARG, 0, "N", "DDS domain, 0..230 (default $PRESS_DOMAIN or 0)"},
+    {O_LISTEN, "listen", OPT_ARG, 0, "ADDR:PORT",
+     "HTTP/WebSocket address (default 127.0.0.1:8080; port 0 = any)"},
+    {O_WEB_ROOT, "web-root", OPT_ARG, 0, "DIR",
+     "the page's folder (default $PRESS_HMI_WEB, else hmi-bridge/web\nof the source tree)"},
+    {O_RATE_HZ, "rate-hz", OPT_ARG, 0, "HZ",
+     "WebSocket snapshots per second, 20..200 (default 30)"},
+    {O_MAX_CLIENTS, "max-clients", OPT_ARG, 0, "N",
+     "WebSocket clients at once, 1.." BRIDGE_STR(BRIDGE_MAX_CLIENTS_LIMIT) " (default 32)"},
+    {O_CMD_TIMEOUT_MS, "cmd-timeout-ms", OPT_ARG, 0, "MS",
+     "wait for a CommandResult, 10..600000 (default 2000)"},
+    {O_UPLOAD_TIMEOUT_MS, "upload-timeout-ms", OPT_ARG, 0, "MS",
+     "wait for a ProfileStatus, 10..600000 (default 10000)"},
+    {O_ALLOW_ORIGIN, "allow-origin", OPT_ARG, 0, "URL",
+     "also accept this origin (scheme://host[:port], e.g.\n"
+     "http://press-hmi.local:8080) and its host in Host headers;\n"
+     "repeatable, at most " ALLOW_ORIGIN_MAX_S ". Without it only the\n"
+     "listen address (and localhost on loopback) is accepted:\n"
+     "DNS rebinding"},
+    {O_MAX_CONN_PER_ADDR, "max-conn-per-addr", OPT_ARG, 0, "N",
+     "connections at once from one client address, 1..256\n"
+     "(default 16); more are closed at once"},
+    {O_STATE_TIMEOUT_MS, "state-timeout-ms", OPT_ARG, 0, "MS",
+     "an accepted command's answer waits this long for the\n"
+     "state it leads to, 0..600000 (default 5000; 0 = answer at once)"},
+    PDDS_OPT_ROWS(O_DDS_CONFIG, O_SECURITY),
+    {O_TLS_CERT, "tls-cert", OPT_ARG, 0, "FILE",
+     "HTTPS/WSS with this PEM (certificate and private key)"},
+    {O_AUTH_TOKENS, "auth-tokens", OPT_ARG, 0, "FILE",
+     "login: lines `operator|viewer TOKEN [NAME]`; every API call and\n"
+     "the WebSocket need a token (Authorization: Bearer TOKEN or\n"
+     "?token=TOKEN, the page takes it from its URL); a viewer sees\n"
+     "no command buttons and its POSTs are refused (403)"},
+    OPT_END_ROW,
+};
+
+static const opt_spec_t spec = {"press-hmi-bridge",
+                                "[options]",
+                                "The web HMI's server (hmi-bridge/README.md: the protocol).",
+                                options,
+                                "exit codes: 0 after SIGINT/SIGTERM, 1 cannot start, 2 usage",
+                                0};
+
+/* An integer option into an int. */
+static bool take_int(opt_parser_t *p, const char *v, long long lo, long long hi, int *out)
 {
-    char *end = NULL;
-    long v = strtol(s, &end, 10);
-    if (end == s || *end != '\0' || v < lo || v > hi)
+    long long n = 0;
+    if (opt_arg_integer(p, v, lo, hi, &n) != OPT_OK) {
+        fprintf(stderr, "%s\n", p->err);
         return false;
-    *out = (int)v;
+    }
+    *out = (int)n;
     return true;
 }
 
@@ -79,58 +118,90 @@ static bridge_err_t parse_args(int argc, char **argv, bridge_config_t *c)
     c->state_timeout_ms = 5000;
     int domain = -1;
 
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        const char *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
-            usage(stdout);
-            exit(0);
-        }
-        if (v == NULL) {
-            fprintf(stderr, "press-hmi-bridge: %s needs a value\n", a);
-            return BRIDGE_E_USAGE;
-        }
+    opt_parser_t p;
+    if (opt_init(&p, &spec) != OPT_OK) {
+        fprintf(stderr, "%s\n", p.err);
+        return BRIDGE_E_USAGE;
+    }
+    const char *v;
+    for (int id; (id = opt_next(&p, argc, argv, &v)) != OPT_END;) {
         bool ok = true;
-        if (strcmp(a, "--config") == 0)
+        switch (id) {
+        case O_HELP:
+            opt_print_help(&spec, stdout);
+            exit(0);
+        case O_CONFIG:
             pdds_strlcpy(c->config_path, v, sizeof c->config_path);
-        else if (strcmp(a, "--press") == 0)
-            ok = strlen(v) > 0 && strlen(v) <= 32 &&
-                 (pdds_strlcpy(c->press_id, v, sizeof c->press_id), true);
-        else if (strcmp(a, "--domain") == 0)
-            ok = parse_int(v, 0, 230, &domain);
-        else if (strcmp(a, "--listen") == 0)
-            ok = strlen(v) < sizeof c->listen && strchr(v, ':') != NULL &&
-                 (pdds_strlcpy(c->listen, v, sizeof c->listen), true);
-        else if (strcmp(a, "--web-root") == 0)
+            break;
+        case O_PRESS:
+            ok = strlen(v) > 0 && strlen(v) <= 32;
+            if (ok)
+                pdds_strlcpy(c->press_id, v, sizeof c->press_id);
+            else
+                fprintf(stderr, "press-hmi-bridge: --press '%s': 1 to 32 characters\n", v);
+            break;
+        case O_DOMAIN:
+            ok = take_int(&p, v, 0, 230, &domain);
+            break;
+        case O_LISTEN:
+            ok = strlen(v) < sizeof c->listen && strchr(v, ':') != NULL;
+            if (ok)
+                pdds_strlcpy(c->listen, v, sizeof c->listen);
+            else
+                fprintf(stderr,
+                        "press-hmi-bridge: --listen '%s': expected ADDR:PORT (at most %zu "
+                        "characters)\n",
+                        v, sizeof c->listen - 1);
+            break;
+        case O_WEB_ROOT:
             pdds_strlcpy(c->web_root, v, sizeof c->web_root);
-        else if (strcmp(a, "--rate-hz") == 0) {
-            int hz;
-            ok = parse_int(v, 20, 200, &hz);
+            break;
+        case O_RATE_HZ: {
+            int hz = 0;
+            ok = take_int(&p, v, 20, 200, &hz);
             c->rate_hz = hz;
-        } else if (strcmp(a, "--max-clients") == 0)
-            ok = parse_int(v, 1, BRIDGE_MAX_CLIENTS_LIMIT, &c->max_clients);
-        else if (strcmp(a, "--cmd-timeout-ms") == 0)
-            ok = parse_int(v, 10, 600000, &c->cmd_timeout_ms);
-        else if (strcmp(a, "--upload-timeout-ms") == 0)
-            ok = parse_int(v, 10, 600000, &c->upload_timeout_ms);
-        else if (strcmp(a, "--allow-origin") == 0) {
+            break;
+        }
+        case O_MAX_CLIENTS:
+            ok = take_int(&p, v, 1, BRIDGE_MAX_CLIENTS_LIMIT, &c->max_clients);
+            break;
+        case O_CMD_TIMEOUT_MS:
+            ok = take_int(&p, v, 10, 600000, &c->cmd_timeout_ms);
+            break;
+        case O_UPLOAD_TIMEOUT_MS:
+            ok = take_int(&p, v, 10, 600000, &c->upload_timeout_ms);
+            break;
+        case O_ALLOW_ORIGIN:
             ok = c->n_allow_origin < BRIDGE_ALLOW_ORIGIN_MAX && strlen(v) < BRIDGE_ORIGIN_LEN;
             if (ok)
                 pdds_strlcpy(c->allow_origin[c->n_allow_origin++], v, BRIDGE_ORIGIN_LEN);
-        } else if (strcmp(a, "--state-timeout-ms") == 0)
-            ok = parse_int(v, 0, 600000, &c->state_timeout_ms);
-        else if (strcmp(a, "--max-conn-per-addr") == 0)
-            ok = parse_int(v, 1, 256, &c->max_conn_per_addr);
-        else if (strcmp(a, "--tls-cert") == 0) {
+            else
+                fprintf(stderr,
+                        "press-hmi-bridge: --allow-origin '%s': at most %d of them, each shorter "
+                        "than %d bytes\n",
+                        v, BRIDGE_ALLOW_ORIGIN_MAX, BRIDGE_ORIGIN_LEN);
+            break;
+        case O_STATE_TIMEOUT_MS:
+            ok = take_int(&p, v, 0, 600000, &c->state_timeout_ms);
+            break;
+        case O_MAX_CONN_PER_ADDR:
+            ok = take_int(&p, v, 1, 256, &c->max_conn_per_addr);
+            break;
+        case O_TLS_CERT: {
             char why[400];
             if (!bridge_tls_usable(why, sizeof why)) {
                 fprintf(stderr, "press-hmi-bridge: --tls-cert: no TLS with this civetweb: %s\n",
                         why);
                 return BRIDGE_E_USAGE;
             }
-            ok = strlen(v) < sizeof c->tls_cert && access(v, R_OK) == 0 &&
-                 (pdds_strlcpy(c->tls_cert, v, sizeof c->tls_cert), true);
-        } else if (strcmp(a, "--auth-tokens") == 0) {
+            ok = strlen(v) < sizeof c->tls_cert && access(v, R_OK) == 0;
+            if (ok)
+                pdds_strlcpy(c->tls_cert, v, sizeof c->tls_cert);
+            else
+                fprintf(stderr, "press-hmi-bridge: --tls-cert '%s': not a readable file\n", v);
+            break;
+        }
+        case O_AUTH_TOKENS: {
             static bridge_auth_t auth; /* lives as long as the process */
             char err[1400];
             if (bridge_auth_load(&auth, v, err, sizeof err) != 0) {
@@ -138,19 +209,21 @@ static bridge_err_t parse_args(int argc, char **argv, bridge_config_t *c)
                 return BRIDGE_E_USAGE;
             }
             c->auth = &auth;
-        } else if (strcmp(a, "--dds-config") == 0 || strcmp(a, "--security") == 0) {
-            if (pdds_option("press-hmi-bridge", a, v) < 0)
-                return BRIDGE_E_USAGE;
-        } else {
-            fprintf(stderr, "press-hmi-bridge: unknown option '%s'\n", a);
-            usage(stderr);
-            return BRIDGE_E_USAGE;
+            break;
         }
-        if (!ok) {
-            fprintf(stderr, "press-hmi-bridge: bad value '%s' for %s\n", v, a);
-            return BRIDGE_E_USAGE;
+        case O_DDS_CONFIG:
+            ok = pdds_set_config("press-hmi-bridge", v) == 0;
+            break;
+        case O_SECURITY:
+            ok = pdds_set_security("press-hmi-bridge", v) == 0;
+            break;
+        default: /* OPT_ERROR */
+            fprintf(stderr, "%s\n", p.err);
+            ok = false;
+            break;
         }
-        i++;
+        if (!ok)
+            return BRIDGE_E_USAGE;
     }
     /* The --allow-origin entries and the listen address are checked now (usage error), the
      * rules are built again once the port is bound. */
