@@ -12,6 +12,7 @@
 
 #include <cjson/cJSON.h>
 
+#include "press/opt.h"
 #include "press_json.h"
 
 #include "client.h"
@@ -34,28 +35,97 @@ static void catch_interrupts(void)
     sigaction(SIGTERM, &sa, NULL);
 }
 
-static void usage(FILE *f)
+enum {
+    O_HELP,
+    O_ACTIVATE,
+    O_STROKES,
+    O_CONTINUOUS,
+    O_JSON,
+    O_SECONDS,
+    O_OUT,
+    O_PRESS,
+    O_DOMAIN,
+    O_TIMEOUT,
+    O_DDS_CONFIG,
+    O_SECURITY,
+};
+
+/* The options every client command takes, after its own. */
+#define CLIENT_ROWS                                                                                \
+    {O_PRESS, "press", OPT_ARG, 0, "ID", "the press (default press-1)"},                           \
+        {O_DOMAIN, "domain", OPT_ARG, 0, "N", "DDS domain, 0..230 (default $PRESS_DOMAIN or 0)"},  \
+        {O_TIMEOUT, "timeout", OPT_ARG,                                                            \
+         0,         "S",       "how long to wait for the runtime, 0.001..86400 s (default 5)"},    \
+        PDDS_OPT_ROWS(O_DDS_CONFIG, O_SECURITY), OPT_END_ROW
+
+#define CLIENT_EXIT_CODES                                                                          \
+    "exit codes: 0 ok, 1 refused or rejected, 2 usage or input error, 3 no runtime\n"              \
+    "answered within the timeout"
+
+static const opt_t upload_rows[] = {
+    OPT_HELP_ROW(O_HELP),
+    {O_ACTIVATE, "activate", OPT_FLAG, 0, NULL,
+     "also select it: active now, or at the next TDC while\nthe cam runs"},
+    CLIENT_ROWS};
+static const opt_t cmd_rows[] = {
+    OPT_HELP_ROW(O_HELP),
+    {O_STROKES, "strokes", OPT_ARG, 0, "N", "start: N strokes, 1..1000000 (default: one)"},
+    {O_CONTINUOUS, "continuous", OPT_FLAG, 0, NULL, "start: stroke until stop or halt"},
+    CLIENT_ROWS};
+static const opt_t json_rows[] = {
+    OPT_HELP_ROW(O_HELP), {O_JSON, "json", OPT_FLAG, 0, NULL, "as JSON"}, CLIENT_ROWS};
+static const opt_t watch_rows[] = {
+    OPT_HELP_ROW(O_HELP),
+    {O_SECONDS, "seconds", OPT_ARG, 0, "S", "stop after S seconds (default: at Ctrl-C)"},
+    CLIENT_ROWS};
+static const opt_t record_rows[] = {
+    OPT_HELP_ROW(O_HELP),
+    {O_SECONDS, "seconds", OPT_ARG, 0, "S", "record for S seconds (needed)"},
+    {O_OUT, "out", OPT_ARG, 0, "FILE.csv", "the CSV file, a row per PressState (needed)"},
+    CLIENT_ROWS};
+static const opt_t plain_rows[] = {OPT_HELP_ROW(O_HELP), CLIENT_ROWS};
+
+/* The client commands: argv[0] of pressctl_client_main, the command line, the help. */
+static const opt_spec_t specs[] = {
+    {"pressctl upload", "FILE [--activate] [options]",
+     "Uploads a profile to a running press-runtime, which compiles, checks and stores it.",
+     upload_rows, CLIENT_EXIT_CODES, OPT_WORDS},
+    {"pressctl cmd",
+     "power-on|power-off|home|start [--strokes N|--continuous]|stop|\n"
+     "                    halt|quick-stop|estop|reset|select NAME|reset-stats|\n"
+     "                    delete NAME|learn on|off|reset [options]",
+     "Sends one command to the runtime and prints its answer (reset-stats: the cycle's timing\n"
+     "statistics; learn: the forming force learned from stroke to stroke).",
+     cmd_rows, CLIENT_EXIT_CODES, OPT_WORDS},
+    {"pressctl status", "[--json] [options]",
+     "The runtime's status, its timing and every active alarm with its message.", json_rows,
+     CLIENT_EXIT_CODES, OPT_WORDS},
+    {"pressctl watch", "[--seconds S] [options]", "Live terminal view at 10 Hz.", watch_rows,
+     CLIENT_EXIT_CODES, OPT_WORDS},
+    {"pressctl record", "--seconds S --out FILE.csv [options]",
+     "Every PressState for S seconds, a CSV row each.", record_rows, CLIENT_EXIT_CODES, OPT_WORDS},
+    {"pressctl profile list", "[--json] [options]",
+     "The runtime's stored profiles, all of them, with their figures.", json_rows,
+     CLIENT_EXIT_CODES, OPT_WORDS},
+    {"pressctl profile delete", "NAME [options]",
+     "Removes a stored profile (refused for the active or queued one).", plain_rows,
+     CLIENT_EXIT_CODES, OPT_WORDS},
+};
+
+/* The spec of sub-command `sub` ("upload", ..., "list", "delete"), NULL for none. */
+static const opt_spec_t *spec_of(const char *sub)
 {
-    fprintf(f,
-            "usage: pressctl upload FILE [--activate]\n"
-            "       pressctl cmd power-on|power-off|home|start [--strokes N|--continuous]|stop|\n"
-            "                    halt|quick-stop|estop|reset|select NAME|reset-stats|\n"
-            "                    delete NAME|learn on|off|reset\n"
-            "       pressctl profile list [--json]   every stored profile with its figures\n"
-            "       pressctl profile delete NAME     remove a stored profile (not the active one)\n"
-            "       pressctl status [--json]\n"
-            "       pressctl watch [--seconds S]\n"
-            "       pressctl record --seconds S --out FILE.csv\n"
-            "options for all: --press ID (default press-1), --domain N (default $PRESS_DOMAIN\n"
-            "or 0), --timeout S (how long to wait for the runtime, default 5),\n"
-            "--dds-config FILE (default config/cyclonedds-local.xml), --security DIR/ROLE\n"
-            "(DDS Security identity made by make pki; default none: the domain is open)\n"
-            "exit codes: 0 ok, 1 refused or rejected, 2 usage or input error, 3 no runtime\n"
-            "answered within the timeout\n");
+    for (size_t i = 0; i < sizeof specs / sizeof specs[0]; i++) {
+        const char *name = strrchr(specs[i].prog, ' ') + 1;
+        if (strcmp(name, sub) == 0)
+            return &specs[i];
+    }
+    return NULL;
 }
 
-/* Options common to every client command and those of the sub-commands, in one pass. */
+/* The options common to every client command and those of the sub-command. */
 typedef struct args {
+    const opt_spec_t *spec;
     client_config_t cc;
     const char *pos[2]; /* positional words after the sub-command */
     int n_pos;
@@ -65,29 +135,8 @@ typedef struct args {
     const char *out;
 } args_t;
 
-static bool parse_double(const char *s, double *out)
-{
-    char *end = NULL;
-    errno = 0;
-    double v = strtod(s, &end);
-    if (end == s || *end != '\0' || errno != 0 || !isfinite(v))
-        return false;
-    *out = v;
-    return true;
-}
-
-static bool parse_long(const char *s, long lo, long hi, long *out)
-{
-    char *end = NULL;
-    errno = 0;
-    long v = strtol(s, &end, 10);
-    if (end == s || *end != '\0' || errno != 0 || v < lo || v > hi)
-        return false;
-    *out = v;
-    return true;
-}
-
-/* Returns 0 or 2 (usage error, message printed). */
+/* Returns 0, or 2 (usage error, message printed); --help prints the sub-command's help and
+ * exits 0. */
 static int parse_args(int argc, char **argv, args_t *a)
 {
     memset(a, 0, sizeof *a);
@@ -95,62 +144,69 @@ static int parse_args(int argc, char **argv, args_t *a)
     a->cc.timeout_s = 5.0;
     a->strokes = -1;
     a->seconds = -1;
-    for (int i = 1; i < argc; i++) {
-        const char *o = argv[i];
-        const char *v = i + 1 < argc ? argv[i + 1] : NULL;
-        long l;
-        if (strcmp(o, "--json") == 0) {
+    a->spec = spec_of(argv[0]);
+    opt_parser_t p;
+    if (a->spec == NULL || opt_init(&p, a->spec) != OPT_OK) {
+        fprintf(stderr, "pressctl: %s: no such client command\n", argv[0]);
+        return 2;
+    }
+    const char *v;
+    for (int id; (id = opt_next(&p, argc, argv, &v)) != OPT_END;) {
+        long long n = 0;
+        opt_err_t e = OPT_OK;
+        switch (id) {
+        case O_HELP:
+            opt_print_help(a->spec, stdout);
+            exit(0);
+        case O_JSON:
             a->json = true;
-        } else if (strcmp(o, "--activate") == 0) {
+            break;
+        case O_ACTIVATE:
             a->activate = true;
-        } else if (strcmp(o, "--continuous") == 0) {
+            break;
+        case O_CONTINUOUS:
             a->continuous = true;
-        } else if (o[0] == '-' && o[1] == '-' && v == NULL) {
-            fprintf(stderr, "pressctl %s: %s needs a value\n", argv[0], o);
-            return 2;
-        } else if (strcmp(o, "--dds-config") == 0 || strcmp(o, "--security") == 0) {
-            if (pdds_option("pressctl", o, v) < 0)
+            break;
+        case O_DDS_CONFIG:
+            if (pdds_set_config("pressctl", v) != 0)
                 return 2;
-            i++;
-        } else if (strcmp(o, "--press") == 0) {
-            a->cc.press_id = argv[++i];
-        } else if (strcmp(o, "--domain") == 0) {
-            if (!parse_long(v, 0, 230, &l)) {
-                fprintf(stderr, "pressctl %s: --domain %s: not a domain id in [0, 230]\n", argv[0],
-                        v);
+            break;
+        case O_SECURITY:
+            if (pdds_set_security("pressctl", v) != 0)
                 return 2;
-            }
-            a->cc.domain = (int)l;
-            i++;
-        } else if (strcmp(o, "--timeout") == 0) {
-            if (!parse_double(v, &a->cc.timeout_s) || a->cc.timeout_s <= 0) {
-                fprintf(stderr, "pressctl %s: --timeout %s: not a positive number of seconds\n",
-                        argv[0], v);
-                return 2;
-            }
-            i++;
-        } else if (strcmp(o, "--strokes") == 0) {
-            if (!parse_long(v, 1, 1000000, &a->strokes)) {
-                fprintf(stderr, "pressctl %s: --strokes %s: not a count in [1, 1000000]\n", argv[0],
-                        v);
-                return 2;
-            }
-            i++;
-        } else if (strcmp(o, "--seconds") == 0) {
-            if (!parse_double(v, &a->seconds) || a->seconds <= 0) {
-                fprintf(stderr, "pressctl %s: --seconds %s: not a positive number\n", argv[0], v);
+            break;
+        case O_PRESS:
+            a->cc.press_id = v;
+            break;
+        case O_DOMAIN:
+            e = opt_arg_integer(&p, v, 0, 230, &n), a->cc.domain = (int)n;
+            break;
+        case O_TIMEOUT:
+            e = opt_arg_number(&p, v, 0.001, 86400, &a->cc.timeout_s);
+            break;
+        case O_STROKES:
+            e = opt_arg_integer(&p, v, 1, 1000000, &n), a->strokes = (long)n;
+            break;
+        case O_SECONDS:
+            e = opt_arg_number(&p, v, 0.001, 1e7, &a->seconds);
+            break;
+        case O_OUT:
+            a->out = v;
+            break;
+        case OPT_WORD:
+            if (a->n_pos >= 2) {
+                fprintf(stderr, "%s: unexpected argument %s (see %s --help)\n", a->spec->prog, v,
+                        a->spec->prog);
                 return 2;
             }
-            i++;
-        } else if (strcmp(o, "--out") == 0) {
-            a->out = argv[++i];
-        } else if (o[0] == '-' && o[1] != '\0') {
-            fprintf(stderr, "pressctl %s: unknown option %s\n", argv[0], o);
-            return 2;
-        } else if (a->n_pos < 2) {
-            a->pos[a->n_pos++] = o;
-        } else {
-            fprintf(stderr, "pressctl %s: unexpected argument %s\n", argv[0], o);
+            a->pos[a->n_pos++] = v;
+            break;
+        default: /* OPT_ERROR */
+            e = p.e;
+            break;
+        }
+        if (e != OPT_OK) {
+            fprintf(stderr, "%s\n", p.err);
             return 2;
         }
     }
@@ -211,7 +267,7 @@ static int do_cmd(client_t *c, const args_t *a)
     if (a->n_pos < 1 || !client_command_parse(a->pos[0], &kind)) {
         fprintf(stderr, "pressctl cmd: %s%s: not a command\n", a->n_pos ? "" : "(missing)",
                 a->n_pos ? a->pos[0] : "");
-        usage(stderr);
+        opt_print_help(a->spec, stderr);
         return 2;
     }
     bool named = kind == press_CMD_SELECT || kind == press_CMD_DELETE;
@@ -520,8 +576,8 @@ int pressctl_client_main(int argc, char **argv)
         return 2;
     }
     if (!upload && !del && strcmp(sub, "cmd") != 0 && a.n_pos != 0) {
-        fprintf(stderr, "pressctl %s: unexpected argument %s\n", sub, a.pos[0]);
-        usage(stderr);
+        fprintf(stderr, "%s: unexpected argument %s (see %s --help)\n", a.spec->prog, a.pos[0],
+                a.spec->prog);
         return 2;
     }
     if (strcmp(sub, "record") == 0 && (a.seconds <= 0 || a.out == NULL)) {

@@ -9,21 +9,47 @@
 
 #include "press/cfg.h"
 #include "press/fileio.h"
+#include "press/opt.h"
 #include "press/profile.h"
 #include "pressctl.h"
 
-static void usage(FILE *f)
-{
-    fprintf(f, "usage: pressctl profile check FILE... [--config FILE] [--json]\n"
-               "  validates motion profiles (format: profiles/README.md) against the press\n"
-               "  exit 0 all valid, 1 a profile is invalid, 2 usage or I/O error\n"
-               "       pressctl profile list [--json]    the runtime's stored profiles, all of\n"
-               "                                         them, with their figures\n"
-               "       pressctl profile delete NAME      removes a stored profile (refused for\n"
-               "                                         the active or queued one)\n"
-               "  (list and delete take --press, --domain, --timeout; exit 0 ok, 1 refused,\n"
-               "  2 usage, 3 no runtime answered)\n");
-}
+enum { O_HELP, O_CONFIG, O_JSON };
+
+static const opt_t check_rows[] = {
+    OPT_HELP_ROW(O_HELP),
+    {O_CONFIG, "config", OPT_ARG, 0, "FILE",
+     "the press (default: $PRESS_CONFIG or config/press-50t.ini)"},
+    {O_JSON, "json", OPT_FLAG, 0, NULL, "the verdicts and figures as JSON"},
+    OPT_END_ROW,
+};
+
+static const opt_spec_t check_spec = {
+    "pressctl profile check",
+    "FILE... [--config FILE] [--json]",
+    "Validates motion profiles (format: profiles/README.md) against the press.",
+    check_rows,
+    "exit codes: 0 all valid, 1 a profile is invalid, 2 usage or I/O error",
+    OPT_WORDS};
+
+/* pressctl profile itself: only --help, then check, list or delete with their own options. */
+static const opt_t profile_rows[] = {OPT_HELP_ROW(O_HELP), OPT_END_ROW};
+
+static const opt_spec_t profile_spec = {
+    "pressctl profile",
+    "check|list|delete ...",
+    "\n"
+    "  check FILE... [--config FILE] [--json]\n"
+    "                 validate motion profiles (format: profiles/README.md) against the press\n"
+    "                 (exit 0 all valid, 1 a profile is invalid, 2 usage or I/O error)\n"
+    "  list [--json]  the runtime's stored profiles, all of them, with their figures\n"
+    "  delete NAME    remove a stored profile (refused for the active or queued one)\n"
+    "\n"
+    "list and delete take --press, --domain, --timeout, --dds-config, --security (exit 0 ok,\n"
+    "1 refused, 2 usage, 3 no runtime answered); `pressctl profile check|list|delete --help`\n"
+    "lists each one's options.",
+    profile_rows,
+    NULL,
+    OPT_STOP_AT_WORD};
 
 typedef struct result {
     const char *path;
@@ -139,15 +165,30 @@ static cJSON *result_json(const result_t *r)
 
 int pressctl_profile_main(int argc, char **argv)
 {
-    if (argc >= 2 && (strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "-h") == 0)) {
-        usage(stdout);
-        return 0;
+    opt_parser_t p;
+    if (opt_init(&p, &profile_spec) != OPT_OK) {
+        fprintf(stderr, "%s\n", p.err);
+        return 2;
     }
+    const char *v;
+    for (int id; (id = opt_next(&p, argc, argv, &v)) != OPT_END;) {
+        if (id == O_HELP) {
+            opt_print_help(&profile_spec, stdout);
+            return 0;
+        }
+        fprintf(stderr, "%s\n", p.err); /* OPT_ERROR */
+        return 2;
+    }
+    int k = opt_index(); /* check, list or delete: argv[k] */
+    argc -= k - 1;
+    argv += k - 1;
     /* list and delete talk to the runtime: pressctl_client.c's options and exit codes. */
     if (argc >= 2 && (strcmp(argv[1], "list") == 0 || strcmp(argv[1], "delete") == 0))
         return pressctl_client_main(argc - 1, argv + 1);
     if (argc < 2 || strcmp(argv[1], "check") != 0) {
-        usage(stderr);
+        if (argc >= 2)
+            fprintf(stderr, "pressctl profile: unknown command '%s'\n", argv[1]);
+        opt_print_help(&profile_spec, stderr);
         return 2;
     }
     const char *config = NULL;
@@ -155,22 +196,32 @@ int pressctl_profile_main(int argc, char **argv)
     const char **files = calloc((size_t)argc, sizeof *files);
     if (files == NULL)
         return 2;
-    for (int i = 2; i < argc; i++) {
-        if (strcmp(argv[i], "--json") == 0) {
+    opt_parser_t cp;
+    if (opt_init(&cp, &check_spec) != OPT_OK) {
+        fprintf(stderr, "%s\n", cp.err);
+        free(files);
+        return 2;
+    }
+        for (int id; (id = opt_next(&cp, argc - 1, argv + 1, &v)) != OPT_END;) {
+        if (id == O_HELP) {
+            opt_print_help(&check_spec, stdout);
+            free(files);
+            return 0;
+        } else if (id == O_JSON) {
             json = 1;
-        } else if (strcmp(argv[i], "--config") == 0 && i + 1 < argc) {
-            config = argv[++i];
-        } else if (argv[i][0] == '-' && argv[i][1] != '\0') {
-            fprintf(stderr, "pressctl profile check: unknown option '%s'\n", argv[i]);
-            usage(stderr);
+        } else if (id == O_CONFIG) {
+            config = v;
+        } else if (id == OPT_WORD) {
+            files[n_files++] = v;
+        } else { /* OPT_ERROR */
+            fprintf(stderr, "%s\n", cp.err);
             free(files);
             return 2;
-        } else {
-            files[n_files++] = argv[i];
         }
     }
     if (n_files == 0) {
-        usage(stderr);
+        fprintf(stderr, "pressctl profile check: no FILE to check\n");
+        opt_print_help(&check_spec, stderr);
         free(files);
         return 2;
     }

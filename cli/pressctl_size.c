@@ -20,6 +20,7 @@
 #include "press/cfg.h"
 #include "press/diag.h"
 #include "press/fileio.h"
+#include "press/opt.h"
 #include "press/profile.h"
 #include "press/size.h"
 
@@ -38,22 +39,35 @@ typedef struct opts {
     int json, select;
 } opts_t;
 
-static void usage(FILE *f)
-{
-    fprintf(f,
-            "usage: pressctl size [--config FILE] [--profile FILE] [--json] [--csv FILE]\n"
-            "                     [--plots DIR] [--select]\n"
-            "  --config FILE   the press (default: $PRESS_CONFIG or config/press-50t.ini)\n"
-            "  --profile FILE  the motion (default: " DEFAULT_PROFILE "; a relative path not\n"
-            "                  found here is looked up in the source tree)\n"
-            "  --json          the figures as JSON (SI units) instead of the text report\n"
-            "  --csv FILE      the cycle at 1 ms steps\n"
-            "  --plots DIR     PNG figures in the manner of the paper's Fig. 2, 4, 5, 6 (gnuplot)\n"
-            "  --select        walk the method over the catalogue ($PRESS_CATALOGUE or\n"
-            "                  " DEFAULT_CATALOGUE ") and rank the motor + reducer combinations\n"
-            "exit codes: 0 ok, 1 a check failed (--select: no feasible combination),\n"
-            "            2 usage or input error\n");
-}
+enum { O_HELP, O_CONFIG, O_PROFILE, O_JSON, O_CSV, O_PLOTS, O_SELECT };
+
+static const opt_t options[] = {
+    OPT_HELP_ROW(O_HELP),
+    {O_CONFIG, "config", OPT_ARG, 0, "FILE",
+     "the press (default: $PRESS_CONFIG or config/press-50t.ini)"},
+    {O_PROFILE, "profile", OPT_ARG, 0, "FILE",
+     "the motion (default: " DEFAULT_PROFILE "; a relative path not\n"
+     "found here is looked up in the source tree)"},
+    {O_JSON, "json", OPT_FLAG, 0, NULL,
+     "the figures as JSON (SI units) instead of the text report"},
+    {O_CSV, "csv", OPT_ARG, 0, "FILE", "the cycle at 1 ms steps"},
+    {O_PLOTS, "plots", OPT_ARG, 0, "DIR",
+     "PNG figures in the manner of the paper's Fig. 2, 4, 5, 6 (gnuplot)"},
+    {O_SELECT, "select", OPT_FLAG, 0, NULL,
+     "walk the method over the catalogue ($PRESS_CATALOGUE or\n" DEFAULT_CATALOGUE
+     ") and rank the motor + reducer combinations"},
+    OPT_END_ROW,
+};
+
+static const opt_spec_t size_spec = {
+    "pressctl size",
+    "[--config FILE] [--profile FILE] [--json] [--csv FILE]\n"
+    "                     [--plots DIR] [--select]",
+    NULL,
+    options,
+    "exit codes: 0 ok, 1 a check failed (--select: no feasible combination),\n"
+    "            2 usage or input error",
+    0};
 
 static const char *source_dir(void)
 {
@@ -70,36 +84,49 @@ static const char *resolve(const char *path, char *buf, size_t n)
     return access(buf, F_OK) == 0 ? buf : path;
 }
 
+/* Returns 0, 1 for --help, -1 for a usage error (message printed). */
 static int parse_args(int argc, char **argv, opts_t *o)
 {
     memset(o, 0, sizeof *o);
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i];
+    opt_parser_t p;
+    if (opt_init(&p, &size_spec) != OPT_OK) {
+        fprintf(stderr, "%s\n", p.err);
+        return -1;
+    }
+    const char *v;
+    for (int id; (id = opt_next(&p, argc, argv, &v)) != OPT_END;) {
         const char **val = NULL;
-        if (strcmp(a, "--config") == 0)
-            val = &o->config;
-        else if (strcmp(a, "--profile") == 0)
-            val = &o->profile;
-        else if (strcmp(a, "--csv") == 0)
-            val = &o->csv;
-        else if (strcmp(a, "--plots") == 0)
-            val = &o->plots;
-        else if (strcmp(a, "--json") == 0)
-            o->json = 1;
-        else if (strcmp(a, "--select") == 0)
-            o->select = 1;
-        else if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0)
+        switch (id) {
+        case O_HELP:
             return 1;
-        else {
-            fprintf(stderr, "pressctl size: unknown option '%s'\n", a);
+        case O_CONFIG:
+            val = &o->config;
+            break;
+        case O_PROFILE:
+            val = &o->profile;
+            break;
+        case O_CSV:
+            val = &o->csv;
+            break;
+        case O_PLOTS:
+            val = &o->plots;
+            break;
+        case O_JSON:
+            o->json = 1;
+            break;
+        case O_SELECT:
+            o->select = 1;
+            break;
+        default: /* OPT_ERROR */
+            fprintf(stderr, "%s\n", p.err);
             return -1;
         }
         if (val != NULL) {
-            if (i + 1 >= argc || argv[i + 1][0] == '\0') {
-                fprintf(stderr, "pressctl size: %s needs a value\n", a);
+            if (v[0] == '\0') {
+                fprintf(stderr, "pressctl size: %s needs a value\n", p.flag);
                 return -1;
             }
-            *val = argv[++i];
+            *val = v;
         }
     }
     return 0;
@@ -585,7 +612,8 @@ int pressctl_size_main(int argc, char **argv)
     opts_t o;
     int pa = parse_args(argc, argv, &o);
     if (pa != 0) {
-        usage(pa > 0 ? stdout : stderr);
+        if (pa > 0)
+            opt_print_help(&size_spec, stdout);
         return pa > 0 ? 0 : 2;
     }
     int rc = 2;

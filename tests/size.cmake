@@ -29,7 +29,7 @@ endfunction()
 
 size_cli_test(help 0 stdout "usage: pressctl size" ${SIZE_CMD} --help)
 size_cli_test(unknown_option 2 stderr "unknown option '--bogus'" ${SIZE_CMD} --bogus)
-size_cli_test(positional_argument 2 stderr "unknown option 'extra'" ${SIZE_CMD} extra)
+size_cli_test(positional_argument 2 stderr "unexpected argument 'extra'" ${SIZE_CMD} extra)
 size_cli_test(option_without_value 2 stderr "--config needs a value" ${SIZE_CMD} --config)
 
 size_cli_test(config_missing 2 stderr "/nonexistent/press.ini: cannot open"
