@@ -21,6 +21,7 @@
 #include "client.h"
 #include "press/cfg.h"
 #include "press/fileio.h"
+#include "press/opt.h"
 #include "press/profile.h"
 
 #ifndef PRESS_SOURCE_DIR
@@ -76,6 +77,8 @@ enum { CHILD_PLANT, CHILD_RUNTIME, CHILD_HMI, CHILD_COUNT };
 #define CELL_RT_WATCHDOG_CYCLES "50"
 #define CELL_RT_PD_LOSS_CYCLES  "60"
 
+#define CELL_FWD_MAX 128
+
 typedef struct cell_opts {
     const char *config;
     const char *profile;
@@ -98,6 +101,10 @@ typedef struct cell_opts {
     const char *security;   /* --security DIR: each child its role DIR/<role>, the cell engineer */
     int presses;            /* --presses N: N presses in one cell (cell_multi.c); 1: this one */
     bool press_given;
+    /* argv without --presses/--press/--domain/--out/--listen, for cell_multi (which takes at
+     * most 96 arguments: more make n_fwd exceed them, and cell_multi_run refuses). */
+    const char *fwd[CELL_FWD_MAX];
+    int n_fwd;
 } cell_opts_t;
 
 typedef struct cell {
@@ -137,66 +144,109 @@ static void on_signal(int sig)
     interrupts++;
 }
 
-static void usage(FILE *f)
+enum {
+    O_HELP,
+    O_CONFIG,
+    O_PROFILE,
+    O_MODE,
+    O_OUT,
+    O_LIVE,
+    O_STROKES,
+    O_HMI,
+    O_LISTEN,
+    O_PRESS,
+    O_DOMAIN,
+    O_TIMEOUT,
+    O_DEMO,
+    O_CPU,
+    O_PLANT_ARG,
+    O_RUNTIME_ARG,
+    O_DDS_CONFIG,
+    O_SECURITY,
+    O_PRESSES,
+};
+
+static const opt_t options[] = {
+    OPT_HELP_ROW(O_HELP),
+    {O_CONFIG, "config", OPT_ARG, 0, "FILE",
+     "the press (default: $PRESS_CONFIG, else config/press-50t.ini)"},
+    {O_PROFILE, "profile", OPT_ARG, 0, "FILE",
+     "the motion (default: " PRESS_SOURCE_DIR "/profiles/soft-motion.json)"},
+    {O_MODE, "mode", OPT_ARG, 0, "M",
+     "lockstep (deterministic, faster than real time; the runtime waits\n"
+     "up to " CELL_LOCKSTEP_TIMEOUT_MS " ms for each plant answer; default)\n"
+     "or realtime (1 kHz clocks; on a kernel without PREEMPT_RT the\n"
+     "runtime's watchdog is widened to " CELL_RT_WATCHDOG_CYCLES " cycles and the drive's\n"
+     "process-data loss to " CELL_RT_PD_LOSS_CYCLES " cycles; every lost frame is counted)"},
+    {O_OUT, "out", OPT_ARG, 0, "DIR",
+     "output folder (default: out/cell-<date>-<time>): cycles.csv (every\n"
+     "PressState), summary.json, *.png plots, the children's logs"},
+    {O_LIVE, "live", OPT_FLAG, 0, NULL,
+     "run until Ctrl-C or SIGTERM (stop at TDC, then shut down) or a\n"
+     "child dies; ErrorStop, drive faults and refused commands leave the\n"
+     "cell up for the operator (reset from the web HMI or `pressctl cmd\n"
+     "reset`). Without --mode: realtime on a PREEMPT_RT kernel, else\n"
+     "lockstep paced to real time (the plant steps on the runtime's\n"
+     "frames; it waits up to " CELL_LIVE_LOCKSTEP_TIMEOUT_MS " ms for each answer)"},
+    {O_STROKES, "strokes", OPT_ARG, 0, "N",
+     "run N strokes, 1..1000000 (default 3), then stop at TDC and shut down"},
+    {O_HMI, "hmi", OPT_FLAG, 0, NULL,
+     "also start press-hmi-bridge on --listen (default 127.0.0.1:8080)"},
+    {O_LISTEN, "listen", OPT_ARG, 0, "ADDR", "the bridge's address (with --hmi)"},
+    {O_PRESS, "press", OPT_ARG, 0, "ID", "the press id of every child and topic (default press-1)"},
+    {O_DOMAIN, "domain", OPT_ARG, 0, "N",
+     "DDS domain, 0..230 (default: a free one, reserved for this run)"},
+    {O_TIMEOUT, "timeout", OPT_ARG, 0, "S",
+     "discovery, answer and progress timeout, (0, 3600] s (default 20)"},
+    {O_DEMO, "demo", OPT_FLAG, 0, NULL,
+     "3 soft-motion strokes in lockstep and a table beside the paper"},
+    {O_CPU, "cpu", OPT_ARG, 0, "C",
+     "lockstep: the CPU press-runtime and press-plant run the exchange on\n"
+     "(one CPU: no wake-up across CPUs per frame); auto (default) takes\n"
+     "the idlest allowed CPU when there are two or more, none leaves it\n"
+     "to the kernel; the runtime's clients and recording use the others"},
+    {O_PLANT_ARG, "plant-arg", OPT_ARG, 0, "ARG",
+     "pass ARG on to press-plant (repeatable, at most 16, in order);\n"
+     "--plant-arg --ideal also gives press-runtime --rigid"},
+    {O_RUNTIME_ARG, "runtime-arg", OPT_ARG, 0, "ARG",
+     "pass ARG on to press-runtime (repeatable, at most 16, in order)"},
+    {O_DDS_CONFIG, "dds-config", OPT_ARG, 0, "FILE",
+     "Cyclone DDS network configuration for the cell and every child\n"
+     "(default config/cyclonedds-local.xml, loopback)"},
+    {O_SECURITY, "security", OPT_ARG, 0, "DIR",
+     "DDS Security with the PKI in DIR (make pki DIR=...): press-plant as\n"
+     "DIR/plant, press-runtime as DIR/runtime, the bridge as DIR/bridge,\n"
+     "this program (uploads, commands) as DIR/engineer; default none: the\n"
+     "domain is open"},
+    {O_PRESSES, "presses", OPT_ARG, 0, "N",
+     "N presses (2..8) in one cell on one domain: press-1 .. press-N, each\n"
+     "a cell of its own (OUT/press-K: its summary, recording and logs;\n"
+     "with --hmi its bridge on the --listen port + K - 1); each summary\n"
+     "is printed; the exit code is the first press's that failed"},
+    OPT_END_ROW,
+};
+
+#define CELL_EXIT_HELP(num, name, text) "  " #num " " text "\n"
+static const opt_spec_t spec = {
+    "press-cell",
+    "[--config FILE] [--profile FILE] [--strokes N | --live]\n"
+    "                  [--mode lockstep|realtime] [--out DIR] [--hmi [--listen ADDR]]\n"
+    "                  [--domain N] [--press ID] [--timeout S] [--demo] [--cpu auto|none|N]\n"
+    "                  [--plant-arg ARG]... [--runtime-arg ARG]...\n"
+    "                  [--dds-config FILE] [--security DIR] [--presses N]",
+    "\n"
+    "Runs the press cell: press-plant, press-runtime and with --hmi press-hmi-bridge (from\n"
+    "this program's folder) on a fresh DDS domain; uploads the profile, powers on, homes,\n"
+    "runs N strokes (default 3) or until Ctrl-C (--live), stops at TDC and shuts down.",
+    options,
+    "exit codes:\n" CELL_EXIT_LIST(CELL_EXIT_HELP),
+    0};
+#undef CELL_EXIT_HELP
+
+/* The options a sub-cell of --presses N gets its own value of (cell_multi.c). */
+static bool own_for_multi(int id)
 {
-    fprintf(
-        f,
-        "usage: press-cell [--config FILE] [--profile FILE] [--strokes N | --live]\n"
-        "                  [--mode lockstep|realtime] [--out DIR] [--hmi [--listen ADDR]]\n"
-        "                  [--domain N] [--press ID] [--timeout S] [--demo] [--cpu auto|none|N]\n"
-        "                  [--plant-arg ARG]... [--runtime-arg ARG]...\n"
-        "                  [--dds-config FILE] [--security DIR] [--presses N]\n"
-        "\n"
-        "Runs the press cell: press-plant, press-runtime and with --hmi press-hmi-bridge (from\n"
-        "this program's folder) on a fresh DDS domain; uploads the profile, powers on, homes,\n"
-        "runs N strokes (default 3) or until Ctrl-C (--live), stops at TDC and shuts down.\n"
-        "\n"
-        "  --config FILE    the press (default: %s)\n"
-        "  --profile FILE   the motion (default: %s/profiles/soft-motion.json)\n"
-        "  --mode M         lockstep (deterministic, faster than real time; the runtime waits\n"
-        "                   up to " CELL_LOCKSTEP_TIMEOUT_MS " ms for each plant answer; default)\n"
-        "                   or realtime (1 kHz clocks; on a kernel without PREEMPT_RT the\n"
-        "                   runtime's watchdog is widened to " CELL_RT_WATCHDOG_CYCLES
-        " cycles and the drive's\n"
-        "                   process-data loss to " CELL_RT_PD_LOSS_CYCLES
-        " cycles; every lost frame is counted)\n"
-        "  --out DIR        output folder (default: out/cell-<date>-<time>): cycles.csv (every\n"
-        "                   PressState), summary.json, *.png plots, the children's logs\n"
-        "  --live           run until Ctrl-C or SIGTERM (stop at TDC, then shut down) or a\n"
-        "                   child dies; ErrorStop, drive faults and refused commands leave the\n"
-        "                   cell up for the operator (reset from the web HMI or `pressctl cmd\n"
-        "                   reset`). Without --mode: realtime on a PREEMPT_RT kernel, else\n"
-        "                   lockstep paced to real time (the plant steps on the runtime's\n"
-        "                   frames; it waits up to " CELL_LIVE_LOCKSTEP_TIMEOUT_MS
-        " ms for each answer)\n"
-        "  --strokes N      run N strokes (default 3), then stop at TDC and shut down\n"
-        "  --hmi            also start press-hmi-bridge on --listen (default 127.0.0.1:8080)\n"
-        "  --listen ADDR    the bridge's address (with --hmi)\n"
-        "  --press ID       the press id of every child and topic (default press-1)\n"
-        "  --domain N       DDS domain (default: a free one, reserved for this run)\n"
-        "  --timeout S      discovery, answer and progress timeout (default 20 s)\n"
-        "  --demo           3 soft-motion strokes in lockstep and a table beside the paper\n"
-        "  --cpu C          lockstep: the CPU press-runtime and press-plant run the exchange on\n"
-        "                   (one CPU: no wake-up across CPUs per frame); auto (default) takes\n"
-        "                   the idlest allowed CPU when there are two or more, none leaves it\n"
-        "                   to the kernel; the runtime's clients and recording use the others\n"
-        "  --plant-arg ARG, --runtime-arg ARG  pass ARG on to that child (repeatable);\n"
-        "                   --plant-arg --ideal also gives press-runtime --rigid\n"
-        "  --dds-config FILE  Cyclone DDS network configuration for the cell and every child\n"
-        "                   (default config/cyclonedds-local.xml, loopback)\n"
-        "  --security DIR   DDS Security with the PKI in DIR (make pki DIR=...): press-plant as\n"
-        "                   DIR/plant, press-runtime as DIR/runtime, the bridge as DIR/bridge,\n"
-        "                   this program (uploads, commands) as DIR/engineer; default none: the\n"
-        "                   domain is open\n"
-        "  --presses N      N presses (2..8) in one cell on one domain: press-1 .. press-N, each\n"
-        "                   a cell of its own (OUT/press-K: its summary, recording and logs;\n"
-        "                   with --hmi its bridge on the --listen port + K - 1); each summary\n"
-        "                   is printed; the exit code is the first press's that failed\n"
-        "\n"
-        "exit codes:\n",
-        cfg_default_path(), PRESS_SOURCE_DIR);
-    for (int rc = CELL_OK; rc <= CELL_EINTR; rc++)
-        fprintf(f, "  %d %s\n", rc, cell_exit_str(rc));
+    return id == O_PRESSES || id == O_PRESS || id == O_DOMAIN || id == O_OUT || id == O_LISTEN;
 }
 
 static int parse_opts(int argc, char **argv, cell_opts_t *o)
@@ -212,110 +262,122 @@ static int parse_opts(int argc, char **argv, cell_opts_t *o)
     o->domain = -1;
     o->timeout_s = 20;
     bool strokes_given = false;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        const char *v = i + 1 < argc ? argv[i + 1] : NULL;
-        bool takes = strcmp(a, "--config") == 0 || strcmp(a, "--profile") == 0 ||
-                     strcmp(a, "--press") == 0 || strcmp(a, "--mode") == 0 ||
-                     strcmp(a, "--out") == 0 || strcmp(a, "--listen") == 0 ||
-                     strcmp(a, "--strokes") == 0 || strcmp(a, "--domain") == 0 ||
-                     strcmp(a, "--timeout") == 0 || strcmp(a, "--plant-arg") == 0 ||
-                     strcmp(a, "--runtime-arg") == 0 || strcmp(a, "--cpu") == 0 ||
-                     strcmp(a, "--dds-config") == 0 || strcmp(a, "--security") == 0 ||
-                     strcmp(a, "--presses") == 0;
-        if (takes && v == NULL) {
-            fprintf(stderr, "press-cell: %s needs a value\n", a);
-            return CELL_EUSAGE;
+    /* The arguments as given, without the ones each sub-cell gets its own value of. */
+    o->fwd[o->n_fwd++] = argv[0];
+    opt_parser_t p;
+    if (opt_init(&p, &spec) != OPT_OK) {
+        fprintf(stderr, "%s\n", p.err);
+        return CELL_EUSAGE;
+    }
+    const char *v;
+    for (;;) {
+        int from = opt_index() > 0 ? opt_index() : 1;
+        int id = opt_next(&p, argc, argv, &v);
+        if (id == OPT_END)
+            break;
+        if (id >= 0 && !own_for_multi(id)) {
+            for (int i = from; i < opt_index(); i++) {
+                if (o->n_fwd < CELL_FWD_MAX - 1)
+                    o->fwd[o->n_fwd++] = argv[i];
+                else
+                    o->n_fwd = CELL_FWD_MAX; /* too many for cell_multi_run */
+            }
         }
-        char *end = NULL;
-        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
-            usage(stdout);
+        long long n = 0;
+        opt_err_t e = OPT_OK;
+        switch (id) {
+        case O_HELP:
+            opt_print_help(&spec, stdout);
             exit(0);
-        } else if (strcmp(a, "--config") == 0) {
-            o->config = argv[++i];
-        } else if (strcmp(a, "--profile") == 0) {
-            o->profile = argv[++i];
-        } else if (strcmp(a, "--press") == 0) {
-            o->press_id = argv[++i];
+        case O_CONFIG:
+            o->config = v;
+            break;
+        case O_PROFILE:
+            o->profile = v;
+            break;
+        case O_PRESS:
+            o->press_id = v;
             o->press_given = true;
-        } else if (strcmp(a, "--presses") == 0) {
-            errno = 0;
-            long n = strtol(argv[++i], &end, 10);
-            if (*end != '\0' || errno || n < 1 || n > 8) {
-                fprintf(stderr, "press-cell: --presses %s: a count in [1, 8]\n", argv[i]);
+            break;
+        case O_PRESSES:
+            e = opt_arg_integer(&p, v, 1, 8, &n), o->presses = (int)n;
+            break;
+        case O_OUT:
+            o->out = v;
+            break;
+        case O_LISTEN:
+            o->listen = v;
+            break;
+        case O_CPU:
+            o->cpu = v;
+            if (strcmp(v, "auto") != 0 && strcmp(v, "none") != 0 &&
+                opt_integer("--cpu", v, 0, CPU_SETSIZE - 1, &n, p.err, sizeof p.err) != OPT_OK) {
+                fprintf(stderr, "press-cell: --cpu %s: auto, none or a CPU number in [0, %d]\n", v,
+                        CPU_SETSIZE - 1);
                 return CELL_EUSAGE;
             }
-            o->presses = (int)n;
-        } else if (strcmp(a, "--out") == 0) {
-            o->out = argv[++i];
-        } else if (strcmp(a, "--listen") == 0) {
-            o->listen = argv[++i];
-        } else if (strcmp(a, "--cpu") == 0) {
-            o->cpu = argv[++i];
-            errno = 0;
-            long n = strtol(o->cpu, &end, 10);
-            if (strcmp(o->cpu, "auto") != 0 && strcmp(o->cpu, "none") != 0 &&
-                (end == o->cpu || *end != '\0' || errno || n < 0 || n >= CPU_SETSIZE)) {
-                fprintf(stderr, "press-cell: --cpu %s: auto, none or a CPU number in [0, %d]\n",
-                        o->cpu, CPU_SETSIZE - 1);
-                return CELL_EUSAGE;
-            }
-        } else if (strcmp(a, "--mode") == 0) {
-            o->mode = argv[++i];
+            break;
+        case O_MODE:
+            o->mode = v;
             o->mode_given = true;
             if (strcmp(o->mode, "lockstep") != 0 && strcmp(o->mode, "realtime") != 0) {
                 fprintf(stderr, "press-cell: --mode %s: lockstep or realtime\n", o->mode);
                 return CELL_EUSAGE;
             }
-        } else if (strcmp(a, "--strokes") == 0) {
-            errno = 0;
-            long n = strtol(argv[++i], &end, 10);
-            if (*end != '\0' || errno || n < 1 || n > 1000000) {
-                fprintf(stderr, "press-cell: --strokes %s: a count in [1, 1000000]\n", argv[i]);
-                return CELL_EUSAGE;
-            }
-            o->strokes = (unsigned long)n;
+            break;
+        case O_STROKES:
+            e = opt_arg_integer(&p, v, 1, 1000000, &n), o->strokes = (unsigned long)n;
             strokes_given = true;
-        } else if (strcmp(a, "--domain") == 0) {
-            errno = 0;
-            long n = strtol(argv[++i], &end, 10);
-            if (*end != '\0' || errno || n < 0 || n > 230) {
-                fprintf(stderr, "press-cell: --domain %s: a domain id in [0, 230]\n", argv[i]);
+            break;
+        case O_DOMAIN:
+            e = opt_arg_integer(&p, v, 0, 230, &n), o->domain = (int)n;
+            break;
+        case O_TIMEOUT:
+            e = opt_arg_number(&p, v, 0, 3600, &o->timeout_s);
+            if (e == OPT_OK && !(o->timeout_s > 0)) {
+                fprintf(stderr, "press-cell: --timeout %s: seconds in (0, 3600]\n", v);
                 return CELL_EUSAGE;
             }
-            o->domain = (int)n;
-        } else if (strcmp(a, "--timeout") == 0) {
-            o->timeout_s = strtod(argv[++i], &end);
-            if (*end != '\0' || !(o->timeout_s > 0) || o->timeout_s > 3600) {
-                fprintf(stderr, "press-cell: --timeout %s: seconds in (0, 3600]\n", argv[i]);
+            break;
+        case O_PLANT_ARG:
+        case O_RUNTIME_ARG: {
+            bool plant = id == O_PLANT_ARG;
+            int *k = plant ? &o->n_plant_args : &o->n_runtime_args;
+            if (*k >= 16) {
+                fprintf(stderr, "press-cell: too many %s (at most 16)\n", p.flag);
                 return CELL_EUSAGE;
             }
-        } else if (strcmp(a, "--plant-arg") == 0 || strcmp(a, "--runtime-arg") == 0) {
-            bool plant = a[2] == 'p';
-            int *n = plant ? &o->n_plant_args : &o->n_runtime_args;
-            if (*n >= 16) {
-                fprintf(stderr, "press-cell: too many %s (at most 16)\n", a);
-                return CELL_EUSAGE;
-            }
-            (plant ? o->plant_args : o->runtime_args)[(*n)++] = argv[++i];
-        } else if (strcmp(a, "--dds-config") == 0) {
-            o->dds_config = argv[++i];
+            (plant ? o->plant_args : o->runtime_args)[(*k)++] = v;
+            break;
+        }
+        case O_DDS_CONFIG:
+            o->dds_config = v;
             if (pdds_set_config("press-cell", o->dds_config) != 0)
                 return CELL_EUSAGE;
-        } else if (strcmp(a, "--security") == 0) {
-            o->security = argv[++i];
+            break;
+        case O_SECURITY: {
+            o->security = v;
             char own[4096];
             snprintf(own, sizeof own, "%s/engineer", o->security);
             if (pdds_set_security("press-cell", own) != 0)
                 return CELL_EUSAGE;
-        } else if (strcmp(a, "--live") == 0) {
+            break;
+        }
+        case O_LIVE:
             o->live = true;
-        } else if (strcmp(a, "--hmi") == 0) {
+            break;
+        case O_HMI:
             o->hmi = true;
-        } else if (strcmp(a, "--demo") == 0) {
+            break;
+        case O_DEMO:
             o->demo = true;
-        } else {
-            fprintf(stderr, "press-cell: unknown option %s (see --help)\n", a);
+            break;
+        default: /* OPT_ERROR */
+            e = p.e;
+            break;
+        }
+        if (e != OPT_OK) {
+            fprintf(stderr, "%s\n", p.err);
             return CELL_EUSAGE;
         }
     }
@@ -1126,7 +1188,7 @@ int main(int argc, char **argv)
                           .out = c.out_dir,
                           .listen = c.o.listen,
                           .hmi = c.o.hmi};
-        rc = cell_multi_run(&m, argc, argv, &interrupts);
+        rc = cell_multi_run(&m, c.o.n_fwd, (char **)c.o.fwd, &interrupts);
         if (rc != CELL_OK)
             fprintf(stderr, "press-cell: exit %d: %s\n", rc, cell_exit_str(rc));
         if (c.domain_fd >= 0)
