@@ -148,7 +148,7 @@ static const opt_t options[] = {
      "no answer at all once the plant ran N cycles"},
     {O_FAULT_AT_CYCLE, "fault-at-cycle", OPT_ARG, 0, "N", "the drive faults in cycle N (0: never)"},
     {O_FAULT_CODE, "fault-code", OPT_ARG, 0, "X",
-     "its error code, 0..0xFFFF, hex with 0x (default\nPLANT_ERR_INJECTED)"},
+     "its error code, 0..0xFFFF, hex with 0x (default\n0xFF00, PLANT_ERR_INJECTED)"},
     {O_ENCODER_NOISE_COUNTS, "encoder-noise-counts", OPT_ARG, 0, "N",
      "uniform +- noise on the motor encoder"},
     {O_RAM_NOISE_NM, "ram-noise-nm", OPT_ARG, 0, "N", "uniform +- noise on the ram linear encoder"},
