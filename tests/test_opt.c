@@ -240,6 +240,18 @@ static void test_opt_numbers_name_the_option_the_value_and_the_range(void **stat
     assert_string_equal(err, "--domain (missing): expected an integer in [0, 230]");
     assert_true(n == 230); /* unchanged */
 
+    /* The option as written: "-c" for the short letter, also with its value apart. */
+    {
+        char *av[] = {"press-x", "-c", "a.ini", "--config", "b.ini", NULL};
+        opt_parser_t q;
+        const char *a;
+        assert_int_equal(opt_init(&q, &spec), OPT_OK);
+        assert_int_equal(opt_next(&q, 5, av, &a), O_CONFIG);
+        assert_string_equal(q.flag, "-c");
+        assert_int_equal(opt_next(&q, 5, av, &a), O_CONFIG);
+        assert_string_equal(q.flag, "--config");
+    }
+
     /* For the option just parsed: the message names the program and the option as written. */
     char *argv[] = {"press-x", "--dom", "300", NULL};
     opt_parser_t p;

@@ -130,8 +130,13 @@ static int unknown(opt_parser_t *p, const char *word)
 static void set_flag(opt_parser_t *p, int row, char **argv)
 {
     const opt_t *o = &p->spec->rows[row];
+    /* The word that held it: the last one parsed, or the one before for "-c VALUE". */
     const char *w = optind > 0 ? argv[optind - 1] : NULL;
-    int is_short = o->key != 0 && w != NULL && w[0] == '-' && w[1] != '-';
+    const char *w2 = optind > 1 ? argv[optind - 2] : NULL;
+    int is_short = o->key != 0 && w != NULL && w[0] == '-' && w[1] == o->key;
+    if (o->key != 0 && o->has_arg == OPT_ARG && w2 != NULL && w2[0] == '-' && w2[1] == o->key &&
+        w2[2] == '\0')
+        is_short = 1;
     if (is_short)
         snprintf(p->flag, sizeof p->flag, "-%c", o->key);
     else

@@ -143,7 +143,8 @@ const char *cfg_default_path(void);
 
 /* A command-line value that overrides or selects a setting: a finite number in [lo, hi] and
  * nothing else (the same rule as a config value). Returns 0, or -1 with "OPT VALUE: expected a
- * number in [lo, hi]" in err (s NULL: "(missing)"). For every program's option parser. */
+ * number in [lo, hi]" in err (s NULL: "(missing)"). The number rule of opt_number (opt.h), which
+ * the programs' option parsers call. */
 int cfg_option_number(const char *opt, const char *s, double lo, double hi, double *out, char *err,
                       size_t errlen);
 
