@@ -49,7 +49,7 @@ endif()
 
 if(TARGET press-runtime AND TARGET press-plant)
   add_executable(test_answer_tool test_answer_tool.c)
-  target_link_libraries(test_answer_tool PRIVATE pressclient)
+  target_link_libraries(test_answer_tool PRIVATE pressclient pressmodel)
   add_test(NAME test_command_answers
            COMMAND ${CMAKE_BINARY_DIR}/bin/test_cell_tool domain bash
                    ${CMAKE_CURRENT_SOURCE_DIR}/test_command_answers.sh ${CMAKE_BINARY_DIR}/bin

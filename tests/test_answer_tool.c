@@ -4,32 +4,30 @@
  * the write to the answer); they are not judged: this is a behaviour test, not a speed test.
  *
  * Exit codes: 0 every command answered, 1 some unanswered, 2 usage, 3 no runtime. */
-#include <getopt.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "client.h"
+#include "press/opt.h"
 
-static const struct option opts[] = {
-    {"count", required_argument, NULL, 'n'},  {"command", required_argument, NULL, 'c'},
-    {"domain", required_argument, NULL, 'd'}, {"timeout", required_argument, NULL, 't'},
-    {"help", no_argument, NULL, 'h'},         {NULL, 0, NULL, 0},
-};
-static const char *const helps[] = {
-    "N      commands to send (1 to 100000, default 300)",
-    "WORD   the command, as pressctl cmd names it (default reset)",
-    "N      DDS domain (default $PRESS_DOMAIN or 0)",
-    "S      seconds each command may wait for its answer (default 10)",
-    "       this text",
-};
-
-static void usage(FILE *f)
-{
-    fprintf(f, "usage: test_answer_tool [options]\n");
-    for (int i = 0; opts[i].name != NULL; i++)
-        fprintf(f, "  --%-8s %s\n", opts[i].name, helps[i]);
-}
+enum { O_HELP, O_COUNT, O_COMMAND, O_DOMAIN, O_TIMEOUT };
+static const opt_t rows[] = {
+    OPT_HELP_ROW(O_HELP),
+    {O_COUNT, "count", OPT_ARG, 0, "N", "commands to send (1 to 100000, default 300)"},
+    {O_COMMAND, "command", OPT_ARG, 0, "WORD",
+     "the command, as pressctl cmd names it (default reset)"},
+    {O_DOMAIN, "domain", OPT_ARG, 0, "N", "DDS domain (default $PRESS_DOMAIN or 0)"},
+    {O_TIMEOUT, "timeout", OPT_ARG, 0, "S",
+     "seconds each command may wait for its answer (default 10)"},
+    OPT_END_ROW};
+static const opt_spec_t spec = {
+    "test_answer_tool",
+    NULL,
+    "Sends commands one at a time from one client and counts the unanswered.",
+    rows,
+    "exit codes: 0 every command answered, 1 some unanswered, 2 usage, 3 no runtime",
+    0};
 
 static int cmp(const void *a, const void *b)
 {
@@ -42,39 +40,38 @@ int main(int argc, char **argv)
     client_config_t cc = {.timeout_s = 10.0, .domain = -1};
     long count = 300;
     const char *word = "reset";
-    int o;
-    while ((o = getopt_long(argc, argv, "", opts, NULL)) != -1) {
-        char *end = NULL;
-        switch (o) {
-        case 'n':
-            count = strtol(optarg, &end, 10);
-            if (*end != '\0' || count < 1 || count > 100000) {
-                fprintf(stderr, "test_answer_tool: --count %s: not in [1, 100000]\n", optarg);
-                return 2;
-            }
-            break;
-        case 'c':
-            word = optarg;
-            break;
-        case 'd':
-            cc.domain = (int)strtol(optarg, &end, 10);
-            if (*end != '\0' || cc.domain < 0 || cc.domain > 230) {
-                fprintf(stderr, "test_answer_tool: --domain %s: not in [0, 230]\n", optarg);
-                return 2;
-            }
-            break;
-        case 't':
-            cc.timeout_s = strtod(optarg, &end);
-            if (*end != '\0' || !(cc.timeout_s > 0)) {
-                fprintf(stderr, "test_answer_tool: --timeout %s: not a positive number\n", optarg);
-                return 2;
-            }
-            break;
-        case 'h':
-            usage(stdout);
+    opt_parser_t p;
+    if (opt_init(&p, &spec) != OPT_OK) {
+        fprintf(stderr, "%s\n", p.err);
+        return 2;
+    }
+    const char *v;
+    for (int id; (id = opt_next(&p, argc, argv, &v)) != OPT_END;) {
+        long long n = 0;
+        int bad = 0;
+        switch (id) {
+        case O_HELP:
+            opt_print_help(&spec, stdout);
             return 0;
-        default:
-            usage(stderr);
+        case O_COUNT:
+            bad = opt_arg_integer(&p, v, 1, 100000, &n) != OPT_OK;
+            count = (long)n;
+            break;
+        case O_COMMAND:
+            word = v;
+            break;
+        case O_DOMAIN:
+            bad = opt_arg_integer(&p, v, 0, 230, &n) != OPT_OK;
+            cc.domain = (int)n;
+            break;
+        case O_TIMEOUT:
+            bad = opt_arg_number(&p, v, 0.001, 86400, &cc.timeout_s) != OPT_OK;
+            break;
+        default: /* OPT_ERROR */
+            bad = 1;
+        }
+        if (bad) {
+            fprintf(stderr, "%s\n", p.err);
             return 2;
         }
     }
