@@ -378,7 +378,9 @@ static void *req_main(void *arg)
         shell_nrt_requests(sh);
         rejected_expire(sh);
         status_writer_retire(sh, 0);
-        if (sh->n_forgotten >= SHELL_RENEW_AFTER)
+        /* Not while the previous one retires (its handle would be lost): expiries and deletes
+         * may dispose more meanwhile, uploads do not. */
+        if (sh->n_forgotten >= SHELL_RENEW_AFTER && sh->wr_pstatus_old == 0)
             status_writer_renew(sh);
         if (sh->plist_dirty)
             shell_req_publish_list(sh);
