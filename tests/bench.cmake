@@ -11,7 +11,7 @@ target_link_libraries(bench_cycle PRIVATE pressrt plantsim pressmodel ${CMOCKA_L
 target_compile_definitions(bench_cycle PRIVATE PRESS_SOURCE_DIR="${PRESS_SOURCE_DIR}")
 
 add_executable(bench_sub ${CMAKE_CURRENT_SOURCE_DIR}/bench/bench_sub.c)
-target_link_libraries(bench_sub PRIVATE press_dds)
+target_link_libraries(bench_sub PRIVATE press_dds pressmodel)
 
 set(PRESS_BENCH_SCRIPT ${CMAKE_CURRENT_SOURCE_DIR}/bench/press_bench.sh)
 set(PRESS_BENCH_BIN_DIR ${CMAKE_BINARY_DIR}/bin)

@@ -7,6 +7,7 @@
 #include <time.h>
 
 #include "plant/plant.h"
+#include "press/opt.h"
 
 static double now_s(void)
 {
@@ -15,9 +16,48 @@ static double now_s(void)
     return (double)t.tv_sec + (double)t.tv_nsec * 1e-9;
 }
 
+enum { O_HELP };
+
+static const opt_t options[] = {OPT_HELP_ROW(O_HELP), OPT_END_ROW};
+
+static const opt_spec_t spec = {
+    "bench_plant",
+    "[CYCLES]",
+    "Time of one simulated 1 ms cycle of plantsim in-process, over CYCLES cycles (1..1000000000,\n"
+    "default 20000).",
+    options,
+    NULL,
+    OPT_WORDS};
+
 int main(int argc, char **argv)
 {
-    long cycles = argc > 1 ? atol(argv[1]) : 20000;
+    long cycles = 20000;
+    int n_words = 0;
+    opt_parser_t op;
+    opt_init(&op, &spec);
+    const char *v;
+    for (int id; (id = opt_next(&op, argc, argv, &v)) != OPT_END;) {
+        if (id == O_HELP) {
+            opt_print_help(&spec, stdout);
+            return 0;
+        }
+        if (id == OPT_ERROR) {
+            fprintf(stderr, "%s\n", op.err);
+            return 2;
+        }
+        /* OPT_WORD: the one CYCLES. */
+        char err[128];
+        long long n = 0;
+        if (n_words++ > 0) {
+            fprintf(stderr, "bench_plant: unexpected argument '%s' (see bench_plant --help)\n", v);
+            return 2;
+        }
+        if (opt_integer("CYCLES", v, 1, 1000000000, &n, err, sizeof err) != OPT_OK) {
+            fprintf(stderr, "bench_plant: %s\n", err);
+            return 2;
+        }
+        cycles = (long)n;
+    }
     static cfg_press_t cfg;
     diag_t d;
     diag_init(&d);

@@ -14,6 +14,7 @@
 #include <string.h>
 
 #include "client.h"
+#include "press/opt.h"
 
 static int cmp(const void *a, const void *b)
 {
@@ -29,24 +30,51 @@ static void print_stats(const char *key, double *v, int n)
            n ? v[n - 1] : 0.0);
 }
 
+enum { O_HELP, O_DOMAIN, O_PRESS, O_COUNT };
+
+static const opt_t options[] = {
+    OPT_HELP_ROW(O_HELP),
+    {O_DOMAIN, "domain", OPT_ARG, 0, "N", "the runtime's DDS domain, 0..230"},
+    {O_PRESS, "press", OPT_ARG, 0, "ID", "its press id (default press-1)"},
+    {O_COUNT, "count", OPT_ARG, 0, "N", "commands and uploads timed, 1..100000 (default 50)"},
+    OPT_END_ROW,
+};
+
+static const opt_spec_t spec = {
+    "bench_answer",
+    "--domain N [--press ID] [--count N]",
+    "How long press-runtime takes to answer a command and an upload; one JSON object (ms).",
+    options,
+    "exit codes: 0 ok, 2 usage, 3 no runtime answered",
+    0};
+
 int main(int argc, char **argv)
 {
     client_config_t cc = {.timeout_s = 10.0, .client_id = "bench-answer", .domain = -1};
     int count = 50;
-    for (int i = 1; i < argc; i++) {
-        if (strcmp(argv[i], "--domain") == 0 && i + 1 < argc)
-            cc.domain = atoi(argv[++i]);
-        else if (strcmp(argv[i], "--press") == 0 && i + 1 < argc)
-            cc.press_id = argv[++i];
-        else if (strcmp(argv[i], "--count") == 0 && i + 1 < argc)
-            count = atoi(argv[++i]);
-        else {
-            fprintf(stderr, "usage: bench_answer --domain N [--press ID] [--count N]\n");
+    opt_parser_t p;
+    opt_init(&p, &spec);
+    const char *v;
+    for (int id; (id = opt_next(&p, argc, argv, &v)) != OPT_END;) {
+        long long n = 0;
+        opt_err_t e = OPT_OK;
+        if (id == O_HELP) {
+            opt_print_help(&spec, stdout);
+            return 0;
+        } else if (id == O_DOMAIN) {
+            e = opt_arg_integer(&p, v, 0, 230, &n), cc.domain = (int)n;
+        } else if (id == O_PRESS) {
+            cc.press_id = v;
+        } else if (id == O_COUNT) {
+            e = opt_arg_integer(&p, v, 1, 100000, &n), count = (int)n;
+        } else {
+            e = p.e; /* OPT_ERROR */
+        }
+        if (e != OPT_OK) {
+            fprintf(stderr, "%s\n", p.err);
             return 2;
         }
     }
-    if (count < 1 || count > 100000)
-        count = 50;
     static client_t c;
     if (client_init(&c, &cc) != CLIENT_OK || client_wait_status(&c) != CLIENT_OK) {
         fprintf(stderr, "bench_answer: no runtime answered on domain %d\n", cc.domain);

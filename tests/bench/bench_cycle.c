@@ -37,6 +37,7 @@
 #include "plant/plant.h"
 #include "press/cfg.h"
 #include "press/kin.h"
+#include "press/opt.h"
 #include "press/profile.h"
 #include "runtime/rt.h"
 
@@ -246,30 +247,61 @@ static int write_table(const cfg_press_t *cfg, const char *path)
     return np != 0 ? 1 : rc;
 }
 
+enum { O_HELP, O_CYCLES, O_PROFILE, O_CALLGRIND, O_WRITE_TABLE };
+
+static const opt_t options[] = {
+    OPT_HELP_ROW(O_HELP),
+    {O_CYCLES, "cycles", OPT_ARG, 0, "N", "cycles timed, 100..1000000000 (default 20000)"},
+    {O_PROFILE, "profile", OPT_ARG, 0, "FILE", "the motion (default profiles/soft-motion.json)"},
+    {O_CALLGRIND, "callgrind", OPT_ARG, 0, "rt|plant",
+     "under callgrind: collect only rt_cycle or only plant_step"},
+    {O_WRITE_TABLE, "write-table", OPT_ARG, 0, "FILE",
+     "write a 10,000-point profile to FILE and time its build (no cycles)"},
+    OPT_END_ROW,
+};
+
+static const opt_spec_t spec = {
+    "bench_cycle",
+    "[--cycles N] [--profile FILE] [--callgrind rt|plant] [--write-table FILE]",
+    "The runtime's core against plantsim in-process, no DDS; one JSON object.",
+    options,
+    NULL,
+    0};
+
 int main(int argc, char **argv)
 {
     long cycles = 20000;
     const char *profile = PRESS_SOURCE_DIR "/profiles/soft-motion.json";
     bench_collect_t collect = COLLECT_NONE;
     const char *table = NULL;
-    for (int i = 1; i < argc; i++) {
-        if (strcmp(argv[i], "--cycles") == 0 && i + 1 < argc)
-            cycles = atol(argv[++i]);
-        else if (strcmp(argv[i], "--profile") == 0 && i + 1 < argc)
-            profile = argv[++i];
-        else if (strcmp(argv[i], "--callgrind") == 0 && i + 1 < argc) {
-            i++;
-            collect = strcmp(argv[i], "plant") == 0 ? COLLECT_PLANT : COLLECT_RT;
-        } else if (strcmp(argv[i], "--write-table") == 0 && i + 1 < argc)
-            table = argv[++i];
-        else {
-            fprintf(stderr, "usage: bench_cycle [--cycles N] [--profile FILE] "
-                            "[--callgrind rt|plant] [--write-table FILE]\n");
+    opt_parser_t op;
+    opt_init(&op, &spec);
+    const char *v;
+    for (int id; (id = opt_next(&op, argc, argv, &v)) != OPT_END;) {
+        long long n = 0;
+        opt_err_t e = OPT_OK;
+        if (id == O_HELP) {
+            opt_print_help(&spec, stdout);
+            return 0;
+        } else if (id == O_CYCLES) {
+            e = opt_arg_integer(&op, v, 100, 1000000000, &n), cycles = (long)n;
+        } else if (id == O_PROFILE) {
+            profile = v;
+        } else if (id == O_CALLGRIND && (strcmp(v, "rt") == 0 || strcmp(v, "plant") == 0)) {
+            collect = strcmp(v, "plant") == 0 ? COLLECT_PLANT : COLLECT_RT;
+        } else if (id == O_CALLGRIND) {
+            fprintf(stderr, "bench_cycle: --callgrind %s: expected rt or plant\n", v);
+            return 2;
+        } else if (id == O_WRITE_TABLE) {
+            table = v;
+        } else {
+            e = op.e; /* OPT_ERROR */
+        }
+        if (e != OPT_OK) {
+            fprintf(stderr, "%s\n", op.err);
             return 2;
         }
     }
-    if (cycles < 100)
-        cycles = 100;
 
     static bench_t b;
     diag_t d;

@@ -13,7 +13,26 @@
 #include <sys/resource.h>
 #include <time.h>
 
+#include "press/opt.h"
 #include "press_dds.h"
+
+enum { O_HELP, O_DOMAIN, O_PRESS, O_SECONDS };
+
+static const opt_t options[] = {
+    OPT_HELP_ROW(O_HELP),
+    {O_DOMAIN, "domain", OPT_ARG, 0, "N", "the runtime's DDS domain, 0..230"},
+    {O_PRESS, "press", OPT_ARG, 0, "ID", "its press id (default press-1)"},
+    {O_SECONDS, "seconds", OPT_ARG, 0, "S", "take PressState samples for S seconds (default 10)"},
+    OPT_END_ROW,
+};
+
+static const opt_spec_t spec = {
+    "bench_sub",
+    "--domain N [--press ID] [--seconds S]",
+    "One extra PressState subscriber; one JSON object (samples, peak RSS).",
+    options,
+    NULL,
+    0};
 
 static double now_s(void)
 {
@@ -27,15 +46,26 @@ int main(int argc, char **argv)
     int domain = -1;
     double seconds = 10.0;
     const char *press = "press-1";
-    for (int i = 1; i < argc; i++) {
-        if (strcmp(argv[i], "--domain") == 0 && i + 1 < argc)
-            domain = atoi(argv[++i]);
-        else if (strcmp(argv[i], "--press") == 0 && i + 1 < argc)
-            press = argv[++i];
-        else if (strcmp(argv[i], "--seconds") == 0 && i + 1 < argc)
-            seconds = atof(argv[++i]);
-        else {
-            fprintf(stderr, "usage: bench_sub --domain N [--press ID] [--seconds S]\n");
+    opt_parser_t p;
+    opt_init(&p, &spec);
+    const char *v;
+    for (int id; (id = opt_next(&p, argc, argv, &v)) != OPT_END;) {
+        long long n = 0;
+        opt_err_t e = OPT_OK;
+        if (id == O_HELP) {
+            opt_print_help(&spec, stdout);
+            return 0;
+        } else if (id == O_DOMAIN) {
+            e = opt_arg_integer(&p, v, 0, 230, &n), domain = (int)n;
+        } else if (id == O_PRESS) {
+            press = v;
+        } else if (id == O_SECONDS) {
+            e = opt_arg_number(&p, v, 0, 1e6, &seconds);
+        } else {
+            e = p.e; /* OPT_ERROR */
+        }
+        if (e != OPT_OK) {
+            fprintf(stderr, "%s\n", p.err);
             return 2;
         }
     }

@@ -15,6 +15,25 @@
 #include <sys/resource.h>
 
 #include "client.h"
+#include "press/opt.h"
+
+enum { O_HELP, O_DOMAIN, O_PRESS, O_WINDOW_S };
+
+static const opt_t options[] = {
+    OPT_HELP_ROW(O_HELP),
+    {O_DOMAIN, "domain", OPT_ARG, 0, "N", "the runtime's DDS domain, 0..230"},
+    {O_PRESS, "press", OPT_ARG, 0, "ID", "its press id (default press-1)"},
+    {O_WINDOW_S, "window-s", OPT_ARG, 0, "S",
+     "the idle window and the one with the upload, 0.01..3600 s (default 1)"},
+    OPT_END_ROW,
+};
+
+static const opt_spec_t spec = {"bench_upload",
+                                "--domain N [--press ID] [--window-s S] FILE",
+                                "One profile upload timed to its ProfileStatus; one JSON object.",
+                                options,
+                                "exit codes: 0 ok, 2 usage, 3 no runtime answered",
+                                OPT_WORDS};
 
 /* The newest status, after waiting long enough for one written since the call (10 Hz). */
 static void fresh_status(client_t *c)
@@ -31,21 +50,36 @@ int main(int argc, char **argv)
     cc.domain = -1;
     double window_s = 1.0;
     const char *file = NULL;
-    int bad = 0;
-    for (int i = 1; i < argc; i++) {
-        if (strcmp(argv[i], "--domain") == 0 && i + 1 < argc)
-            cc.domain = atoi(argv[++i]);
-        else if (strcmp(argv[i], "--press") == 0 && i + 1 < argc)
-            cc.press_id = argv[++i];
-        else if (strcmp(argv[i], "--window-s") == 0 && i + 1 < argc)
-            window_s = atof(argv[++i]);
-        else if (argv[i][0] != '-' && file == NULL)
-            file = argv[i];
-        else
-            bad = 1;
+    opt_parser_t p;
+    opt_init(&p, &spec);
+    const char *v;
+    for (int id; (id = opt_next(&p, argc, argv, &v)) != OPT_END;) {
+        long long n = 0;
+        opt_err_t e = OPT_OK;
+        if (id == O_HELP) {
+            opt_print_help(&spec, stdout);
+            return 0;
+        } else if (id == O_DOMAIN) {
+            e = opt_arg_integer(&p, v, 0, 230, &n), cc.domain = (int)n;
+        } else if (id == O_PRESS) {
+            cc.press_id = v;
+        } else if (id == O_WINDOW_S) {
+            e = opt_arg_number(&p, v, 0.01, 3600, &window_s);
+        } else if (id == OPT_WORD && file == NULL) {
+            file = v;
+        } else if (id == OPT_WORD) {
+            fprintf(stderr, "bench_upload: one FILE, not also %s\n", v);
+            return 2;
+        } else {
+            e = p.e; /* OPT_ERROR */
+        }
+        if (e != OPT_OK) {
+            fprintf(stderr, "%s\n", p.err);
+            return 2;
+        }
     }
-    if (bad || file == NULL) {
-        fprintf(stderr, "usage: bench_upload --domain N [--press ID] [--window-s S] FILE\n");
+    if (file == NULL) {
+        fprintf(stderr, "bench_upload: no FILE to upload (see bench_upload --help)\n");
         return 2;
     }
     static client_t c;
