@@ -26,6 +26,7 @@
 
 #include <cjson/cJSON.h>
 
+#include "press/opt.h"
 #include "press_dds.h"
 
 #define STROKE_M       0.2
@@ -340,6 +341,41 @@ static void publish(fake_t *f, double t_s, bool with_status)
     dds_write(f->wr_status, &r);
 }
 
+enum {
+    O_HELP,
+    O_DOMAIN,
+    O_RESERVE_DOMAIN,
+    O_PRESS,
+    O_NO_ANSWER,
+    O_ANSWER_DELAY_MS,
+    O_EXIT_AFTER,
+    O_HOLD_DOMAIN,
+    O_ALARM_FLOOD,
+};
+
+static const opt_t options[] = {
+    OPT_HELP_ROW(O_HELP),
+    {O_DOMAIN, "domain", OPT_ARG, 0, "N", "publish on DDS domain N, 0..230"},
+    {O_RESERVE_DOMAIN, "reserve-domain", OPT_FLAG, 0, NULL,
+     "take a free domain id (pdds_domain_reserve) and print\n\"fake_runtime: domain N\""},
+    {O_PRESS, "press", OPT_ARG, 0, "ID", "the press id (default press-1)"},
+    {O_NO_ANSWER, "no-answer", OPT_FLAG, 0, NULL, "answer no command and no upload"},
+    {O_ANSWER_DELAY_MS, "answer-delay-ms", OPT_ARG, 0, "MS", "answer this much later, 0..600000"},
+    {O_EXIT_AFTER, "exit-after", OPT_ARG, 0, "S", "exit after S seconds (default 120)"},
+    {O_HOLD_DOMAIN, "hold-domain", OPT_FLAG, 0, NULL, "only hold the reserved id (no DDS at all)"},
+    {O_ALARM_FLOOD, "alarm-flood", OPT_FLAG, 0, NULL,
+     "16 warnings with 250-character messages at start"},
+    OPT_END_ROW,
+};
+
+static const opt_spec_t spec = {
+    "fake_runtime",
+    "(--domain N | --reserve-domain) [options]",
+    "A stand-in for press-runtime (and the plant's PlantTruth) for the bridge's protocol tests.",
+    options,
+    NULL,
+    0};
+
 int main(int argc, char **argv)
 {
     fake_t f;
@@ -352,26 +388,46 @@ int main(int argc, char **argv)
     int domain = -1, lock_fd = -1;
     double exit_after_s = 120.0;
     bool hold_only = false, alarm_flood = false;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : "";
-        if (strcmp(a, "--domain") == 0)
-            domain = atoi(v), i++;
-        else if (strcmp(a, "--reserve-domain") == 0)
+    opt_parser_t p;
+    opt_init(&p, &spec);
+    const char *v;
+    for (int id; (id = opt_next(&p, argc, argv, &v)) != OPT_END;) {
+        long long n = 0;
+        opt_err_t e = OPT_OK;
+        switch (id) {
+        case O_HELP:
+            opt_print_help(&spec, stdout);
+            return 0;
+        case O_DOMAIN:
+            e = opt_arg_integer(&p, v, 0, 230, &n), domain = (int)n;
+            break;
+        case O_RESERVE_DOMAIN:
             domain = pdds_domain_reserve(1, 99, &lock_fd);
-        else if (strcmp(a, "--press") == 0)
-            pdds_strlcpy(f.press_id, v, sizeof f.press_id), i++;
-        else if (strcmp(a, "--no-answer") == 0)
+            break;
+        case O_PRESS:
+            pdds_strlcpy(f.press_id, v, sizeof f.press_id);
+            break;
+        case O_NO_ANSWER:
             f.answer = false;
-        else if (strcmp(a, "--answer-delay-ms") == 0)
-            f.answer_delay_ms = atoi(v), i++;
-        else if (strcmp(a, "--alarm-flood") == 0)
+            break;
+        case O_ANSWER_DELAY_MS:
+            e = opt_arg_integer(&p, v, 0, 600000, &n), f.answer_delay_ms = (int)n;
+            break;
+        case O_ALARM_FLOOD:
             alarm_flood = true;
-        else if (strcmp(a, "--hold-domain") == 0)
+            break;
+        case O_HOLD_DOMAIN:
             hold_only = true;
-        else if (strcmp(a, "--exit-after") == 0)
-            exit_after_s = atof(v), i++;
-        else {
-            fprintf(stderr, "fake_runtime: unknown option %s\n", a);
+            break;
+        case O_EXIT_AFTER:
+            e = opt_arg_number(&p, v, 0, 86400, &exit_after_s);
+            break;
+        default: /* OPT_ERROR */
+            e = p.e;
+            break;
+        }
+        if (e != OPT_OK) {
+            fprintf(stderr, "%s\n", p.err);
             return 2;
         }
     }
