@@ -40,6 +40,8 @@
 #define BRIDGE_REASONS_MAX 4096 /* ProfileStatus.reasons kept per status (truncated) */
 #define BRIDGE_PENDING_MAX 16   /* commands and uploads waiting for the runtime at once */
 
+#define BRIDGE_PRESSES_MAX PDDS_MAX_PRESSES /* presses one bridge serves (--press, repeatable) */
+
 #define BRIDGE_ORIGIN_LEN       256 /* one --allow-origin entry, bytes */
 #define BRIDGE_ALLOW_ORIGIN_MAX 8   /* --allow-origin entries */
 
@@ -65,7 +67,9 @@ typedef enum bridge_err {
 const char *bridge_strerror(bridge_err_t e);
 
 typedef struct bridge_config {
-    char press_id[33];
+    char press_id[33]; /* the first --press: the press of a request that names none */
+    char presses[BRIDGE_PRESSES_MAX][33]; /* every press served, in --press order */
+    int n_presses;
     int domain;
     char listen[128];       /* civetweb listening_ports, e.g. "127.0.0.1:8080" (":0" = any) */
     char web_root[1024];    /* hmi-bridge/web of the source tree unless --web-root */
@@ -171,24 +175,35 @@ typedef struct bridge_cmd_result {
 
 typedef struct bridge_pending {
     bool in_use, done, is_upload;
+    int press; /* index of the press it was sent to */
     uint32_t seq;
     char name[65];
     bridge_cmd_result_t cmd;
     bridge_profile_rec_t *profile; /* the requester's record, filled by the DDS thread */
 } bridge_pending_t;
 
-typedef struct bridge_dds {
-    const bridge_config_t *cfg;
-    dds_entity_t pp, rd_state, rd_status, rd_alarm, rd_pstatus, rd_truth, rd_result;
-    dds_entity_t wr_cmd, wr_upload, waitset;
-    char client_id[33];
-    pthread_t thread;
-    bool running;
-    pthread_mutex_t lock; /* guards view, trace, pending, next_seq */
-    pthread_cond_t answered;
+/* What the bridge keeps of one press it serves (guarded by bridge_dds_t.lock). */
+typedef struct bridge_press {
+    char id[33];
     bridge_view_t view;
     bridge_trace_point_t trace[BRIDGE_TRACE_LEN];
     uint64_t trace_head; /* points written in all; the newest is trace[(head - 1) % LEN] */
+} bridge_press_t;
+
+typedef struct bridge_dds {
+    const bridge_config_t *cfg;
+    dds_entity_t pp, rd_state, rd_status, rd_alarm, rd_pstatus, rd_truth, rd_result;
+    dds_entity_t waitset;
+    /* One PressCommand and one ProfileUpload writer per press (in its partition alone under
+     * DDS Security). */
+    dds_entity_t wr_cmd[BRIDGE_PRESSES_MAX], wr_upload[BRIDGE_PRESSES_MAX];
+    char client_id[33];
+    pthread_t thread;
+    bool running;
+    pthread_mutex_t lock; /* guards press[], pending, next_seq */
+    pthread_cond_t answered;
+    int n_presses; /* cfg->presses, in that order: press[0] is the default */
+    bridge_press_t press[BRIDGE_PRESSES_MAX];
     bridge_pending_t pending[BRIDGE_PENDING_MAX];
     uint32_t next_seq;
 } bridge_dds_t;
@@ -198,28 +213,49 @@ typedef struct bridge_dds {
 bridge_err_t bridge_dds_init(bridge_dds_t *d, const bridge_config_t *cfg);
 void bridge_dds_fini(bridge_dds_t *d);
 
+/* Every function below that takes `press` addresses the press with that index (0 ..
+ * n_presses - 1, in --press order); the state of one press never enters another's view. */
+
+/* The index of the press with this id, or -1 when the bridge does not serve it. An empty or
+ * NULL id is the default press, 0. */
+int bridge_dds_press_index(const bridge_dds_t *d, const char *press_id);
+
 /* Copies the latest view (and up to max_points trace points newer than *trace_from, advancing
  * it; pass NULL points to skip the trace). Returns the number of points copied. */
-int bridge_dds_snapshot(bridge_dds_t *d, bridge_view_t *out, bridge_trace_point_t *points,
-                        int max_points, uint64_t *trace_from);
+int bridge_dds_snapshot(bridge_dds_t *d, int press, bridge_view_t *out,
+                        bridge_trace_point_t *points, int max_points, uint64_t *trace_from);
 
 /* Copies up to max_points trace points from *trace_from on, oldest first, and advances it (a
  * per-client cursor). *lost: points the ring overwrote before this client read them. */
-int bridge_dds_trace(bridge_dds_t *d, bridge_trace_point_t *points, int max_points,
+int bridge_dds_trace(bridge_dds_t *d, int press, bridge_trace_point_t *points, int max_points,
                      uint64_t *trace_from, uint64_t *lost);
 /* Points written in all (the cursor of the newest point + 1). */
-uint64_t bridge_dds_trace_head(bridge_dds_t *d);
+uint64_t bridge_dds_trace_head(bridge_dds_t *d, int press);
 
-/* Sends a PressCommand and waits for the CommandResult with the same client_id and seq.
- * BRIDGE_E_NO_RUNTIME / BRIDGE_E_TIMEOUT when nothing answers within timeout_ms; BRIDGE_E_BUSY
- * when BRIDGE_PENDING_MAX requests already wait. */
-bridge_err_t bridge_dds_command(bridge_dds_t *d, const bridge_cmd_t *cmd, int timeout_ms,
+/* One line per served press for a press selector: its axis state and alarms at a glance. */
+typedef struct bridge_press_summary {
+    char id[33];
+    bool have_status;     /* a RuntimeStatus was seen */
+    double status_age_s;  /* since the newest one (monotonic) */
+    press_AxisState axis; /* from it */
+    bool homed;
+    uint32_t stroke_count;
+    uint32_t active_alarms; /* its n_alarms: alarms active now */
+} bridge_press_summary_t;
+
+/* Fills out[0 .. n_presses - 1]; returns n_presses. */
+int bridge_dds_summaries(bridge_dds_t *d, bridge_press_summary_t out[BRIDGE_PRESSES_MAX]);
+
+/* Sends a PressCommand to the press and waits for the CommandResult with the same client_id
+ * and seq from that press's runtime. BRIDGE_E_NO_RUNTIME / BRIDGE_E_TIMEOUT when nothing
+ * answers within timeout_ms; BRIDGE_E_BUSY when BRIDGE_PENDING_MAX requests already wait. */
+bridge_err_t bridge_dds_command(bridge_dds_t *d, int press, const bridge_cmd_t *cmd, int timeout_ms,
                                 bridge_cmd_result_t *out);
 
-/* Sends a ProfileUpload (the JSON text as given) and waits for the ProfileStatus with the same
- * name, client_id and seq. */
-bridge_err_t bridge_dds_upload(bridge_dds_t *d, const char *name, const char *text, bool activate,
-                               int timeout_ms, bridge_profile_rec_t *out);
+/* Sends a ProfileUpload (the JSON text as given) to the press and waits for the ProfileStatus
+ * with the same name, client_id and seq. */
+bridge_err_t bridge_dds_upload(bridge_dds_t *d, int press, const char *name, const char *text,
+                               bool activate, int timeout_ms, bridge_profile_rec_t *out);
 
 /* ---- The state a command leads to (bridge_wait.c) ----------------------------------------- */
 
@@ -234,7 +270,7 @@ typedef struct bridge_state_wait {
 
 /* After an accepted command: waits up to timeout_ms for the axis state the command leads to
  * (see bridge_wait.c), ErrorStop on the way, or the timeout. */
-void bridge_wait_state(bridge_dds_t *d, press_CommandKind kind, int timeout_ms,
+void bridge_wait_state(bridge_dds_t *d, int press, press_CommandKind kind, int timeout_ms,
                        bridge_state_wait_t *out);
 
 /* ---- JSON (bridge_json.c: pure, no DDS calls, no I/O) -------------------------------------- */
@@ -275,6 +311,15 @@ struct cJSON *bridge_cmd_result_json(const bridge_cmd_t *cmd, const bridge_cmd_r
  * state_after_s (nothing when the command has no target). */
 void bridge_state_wait_json(struct cJSON *o, const bridge_state_wait_t *w);
 
+/* The press list of /api/status and of every /ws frame: [{press_id, axis_state (null without a
+ * status), homed, stroke_count, active_alarms, status_age_s}...] in --press order. */
+struct cJSON *bridge_presses_json(const bridge_press_summary_t *p, int n);
+
+/* Whether a /ws client message is {"op": "select", "press": ID}: 1 and the id (1..32
+ * characters) in press, 0 when it is another message, -1 with a message when it is a select
+ * without a valid press string. */
+int bridge_ws_select(const char *data, size_t len, char press[33], char *msg, size_t msg_len);
+
 /* The tonnage view's envelope: capacity cfg_capacity_N(h) over n heights from the top of the
  * stroke down to near BDC, the rated force, and the config's workpiece curve. */
 struct cJSON *bridge_capacity_json(const cfg_press_t *c, const char *source, int n);
@@ -305,6 +350,8 @@ typedef struct bridge_client {
     uint64_t trace_from; /* this client's trace cursor (bridge_dds_trace): a dropped frame's
                           * points go out with the next frame written */
     uint64_t trace_sent, trace_lost;
+    int press;           /* the press this client shows (/ws?press=ID, {"op":"select"}) */
+    uint32_t select_gen; /* bumped by each select: a trace read for the press before is dropped */
     struct bridge_stream *stream;
 } bridge_client_t;
 

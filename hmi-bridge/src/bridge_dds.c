@@ -1,7 +1,14 @@
 /* bridge_dds: the bridge's DDS side. One thread waits on a waitset (no listeners: the data is
  * taken on this thread, never inside a writer's dds_write or on Cyclone's receive thread), takes
- * every sample, keeps the latest view and a short trace for the plots, and completes the
- * commands and uploads that HTTP threads are waiting for. */
+ * every sample, keeps the latest view and a short trace for the plots of each press it serves
+ * (samples are sorted by their press_id; those of other presses are dropped), and completes the
+ * commands and uploads that HTTP threads are waiting for.
+ *
+ * Several presses: the readers take every press's samples (under DDS Security they are in the
+ * partitions of all the presses served); each press has its own PressCommand and ProfileUpload
+ * writer, which under security is in that press's partition only, so a command for one press is
+ * not even delivered to another press's runtime (on an open domain every runtime receives it and
+ * ignores a press_id that is not its own). */
 #include <errno.h>
 #include <math.h>
 #include <stdio.h>
@@ -23,9 +30,23 @@ double bridge_now_s(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-static bool ours(const bridge_dds_t *d, const char *press_id)
+/* The served press a sample belongs to, or NULL. */
+static bridge_press_t *ours(bridge_dds_t *d, const char *press_id)
 {
-    return strcmp(press_id, d->cfg->press_id) == 0;
+    for (int k = 0; k < d->n_presses; k++)
+        if (strcmp(press_id, d->press[k].id) == 0)
+            return &d->press[k];
+    return NULL;
+}
+
+int bridge_dds_press_index(const bridge_dds_t *d, const char *press_id)
+{
+    if (press_id == NULL || press_id[0] == '\0')
+        return 0;
+    for (int k = 0; k < d->n_presses; k++)
+        if (strcmp(press_id, d->press[k].id) == 0)
+            return k;
+    return -1;
 }
 
 static void take_state(bridge_dds_t *d)
@@ -38,14 +59,15 @@ static void take_state(bridge_dds_t *d)
         buf[i] = &s[i];
     dds_return_t n = dds_take(d->rd_state, buf, si, N, N);
     for (int i = 0; i < n; i++) {
-        if (!si[i].valid_data || !ours(d, s[i].press_id))
+        bridge_press_t *pr = si[i].valid_data ? ours(d, s[i].press_id) : NULL;
+        if (pr == NULL)
             continue;
         pthread_mutex_lock(&d->lock);
-        d->view.state = s[i];
-        d->view.have_state = true;
-        d->view.state_rx_s = bridge_now_s();
-        d->view.version++;
-        bridge_trace_point_t *p = &d->trace[d->trace_head % BRIDGE_TRACE_LEN];
+        pr->view.state = s[i];
+        pr->view.have_state = true;
+        pr->view.state_rx_s = bridge_now_s();
+        pr->view.version++;
+        bridge_trace_point_t *p = &pr->trace[pr->trace_head % BRIDGE_TRACE_LEN];
         p->cycle = s[i].cycle;
         p->t_s = s[i].time_s;
         p->h_cmd_m = s[i].ram_height_cmd_m;
@@ -53,9 +75,9 @@ static void take_state(bridge_dds_t *d)
         p->tau_ff_Nm = s[i].motor_torque_ff_Nm;
         p->tau_act_Nm = s[i].motor_torque_act_Nm;
         p->force_est_N = s[i].force_est_N;
-        p->force_act_N = d->view.have_truth ? d->view.truth.forming_force_N : NAN;
-        p->force_h_m = d->view.have_truth ? d->view.truth.ram_height_m : NAN;
-        d->trace_head++;
+        p->force_act_N = pr->view.have_truth ? pr->view.truth.forming_force_N : NAN;
+        p->force_h_m = pr->view.have_truth ? pr->view.truth.ram_height_m : NAN;
+        pr->trace_head++;
         pthread_mutex_unlock(&d->lock);
     }
 }
@@ -70,12 +92,13 @@ static void take_truth(bridge_dds_t *d)
         buf[i] = &s[i];
     dds_return_t n = dds_take(d->rd_truth, buf, si, N, N);
     for (int i = 0; i < n; i++) {
-        if (!si[i].valid_data || !ours(d, s[i].press_id))
+        bridge_press_t *pr = si[i].valid_data ? ours(d, s[i].press_id) : NULL;
+        if (pr == NULL)
             continue;
         pthread_mutex_lock(&d->lock);
-        d->view.truth = s[i];
-        d->view.have_truth = true;
-        d->view.truth_rx_s = bridge_now_s();
+        pr->view.truth = s[i];
+        pr->view.have_truth = true;
+        pr->view.truth_rx_s = bridge_now_s();
         pthread_mutex_unlock(&d->lock);
     }
 }
@@ -90,13 +113,14 @@ static void take_status(bridge_dds_t *d)
         buf[i] = &s[i];
     dds_return_t n = dds_take(d->rd_status, buf, si, N, N);
     for (int i = 0; i < n; i++) {
-        if (!si[i].valid_data || !ours(d, s[i].press_id))
+        bridge_press_t *pr = si[i].valid_data ? ours(d, s[i].press_id) : NULL;
+        if (pr == NULL)
             continue;
         pthread_mutex_lock(&d->lock);
-        d->view.status = s[i];
-        d->view.have_status = true;
-        d->view.status_rx_s = bridge_now_s();
-        d->view.version++;
+        pr->view.status = s[i];
+        pr->view.have_status = true;
+        pr->view.status_rx_s = bridge_now_s();
+        pr->view.version++;
         pthread_mutex_unlock(&d->lock);
     }
 }
@@ -113,17 +137,18 @@ static void take_alarms(bridge_dds_t *d)
     while ((n = dds_take(d->rd_alarm, buf, si, N, N)) > 0) {
         pthread_mutex_lock(&d->lock);
         for (int i = 0; i < n; i++) {
-            if (!si[i].valid_data || !ours(d, s[i].press_id))
+            bridge_press_t *pr = si[i].valid_data ? ours(d, s[i].press_id) : NULL;
+            if (pr == NULL)
                 continue;
-            bridge_alarm_rec_t *a = &d->view.alarms[d->view.n_alarms % BRIDGE_ALARMS_KEPT];
+            bridge_alarm_rec_t *a = &pr->view.alarms[pr->view.n_alarms % BRIDGE_ALARMS_KEPT];
             a->seq = s[i].seq;
             a->cycle = s[i].cycle;
             a->code = s[i].code;
             a->severity = (int)s[i].severity;
             a->active = s[i].active;
             pdds_strlcpy(a->message, s[i].message, sizeof a->message);
-            d->view.n_alarms++;
-            d->view.version++;
+            pr->view.n_alarms++;
+            pr->view.version++;
         }
         pthread_mutex_unlock(&d->lock);
     }
@@ -148,15 +173,16 @@ static void take_profile_status(bridge_dds_t *d)
     /* ProfileStatus carries an unbounded string: take with a loan. */
     while ((n = dds_take(d->rd_pstatus, buf, &si, 1, 1)) > 0) {
         const press_ProfileStatus *s = buf[0];
-        if (si.valid_data && ours(d, s->press_id)) {
+        bridge_press_t *pr = si.valid_data ? ours(d, s->press_id) : NULL;
+        if (pr != NULL) {
             pthread_mutex_lock(&d->lock);
-            copy_profile_status(&d->view.profile, s);
-            d->view.version++;
+            copy_profile_status(&pr->view.profile, s);
+            pr->view.version++;
             if (strcmp(s->client_id, d->client_id) == 0) {
                 for (int i = 0; i < BRIDGE_PENDING_MAX; i++) {
                     bridge_pending_t *p = &d->pending[i];
                     if (p->in_use && !p->done && p->is_upload && p->seq == s->seq &&
-                        strcmp(p->name, s->name) == 0) {
+                        &d->press[p->press] == pr && strcmp(p->name, s->name) == 0) {
                         copy_profile_status(p->profile, s);
                         p->done = true;
                         pthread_cond_broadcast(&d->answered);
@@ -182,12 +208,14 @@ static void take_results(bridge_dds_t *d)
     while ((n = dds_take(d->rd_result, buf, si, N, N)) > 0) {
         pthread_mutex_lock(&d->lock);
         for (int i = 0; i < n; i++) {
-            if (!si[i].valid_data || !ours(d, s[i].press_id) ||
-                strcmp(s[i].client_id, d->client_id) != 0)
+            bridge_press_t *pr = si[i].valid_data ? ours(d, s[i].press_id) : NULL;
+            if (pr == NULL || strcmp(s[i].client_id, d->client_id) != 0)
                 continue;
+            /* Only the addressed press's runtime answers a request. */
             for (int k = 0; k < BRIDGE_PENDING_MAX; k++) {
                 bridge_pending_t *p = &d->pending[k];
-                if (p->in_use && !p->done && !p->is_upload && p->seq == s[i].seq) {
+                if (p->in_use && !p->done && !p->is_upload && p->seq == s[i].seq &&
+                    &d->press[p->press] == pr) {
                     p->cmd.seq = s[i].seq;
                     p->cmd.accepted = s[i].accepted;
                     pdds_strlcpy(p->cmd.reason, s[i].reason, sizeof p->cmd.reason);
@@ -231,6 +259,9 @@ bridge_err_t bridge_dds_init(bridge_dds_t *d, const bridge_config_t *cfg)
 {
     memset(d, 0, sizeof *d);
     d->cfg = cfg;
+    d->n_presses = cfg->n_presses;
+    for (int k = 0; k < d->n_presses; k++)
+        pdds_strlcpy(d->press[k].id, cfg->presses[k], sizeof d->press[k].id);
     snprintf(d->client_id, sizeof d->client_id, "hmi-bridge-%ld", (long)getpid());
     d->pp = pdds_participant(cfg->domain);
     if (d->pp < 0) {
@@ -243,10 +274,9 @@ bridge_err_t bridge_dds_init(bridge_dds_t *d, const bridge_config_t *cfg)
         pdds_topic_t t;
         bool reader;
     } ents[] = {
-        {&d->rd_state, PDDS_PRESS_STATE, true},  {&d->rd_status, PDDS_RUNTIME_STATUS, true},
-        {&d->rd_alarm, PDDS_ALARM, true},        {&d->rd_pstatus, PDDS_PROFILE_STATUS, true},
-        {&d->rd_truth, PDDS_PLANT_TRUTH, true},  {&d->rd_result, PDDS_COMMAND_RESULT, true},
-        {&d->wr_cmd, PDDS_PRESS_COMMAND, false}, {&d->wr_upload, PDDS_PROFILE_UPLOAD, false},
+        {&d->rd_state, PDDS_PRESS_STATE, true}, {&d->rd_status, PDDS_RUNTIME_STATUS, true},
+        {&d->rd_alarm, PDDS_ALARM, true},       {&d->rd_pstatus, PDDS_PROFILE_STATUS, true},
+        {&d->rd_truth, PDDS_PLANT_TRUTH, true}, {&d->rd_result, PDDS_COMMAND_RESULT, true},
     };
     d->waitset = dds_create_waitset(d->pp);
     if (d->waitset < 0)
@@ -261,6 +291,25 @@ bridge_err_t bridge_dds_init(bridge_dds_t *d, const bridge_config_t *cfg)
         }
         if (ents[i].reader && attach(d, *ents[i].e) < 0)
             goto err_dds;
+    }
+    /* The readers above are in every served press's partition (pdds_set_presses); each press's
+     * writers in its own, then the readers' set is restored for whatever is created later. */
+    for (int k = 0; k < d->n_presses; k++) {
+        const char *id = d->press[k].id;
+        pdds_set_press(id);
+        d->wr_cmd[k] = pdds_writer(d->pp, PDDS_PRESS_COMMAND);
+        d->wr_upload[k] = d->wr_cmd[k] < 0 ? d->wr_cmd[k] : pdds_writer(d->pp, PDDS_PROFILE_UPLOAD);
+        const char *ps[BRIDGE_PRESSES_MAX];
+        for (int j = 0; j < d->n_presses; j++)
+            ps[j] = d->press[j].id;
+        pdds_set_presses(ps, d->n_presses);
+        if (d->wr_cmd[k] < 0 || d->wr_upload[k] < 0) {
+            dds_return_t e = d->wr_cmd[k] < 0 ? d->wr_cmd[k] : d->wr_upload[k];
+            fprintf(stderr, "press-hmi-bridge: writer on %s for press %s: %s\n",
+                    pdds_topic_name(d->wr_cmd[k] < 0 ? PDDS_PRESS_COMMAND : PDDS_PROFILE_UPLOAD),
+                    id, dds_strretcode(e));
+            goto err_dds;
+        }
     }
     pthread_condattr_t ca;
     pthread_condattr_init(&ca);
@@ -297,55 +346,79 @@ void bridge_dds_fini(bridge_dds_t *d)
     pthread_cond_destroy(&d->answered);
 }
 
-int bridge_dds_snapshot(bridge_dds_t *d, bridge_view_t *out, bridge_trace_point_t *points,
-                        int max_points, uint64_t *trace_from)
+int bridge_dds_snapshot(bridge_dds_t *d, int press, bridge_view_t *out,
+                        bridge_trace_point_t *points, int max_points, uint64_t *trace_from)
 {
     int n = 0;
+    const bridge_press_t *pr = &d->press[press];
     pthread_mutex_lock(&d->lock);
-    *out = d->view;
+    *out = pr->view;
     out->now_s = bridge_now_s();
     if (points != NULL && trace_from != NULL) {
         uint64_t from = *trace_from;
         /* Points overwritten in the ring are gone; so are those beyond max_points (the oldest
          * are skipped: the newest matter most). */
-        if (d->trace_head - from > BRIDGE_TRACE_LEN)
-            from = d->trace_head - BRIDGE_TRACE_LEN;
-        if (d->trace_head - from > (uint64_t)max_points)
-            from = d->trace_head - (uint64_t)max_points;
-        for (uint64_t i = from; i < d->trace_head; i++)
-            points[n++] = d->trace[i % BRIDGE_TRACE_LEN];
-        *trace_from = d->trace_head;
+        if (pr->trace_head - from > BRIDGE_TRACE_LEN)
+            from = pr->trace_head - BRIDGE_TRACE_LEN;
+        if (pr->trace_head - from > (uint64_t)max_points)
+            from = pr->trace_head - (uint64_t)max_points;
+        for (uint64_t i = from; i < pr->trace_head; i++)
+            points[n++] = pr->trace[i % BRIDGE_TRACE_LEN];
+        *trace_from = pr->trace_head;
     }
     pthread_mutex_unlock(&d->lock);
     return n;
 }
 
-int bridge_dds_trace(bridge_dds_t *d, bridge_trace_point_t *points, int max_points,
+int bridge_dds_trace(bridge_dds_t *d, int press, bridge_trace_point_t *points, int max_points,
                      uint64_t *trace_from, uint64_t *lost)
 {
     int n = 0;
+    const bridge_press_t *pr = &d->press[press];
     pthread_mutex_lock(&d->lock);
     uint64_t from = *trace_from;
     *lost = 0;
     /* Oldest first, so that a client behind catches up in order; only points the ring has
      * overwritten are lost (counted, for the page to break its line there). */
-    if (d->trace_head - from > BRIDGE_TRACE_LEN) {
-        *lost = d->trace_head - BRIDGE_TRACE_LEN - from;
-        from = d->trace_head - BRIDGE_TRACE_LEN;
+    if (pr->trace_head - from > BRIDGE_TRACE_LEN) {
+        *lost = pr->trace_head - BRIDGE_TRACE_LEN - from;
+        from = pr->trace_head - BRIDGE_TRACE_LEN;
     }
-    for (; from < d->trace_head && n < max_points; from++)
-        points[n++] = d->trace[from % BRIDGE_TRACE_LEN];
+    for (; from < pr->trace_head && n < max_points; from++)
+        points[n++] = pr->trace[from % BRIDGE_TRACE_LEN];
     *trace_from = from;
     pthread_mutex_unlock(&d->lock);
     return n;
 }
 
-uint64_t bridge_dds_trace_head(bridge_dds_t *d)
+uint64_t bridge_dds_trace_head(bridge_dds_t *d, int press)
 {
     pthread_mutex_lock(&d->lock);
-    uint64_t h = d->trace_head;
+    uint64_t h = d->press[press].trace_head;
     pthread_mutex_unlock(&d->lock);
     return h;
+}
+
+int bridge_dds_summaries(bridge_dds_t *d, bridge_press_summary_t out[BRIDGE_PRESSES_MAX])
+{
+    double now = bridge_now_s();
+    pthread_mutex_lock(&d->lock);
+    for (int k = 0; k < d->n_presses; k++) {
+        const bridge_view_t *v = &d->press[k].view;
+        bridge_press_summary_t *o = &out[k];
+        memset(o, 0, sizeof *o);
+        pdds_strlcpy(o->id, d->press[k].id, sizeof o->id);
+        o->have_status = v->have_status;
+        if (v->have_status) {
+            o->status_age_s = now - v->status_rx_s;
+            o->axis = v->status.axis_state;
+            o->homed = v->status.homed;
+            o->stroke_count = v->status.stroke_count;
+            o->active_alarms = v->status.n_alarms;
+        }
+    }
+    pthread_mutex_unlock(&d->lock);
+    return d->n_presses;
 }
 
 /* Absolute CLOCK_MONOTONIC deadline timeout_ms from now. */
@@ -369,18 +442,33 @@ static int ms_left(const struct timespec *deadline)
 }
 
 /* Waits (up to the deadline) until the runtime's reader of `wr` and writer of the answer topic
- * are matched; an answer to a request sent earlier would be lost (both topics are volatile). */
-static bridge_err_t wait_runtime(dds_entity_t wr, dds_entity_t rd_answer,
-                                 const struct timespec *deadline)
+ * are matched; an answer to a request sent earlier would be lost (both topics are volatile).
+ * When the bridge serves several presses, matched endpoints may be another press's runtime (on
+ * an open domain every runtime is in the default partition), so it also waits for a
+ * RuntimeStatus of the addressed press: a press whose runtime is not up is told at once. */
+static bridge_err_t wait_runtime(bridge_dds_t *d, int press, dds_entity_t wr,
+                                 dds_entity_t rd_answer, const struct timespec *deadline)
 {
     if (pdds_wait_matched_writer(wr, 1, ms_left(deadline)) != DDS_RETCODE_OK ||
         pdds_wait_matched_reader(rd_answer, 1, ms_left(deadline)) != DDS_RETCODE_OK)
         return BRIDGE_E_NO_RUNTIME;
-    return BRIDGE_OK;
+    if (d->n_presses < 2)
+        return BRIDGE_OK;
+    const struct timespec step = {0, 20000000L}; /* 20 ms; RuntimeStatus comes at 10 Hz */
+    for (;;) {
+        pthread_mutex_lock(&d->lock);
+        bool seen = d->press[press].view.have_status;
+        pthread_mutex_unlock(&d->lock);
+        if (seen)
+            return BRIDGE_OK;
+        if (ms_left(deadline) <= 0)
+            return BRIDGE_E_NO_RUNTIME;
+        nanosleep(&step, NULL);
+    }
 }
 
 /* Takes a free pending slot (under the lock). */
-static bridge_pending_t *claim(bridge_dds_t *d, bool is_upload, const char *name)
+static bridge_pending_t *claim(bridge_dds_t *d, int press, bool is_upload, const char *name)
 {
     for (int i = 0; i < BRIDGE_PENDING_MAX; i++) {
         bridge_pending_t *p = &d->pending[i];
@@ -388,6 +476,7 @@ static bridge_pending_t *claim(bridge_dds_t *d, bool is_upload, const char *name
             memset(p, 0, sizeof *p);
             p->in_use = true;
             p->is_upload = is_upload;
+            p->press = press;
             p->seq = ++d->next_seq;
             pdds_strlcpy(p->name, name, sizeof p->name);
             return p;
@@ -407,23 +496,23 @@ static bridge_err_t await(bridge_dds_t *d, bridge_pending_t *p, const struct tim
     return BRIDGE_OK;
 }
 
-bridge_err_t bridge_dds_command(bridge_dds_t *d, const bridge_cmd_t *cmd, int timeout_ms,
+bridge_err_t bridge_dds_command(bridge_dds_t *d, int press, const bridge_cmd_t *cmd, int timeout_ms,
                                 bridge_cmd_result_t *out)
 {
     memset(out, 0, sizeof *out);
     struct timespec deadline = deadline_after(timeout_ms);
-    bridge_err_t rc = wait_runtime(d->wr_cmd, d->rd_result, &deadline);
+    bridge_err_t rc = wait_runtime(d, press, d->wr_cmd[press], d->rd_result, &deadline);
     if (rc != BRIDGE_OK)
         return rc;
     pthread_mutex_lock(&d->lock);
-    bridge_pending_t *p = claim(d, false, "");
+    bridge_pending_t *p = claim(d, press, false, "");
     pthread_mutex_unlock(&d->lock);
     if (p == NULL)
         return BRIDGE_E_BUSY;
 
     press_PressCommand c;
     memset(&c, 0, sizeof c);
-    pdds_strlcpy(c.press_id, d->cfg->press_id, sizeof c.press_id);
+    pdds_strlcpy(c.press_id, d->press[press].id, sizeof c.press_id);
     pdds_strlcpy(c.client_id, d->client_id, sizeof c.client_id);
     c.seq = p->seq;
     c.kind = cmd->kind;
@@ -431,7 +520,7 @@ bridge_err_t bridge_dds_command(bridge_dds_t *d, const bridge_cmd_t *cmd, int ti
     c.continuous = cmd->continuous;
     pdds_strlcpy(c.name, cmd->name, sizeof c.name);
     out->seq = c.seq;
-    dds_return_t w = dds_write(d->wr_cmd, &c);
+    dds_return_t w = dds_write(d->wr_cmd[press], &c);
 
     pthread_mutex_lock(&d->lock);
     rc = w < 0 ? BRIDGE_E_DDS : await(d, p, &deadline);
@@ -442,16 +531,16 @@ bridge_err_t bridge_dds_command(bridge_dds_t *d, const bridge_cmd_t *cmd, int ti
     return rc;
 }
 
-bridge_err_t bridge_dds_upload(bridge_dds_t *d, const char *name, const char *text, bool activate,
-                               int timeout_ms, bridge_profile_rec_t *out)
+bridge_err_t bridge_dds_upload(bridge_dds_t *d, int press, const char *name, const char *text,
+                               bool activate, int timeout_ms, bridge_profile_rec_t *out)
 {
     memset(out, 0, sizeof *out);
     struct timespec deadline = deadline_after(timeout_ms);
-    bridge_err_t rc = wait_runtime(d->wr_upload, d->rd_pstatus, &deadline);
+    bridge_err_t rc = wait_runtime(d, press, d->wr_upload[press], d->rd_pstatus, &deadline);
     if (rc != BRIDGE_OK)
         return rc;
     pthread_mutex_lock(&d->lock);
-    bridge_pending_t *p = claim(d, true, name);
+    bridge_pending_t *p = claim(d, press, true, name);
     if (p != NULL)
         p->profile = out;
     pthread_mutex_unlock(&d->lock);
@@ -460,14 +549,14 @@ bridge_err_t bridge_dds_upload(bridge_dds_t *d, const char *name, const char *te
 
     press_ProfileUpload u;
     memset(&u, 0, sizeof u);
-    pdds_strlcpy(u.press_id, d->cfg->press_id, sizeof u.press_id);
+    pdds_strlcpy(u.press_id, d->press[press].id, sizeof u.press_id);
     pdds_strlcpy(u.name, name, sizeof u.name);
     pdds_strlcpy(u.client_id, d->client_id, sizeof u.client_id);
     u.seq = p->seq;
     u.activate = activate;
     u.text = (char *)text; /* the writer serialises it; it is not modified */
     out->seq = u.seq;
-    dds_return_t w = dds_write(d->wr_upload, &u);
+    dds_return_t w = dds_write(d->wr_upload[press], &u);
 
     pthread_mutex_lock(&d->lock);
     rc = w < 0 ? BRIDGE_E_DDS : await(d, p, &deadline);

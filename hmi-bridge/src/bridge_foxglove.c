@@ -9,7 +9,11 @@
  * copies the bridge's latest view (bridge_dds_snapshot) and sends what is new on the channels it
  * subscribed; a slow client only slows its own thread (it then skips PressState samples: each
  * tick sends the newest). Client messages larger than BRIDGE_WS_MSG_MAX, binary or malformed
- * ones close the connection with a reason, like the /ws stream. */
+ * ones close the connection with a reason, like the /ws stream.
+ *
+ * A bridge that serves several presses advertises the four channels of each: press K (0-based,
+ * in --press order) has the channel ids 4K + 1 .. 4K + 4, topics <press_id>/PressState ...; the
+ * first press's ids are those of a one-press bridge. */
 #include "bridge_foxglove.h"
 
 #include <math.h>
@@ -35,9 +39,9 @@ typedef struct fg_client {
     pthread_t thread;
     bool started;
     atomic_bool open;
-    pthread_mutex_t lock;         /* guards sub_id (on_data writes, the sender reads) */
-    int64_t sub_id[CH_COUNT + 1]; /* -1: not subscribed */
-    pthread_mutex_t write_lock;   /* civetweb: one writer at a time per connection */
+    pthread_mutex_t lock; /* guards sub_id (on_data writes, the sender reads) */
+    int64_t sub_id[BRIDGE_PRESSES_MAX][CH_COUNT + 1]; /* per press and channel; -1: none */
+    pthread_mutex_t write_lock; /* civetweb: one writer at a time per connection */
 } fg_client_t;
 
 static struct {
@@ -223,6 +227,12 @@ static int send_message(fg_client_t *c, int64_t sub, cJSON *o)
     return w > 0 ? 0 : -1;
 }
 
+/* The channel id of channel ch (CH_STATE ..) of press k, and back. */
+static int channel_id(int k, int ch)
+{
+    return k * CH_COUNT + ch;
+}
+
 static void send_hello(fg_client_t *c)
 {
     const char *press = fg.cfg->press_id;
@@ -234,6 +244,11 @@ static void send_hello(fg_client_t *c)
     cJSON_AddItemToArray(enc, cJSON_CreateString("json"));
     cJSON *meta = cJSON_AddObjectToObject(info, "metadata");
     cJSON_AddStringToObject(meta, "press_id", press);
+    char list[BRIDGE_PRESSES_MAX * 34] = "";
+    for (int k = 0; k < fg.cfg->n_presses; k++)
+        snprintf(list + strlen(list), sizeof list - strlen(list), "%s%s", k ? "," : "",
+                 fg.cfg->presses[k]);
+    cJSON_AddStringToObject(meta, "presses", list);
     char v[16];
     snprintf(v, sizeof v, "%u", (unsigned)press_CONTRACT_VERSION);
     cJSON_AddStringToObject(meta, "contract_version", v);
@@ -243,21 +258,69 @@ static void send_hello(fg_client_t *c)
     cJSON *adv = cJSON_CreateObject();
     cJSON_AddStringToObject(adv, "op", "advertise");
     cJSON *chs = cJSON_AddArrayToObject(adv, "channels");
-    for (int ch = 1; ch <= CH_COUNT; ch++) {
-        cJSON *o = cJSON_CreateObject();
-        char topic[80], schema_name[48];
-        snprintf(topic, sizeof topic, "%s/%s", press, ch_names[ch]);
-        snprintf(schema_name, sizeof schema_name, "press.%s", ch_names[ch]);
-        cJSON_AddNumberToObject(o, "id", ch);
-        cJSON_AddStringToObject(o, "topic", topic);
-        cJSON_AddStringToObject(o, "encoding", "json");
-        cJSON_AddStringToObject(o, "schemaName", schema_name);
-        cJSON_AddStringToObject(o, "schema", fg.schema[ch]);
-        cJSON_AddStringToObject(o, "schemaEncoding", "jsonschema");
-        cJSON_AddItemToArray(chs, o);
-    }
+    for (int k = 0; k < fg.cfg->n_presses; k++)
+        for (int ch = 1; ch <= CH_COUNT; ch++) {
+            cJSON *o = cJSON_CreateObject();
+            char topic[80], schema_name[48];
+            snprintf(topic, sizeof topic, "%s/%s", fg.cfg->presses[k], ch_names[ch]);
+            snprintf(schema_name, sizeof schema_name, "press.%s", ch_names[ch]);
+            cJSON_AddNumberToObject(o, "id", channel_id(k, ch));
+            cJSON_AddStringToObject(o, "topic", topic);
+            cJSON_AddStringToObject(o, "encoding", "json");
+            cJSON_AddStringToObject(o, "schemaName", schema_name);
+            cJSON_AddStringToObject(o, "schema", fg.schema[ch]);
+            cJSON_AddStringToObject(o, "schemaEncoding", "jsonschema");
+            cJSON_AddItemToArray(chs, o);
+        }
     send_text(c, adv);
     cJSON_Delete(adv);
+}
+
+/* What a client has been sent of one press. */
+typedef struct fg_seen {
+    uint64_t trace_from, last_cycle;
+    uint32_t alarms;
+    double status_rx;
+    bool first;
+} fg_seen_t;
+
+/* Sends what is new of press k on the channels the client subscribed. Returns 0, or -1 when a
+ * write failed. */
+static int send_press(fg_client_t *c, int k, fg_seen_t *seen, bridge_view_t *view,
+                      bridge_trace_point_t *pts)
+{
+    const char *id = fg.cfg->presses[k];
+    int n = bridge_dds_snapshot(fg.dds, k, view, pts, FOXGLOVE_TRACE_PER_TICK, &seen->trace_from);
+    if (seen->first) {
+        /* Alarms from now on (the /ws stream and the page show the history). */
+        seen->alarms = view->n_alarms;
+        seen->first = false;
+    }
+    int64_t sub[CH_COUNT + 1];
+    pthread_mutex_lock(&c->lock);
+    memcpy(sub, c->sub_id[k], sizeof sub);
+    pthread_mutex_unlock(&c->lock);
+    int rc = 0;
+    if (view->have_state && view->state.cycle != seen->last_cycle) {
+        seen->last_cycle = view->state.cycle;
+        if (sub[CH_STATE] >= 0)
+            rc |= send_message(c, sub[CH_STATE], msg_state(&view->state));
+    }
+    if (view->have_status && view->status_rx_s != seen->status_rx) {
+        seen->status_rx = view->status_rx_s;
+        if (sub[CH_STATUS] >= 0)
+            rc |= send_message(c, sub[CH_STATUS], msg_status(&view->status));
+    }
+    for (; seen->alarms < view->n_alarms; seen->alarms++) {
+        if (view->n_alarms - seen->alarms > BRIDGE_ALARMS_KEPT)
+            continue; /* overwritten in the ring before this client saw it */
+        if (sub[CH_ALARM] >= 0)
+            rc |= send_message(c, sub[CH_ALARM],
+                               msg_alarm(id, &view->alarms[seen->alarms % BRIDGE_ALARMS_KEPT]));
+    }
+    for (int i = 0; i < n && sub[CH_TRACE] >= 0; i++)
+        rc |= send_message(c, sub[CH_TRACE], msg_trace(id, &pts[i]));
+    return rc;
 }
 
 static void *sender(void *arg)
@@ -271,10 +334,9 @@ static void *sender(void *arg)
         return NULL;
     }
     send_hello(c);
-    uint64_t trace_from = 0, last_cycle = UINT64_MAX;
-    uint32_t alarms_seen = 0;
-    double status_rx = -1.0;
-    bool first = true;
+    fg_seen_t seen[BRIDGE_PRESSES_MAX];
+    for (int k = 0; k < BRIDGE_PRESSES_MAX; k++)
+        seen[k] = (fg_seen_t){.last_cycle = UINT64_MAX, .status_rx = -1.0, .first = true};
     const long period_ns = 1000000000L / FOXGLOVE_RATE_HZ;
     struct timespec next;
     clock_gettime(CLOCK_MONOTONIC, &next);
@@ -285,37 +347,9 @@ static void *sender(void *arg)
             next.tv_sec++;
         }
         clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, NULL);
-        int n = bridge_dds_snapshot(fg.dds, view, pts, FOXGLOVE_TRACE_PER_TICK, &trace_from);
-        if (first) {
-            /* Alarms from now on (the /ws stream and the page show the history). */
-            alarms_seen = view->n_alarms;
-            first = false;
-        }
-        int64_t sub[CH_COUNT + 1];
-        pthread_mutex_lock(&c->lock);
-        memcpy(sub, c->sub_id, sizeof sub);
-        pthread_mutex_unlock(&c->lock);
         int rc = 0;
-        if (view->have_state && view->state.cycle != last_cycle) {
-            last_cycle = view->state.cycle;
-            if (sub[CH_STATE] >= 0)
-                rc |= send_message(c, sub[CH_STATE], msg_state(&view->state));
-        }
-        if (view->have_status && view->status_rx_s != status_rx) {
-            status_rx = view->status_rx_s;
-            if (sub[CH_STATUS] >= 0)
-                rc |= send_message(c, sub[CH_STATUS], msg_status(&view->status));
-        }
-        for (; alarms_seen < view->n_alarms; alarms_seen++) {
-            if (view->n_alarms - alarms_seen > BRIDGE_ALARMS_KEPT)
-                continue; /* overwritten in the ring before this client saw it */
-            if (sub[CH_ALARM] >= 0)
-                rc |= send_message(
-                    c, sub[CH_ALARM],
-                    msg_alarm(fg.cfg->press_id, &view->alarms[alarms_seen % BRIDGE_ALARMS_KEPT]));
-        }
-        for (int i = 0; i < n && sub[CH_TRACE] >= 0; i++)
-            rc |= send_message(c, sub[CH_TRACE], msg_trace(fg.cfg->press_id, &pts[i]));
+        for (int k = 0; k < fg.cfg->n_presses && rc == 0; k++)
+            rc = send_press(c, k, &seen[k], view, pts);
         if (rc != 0)
             break; /* the connection failed: civetweb closes it */
     }
@@ -392,8 +426,9 @@ static void on_ready(struct mg_connection *conn, void *cbdata)
     }
     c->conn = conn;
     atomic_init(&c->open, true);
-    for (int i = 0; i <= CH_COUNT; i++)
-        c->sub_id[i] = -1;
+    for (int k = 0; k < BRIDGE_PRESSES_MAX; k++)
+        for (int i = 0; i <= CH_COUNT; i++)
+            c->sub_id[k][i] = -1;
     pthread_mutex_init(&c->lock, NULL);
     pthread_mutex_init(&c->write_lock, NULL);
     mg_set_user_connection_data(conn, c);
@@ -420,14 +455,16 @@ static int client_op(fg_client_t *c, const cJSON *m, char *why, size_t wn)
         {
             const cJSON *id = cJSON_GetObjectItemCaseSensitive(s, "id");
             const cJSON *ch = cJSON_GetObjectItemCaseSensitive(s, "channelId");
+            int n_ch = fg.cfg->n_presses * CH_COUNT;
             if (!cJSON_IsNumber(id) || !cJSON_IsNumber(ch) || id->valuedouble < 0 ||
-                id->valuedouble > 4294967295.0 || ch->valueint < 1 || ch->valueint > CH_COUNT) {
+                id->valuedouble > 4294967295.0 || ch->valueint < 1 || ch->valueint > n_ch) {
                 snprintf(why, wn, "subscription needs id in [0, 2^32) and channelId in [1, %d]",
-                         CH_COUNT);
+                         n_ch);
                 return -1;
             }
             pthread_mutex_lock(&c->lock);
-            c->sub_id[ch->valueint] = (int64_t)id->valuedouble;
+            c->sub_id[(ch->valueint - 1) / CH_COUNT][(ch->valueint - 1) % CH_COUNT + 1] =
+                (int64_t)id->valuedouble;
             pthread_mutex_unlock(&c->lock);
         }
         return 0;
@@ -441,9 +478,10 @@ static int client_op(fg_client_t *c, const cJSON *m, char *why, size_t wn)
         cJSON_ArrayForEach(i, ids)
         {
             pthread_mutex_lock(&c->lock);
-            for (int ch = 1; ch <= CH_COUNT; ch++)
-                if (cJSON_IsNumber(i) && c->sub_id[ch] == (int64_t)i->valuedouble)
-                    c->sub_id[ch] = -1;
+            for (int k = 0; k < BRIDGE_PRESSES_MAX; k++)
+                for (int ch = 1; ch <= CH_COUNT; ch++)
+                    if (cJSON_IsNumber(i) && c->sub_id[k][ch] == (int64_t)i->valuedouble)
+                        c->sub_id[k][ch] = -1;
             pthread_mutex_unlock(&c->lock);
         }
         return 0;

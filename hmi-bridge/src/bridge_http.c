@@ -1,5 +1,6 @@
 /* bridge_http: the HTTP side on civetweb. Static files from a fixed list (the page and the uPlot
- * files from hmi-bridge/web/node_modules), and the API:
+ * files from hmi-bridge/web/node_modules), and the API (each call addresses one press with
+ * ?press=ID, default the first --press; a press the bridge does not serve is 404):
  *   GET  /api/status     latest view, bridge counters
  *   GET  /api/capacity   tonnage envelope of the press in --config
  *   POST /api/command    {"command": ..., "strokes": N, "continuous": bool, "name": ...}
@@ -166,17 +167,40 @@ static int status_code_for(bridge_err_t e)
     }
 }
 
+/* The press a request addresses: ?press=ID, or the first --press when it names none. Returns 0
+ * and its index in *press, or the status already sent (404 for a press not served). */
+static int request_press(bridge_http_t *h, struct mg_connection *conn, int *press)
+{
+    const char *qs = mg_get_request_info(conn)->query_string;
+    char id[64] = "";
+    if (qs != NULL && mg_get_var(qs, strlen(qs), "press", id, sizeof id) < -1)
+        return send_error(conn, 400, "query parameter 'press' is too long (at most 32)");
+    *press = bridge_dds_press_index(h->dds, id);
+    if (*press >= 0)
+        return 0;
+    char list[BRIDGE_PRESSES_MAX * 35] = "";
+    for (int k = 0; k < h->cfg->n_presses; k++)
+        snprintf(list + strlen(list), sizeof list - strlen(list), "%s%s", k ? ", " : "",
+                 h->cfg->presses[k]);
+    return send_error(conn, 404, "press '%s' is not served by this bridge (it serves %s)", id,
+                      list);
+}
+
 static int h_status(struct mg_connection *conn, void *cbdata)
 {
     bridge_http_t *h = cbdata;
     int rc = check_request(conn, "GET");
-    if (rc != 0)
+    int press = 0;
+    if (rc != 0 || (rc = request_press(h, conn, &press)) != 0)
         return rc;
     static __thread bridge_view_t v; /* large; one per civetweb worker */
-    bridge_dds_snapshot(h->dds, &v, NULL, 0, NULL);
+    bridge_dds_snapshot(h->dds, press, &v, NULL, 0, NULL);
     cJSON *o = bridge_view_json(&v, NULL, 0);
     cJSON_ReplaceItemInObject(o, "type", cJSON_CreateString("status"));
-    cJSON_AddStringToObject(o, "press_id", h->cfg->press_id);
+    cJSON_AddStringToObject(o, "press_id", h->cfg->presses[press]);
+    bridge_press_summary_t sum[BRIDGE_PRESSES_MAX];
+    int n = bridge_dds_summaries(h->dds, sum);
+    cJSON_AddItemToObject(o, "presses", bridge_presses_json(sum, n));
     cJSON_AddNumberToObject(o, "domain", h->cfg->domain);
     cJSON_AddStringToObject(o, "client_id", h->dds->client_id);
     cJSON_AddStringToObject(o, "role", bridge_role_str(bridge_auth_role(h->cfg->auth, conn)));
@@ -205,7 +229,8 @@ static int h_command(struct mg_connection *conn, void *cbdata)
 {
     bridge_http_t *h = cbdata;
     int rc = check_request(conn, "POST");
-    if (rc != 0)
+    int press = 0;
+    if (rc != 0 || (rc = request_press(h, conn, &press)) != 0)
         return rc;
     char *body;
     size_t len;
@@ -218,17 +243,18 @@ static int h_command(struct mg_connection *conn, void *cbdata)
     if (e != BRIDGE_OK)
         return send_error(conn, 400, "%s", msg);
     bridge_cmd_result_t res;
-    e = bridge_dds_command(h->dds, &cmd, h->cfg->cmd_timeout_ms, &res);
+    e = bridge_dds_command(h->dds, press, &cmd, h->cfg->cmd_timeout_ms, &res);
     if (e != BRIDGE_OK)
         return send_error(conn, status_code_for(e), "%s: %s (press %s, domain %d, %d ms)",
-                          bridge_command_name(cmd.kind), bridge_strerror(e), h->cfg->press_id,
+                          bridge_command_name(cmd.kind), bridge_strerror(e), h->cfg->presses[press],
                           h->cfg->domain, h->cfg->cmd_timeout_ms);
     /* 409: the request was valid but the runtime refused it in its present state. An accepted
      * command's answer waits for the state it leads to (bridge_wait.c). */
     cJSON *o = bridge_cmd_result_json(&cmd, &res);
+    cJSON_AddStringToObject(o, "press_id", h->cfg->presses[press]);
     if (res.accepted && h->cfg->state_timeout_ms > 0) {
         bridge_state_wait_t w;
-        bridge_wait_state(h->dds, cmd.kind, h->cfg->state_timeout_ms, &w);
+        bridge_wait_state(h->dds, press, cmd.kind, h->cfg->state_timeout_ms, &w);
         bridge_state_wait_json(o, &w);
     }
     return send_json(conn, res.accepted ? 200 : 409, o);
@@ -238,7 +264,8 @@ static int h_profile(struct mg_connection *conn, void *cbdata)
 {
     bridge_http_t *h = cbdata;
     int rc = check_request(conn, "POST");
-    if (rc != 0)
+    int press = 0;
+    if (rc != 0 || (rc = request_press(h, conn, &press)) != 0)
         return rc;
     const char *qs = mg_get_request_info(conn)->query_string;
     char qname[128] = "", qact[16] = "";
@@ -264,18 +291,19 @@ static int h_profile(struct mg_connection *conn, void *cbdata)
         free(body);
         return send_error(conn, 500, "out of memory");
     }
-    e = bridge_dds_upload(h->dds, name, body, activate, h->cfg->upload_timeout_ms, res);
+    e = bridge_dds_upload(h->dds, press, name, body, activate, h->cfg->upload_timeout_ms, res);
     free(body);
     if (e != BRIDGE_OK) {
         free(res);
         return send_error(
             conn, status_code_for(e), "upload of '%s': %s (press %s, domain %d, %d ms)", name,
-            bridge_strerror(e), h->cfg->press_id, h->cfg->domain, h->cfg->upload_timeout_ms);
+            bridge_strerror(e), h->cfg->presses[press], h->cfg->domain, h->cfg->upload_timeout_ms);
     }
     /* 422: well-formed but the runtime's validation refused it; the reasons say why. */
     int status = res->accepted ? 200 : 422;
     cJSON *o = bridge_profile_json(res);
     cJSON_AddBoolToObject(o, "activate", activate);
+    cJSON_AddStringToObject(o, "press_id", h->cfg->presses[press]);
     free(res);
     return send_json(conn, status, o);
 }

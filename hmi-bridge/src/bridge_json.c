@@ -243,7 +243,7 @@ int bridge_ws_message(const char *data, size_t len, cJSON **reply, char *msg, si
             cJSON_AddItemToObject(r, "id", cJSON_Duplicate(id, true));
     } else {
         char m[128];
-        snprintf(m, sizeof m, "unknown op '%.40s' (known: ping)", op->valuestring);
+        snprintf(m, sizeof m, "unknown op '%.40s' (known: ping, select)", op->valuestring);
         cJSON_AddStringToObject(r, "type", "error");
         cJSON_AddStringToObject(r, "message", m);
     }
@@ -251,6 +251,27 @@ int bridge_ws_message(const char *data, size_t len, cJSON **reply, char *msg, si
     *reply = r;
     msg[0] = '\0';
     return 1;
+}
+
+int bridge_ws_select(const char *data, size_t len, char press[33], char *msg, size_t msg_len)
+{
+    char m[8];
+    cJSON *root = parse_bytes(data, len, m, sizeof m);
+    const cJSON *op = cJSON_GetObjectItemCaseSensitive(root, "op");
+    int r = 0;
+    if (cJSON_IsObject(root) && cJSON_IsString(op) && strcmp(op->valuestring, "select") == 0) {
+        const cJSON *p = cJSON_GetObjectItemCaseSensitive(root, "press");
+        size_t n = cJSON_IsString(p) ? strlen(p->valuestring) : 0;
+        if (n == 0 || n > 32) {
+            snprintf(msg, msg_len, "select needs \"press\": a press id of 1 to 32 characters");
+            r = -1;
+        } else {
+            pdds_strlcpy(press, p->valuestring, 33);
+            r = 1;
+        }
+    }
+    cJSON_Delete(root);
+    return r;
 }
 
 /* A number, or null when it is not finite (JSON has no infinity). */
@@ -377,6 +398,30 @@ cJSON *bridge_view_json(const bridge_view_t *v, const bridge_trace_point_t *pts,
     if (pts != NULL)
         cJSON_AddItemToObject(o, "trace", bridge_trace_json(pts, n_pts));
     return o;
+}
+
+cJSON *bridge_presses_json(const bridge_press_summary_t *p, int n)
+{
+    cJSON *a = cJSON_CreateArray();
+    for (int k = 0; k < n; k++) {
+        cJSON *o = cJSON_CreateObject();
+        cJSON_AddStringToObject(o, "press_id", p[k].id);
+        if (p[k].have_status) {
+            cJSON_AddStringToObject(o, "axis_state", bridge_axis_state_name(p[k].axis));
+            cJSON_AddBoolToObject(o, "homed", p[k].homed);
+            cJSON_AddNumberToObject(o, "stroke_count", p[k].stroke_count);
+            cJSON_AddNumberToObject(o, "active_alarms", p[k].active_alarms);
+            add_num(o, "status_age_s", p[k].status_age_s);
+        } else {
+            cJSON_AddNullToObject(o, "axis_state");
+            cJSON_AddBoolToObject(o, "homed", false);
+            cJSON_AddNullToObject(o, "stroke_count");
+            cJSON_AddNumberToObject(o, "active_alarms", 0);
+            cJSON_AddNullToObject(o, "status_age_s");
+        }
+        cJSON_AddItemToArray(a, o);
+    }
+    return a;
 }
 
 cJSON *bridge_trace_json(const bridge_trace_point_t *pts, int n_pts)

@@ -24,7 +24,9 @@ static void usage(FILE *f)
             "\n"
             "  --config FILE       press configuration (default $PRESS_CONFIG or "
             "config/press-50t.ini)\n"
-            "  --press ID          press id on DDS (default press-1)\n"
+            "  --press ID          press id on DDS (default press-1); repeatable, at most %d:\n"
+            "                      one bridge serves every press given, the first is the\n"
+            "                      default of a request without ?press=ID\n"
             "  --domain N          DDS domain (default $PRESS_DOMAIN or 0)\n"
             "  --listen ADDR:PORT  HTTP/WebSocket address (default 127.0.0.1:8080; port 0 = any)\n"
             "  --web-root DIR      the page's folder (default hmi-bridge/web of the source tree)\n"
@@ -41,7 +43,7 @@ static void usage(FILE *f)
             "  --state-timeout-ms MS  an accepted command's answer waits this long for the\n"
             "                      state it leads to (default 5000; 0 = answer at "
             "once)\n" PDDS_OPTIONS_HELP,
-            BRIDGE_MAX_CLIENTS_LIMIT, BRIDGE_ALLOW_ORIGIN_MAX);
+            BRIDGE_PRESSES_MAX, BRIDGE_MAX_CLIENTS_LIMIT, BRIDGE_ALLOW_ORIGIN_MAX);
     fputs("  --tls-cert FILE     HTTPS/WSS with this PEM (certificate and private key)\n"
           "  --auth-tokens FILE  login: lines `operator|viewer TOKEN [NAME]`; every API call and\n"
           "                      the WebSocket need a token (Authorization: Bearer TOKEN or\n"
@@ -93,10 +95,21 @@ static bridge_err_t parse_args(int argc, char **argv, bridge_config_t *c)
         bool ok = true;
         if (strcmp(a, "--config") == 0)
             pdds_strlcpy(c->config_path, v, sizeof c->config_path);
-        else if (strcmp(a, "--press") == 0)
-            ok = strlen(v) > 0 && strlen(v) <= 32 &&
-                 (pdds_strlcpy(c->press_id, v, sizeof c->press_id), true);
-        else if (strcmp(a, "--domain") == 0)
+        else if (strcmp(a, "--press") == 0) {
+            ok = strlen(v) > 0 && strlen(v) <= 32;
+            for (int k = 0; ok && k < c->n_presses; k++)
+                if (strcmp(c->presses[k], v) == 0) {
+                    fprintf(stderr, "press-hmi-bridge: --press %s given twice\n", v);
+                    return BRIDGE_E_USAGE;
+                }
+            if (ok && c->n_presses == BRIDGE_PRESSES_MAX) {
+                fprintf(stderr, "press-hmi-bridge: --press %s: at most %d presses\n", v,
+                        BRIDGE_PRESSES_MAX);
+                return BRIDGE_E_USAGE;
+            }
+            if (ok)
+                pdds_strlcpy(c->presses[c->n_presses++], v, sizeof c->presses[0]);
+        } else if (strcmp(a, "--domain") == 0)
             ok = parse_int(v, 0, 230, &domain);
         else if (strcmp(a, "--listen") == 0)
             ok = strlen(v) < sizeof c->listen && strchr(v, ':') != NULL &&
@@ -162,7 +175,15 @@ static bridge_err_t parse_args(int argc, char **argv, bridge_config_t *c)
         return BRIDGE_E_USAGE;
     }
     c->domain = pdds_domain_from_env(domain);
-    pdds_set_press(c->press_id);
+    if (c->n_presses == 0)
+        pdds_strlcpy(c->presses[c->n_presses++], "press-1", sizeof c->presses[0]);
+    pdds_strlcpy(c->press_id, c->presses[0], sizeof c->press_id);
+    /* Under DDS Security the readers are in every served press's partition (bridge_dds.c puts
+     * each press's writers in its own). */
+    const char *ids[BRIDGE_PRESSES_MAX];
+    for (int k = 0; k < c->n_presses; k++)
+        ids[k] = c->presses[k];
+    pdds_set_presses(ids, c->n_presses);
     return BRIDGE_OK;
 }
 
@@ -193,10 +214,15 @@ int main(int argc, char **argv)
 
     const char *host = cfg.listen;
     const char *colon = strrchr(host, ':');
-    printf("press-hmi-bridge: listening on http%s://%.*s:%d/ (press %s, domain %d, %g Hz, "
+    char list[BRIDGE_PRESSES_MAX * 34] = "";
+    for (int k = 0; k < cfg.n_presses; k++)
+        snprintf(list + strlen(list), sizeof list - strlen(list), "%s%s", k ? ", " : "",
+                 cfg.presses[k]);
+    printf("press-hmi-bridge: listening on http%s://%.*s:%d/ (press%s %s, domain %d, %g Hz, "
            "%d clients)\n",
            cfg.tls_cert[0] ? "s" : "", (int)(colon - host), colon == host ? "127.0.0.1" : host,
-           http.port, cfg.press_id, cfg.domain, cfg.rate_hz, cfg.max_clients);
+           http.port, cfg.n_presses > 1 ? "es" : "", list, cfg.domain, cfg.rate_hz,
+           cfg.max_clients);
     fflush(stdout);
     fprintf(stderr, "press-hmi-bridge: %s; HTTP %s, %s\n", pdds_security_banner(),
             cfg.tls_cert[0] ? "TLS" : "plain (no --tls-cert)",

@@ -10,7 +10,12 @@
  * Client-to-bridge messages are JSON text ({"op": "ping"}); binary, fragmented, oversized or
  * malformed messages close the connection with a reason (RFC 6455 codes 1003, 1009, 1007), and
  * clients above --max-clients are closed with 1013 and a reason. Nothing a client sends reaches
- * DDS. The handshake and the reading of client frames are the bridge's own (bridge_ws.c: a
+ * DDS. Several presses (--press, repeatable): each client shows one press, chosen with
+ * /ws?press=ID (default the first) and changed with {"op": "select", "press": ID}; every frame
+ * carries the press_id it is about and the list of every served press with its axis state and
+ * active alarms (the page's selector), and the trace is that press's, from the client's own
+ * cursor into that press's ring (a select starts it at the oldest point the ring holds).
+ * The handshake and the reading of client frames are the bridge's own (bridge_ws.c: a
  * frame's length is refused from its header): civetweb's connect handler runs the connection on
  * its worker thread for the connection's life; writes go through civetweb. */
 #include <stdatomic.h>
@@ -26,10 +31,10 @@
 
 #include "bridge.h"
 #include "bridge_auth.h"
-#include "bridge_auth.h"
 
 struct bridge_frame {
     atomic_int refs;
+    int press; /* the press it is about */
     size_t len;
     char text[];
 };
@@ -40,6 +45,7 @@ static bridge_frame_t *frame_new(const char *text, size_t len)
     if (f == NULL)
         return NULL;
     atomic_init(&f->refs, 1);
+    f->press = 0;
     f->len = len;
     memcpy(f->text, text, len + 1);
     return f;
@@ -95,10 +101,29 @@ static void offer(bridge_client_t *c, bridge_frame_t *f)
  * ...,"trace":[rows since the client's cursor],"trace_lost":n}. Returns a new text (free()) or
  * NULL. */
 static char *with_trace(bridge_client_t *c, const bridge_frame_t *f, bridge_trace_point_t *pts,
-                        size_t *len)
+                        size_t *len, bool *skip)
 {
     uint64_t lost = 0;
-    int n = bridge_dds_trace(c->stream->dds, pts, BRIDGE_TRACE_LEN, &c->trace_from, &lost);
+    *skip = false;
+    pthread_mutex_lock(&c->lock);
+    uint64_t from = c->trace_from;
+    uint32_t gen = c->select_gen;
+    bool same = c->press == f->press;
+    pthread_mutex_unlock(&c->lock);
+    if (!same) {
+        *skip = true; /* selected another press since the frame was offered */
+        return NULL;
+    }
+    int n = bridge_dds_trace(c->stream->dds, f->press, pts, BRIDGE_TRACE_LEN, &from, &lost);
+    pthread_mutex_lock(&c->lock);
+    same = c->select_gen == gen;
+    if (same)
+        c->trace_from = from;
+    pthread_mutex_unlock(&c->lock);
+    if (!same) {
+        *skip = true; /* these points are of the press before the select */
+        return NULL;
+    }
     cJSON *tr = bridge_trace_json(pts, n);
     char *rows = cJSON_PrintUnformatted(tr);
     cJSON_Delete(tr);
@@ -130,7 +155,13 @@ static void *sender_thread(void *arg)
 
     cJSON *hello = cJSON_CreateObject();
     cJSON_AddStringToObject(hello, "type", "hello");
-    cJSON_AddStringToObject(hello, "press_id", s->cfg->press_id);
+    pthread_mutex_lock(&c->lock);
+    int press = c->press;
+    pthread_mutex_unlock(&c->lock);
+    cJSON_AddStringToObject(hello, "press_id", s->cfg->presses[press]);
+    cJSON *ids = cJSON_AddArrayToObject(hello, "presses");
+    for (int k = 0; k < s->cfg->n_presses; k++)
+        cJSON_AddItemToArray(ids, cJSON_CreateString(s->cfg->presses[k]));
     cJSON_AddNumberToObject(hello, "domain", s->cfg->domain);
     cJSON_AddNumberToObject(hello, "rate_hz", s->cfg->rate_hz);
     cJSON_AddNumberToObject(hello, "client", c->index);
@@ -152,7 +183,8 @@ static void *sender_thread(void *arg)
          * dropped before this one. Blocks while this client's socket is full; the broadcast
          * thread meanwhile replaces the pending frame instead of queueing. */
         size_t len = 0;
-        char *text = failed || pts == NULL ? NULL : with_trace(c, f, pts, &len);
+        bool skipped = false; /* a frame of the press selected before */
+        char *text = failed || pts == NULL ? NULL : with_trace(c, f, pts, &len, &skipped);
         int w =
             text == NULL ? -1 : mg_websocket_write(c->conn, MG_WEBSOCKET_OPCODE_TEXT, text, len);
         free(text);
@@ -160,7 +192,7 @@ static void *sender_thread(void *arg)
         pthread_mutex_lock(&c->lock);
         if (w > 0)
             c->sent++;
-        else
+        else if (!skipped)
             c->write_failed = true;
     }
     pthread_mutex_unlock(&c->lock);
@@ -171,7 +203,7 @@ static void *sender_thread(void *arg)
 /* ---- the connection: handshake, reader loop, close ------------------------------------------ */
 
 /* Takes a free slot for conn and starts its sender, or NULL when every slot is taken. */
-static bridge_client_t *open_slot(bridge_stream_t *s, struct mg_connection *conn)
+static bridge_client_t *open_slot(bridge_stream_t *s, struct mg_connection *conn, int press)
 {
     bridge_client_t *c = NULL;
     pthread_mutex_lock(&s->lock);
@@ -183,8 +215,10 @@ static bridge_client_t *open_slot(bridge_stream_t *s, struct mg_connection *conn
             c->pending = NULL;
             c->sent = c->dropped = c->trace_sent = c->trace_lost = 0;
             c->write_failed = c->sender_started = false;
+            c->press = press;
+            c->select_gen = 0;
             /* A new client gets the whole ring first (the last seconds of the plots). */
-            uint64_t head = bridge_dds_trace_head(s->dds);
+            uint64_t head = bridge_dds_trace_head(s->dds, press);
             c->trace_from = head > BRIDGE_TRACE_LEN ? head - BRIDGE_TRACE_LEN : 0;
             s->n_open++;
             break;
@@ -215,9 +249,44 @@ static void close_slot(bridge_stream_t *s, bridge_client_t *c)
     pthread_mutex_unlock(&s->lock);
 }
 
+/* {"op": "select", "press": ID}: the client shows that press from now on. Its pending frame
+ * (of the press before) is dropped and its trace starts at the oldest point of the new press's
+ * ring; the reply is {"type": "selected", press_id} or an error naming the presses served. */
+static void select_press(bridge_client_t *c, const char *id)
+{
+    bridge_stream_t *s = c->stream;
+    int k = bridge_dds_press_index(s->dds, id);
+    cJSON *r = cJSON_CreateObject();
+    if (k < 0) {
+        char m[BRIDGE_PRESSES_MAX * 35 + 96];
+        int at = snprintf(m, sizeof m, "press '%.32s' is not served by this bridge (it serves", id);
+        for (int i = 0; i < s->cfg->n_presses && at > 0 && (size_t)at < sizeof m; i++)
+            at +=
+                snprintf(m + at, sizeof m - (size_t)at, "%s %s", i ? "," : "", s->cfg->presses[i]);
+        if (at > 0 && (size_t)at < sizeof m)
+            snprintf(m + at, sizeof m - (size_t)at, ")");
+        cJSON_AddStringToObject(r, "type", "error");
+        cJSON_AddStringToObject(r, "message", m);
+    } else {
+        uint64_t head = bridge_dds_trace_head(s->dds, k);
+        pthread_mutex_lock(&c->lock);
+        __atomic_store_n(&c->press, k, __ATOMIC_RELAXED);
+        c->select_gen++;
+        c->trace_from = head > BRIDGE_TRACE_LEN ? head - BRIDGE_TRACE_LEN : 0;
+        frame_unref(c->pending);
+        c->pending = NULL;
+        pthread_mutex_unlock(&c->lock);
+        cJSON_AddStringToObject(r, "type", "selected");
+        cJSON_AddStringToObject(r, "press_id", s->cfg->presses[k]);
+    }
+    ws_send_json(c->conn, r);
+    cJSON_Delete(r);
+}
+
 /* One client frame, already unmasked. Returns false when the connection must close (the close
  * frame already sent). */
-static bool on_frame(struct mg_connection *conn, const bridge_ws_frame_t *f, char *data)
+static bool on_frame(bridge_client_t *c, struct mg_connection *conn, const bridge_ws_frame_t *f,
+                     char *data)
 {
     size_t len = (size_t)f->length;
     if (f->opcode == MG_WEBSOCKET_OPCODE_CONNECTION_CLOSE) {
@@ -247,14 +316,34 @@ static bool on_frame(struct mg_connection *conn, const bridge_ws_frame_t *f, cha
         return false;
     }
     cJSON *reply = NULL;
-    char msg[120];
-    if (!bridge_ws_message(data, len, &reply, msg, sizeof msg)) {
+    char msg[120], press[33];
+    int sel = bridge_ws_select(data, len, press, msg, sizeof msg);
+    if (sel == 1 && c != NULL) {
+        select_press(c, press);
+        return true;
+    }
+    if (sel < 0) {
+        reply = cJSON_CreateObject();
+        cJSON_AddStringToObject(reply, "type", "error");
+        cJSON_AddStringToObject(reply, "message", msg);
+    } else if (!bridge_ws_message(data, len, &reply, msg, sizeof msg)) {
         ws_close(conn, 1007, msg);
         return false;
     }
     ws_send_json(conn, reply);
     cJSON_Delete(reply);
     return true;
+}
+
+/* The press of /ws?press=ID (the first --press without it), or -1 when the bridge does not
+ * serve it. */
+static int ws_press(bridge_stream_t *s, const struct mg_connection *conn)
+{
+    const char *qs = mg_get_request_info(conn)->query_string;
+    char id[64] = "";
+    if (qs != NULL && mg_get_var(qs, strlen(qs), "press", id, sizeof id) < -1)
+        return -1;
+    return bridge_dds_press_index(s->dds, id);
 }
 
 /* civetweb's WebSocket connect handler, called on the worker thread before its handshake, once
@@ -298,6 +387,16 @@ static int h_ws(const struct mg_connection *cconn, void *cbdata)
                         "Content-Length: 0\r\nConnection: close\r\n\r\n");
         return 1;
     }
+    int press = ws_press(s, conn);
+    if (press < 0) {
+        const char *why = "{\"error\":\"/ws?press=: a press this bridge does not serve (GET "
+                          "/api/status lists them)\",\"status\":404}";
+        mg_printf(conn,
+                  "HTTP/1.1 404 Not Found\r\nContent-Type: application/json\r\n"
+                  "Content-Length: %zu\r\nConnection: close\r\n\r\n%s",
+                  strlen(why), why);
+        return 1;
+    }
     /* TLS (--tls-cert): the bytes on the socket are ciphertext, so civetweb does the handshake
      * and reads the frames (tls_on_ready, tls_on_data, tls_on_close below); its reader buffers
      * a frame whole before the length is checked (bridge_ws.c says why). */
@@ -323,7 +422,7 @@ static int h_ws(const struct mg_connection *cconn, void *cbdata)
               "Sec-WebSocket-Accept: %s\r\n\r\n",
               accept);
 
-    bridge_client_t *c = open_slot(s, conn);
+    bridge_client_t *c = open_slot(s, conn, press);
     if (c == NULL) {
         char reason[120];
         snprintf(reason, sizeof reason, "too many clients: the limit is %d (--max-clients)",
@@ -370,7 +469,7 @@ static int h_ws(const struct mg_connection *cconn, void *cbdata)
             discard = true;
             break;
         }
-        if (!on_frame(conn, &f, payload)) {
+        if (!on_frame(c, conn, &f, payload)) {
             discard = true;
             break;
         }
@@ -388,7 +487,8 @@ static int h_ws(const struct mg_connection *cconn, void *cbdata)
 static void tls_on_ready(struct mg_connection *conn, void *cbdata)
 {
     bridge_stream_t *s = cbdata;
-    bridge_client_t *c = open_slot(s, conn);
+    int press = ws_press(s, conn);
+    bridge_client_t *c = open_slot(s, conn, press < 0 ? 0 : press);
     mg_set_user_connection_data(conn, c);
     if (c == NULL) {
         char reason[120];
@@ -420,7 +520,7 @@ static int tls_on_data(struct mg_connection *conn, int bits, char *data, size_t 
         ws_close(conn, 1009, reason);
         return 0;
     }
-    return on_frame(conn, &f, data) ? 1 : 0;
+    return on_frame(mg_get_user_connection_data(conn), conn, &f, data) ? 1 : 0;
 }
 
 static void tls_on_close(const struct mg_connection *conn, void *cbdata)
@@ -446,31 +546,49 @@ static void *broadcast_thread(void *arg)
         next.tv_nsec = (long)(ns % 1000000000LL);
         clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, NULL);
 
-        /* The trace is added per client by its sender (with_trace). */
-        bridge_dds_snapshot(s->dds, &view, NULL, 0, NULL);
+        /* One frame per press that a client shows; the trace is added per client by its
+         * sender (with_trace). Every frame lists every press (the page's selector). */
+        bool shown[BRIDGE_PRESSES_MAX] = {false};
         pthread_mutex_lock(&s->lock);
         int open = s->n_open;
+        for (int i = 0; i < s->cfg->max_clients; i++)
+            if (s->clients[i].state == BRIDGE_SLOT_OPEN)
+                shown[__atomic_load_n(&s->clients[i].press, __ATOMIC_RELAXED)] = true;
         pthread_mutex_unlock(&s->lock);
         if (open == 0)
             continue;
-        cJSON *o = bridge_view_json(&view, NULL, 0);
-        cJSON_AddNumberToObject(o, "seq", (double)++seq);
-        cJSON_AddNumberToObject(o, "clients", open);
-        char *text = cJSON_PrintUnformatted(o);
-        cJSON_Delete(o);
-        if (text == NULL)
-            continue;
-        bridge_frame_t *f = frame_new(text, strlen(text));
-        cJSON_free(text);
-        if (f == NULL)
-            continue;
-        pthread_mutex_lock(&s->lock);
-        s->frames++;
-        for (int i = 0; i < s->cfg->max_clients; i++)
-            if (s->clients[i].state == BRIDGE_SLOT_OPEN)
-                offer(&s->clients[i], f);
-        pthread_mutex_unlock(&s->lock);
-        frame_unref(f);
+        bridge_press_summary_t sum[BRIDGE_PRESSES_MAX];
+        int n_presses = bridge_dds_summaries(s->dds, sum);
+        seq++;
+        for (int k = 0; k < n_presses; k++) {
+            if (!shown[k])
+                continue;
+            bridge_dds_snapshot(s->dds, k, &view, NULL, 0, NULL);
+            cJSON *o = bridge_view_json(&view, NULL, 0);
+            cJSON_AddNumberToObject(o, "seq", (double)seq);
+            cJSON_AddNumberToObject(o, "clients", open);
+            cJSON_AddStringToObject(o, "press_id", s->cfg->presses[k]);
+            cJSON_AddItemToObject(o, "presses", bridge_presses_json(sum, n_presses));
+            char *text = cJSON_PrintUnformatted(o);
+            cJSON_Delete(o);
+            if (text == NULL)
+                continue;
+            bridge_frame_t *f = frame_new(text, strlen(text));
+            cJSON_free(text);
+            if (f == NULL)
+                continue;
+            f->press = k;
+            pthread_mutex_lock(&s->lock);
+            s->frames++;
+            for (int i = 0; i < s->cfg->max_clients; i++) {
+                bridge_client_t *c = &s->clients[i];
+                if (c->state == BRIDGE_SLOT_OPEN &&
+                    __atomic_load_n(&c->press, __ATOMIC_RELAXED) == k)
+                    offer(c, f);
+            }
+            pthread_mutex_unlock(&s->lock);
+            frame_unref(f);
+        }
     }
     return NULL;
 }

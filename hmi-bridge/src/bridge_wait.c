@@ -46,7 +46,7 @@ static int targets(press_CommandKind k, press_AxisState t[2], bool *homed)
     }
 }
 
-void bridge_wait_state(bridge_dds_t *d, press_CommandKind kind, int timeout_ms,
+void bridge_wait_state(bridge_dds_t *d, int press, press_CommandKind kind, int timeout_ms,
                        bridge_state_wait_t *out)
 {
     memset(out, 0, sizeof *out);
@@ -67,7 +67,7 @@ void bridge_wait_state(bridge_dds_t *d, press_CommandKind kind, int timeout_ms,
     double t0 = bridge_now_s(), t_end = t0 + timeout_ms / 1000.0;
     const struct timespec step = {0, 20000000L}; /* 20 ms; RuntimeStatus comes at 10 Hz or more */
     for (;;) {
-        bridge_dds_snapshot(d, v, NULL, 0, NULL);
+        bridge_dds_snapshot(d, press, v, NULL, 0, NULL);
         /* Only a status the runtime sent after it answered tells the command's effect. */
         if (v->have_status && v->status_rx_s > t0) {
             press_AxisState s = v->status.axis_state;
