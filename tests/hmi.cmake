@@ -8,6 +8,7 @@
 #   hmi_rebind         headless Chromium at a DNS-rebound name (--host-resolver-rules): refused
 #   hmi_foxglove       node --test: the Foxglove WebSocket protocol (@foxglove/ws-protocol's
 #                      client) against the real bridge and the fake runtime
+#   hmi_presses        node --test: one bridge serving two presses (two fake runtimes)
 #   hmi_e2e_browser    headless Chromium against the real cell (press-plant, press-runtime,
 #                      press-hmi-bridge); skipped (77) while those programs are not built
 #   hmi_live_cell      headless Chromium on `press-cell --live --hmi`: E-stop, reset and start
@@ -50,6 +51,12 @@ if(NODE_EXE)
     COMMAND ${NODE_EXE} --experimental-websocket --test --test-reporter=spec
             ${CMAKE_CURRENT_SOURCE_DIR}/hmi/foxglove.test.js)
   set_tests_properties(hmi_foxglove PROPERTIES ENVIRONMENT "${HMI_TEST_ENV}" TIMEOUT 120)
+  # One bridge, two presses (issue 18): ?press=, /ws select, commands to one press only,
+  # Foxglove channels of both, against two fake runtimes.
+  add_test(NAME hmi_presses
+    COMMAND ${NODE_EXE} --experimental-websocket --test --test-reporter=spec
+            ${CMAKE_CURRENT_SOURCE_DIR}/hmi/presses.test.js)
+  set_tests_properties(hmi_presses PROPERTIES ENVIRONMENT "${HMI_TEST_ENV}" TIMEOUT 120)
   # The login (--auth-tokens): viewer and operator pages (issue 18).
   add_test(NAME hmi_login
     COMMAND ${NODE_EXE} --test --test-reporter=spec ${CMAKE_CURRENT_SOURCE_DIR}/hmi/login.test.js)

@@ -350,7 +350,9 @@ typedef struct bridge_client {
     uint64_t trace_from; /* this client's trace cursor (bridge_dds_trace): a dropped frame's
                           * points go out with the next frame written */
     uint64_t trace_sent, trace_lost;
-    int press;           /* the press this client shows (/ws?press=ID, {"op":"select"}) */
+    pthread_mutex_t write_lock; /* a frame's last check and write, or a select and its answer:
+                                 * no frame of the press before follows the answer */
+    int press;                  /* the press this client shows (/ws?press=ID, {"op":"select"}) */
     uint32_t select_gen; /* bumped by each select: a trace read for the press before is dropped */
     struct bridge_stream *stream;
 } bridge_client_t;

@@ -184,9 +184,11 @@ static void *sender_thread(void *arg)
          * thread meanwhile replaces the pending frame instead of queueing. */
         size_t len = 0;
         bool skipped = false; /* a frame of the press selected before */
+        pthread_mutex_lock(&c->write_lock);
         char *text = failed || pts == NULL ? NULL : with_trace(c, f, pts, &len, &skipped);
         int w =
             text == NULL ? -1 : mg_websocket_write(c->conn, MG_WEBSOCKET_OPCODE_TEXT, text, len);
+        pthread_mutex_unlock(&c->write_lock);
         free(text);
         frame_unref(f);
         pthread_mutex_lock(&c->lock);
@@ -268,6 +270,7 @@ static void select_press(bridge_client_t *c, const char *id)
         cJSON_AddStringToObject(r, "type", "error");
         cJSON_AddStringToObject(r, "message", m);
     } else {
+        pthread_mutex_lock(&c->write_lock); /* released after the answer is written */
         uint64_t head = bridge_dds_trace_head(s->dds, k);
         pthread_mutex_lock(&c->lock);
         __atomic_store_n(&c->press, k, __ATOMIC_RELAXED);
@@ -278,6 +281,10 @@ static void select_press(bridge_client_t *c, const char *id)
         pthread_mutex_unlock(&c->lock);
         cJSON_AddStringToObject(r, "type", "selected");
         cJSON_AddStringToObject(r, "press_id", s->cfg->presses[k]);
+        ws_send_json(c->conn, r);
+        pthread_mutex_unlock(&c->write_lock);
+        cJSON_Delete(r);
+        return;
     }
     ws_send_json(c->conn, r);
     cJSON_Delete(r);
@@ -606,6 +613,7 @@ bridge_err_t bridge_stream_init(bridge_stream_t *s, bridge_dds_t *dds, const bri
         c->index = i;
         c->stream = s;
         pthread_mutex_init(&c->lock, NULL);
+        pthread_mutex_init(&c->write_lock, NULL);
         pthread_cond_init(&c->wake, NULL);
     }
     pthread_mutex_init(&s->lock, NULL);
@@ -629,6 +637,7 @@ void bridge_stream_fini(bridge_stream_t *s)
     for (int i = 0; i < s->cfg->max_clients; i++) {
         frame_unref(s->clients[i].pending);
         pthread_mutex_destroy(&s->clients[i].lock);
+        pthread_mutex_destroy(&s->clients[i].write_lock);
         pthread_cond_destroy(&s->clients[i].wake);
     }
     pthread_mutex_destroy(&s->lock);
