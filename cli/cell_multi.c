@@ -21,13 +21,52 @@ static void sleep_ms(int ms)
     nanosleep(&ts, NULL);
 }
 
-/* The parent's options that each sub-cell gets its own value of (they take a value). */
+/* The parent's options that each sub-cell gets its own value of: 1 for those that take a value,
+ * 2 for --hmi (the parent's one bridge serves every press), 0 for the others. */
 static int own_option(const char *a)
 {
     static const char *const own[] = {"--presses", "--press", "--domain", "--out", "--listen"};
     for (size_t i = 0; i < sizeof own / sizeof own[0]; i++)
         if (strcmp(a, own[i]) == 0)
             return 1;
+    return strcmp(a, "--hmi") == 0 ? 2 : 0;
+}
+
+/* Starts the one press-hmi-bridge for presses ids[0 .. n - 1]. Returns 0, or -1 with a message. */
+static int start_bridge(const cell_multi_t *m, const char *self, const char *dom, char ids[][24],
+                        int n, proc_t *bridge)
+{
+    char prog[600], log[620], role[4200];
+    snprintf(prog, sizeof prog, "%s/press-hmi-bridge", self);
+    snprintf(log, sizeof log, "%s/bridge.log", m->out);
+    const char *av[MULTI_ARGS];
+    int k = 0;
+    av[k++] = prog;
+    av[k++] = "--config";
+    av[k++] = m->config;
+    av[k++] = "--domain";
+    av[k++] = dom;
+    av[k++] = "--listen";
+    av[k++] = m->listen;
+    for (int i = 0; i < n; i++) {
+        av[k++] = "--press";
+        av[k++] = ids[i];
+    }
+    if (m->dds_config != NULL) {
+        av[k++] = "--dds-config";
+        av[k++] = m->dds_config;
+    }
+    if (m->security != NULL) {
+        snprintf(role, sizeof role, "%s/bridge", m->security);
+        av[k++] = "--security";
+        av[k++] = role;
+    }
+    av[k] = NULL;
+    char err[700];
+    if (proc_spawn(bridge, "press-hmi-bridge", (char *const *)av, log, err, sizeof err) != 0) {
+        fprintf(stderr, "press-cell: %s\n", err);
+        return -1;
+    }
     return 0;
 }
 
@@ -56,28 +95,31 @@ int cell_multi_run(const cell_multi_t *m, int argc, char **argv, volatile const 
     }
     snprintf(path, sizeof path, "%s/press-cell", self);
     snprintf(dom, sizeof dom, "%d", m->domain);
-    char host[256] = "127.0.0.1";
-    long port = 8080;
-    const char *colon = m->listen ? strrchr(m->listen, ':') : NULL;
-    if (colon != NULL) {
-        snprintf(host, sizeof host, "%.*s", (int)(colon - m->listen), m->listen);
-        port = strtol(colon + 1, NULL, 10);
-    }
-    proc_t child[MULTI_MAX];
-    char ids[MULTI_MAX][24], outs[MULTI_MAX][600], logs[MULTI_MAX][620], listens[MULTI_MAX][320];
+    proc_t child[MULTI_MAX], bridge = {.pid = 0};
+    char ids[MULTI_MAX][24], outs[MULTI_MAX][600], logs[MULTI_MAX][620];
     int started = 0, rc = 0;
+    for (int k = 0; k < m->presses; k++)
+        snprintf(ids[k], sizeof ids[k], "press-%d", (k + 1) % 100);
+    /* The bridge first, so that the page is there while the presses start. */
+    if (m->hmi) {
+        if (start_bridge(m, self, dom, ids, m->presses, &bridge) != 0)
+            return 3;
+        printf("press-cell: web HMI at http://%s/ (one bridge for press-1 .. press-%d: the page "
+               "selects the press; log %s/bridge.log)\n",
+               m->listen, m->presses, m->out);
+    }
     for (int k = 0; k < m->presses; k++) {
         const char *av[MULTI_ARGS];
         int n = 0;
         av[n++] = path;
         for (int i = 1; i < argc; i++) {
-            if (own_option(argv[i])) {
-                i++; /* and its value */
+            int own = own_option(argv[i]);
+            if (own) {
+                i += own == 1; /* and its value */
                 continue;
             }
             av[n++] = argv[i];
         }
-        snprintf(ids[k], sizeof ids[k], "press-%d", (k + 1) % 100);
         snprintf(outs[k], sizeof outs[k], "%s/%s", m->out, ids[k]);
         snprintf(logs[k], sizeof logs[k], "%s/%s.log", m->out, ids[k]);
         av[n++] = "--press";
@@ -86,12 +128,6 @@ int cell_multi_run(const cell_multi_t *m, int argc, char **argv, volatile const 
         av[n++] = dom;
         av[n++] = "--out";
         av[n++] = outs[k];
-        if (m->hmi) {
-            snprintf(listens[k], sizeof listens[k], "%s:%ld", host, port > 0 ? port + k : 0);
-            av[n++] = "--listen";
-            av[n++] = listens[k];
-            printf("press-cell: %s: web HMI at http://%s/\n", ids[k], listens[k]);
-        }
         av[n] = NULL;
         char err[700];
         if (proc_spawn(&child[k], ids[k], (char *const *)av, logs[k], err, sizeof err) != 0) {
@@ -105,7 +141,23 @@ int cell_multi_run(const cell_multi_t *m, int argc, char **argv, volatile const 
     /* Wait for all; a Ctrl-C is passed on, so that each stops its press at TDC. A sub-cell that
      * could not start stops the others. */
     int forwarded = 0, running = started;
+    bool bridge_said = false;
     while (running > 0) {
+        /* The bridge ending while the presses run is a child that died (as in a one-press
+         * cell): the presses are stopped. */
+        if (m->hmi && !bridge_said && proc_poll(&bridge)) {
+            char d[200];
+            proc_describe(&bridge, d, sizeof d);
+            fprintf(stderr, "press-cell: %s while the presses ran; stopping them\n", d);
+            proc_tail_log(&bridge, 8);
+            bridge_said = true;
+            if (rc == 0)
+                rc = 4;
+            forwarded = *interrupted; /* the SIGINT below */
+            for (int k = 0; k < started; k++)
+                if (child[k].running)
+                    kill(child[k].pid, SIGINT);
+        }
         if (rc == 3 || *interrupted > forwarded) {
             forwarded = *interrupted > forwarded ? *interrupted : forwarded + 1;
             for (int k = 0; k < started; k++)
@@ -119,6 +171,8 @@ int cell_multi_run(const cell_multi_t *m, int argc, char **argv, volatile const 
         if (running > 0)
             sleep_ms(100);
     }
+    if (m->hmi && proc_stop(&bridge, 5.0))
+        fprintf(stderr, "press-cell: press-hmi-bridge ignored SIGTERM for 5 s; killed\n");
     for (int k = 0; k < started; k++) {
         int st = child[k].status;
         int code = WIFEXITED(st) ? WEXITSTATUS(st) : 4;

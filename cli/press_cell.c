@@ -189,9 +189,10 @@ static void usage(FILE *f)
         "                   this program (uploads, commands) as DIR/engineer; default none: the\n"
         "                   domain is open\n"
         "  --presses N      N presses (2..8) in one cell on one domain: press-1 .. press-N, each\n"
-        "                   a cell of its own (OUT/press-K: its summary, recording and logs;\n"
-        "                   with --hmi its bridge on the --listen port + K - 1); each summary\n"
-        "                   is printed; the exit code is the first press's that failed\n"
+        "                   a cell of its own (OUT/press-K: its summary, recording and logs);\n"
+        "                   with --hmi one bridge on --listen serves them all (the page selects\n"
+        "                   the press; OUT/bridge.log); each summary is printed; the exit code\n"
+        "                   is the first press's that failed\n"
         "\n"
         "exit codes:\n",
         cfg_default_path(), PRESS_SOURCE_DIR);
@@ -1125,7 +1126,10 @@ int main(int argc, char **argv)
                           .domain = c.domain,
                           .out = c.out_dir,
                           .listen = c.o.listen,
-                          .hmi = c.o.hmi};
+                          .hmi = c.o.hmi,
+                          .config = c.o.config,
+                          .dds_config = c.o.dds_config,
+                          .security = c.o.security};
         rc = cell_multi_run(&m, argc, argv, &interrupts);
         if (rc != CELL_OK)
             fprintf(stderr, "press-cell: exit %d: %s\n", rc, cell_exit_str(rc));

@@ -3,6 +3,13 @@
 // the last snapshot); commands and uploads go to /api/command and /api/profile. SI units arrive;
 // this page converts to mm, kN and s for people. It reconnects by itself when the bridge goes
 // away (backoff up to 2 s).
+//
+// Several presses on one bridge (press-hmi-bridge --press A --press B): a selector above the
+// panels shows every press with its axis state and active alarms; everything else on the page
+// is the selected press's (?press=ID in the page's address, default the bridge's first press).
+// Selecting another press asks the bridge over the open WebSocket ({"op": "select"}), clears the
+// plots and readouts, and fills them from that press's trace (the bridge's ring first, the last
+// ~5 s, then every point); commands and uploads go to the selected press only (?press=ID).
 'use strict';
 
 const WINDOW_S = 10;          // time plots show the last 10 s
@@ -182,6 +189,29 @@ function resetSeries() {
   lastCycle = -1;
 }
 
+// Everything on the page that belongs to one press, cleared when another press is selected.
+function resetPress() {
+  resetSeries();
+  forceNow = bins.map(() => null);
+  forcePrev = bins.map(() => null);
+  forceEst = bins.map(() => null);
+  lastPhase = null;
+  lastPeak = null;
+  traceLost = 0;
+  strokeTimes.length = 0;
+  storedShown = null;
+  alarmsShown = '';
+  lastMsg = null;
+  for (const id of ['ram-height', 'following-error', 'crank-angle', 'crank-speed', 'crank-spm', 'motor-torque',
+    'force-measured', 'peak-force', 'axis-state', 'drive-state', 'homed', 'stroke-count', 'strokes-remaining',
+    'spm', 'spm-measured', 'active-profile', 'queued-profile', 'cycle-p99']) $(id).textContent = '-';
+  $('axis-state').dataset.state = '';
+  $('alarms').replaceChildren();
+  $('cmd-result').textContent = '-';
+  $('upload-result').textContent = '-';
+  redraw();
+}
+
 let drawPending = false;
 function redraw() {
   if (drawPending) return;
@@ -330,6 +360,69 @@ setInterval(updateStale, 250);
 
 let ws = null, backoffMs = 250, hello = null;
 
+// ---- the selected press ------------------------------------------------------------------------
+// null until the bridge's hello names its default; the page's ?press=ID asks for one.
+let selectedPress = new URLSearchParams(location.search).get('press') || null;
+const pressQuery = () => (selectedPress ? `press=${encodeURIComponent(selectedPress)}` : '');
+const withPress = (url) => { const q = pressQuery(); return q ? `${url}${url.includes('?') ? '&' : '?'}${q}` : url; };
+
+// The selector: one button per press with its axis state, stroke count and active alarms;
+// hidden when the bridge serves one press.
+let pressesShown = '';
+function showPresses(list) {
+  const nav = $('press-select');
+  if (!list || list.length < 2) { nav.hidden = true; return; }
+  nav.hidden = false;
+  const key = JSON.stringify([selectedPress, list.map((p) => [p.press_id, p.axis_state, p.active_alarms, p.stroke_count])]);
+  if (key === pressesShown) return;
+  pressesShown = key;
+  nav.replaceChildren(...list.map((p) => {
+    const b = document.createElement('button');
+    b.type = 'button';
+    b.dataset.press = p.press_id;
+    b.dataset.testid = `press-${p.press_id}`;
+    b.dataset.state = p.axis_state || '';
+    b.dataset.alarms = String(p.active_alarms || 0);
+    b.className = p.press_id === selectedPress ? 'selected' : '';
+    const name = document.createElement('span');
+    name.className = 'press-name';
+    name.textContent = p.press_id;
+    const axis = document.createElement('span');
+    axis.className = 'press-axis';
+    axis.textContent = p.axis_state ? `${p.axis_state}, ${p.stroke_count} strokes` : 'no runtime';
+    b.append(name, axis);
+    if (p.active_alarms > 0) {
+      const al = document.createElement('span');
+      al.className = 'press-alarm';
+      al.title = `${p.active_alarms} active alarm(s)`;
+      al.textContent = `\u26a0 ${p.active_alarms}`;
+      b.append(al);
+    }
+    b.addEventListener('click', () => selectPress(p.press_id));
+    return b;
+  }));
+}
+
+function selectPress(id) {
+  if (id === selectedPress) return;
+  if (ws && ws.readyState === WebSocket.OPEN) ws.send(JSON.stringify({ op: 'select', press: id }));
+}
+
+// The bridge's answer to a select (or the hello): from now on this page shows press `id`.
+function pressSelected(id) {
+  const changed = id !== selectedPress;
+  selectedPress = id;
+  $('press-id').textContent = id;
+  document.title = `Servo press ${id}`;
+  const u = new URL(location.href);
+  if (u.searchParams.get('press') !== id && (changed || u.searchParams.has('press'))) {
+    u.searchParams.set('press', id);
+    history.replaceState(null, '', u);
+  }
+  if (changed) resetPress();
+  pressesShown = '';
+}
+
 // ---- login (the bridge's --auth-tokens) ---------------------------------------------------------
 // The token comes with the page's address (?token=... or #token=...), is kept for this tab and
 // sent with every API call and the WebSocket. A viewer's page has no command buttons (the bridge
@@ -346,7 +439,7 @@ const authHeaders = () => (token ? { Authorization: `Bearer ${token}` } : {});
 
 async function loadRole() {
   try {
-    const r = await fetch('/api/status', { headers: authHeaders() });
+    const r = await fetch(withPress('/api/status'), { headers: authHeaders() });
     const j = await r.json();
     const role = r.ok ? j.role : 'none';
     document.body.dataset.role = role;
@@ -358,19 +451,25 @@ async function loadRole() {
 }
 
 function connect() {
-  const url = `${location.protocol === 'https:' ? 'wss' : 'ws'}://${location.host}/ws` +
-              (token ? `?token=${encodeURIComponent(token)}` : '');
+  const q = [pressQuery(), token ? `token=${encodeURIComponent(token)}` : ''].filter((x) => x).join('&');
+  const url = `${location.protocol === 'https:' ? 'wss' : 'ws'}://${location.host}/ws${q ? `?${q}` : ''}`;
   ws = new WebSocket(url);
-  ws.onopen = () => { backoffMs = 250; wsOpen = true; setBadge($('conn-state'), 'connected', 'ok'); };
+  let opened = false;
+  ws.onopen = () => { opened = true; backoffMs = 250; wsOpen = true; setBadge($('conn-state'), 'connected', 'ok'); };
   ws.onmessage = (ev) => {
     const m = JSON.parse(ev.data);
     lastMsgAt = performance.now();
     if (m.type === 'hello') {
       hello = m;
-      $('press-id').textContent = m.press_id;
+      pressSelected(m.press_id);
       if (!capacity) loadCapacity();
       loadRole();
+    } else if (m.type === 'selected') {
+      pressSelected(m.press_id);
     } else if (m.type === 'state') {
+      showPresses(m.presses);
+      // A frame of the press shown before the select was answered.
+      if (m.press_id && m.press_id !== selectedPress) return;
       lastMsg = m;
       addTrace(m.trace || [], m.state ? m.state.stroke_phase : null, m.trace_lost || 0);
       showState(m);
@@ -378,10 +477,20 @@ function connect() {
       redraw();
     }
   };
-  ws.onclose = (ev) => {
+  ws.onclose = async (ev) => {
     wsOpen = false;
     updateStale();
     setBadge($('conn-state'), ev.reason ? `reconnecting (${ev.reason})` : 'reconnecting', 'bad');
+    // A handshake refused for ?press=ID of a press the bridge does not serve (404): its default.
+    if (!opened && selectedPress) {
+      try {
+        const r = await fetch(withPress('/api/status'), { headers: authHeaders() });
+        if (r.status === 404) {
+          setBadge($('conn-state'), `press ${selectedPress} is not served by this bridge`, 'bad');
+          selectedPress = null;
+        }
+      } catch { /* the bridge is away: retried */ }
+    }
     setTimeout(connect, backoffMs);
     backoffMs = Math.min(2000, backoffMs * 2);
   };
@@ -411,7 +520,9 @@ async function command(name, extra = {}) {
   const out = $('cmd-result');
   out.textContent = `${name}: sent`;
   out.className = 'result';
-  const r = await post('/api/command', JSON.stringify({ command: name, ...extra }));
+  const press = selectedPress;
+  const r = await post(withPress('/api/command'), JSON.stringify({ command: name, ...extra }));
+  if (press !== selectedPress) return; // the answer of a press no longer shown
   const j = r.json || {};
   if (r.status === 200) {
     // The bridge waits for the state the command leads to and says whether it was reached.
@@ -466,6 +577,7 @@ async function upload() {
   out.className = 'result';
   out.textContent = 'validating...';
   delete out.dataset.accepted;
+  if (selectedPress) q.set('press', selectedPress);
   const r = await post(`/api/profile?${q}`, text);
   const j = r.json || {};
   out.replaceChildren();
