@@ -9,6 +9,8 @@
 #   hmi_foxglove       node --test: the Foxglove WebSocket protocol (@foxglove/ws-protocol's
 #                      client) against the real bridge and the fake runtime
 #   hmi_presses        node --test: one bridge serving two presses (two fake runtimes)
+#   hmi_presses_cell   headless Chromium on `press-cell --presses 2 --live --hmi`: the page
+#                      selects each press, 3 strokes each from it, each its own summary
 #   hmi_e2e_browser    headless Chromium against the real cell (press-plant, press-runtime,
 #                      press-hmi-bridge); skipped (77) while those programs are not built
 #   hmi_live_cell      headless Chromium on `press-cell --live --hmi`: E-stop, reset and start
@@ -57,6 +59,11 @@ if(NODE_EXE)
     COMMAND ${NODE_EXE} --experimental-websocket --test --test-reporter=spec
             ${CMAKE_CURRENT_SOURCE_DIR}/hmi/presses.test.js)
   set_tests_properties(hmi_presses PROPERTIES ENVIRONMENT "${HMI_TEST_ENV}" TIMEOUT 120)
+  # Two presses in one cell on one page (issue 18): press-cell --presses 2 --live --hmi,
+  # Chromium selects each press, commands it, 3 strokes each, each its own summary.
+  add_test(NAME hmi_presses_cell COMMAND ${NODE_EXE} ${CMAKE_CURRENT_SOURCE_DIR}/hmi/presses_cell.js)
+  set_tests_properties(hmi_presses_cell PROPERTIES ENVIRONMENT "${HMI_TEST_ENV}" TIMEOUT 400
+    SKIP_RETURN_CODE 77 RESOURCE_LOCK hmi_browser)
   # The login (--auth-tokens): viewer and operator pages (issue 18).
   add_test(NAME hmi_login
     COMMAND ${NODE_EXE} --test --test-reporter=spec ${CMAKE_CURRENT_SOURCE_DIR}/hmi/login.test.js)
