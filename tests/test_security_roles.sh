@@ -67,6 +67,44 @@ expect_exit 0 "${C[@]}" record --seconds 1 --out "$WORK/viewer.csv" "${D[@]}" \
     --security "$PKI/viewer"
 [ "$(wc -l <"$WORK/viewer.csv")" -gt 100 ] || fail "the viewer received no PressState"
 expect_exit 0 "${C[@]}" cmd stop "${D[@]}" --security "$PKI/operator"
+# One HMI bridge for two presses (press-hmi-bridge --press press-1 --press press-2) as the
+# bridge identity: its readers are in both presses' partitions, each press's command writer in its
+# own; it serves press-1's runtime (stopped by now) through security; a press its permissions do not name
+# (press-5: make pki grants press-1 .. press-4) is refused at the creation of the readers
+# (NOT_ALLOWED_BY_SECURITY), and so is a bridge for press-1 and press-2 as the operator, whose
+# permissions name press-1 only.
+expect_exit 1 "$BIN/press-hmi-bridge" --domain "$PRESS_DOMAIN" --listen 127.0.0.1:0 \
+    --press press-1 --press press-5 --security "$PKI/bridge"
+expect_output "not allowed by security"
+expect_exit 1 "$BIN/press-hmi-bridge" --domain "$PRESS_DOMAIN" --listen 127.0.0.1:0 \
+    --press press-1 --press press-2 --security "$PKI/operator"
+expect_output "not allowed by security"
+"$BIN/press-hmi-bridge" --domain "$PRESS_DOMAIN" --listen 127.0.0.1:0 --press press-1 \
+    --press press-2 --security "$PKI/bridge" >"$WORK/bridge.log" 2>&1 &
+STARTED_PIDS+=($!)
+port=
+for _ in $(seq 100); do
+    port=$(sed -n 's/.*listening on http:\/\/127\.0\.0\.1:\([0-9]*\)\/.*/\1/p' "$WORK/bridge.log")
+    [ -n "$port" ] && break
+    sleep 0.1
+done
+[ -n "$port" ] || fail "the two-press bridge did not start: $(cat "$WORK/bridge.log")"
+grep -q "presses press-1, press-2" "$WORK/bridge.log" || fail "bridge banner: not both presses"
+ok=
+for _ in $(seq 100); do
+    curl -s "http://127.0.0.1:$port/api/status?press=press-1" |
+        grep -q '"status":{"press_id":"press-1"' && ok=1 && break
+    sleep 0.2
+done
+[ -n "$ok" ] || fail "the bridge does not see press-1's status through security"
+# press-2 has no runtime here: its command is answered 504 by the bridge.
+code=$(curl -s -o "$WORK/cmd2.json" -w '%{http_code}' -X POST -H 'Content-Type: application/json' \
+    -d '{"command":"halt"}' "http://127.0.0.1:$port/api/command?press=press-2")
+[ "$code" = 504 ] || fail "a command to press-2 without a runtime: $code $(cat "$WORK/cmd2.json")"
+# press-1 is commanded through the bridge (reset-stats: accepted in any state).
+code=$(curl -s -o "$WORK/cmd1.json" -w '%{http_code}' -X POST -H 'Content-Type: application/json' \
+    -d '{"command":"reset-stats"}' "http://127.0.0.1:$port/api/command?press=press-1")
+[ "$code" = 200 ] || fail "reset-stats to press-1 through the bridge: $code $(cat "$WORK/cmd1.json")"
 # A --security that names no identity is a usage error that says what is missing.
 expect_exit 2 "${C[@]}" status "${D[@]}" --security "$PKI/nobody"
 expect_output "--security .*nobody"
