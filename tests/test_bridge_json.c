@@ -273,6 +273,50 @@ static void test_bridge_refuses_control_characters_in_json_strings(void **state)
         assert_true(bridge_json_text_ok(good[i], strlen(good[i]), msg, sizeof msg));
 }
 
+/* The selector's list: one entry per press in the order given, null state without a status. */
+static void test_bridge_presses_json_lists_each_press_with_its_state(void **state)
+{
+    (void)state;
+    bridge_press_summary_t p[2];
+    memset(p, 0, sizeof p);
+    strcpy(p[0].id, "press-1");
+    p[0].have_status = true;
+    p[0].axis = press_AXIS_ERROR_STOP;
+    p[0].stroke_count = 7;
+    p[0].active_alarms = 2;
+    p[0].status_age_s = 0.25;
+    strcpy(p[1].id, "press-2");
+    cJSON *a = bridge_presses_json(p, 2);
+    char *t = cJSON_PrintUnformatted(a);
+    assert_string_equal(t,
+                        "[{\"press_id\":\"press-1\",\"axis_state\":\"ErrorStop\",\"homed\":false,"
+                        "\"stroke_count\":7,\"active_alarms\":2,\"status_age_s\":0.25},"
+                        "{\"press_id\":\"press-2\",\"axis_state\":null,\"homed\":false,"
+                        "\"stroke_count\":null,\"active_alarms\":0,\"status_age_s\":null}]");
+    cJSON_free(t);
+    cJSON_Delete(a);
+}
+
+static void test_bridge_ws_select_takes_a_press_id_of_1_to_32_characters(void **state)
+{
+    (void)state;
+    char press[33], msg[120];
+    static const char ok[] = "{\"op\":\"select\",\"press\":\"press-2\"}";
+    assert_int_equal(bridge_ws_select(ok, strlen(ok), press, msg, sizeof msg), 1);
+    assert_string_equal(press, "press-2");
+    static const char *const other[] = {"{\"op\":\"ping\"}", "not json", "[1]"};
+    for (size_t i = 0; i < sizeof other / sizeof other[0]; i++)
+        assert_int_equal(bridge_ws_select(other[i], strlen(other[i]), press, msg, sizeof msg), 0);
+    static const char *const bad[] = {
+        "{\"op\":\"select\"}", "{\"op\":\"select\",\"press\":\"\"}",
+        "{\"op\":\"select\",\"press\":3}",
+        "{\"op\":\"select\",\"press\":\"press-123456789012345678901234567890\"}"};
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        assert_int_equal(bridge_ws_select(bad[i], strlen(bad[i]), press, msg, sizeof msg), -1);
+        assert_non_null(strstr(msg, "1 to 32 characters"));
+    }
+}
+
 static void test_bridge_guard_accepts_only_its_own_names(void **state)
 {
     (void)state;
@@ -312,6 +356,8 @@ int main(void)
         cmocka_unit_test(test_bridge_parses_every_command_name),
         cmocka_unit_test(test_bridge_refuses_control_characters_in_json_strings),
         cmocka_unit_test(test_bridge_guard_accepts_only_its_own_names),
+        cmocka_unit_test(test_bridge_presses_json_lists_each_press_with_its_state),
+        cmocka_unit_test(test_bridge_ws_select_takes_a_press_id_of_1_to_32_characters),
         cmocka_unit_test(test_bridge_refuses_bad_commands_with_a_message),
         cmocka_unit_test(test_bridge_takes_profile_name_from_query_then_body),
         cmocka_unit_test(test_bridge_refuses_profile_over_the_format_limit),

@@ -8,6 +8,9 @@
 'use strict';
 const { test, before, after } = require('node:test');
 const assert = require('node:assert/strict');
+const fs = require('node:fs');
+const os = require('node:os');
+const path = require('node:path');
 const { FoxgloveClient } = require('../../hmi-bridge/web/node_modules/@foxglove/ws-protocol');
 const { WsClient } = require('./wsclient');
 const { startFakeRuntime, startAndWait, startBridge, stop, until } = require('./procs');
@@ -158,5 +161,36 @@ test('Foxglove: the four channels of each press are advertised and carry their o
     assert.equal(msg.press_id, 'press-2');
   } finally {
     client.close();
+  }
+});
+
+test('with the login, a viewer of a two-press bridge is refused (403) for either press', async () => {
+  const dir = fs.mkdtempSync(path.join(os.tmpdir(), 'hmi-presses-login-'));
+  const OP = 'operator-token-0123456789', VI = 'viewer-token-0123456789';
+  fs.writeFileSync(path.join(dir, 'tokens'), `operator ${OP} lead\nviewer ${VI} panel\n`);
+  const b = await startBridge(BRIDGE, fake1.domain, ['--press', 'press-1', '--press', 'press-2',
+    '--auth-tokens', path.join(dir, 'tokens')]);
+  try {
+    const post = (press, tok, o) => fetch(`http://127.0.0.1:${b.port}/api/command?press=${press}`, {
+      method: 'POST', headers: { 'Content-Type': 'application/json', Authorization: `Bearer ${tok}` }, body: JSON.stringify(o),
+    });
+    const n1 = taken(fake1), n2 = taken(fake2);
+    for (const p of ['press-1', 'press-2']) {
+      const r = await post(p, VI, { command: 'power-on' });
+      assert.equal(r.status, 403, p);
+      assert.match((await r.json()).error, /not permitted: role viewer may not command/);
+      const st = await fetch(`http://127.0.0.1:${b.port}/api/status?press=${p}`, { headers: { Authorization: `Bearer ${VI}` } });
+      const j = await st.json();
+      assert.equal(j.role, 'viewer');
+      assert.equal(j.press_id, p);
+    }
+    // The operator commands the press it names (reset-stats: accepted in any state).
+    const r = await post('press-2', OP, { command: 'reset-stats' });
+    assert.equal(r.status, 200);
+    await until(() => taken(fake2) === n2 + 1, 3000, 50, 'press-2 took the operator\'s command');
+    assert.equal(taken(fake1), n1, 'press-1 took none');
+  } finally {
+    await stop(b.child);
+    fs.rmSync(dir, { recursive: true, force: true });
   }
 });
