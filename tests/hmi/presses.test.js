@@ -99,6 +99,21 @@ test('a command to press-2 changes press-2 only and only its runtime takes it', 
   assert.equal(taken(fake2), n2 + 2);
 });
 
+test('the press list marks the press in ErrorStop with its active alarm, the other stays clear', async () => {
+  assert.equal((await cmd('press-2', { command: 'estop' })).status, 200);
+  const s = await until(async () => {
+    const j = await status();
+    return j.presses[1].active_alarms === 1 ? j : null;
+  }, 5000, 50, 'press-2 with one active alarm');
+  assert.deepEqual(s.presses.map((p) => [p.press_id, p.axis_state, p.active_alarms]),
+    [['press-1', 'Disabled', 0], ['press-2', 'ErrorStop', 1]]);
+  assert.equal(s.alarms.recent.length, 0, 'press-1 (the default) has no alarm event of press-2');
+  const s2 = await status('press-2');
+  assert.ok(s2.alarms.recent.some((e) => e.code === 100 && e.active), 'press-2 has its alarm event');
+  assert.equal((await cmd('press-2', { command: 'reset' })).status, 200);
+  await until(async () => (await status()).presses[1].active_alarms === 0, 5000, 50, 'press-2 alarm cleared');
+});
+
 test('an unknown /ws?press= is refused; a client shows one press and switches with select', async () => {
   await assert.rejects(WsClient.connect(bridge.port, { path: '/ws?press=press-9' }), /404/);
   const ws = await WsClient.connect(bridge.port, { path: '/ws?press=press-2' });
