@@ -414,8 +414,10 @@ function pressSelected(id) {
   selectedPress = id;
   $('press-id').textContent = id;
   document.title = `Servo press ${id}`;
+  // The address names the press where there is a choice (a reload shows the same press).
+  const several = hello && hello.presses && hello.presses.length > 1;
   const u = new URL(location.href);
-  if (u.searchParams.get('press') !== id && (changed || u.searchParams.has('press'))) {
+  if (u.searchParams.get('press') !== id && (several || u.searchParams.has('press'))) {
     u.searchParams.set('press', id);
     history.replaceState(null, '', u);
   }
