@@ -101,7 +101,7 @@ typedef struct cell_opts {
     const char *security;   /* --security DIR: each child its role DIR/<role>, the cell engineer */
     int presses;            /* --presses N: N presses in one cell (cell_multi.c); 1: this one */
     bool press_given;
-    /* argv without --presses/--press/--domain/--out/--listen, for cell_multi (which takes at
+    /* argv without --presses/--press/--domain/--out/--listen/--hmi, for cell_multi (which takes at
      * most 96 arguments: more make n_fwd exceed them, and cell_multi_run refuses). */
     const char *fwd[CELL_FWD_MAX];
     int n_fwd;
@@ -220,9 +220,10 @@ static const opt_t options[] = {
      "domain is open"},
     {O_PRESSES, "presses", OPT_ARG, 0, "N",
      "N presses (2..8) in one cell on one domain: press-1 .. press-N, each\n"
-     "a cell of its own (OUT/press-K: its summary, recording and logs;\n"
-     "with --hmi its bridge on the --listen port + K - 1); each summary\n"
-     "is printed; the exit code is the first press's that failed"},
+     "a cell of its own (OUT/press-K: its summary, recording and logs);\n"
+     "with --hmi one bridge on --listen serves them all (the page selects\n"
+     "the press; OUT/bridge.log); each summary is printed; the exit code\n"
+     "is the first press's that failed"},
     OPT_END_ROW,
 };
 
@@ -243,10 +244,12 @@ static const opt_spec_t spec = {
     0};
 #undef CELL_EXIT_HELP
 
-/* The options a sub-cell of --presses N gets its own value of (cell_multi.c). */
+/* The options a sub-cell of --presses N gets its own value of (cell_multi.c), and --hmi: the
+ * parent's one bridge serves every press. */
 static bool own_for_multi(int id)
 {
-    return id == O_PRESSES || id == O_PRESS || id == O_DOMAIN || id == O_OUT || id == O_LISTEN;
+    return id == O_PRESSES || id == O_PRESS || id == O_DOMAIN || id == O_OUT || id == O_LISTEN ||
+           id == O_HMI;
 }
 
 static int parse_opts(int argc, char **argv, cell_opts_t *o)
@@ -1187,7 +1190,10 @@ int main(int argc, char **argv)
                           .domain = c.domain,
                           .out = c.out_dir,
                           .listen = c.o.listen,
-                          .hmi = c.o.hmi};
+                          .hmi = c.o.hmi,
+                          .config = c.o.config,
+                          .dds_config = c.o.dds_config,
+                          .security = c.o.security};
         rc = cell_multi_run(&m, c.o.n_fwd, (char **)c.o.fwd, &interrupts);
         if (rc != CELL_OK)
             fprintf(stderr, "press-cell: exit %d: %s\n", rc, cell_exit_str(rc));

@@ -18,6 +18,7 @@
 #define BRIDGE_STR_(x)     #x
 #define BRIDGE_STR(x)      BRIDGE_STR_(x)
 #define ALLOW_ORIGIN_MAX_S BRIDGE_STR(BRIDGE_ALLOW_ORIGIN_MAX)
+#define PRESSES_MAX_S      BRIDGE_STR(BRIDGE_PRESSES_MAX)
 
 enum {
     O_HELP,
@@ -43,7 +44,10 @@ static const opt_t options[] = {
     OPT_HELP_ROW(O_HELP),
     {O_CONFIG, "config", OPT_ARG, 0, "FILE",
      "press configuration (default $PRESS_CONFIG or config/press-50t.ini)"},
-    {O_PRESS, "press", OPT_ARG, 0, "ID", "press id on DDS, 1 to 32 characters (default press-1)"},
+    {O_PRESS, "press", OPT_ARG, 0, "ID",
+     "press id on DDS, 1 to 32 characters (default press-1);\n"
+     "repeatable, at most " PRESSES_MAX_S ": one bridge serves every press\n"
+     "given, the first is the default of a request without ?press=ID"},
     {O_DOMAIN, "domain", OPT_ARG, 0, "N", "DDS domain, 0..230 (default $PRESS_DOMAIN or 0)"},
     {O_LISTEN, "listen", OPT_ARG, 0, "ADDR:PORT",
      "HTTP/WebSocket address (default 127.0.0.1:8080; port 0 = any)"},
@@ -135,10 +139,20 @@ static bridge_err_t parse_args(int argc, char **argv, bridge_config_t *c)
             break;
         case O_PRESS:
             ok = strlen(v) > 0 && strlen(v) <= 32;
-            if (ok)
-                pdds_strlcpy(c->press_id, v, sizeof c->press_id);
-            else
+            if (!ok)
                 fprintf(stderr, "press-hmi-bridge: --press '%s': 1 to 32 characters\n", v);
+            for (int k = 0; ok && k < c->n_presses; k++)
+                if (strcmp(c->presses[k], v) == 0) {
+                    fprintf(stderr, "press-hmi-bridge: --press %s given twice\n", v);
+                    return BRIDGE_E_USAGE;
+                }
+            if (ok && c->n_presses == BRIDGE_PRESSES_MAX) {
+                fprintf(stderr, "press-hmi-bridge: --press %s: at most %d presses\n", v,
+                        BRIDGE_PRESSES_MAX);
+                return BRIDGE_E_USAGE;
+            }
+            if (ok)
+                pdds_strlcpy(c->presses[c->n_presses++], v, sizeof c->presses[0]);
             break;
         case O_DOMAIN:
             ok = take_int(&p, v, 0, 230, &domain);
@@ -235,7 +249,15 @@ static bridge_err_t parse_args(int argc, char **argv, bridge_config_t *c)
         return BRIDGE_E_USAGE;
     }
     c->domain = pdds_domain_from_env(domain);
-    pdds_set_press(c->press_id);
+    if (c->n_presses == 0)
+        pdds_strlcpy(c->presses[c->n_presses++], "press-1", sizeof c->presses[0]);
+    pdds_strlcpy(c->press_id, c->presses[0], sizeof c->press_id);
+    /* Under DDS Security the readers are in every served press's partition (bridge_dds.c puts
+     * each press's writers in its own). */
+    const char *ids[BRIDGE_PRESSES_MAX];
+    for (int k = 0; k < c->n_presses; k++)
+        ids[k] = c->presses[k];
+    pdds_set_presses(ids, c->n_presses);
     return BRIDGE_OK;
 }
 
@@ -266,10 +288,15 @@ int main(int argc, char **argv)
 
     const char *host = cfg.listen;
     const char *colon = strrchr(host, ':');
-    printf("press-hmi-bridge: listening on http%s://%.*s:%d/ (press %s, domain %d, %g Hz, "
+    char list[BRIDGE_PRESSES_MAX * 34] = "";
+    for (int k = 0; k < cfg.n_presses; k++)
+        snprintf(list + strlen(list), sizeof list - strlen(list), "%s%s", k ? ", " : "",
+                 cfg.presses[k]);
+    printf("press-hmi-bridge: listening on http%s://%.*s:%d/ (press%s %s, domain %d, %g Hz, "
            "%d clients)\n",
            cfg.tls_cert[0] ? "s" : "", (int)(colon - host), colon == host ? "127.0.0.1" : host,
-           http.port, cfg.press_id, cfg.domain, cfg.rate_hz, cfg.max_clients);
+           http.port, cfg.n_presses > 1 ? "es" : "", list, cfg.domain, cfg.rate_hz,
+           cfg.max_clients);
     fflush(stdout);
     fprintf(stderr, "press-hmi-bridge: %s; HTTP %s, %s\n", pdds_security_banner(),
             cfg.tls_cert[0] ? "TLS" : "plain (no --tls-cert)",
