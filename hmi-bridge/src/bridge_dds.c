@@ -229,6 +229,32 @@ static void take_results(bridge_dds_t *d)
     }
 }
 
+static void take_profile_list(bridge_dds_t *d)
+{
+    void *buf[1] = {NULL};
+    dds_sample_info_t si;
+    dds_return_t n;
+    /* ProfileList carries a sequence: take with a loan. */
+    while ((n = dds_take(d->rd_plist, buf, &si, 1, 1)) > 0) {
+        const press_ProfileList *l = buf[0];
+        bridge_press_t *pr = si.valid_data ? ours(d, l->press_id) : NULL;
+        if (pr != NULL) {
+            pthread_mutex_lock(&d->lock);
+            uint32_t k = l->profiles._length < press_PROFILE_LIST_MAX ? l->profiles._length
+                                                                      : press_PROFILE_LIST_MAX;
+            for (uint32_t i = 0; i < k; i++)
+                pdds_strlcpy(pr->view.plist[i], l->profiles._buffer[i].name,
+                             sizeof pr->view.plist[i]);
+            pr->view.n_plist = k;
+            pr->view.have_plist = true;
+            pr->view.version++;
+            pthread_mutex_unlock(&d->lock);
+        }
+        dds_return_loan(d->rd_plist, buf, n);
+        buf[0] = NULL;
+    }
+}
+
 static void *dds_thread(void *arg)
 {
     bridge_dds_t *d = arg;
@@ -242,6 +268,7 @@ static void *dds_thread(void *arg)
         take_alarms(d);
         take_profile_status(d);
         take_results(d);
+        take_profile_list(d);
         nanosleep(&nap, NULL);
     }
     return NULL;
@@ -277,6 +304,7 @@ bridge_err_t bridge_dds_init(bridge_dds_t *d, const bridge_config_t *cfg)
         {&d->rd_state, PDDS_PRESS_STATE, true}, {&d->rd_status, PDDS_RUNTIME_STATUS, true},
         {&d->rd_alarm, PDDS_ALARM, true},       {&d->rd_pstatus, PDDS_PROFILE_STATUS, true},
         {&d->rd_truth, PDDS_PLANT_TRUTH, true}, {&d->rd_result, PDDS_COMMAND_RESULT, true},
+        {&d->rd_plist, PDDS_PROFILE_LIST, true},
     };
     d->waitset = dds_create_waitset(d->pp);
     if (d->waitset < 0)
