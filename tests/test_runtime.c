@@ -111,11 +111,11 @@ static void soft_motion_run(int ideal, track_t *m, double *ratio)
 /* On the ideal plant (the runtime's own model) the cascade with the Eq. 7 feedforward holds the
  * paper's prototype figure, below 0.025 mm during the touch, with the torque feedforward within
  * 5 % RMS of the drive's torque: the control law is right for its model. On the realistic plant
- * (compliant train, backlash, frame stretch under 265 kN, friction, drive delay) the same
- * control is measured here as it is before issue 16's compensation: touch FE 141 um (of it
- * about 81 um of frame stretch at the force peak, 265 kN / 3.27e9 N/m, which the ram scale
- * sees), ff error 3.8 % (friction). The bounds are those measured figures with margin, inside
- * the 0.5 mm window: the issue's acceptance expects tens of um here before that control work. */
+ * (compliant train, backlash, frame stretch under 265 kN, friction, drive delay) the runtime's
+ * defaults (issue 16: the dual loop on the ram scale, the compliance feedforward with its shaped
+ * backlash crossing, the learned force) hold it too: measured 12.19 um (141 um with the motor
+ * loop alone), ff error 4.2 % (friction, and the crossing's torque). The bounds: the paper's
+ * 25 um on both plants, the ff errors with margin. */
 static void test_runtime_soft_motion_tracks_within_the_prototype_figure(void **state)
 {
     (void)state;
@@ -125,7 +125,7 @@ static void test_runtime_soft_motion_tracks_within_the_prototype_figure(void **s
     assert_true(m.fe_touch_max < 25e-6);
     assert_true(ratio < 0.05);
     soft_motion_run(0, &m, &ratio);
-    assert_true(m.fe_touch_max < 200e-6);
+    assert_true(m.fe_touch_max < 25e-6);
     assert_true(ratio < 0.08);
 }
 
@@ -277,10 +277,14 @@ static void test_runtime_jog_moves_the_crank_by_the_asked_angle(void **state)
     assert_true(sim_until_state(s, PLC_STANDSTILL, 5000) > 0);
     sim_run(s, 20);
     /* 1e-5 rad: the drive's position loop settles to counts (1.2e-7 rad of crank each). The
-     * motor (the crank angle the runtime reads) leads the command by the compliance feedforward:
-     * the train's expected wind-up under the holding torque and half its backlash (comp.h). */
+     * motor (the crank angle the runtime reads) leads the command by the compliance feedforward
+     * (the train's expected wind-up under the holding torque and half its backlash, comp.h) and
+     * the dual loop's correction (fbloop.h), which puts the ram itself on the command: its
+     * linear scale within 0.5 um (5 of its 0.1 um counts, with its noise) of the kinematic
+     * height of the commanded angle. */
     assert_near(s->last.crank_angle_cmd_rad, -M_PI + 0.5, 1e-5);
-    assert_near(s->last.crank_angle_act_rad, -M_PI + 0.5 + s->rt.comp_rad, 1e-5);
+    assert_near(s->last.crank_angle_act_rad, -M_PI + 0.5 + s->rt.comp_rad + s->rt.fb_rad, 1e-5);
+    assert_near(s->last.ram_height_act_m, kin_s(&cfg.mech.kin, -M_PI + 0.5), 5e-7);
     sim_fini(s);
     free(s);
 }

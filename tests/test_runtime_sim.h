@@ -56,6 +56,8 @@ static inline void sim_init_plant(sim_t *s, const cfg_press_t *cfg, double th0, 
         plant_config_ideal(&s->pc);
         /* The runtime is told the press is rigid: no wind-up or stretch to add (comp.h). */
         s->cfg.control.compliance_ff = 0;
+        s->cfg.control.feedback = CFG_FEEDBACK_MOTOR;
+        s->cfg.control.bdc_comp = 0;
     }
     if (blank != NULL) {
         char path[512];

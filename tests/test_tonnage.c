@@ -33,6 +33,11 @@ static void run_coining(watch_t *w, int gauges, int ideal)
 {
     cfg_press_t cfg;
     sim_load_cfg(&cfg);
+    if (ideal) { /* the runtime told the press is rigid, as press-runtime --rigid */
+        cfg.control.compliance_ff = 0;
+        cfg.control.feedback = CFG_FEEDBACK_MOTOR;
+        cfg.control.bdc_comp = 0;
+    }
     sim_t *s = calloc(1, sizeof *s);
     sim_init_at(s, &cfg, -M_PI, 0);
     rt_profile_t *p = sim_profile(&cfg, "coining.json");

@@ -135,6 +135,10 @@ static const opt_key_t opt_keys[] = {
     O("learning", "forgetting", learn.forgetting, R_EFF, 0.99),
     O("learning", "height_max_m", learn.height_max_m, R_POS, 0.1),
     O("control", "compliance_ff", control.compliance_ff, R_BOOL, 1.0),
+    O("control", "dual_time_constant_s", control.dual_time_constant_s, R_POS, 0.005),
+    O("control", "bdc_comp", control.bdc_comp, R_BOOL, 1.0),
+    O("control", "bdc_gain", control.bdc_gain, R_EFF, 0.5),
+    O("control", "bdc_offset_max_m", control.bdc_offset_max_m, R_NONNEG, 5e-5),
 };
 #define N_OPT_KEYS (sizeof opt_keys / sizeof opt_keys[0])
 
@@ -150,6 +154,7 @@ typedef struct parse_ctx {
     unsigned char opt_seen[N_OPT_KEYS];
     unsigned char stage_seen[DRV_MAX_STAGES][N_STAGE_KEYS];
     int stage_present[DRV_MAX_STAGES];
+    int feedback_seen;
     int press_name_seen, motor_name_seen, wp_name_seen, wp_h_seen, wp_f_seen, wp_nh, wp_nf;
 } parse_ctx_t;
 
@@ -336,6 +341,18 @@ static int on_entry(void *user, const char *sec, const char *name, const char *v
         parse_list(c, sec, name, v, c->out->workpiece.force_N, &c->wp_nf);
         return 1;
     }
+    if (strcmp(sec, "control") == 0 && strcmp(name, "feedback") == 0) {
+        static const char *const modes[] = {"motor", "ram", "dual"};
+        if (c->feedback_seen++)
+            diag_add(c->diag, "%s: [control] feedback: given twice", c->src);
+        for (int i = 0; i < 3; i++)
+            if (strcmp(v, modes[i]) == 0) {
+                c->out->control.feedback = i;
+                return 1;
+            }
+        diag_add(c->diag, "%s: [control] feedback = %s: must be motor, ram or dual", c->src, v);
+        return 1;
+    }
     int known_section = strcmp(sec, "workpiece") == 0;
     for (size_t i = 0; i < N_OPT_KEYS; i++) {
         const cfg_key_t *k = &opt_keys[i].key;
@@ -462,6 +479,7 @@ int cfg_parse(const char *text, const char *source, cfg_press_t *out, diag_t *di
     c.diag = diag;
     for (size_t i = 0; i < N_OPT_KEYS; i++)
         *(double *)((char *)out + opt_keys[i].key.offset) = opt_keys[i].dflt;
+    out->control.feedback = CFG_FEEDBACK_DUAL;
     int before = diag->count;
     int rc = ini_parse_string(text, on_entry, &c);
     if (rc > 0)

@@ -40,3 +40,15 @@ double comp_slew(double prev, double want)
         dd = -COMP_SLEW_RAD;
     return prev + dd;
 }
+
+void comp_shape_step(comp_shape_t *s, double u, double w_n, double T)
+{
+    /* Ten semi-implicit Euler sub-steps per cycle: w_n dt <= 0.1 for w_n up to 1000 rad/s. */
+    const int n = 10;
+    double dt = T / n, v0 = s->v;
+    for (int i = 0; i < n; i++) {
+        s->v += dt * (w_n * w_n * (u - s->x) - 2.0 * w_n * s->v);
+        s->x += dt * s->v;
+    }
+    s->a_mean = (s->v - v0) / T;
+}

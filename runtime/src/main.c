@@ -90,9 +90,11 @@ static void usage(FILE *f)
                "                         default) or waitset\n"
                "  --lockstep-max-speed X lockstep: at most X times real time (1: paced)\n"
                "  --status-retention-s S how long a rejected upload's status is kept\n"
-               "  --rigid                the press is rigid: no compliance feedforward (the\n"
-               "                         config's [control] compliance_ff off; for press-plant\n"
-               "                         --ideal, whose train and frame do not deflect)\n"
+               "  --rigid                the press is rigid: no compliance feedforward, the\n"
+               "                         motor encoder alone, no BDC offset (the config's\n"
+               "                         [control] compliance_ff = 0, feedback = motor,\n"
+               "                         bdc_comp = 0; for press-plant --ideal, whose train\n"
+               "                         and frame do not deflect)\n"
                "  --quiet                fewer log lines\n");
     fputs(PDDS_OPTIONS_HELP, f);
 }
@@ -275,8 +277,13 @@ int main(int argc, char **argv)
     diag_fini(&d);
     if (n != 0)
         return 1;
-    if (sh.o.rigid)
+    if (sh.o.rigid) {
+        /* A rigid press: the motor encoder is the ram's position (nothing to close on the
+         * scale, no stretch at BDC to compensate). */
         sh.cfg.control.compliance_ff = 0;
+        sh.cfg.control.feedback = CFG_FEEDBACK_MOTOR;
+        sh.cfg.control.bdc_comp = 0;
+    }
     sh.lockstep = strcmp(sh.o.mode, "lockstep") == 0;
     rt_err_t e = rt_init(&sh.rt, &sh.cfg, (double)sh.o.period_us * 1e-6);
     if (e != RT_OK) {

@@ -46,6 +46,10 @@ rt_err_t rt_init(rt_t *rt, const cfg_press_t *cfg, double period_s)
     diepro_init(&rt->diepro, &rt->cfg.diepro);
     learn_init(&rt->learn, &rt->cfg.learn);
     comp_init(&rt->comp, &rt->cfg);
+    fbloop_init(&rt->fb, &rt->cfg, rt->period_s);
+    rt->ratio = ratio;
+    rt->comp_J_Nm_s2 = drv_motor_torque(&cfg->train, 0.0, 1.0, 0.0) -
+                       drv_motor_torque(&cfg->train, 0.0, 0.0, 0.0);
     if (spsc_init(&rt->cmds, sizeof(rt_command_t), RT_COMMAND_RING) != 0 ||
         spsc_init(&rt->events, sizeof(rt_event_t), RT_EVENT_RING) != 0 ||
         spsc_init(&rt->records, sizeof(rt_record_t), RT_RECORD_RING) != 0 ||
@@ -957,8 +961,14 @@ static void make_feedforward(rt_t *rt)
         ff_eval(&rt->cfg, rt->sp_mid.th, rt->sp_mid.w, rt->sp_mid.al, rt->force_learn, &ld);
         rt->tau_ff = ld.motor_torque_Nm;
         /* The wind-up, backlash and frame stretch the load causes, added to the target. */
-        rt->comp_rad = comp_slew(rt->comp_rad, comp_offset(&rt->comp, rt->sp_end.th,
+        rt->comp_want_rad = comp_slew(rt->comp_want_rad, comp_offset(&rt->comp, rt->sp_end.th,
                                                            ld.crank_torque_Nm, rt->force_learn));
+        /* Its path to the drive is shaped (comp_shape_step): the backlash is crossed as a move
+         * that ends at rest on the other flank, its speed in the velocity offset (phase 8) and
+         * the torque that accelerates the motor side through it in the torque offset. */
+        comp_shape_step(&rt->comp_sh, rt->comp_want_rad, COMP_SHAPE_WN_RAD_S, rt->period_s);
+        rt->comp_rad = rt->comp_sh.x;
+        rt->tau_ff += rt->comp_J_Nm_s2 * rt->comp_sh.a_mean;
     } else {
         rt->tau_ff = 0.0;
     }
@@ -1086,16 +1096,43 @@ static void learn_force_sample(rt_t *rt, const rt_cyc_t *c)
     learn_sample(&rt->learn, h, c->v_cmd, F, cam_force(&rt->active->cam, h, c->v_cmd));
 }
 
+/* 7d. Full closed loop (fbloop.h): the target's correction from the ram scale against the
+ *     command of the cycle sampled, blended to the motor side near the dead centres. Only with
+ *     the crank angle known (homed), the axis commanded and fresh feedback; held otherwise. */
+static void close_on_ram(rt_t *rt, const rt_cyc_t *c)
+{
+    if (rt->motion == RT_M_NONE || !rt->angle_known || rt->state == PLC_ERROR_STOP) {
+        rt->fb_rad = 0.0;
+        return;
+    }
+    if (!rt->fresh || !rt->link_up || !rt->ref->controlled)
+        return;
+    double e_s = c->s_cmd - rt->s_act, e_d = rt->fe_motor_rad / rt->ratio;
+    double meas = fbloop_measure(&rt->fb, rt->ref->end.th, rt->ref->fb_rad, e_s, e_d);
+    rt->fb_rad = fbloop_next(&rt->fb, rt->fb_rad, meas);
+}
+
 /* 8. Write outputs: the controlword that walks the drive to what the axis needs, the target
  *    position in counts (wrapping like the drive's), the offsets in drive units. */
 static void write_outputs(rt_t *rt, rt_cyc_t *c, rt_drive_out_t *out)
 {
     c->cw = cia402_step(&rt->drive, rt->link_up ? rt->in.statusword : 0, drive_request(rt));
     rt->drive.state = c->ds;
-    if (rt->motion == RT_M_NONE)
-        rt->comp_rad = 0.0; /* the setpoint follows the actual position: nothing to add */
-    double tgt = round((rt->sp_end.th + rt->comp_rad - rt->off_rad) * rt->counts_per_rad);
-    double vo = rt->motion != RT_M_NONE ? round(rt->sp_mid.w * rt->counts_per_rad) : 0.0;
+    if (rt->motion == RT_M_NONE) {
+        rt->comp_rad = rt->comp_want_rad = 0.0; /* the setpoint follows the actual position */
+        memset(&rt->comp_sh, 0, sizeof rt->comp_sh);
+    }
+    close_on_ram(rt, c);
+    /* What the compliance model adds to the kinematic target is a planned motion: the target
+     * moves linearly over the cycle, so its change is a speed over it (velocity offset). The ram
+     * scale's correction is a measurement: the drive's position loop follows it. */
+    double w_add =
+        rt->motion != RT_M_NONE ? (rt->comp_rad - rt->added_prev_rad) / rt->period_s : 0.0;
+    rt->added_prev_rad = rt->comp_rad;
+    double added = rt->comp_rad + rt->fb_rad;
+    double tgt = round((rt->sp_end.th + added - rt->off_rad) * rt->counts_per_rad);
+    double vo =
+        rt->motion != RT_M_NONE ? round((rt->sp_mid.w + w_add) * rt->counts_per_rad) : 0.0;
     double to = round(rt->tau_ff / rt->per_mille_Nm);
     out->cycle = rt->cycle;
     out->controlword = c->cw;
@@ -1173,6 +1210,7 @@ static void end_cycle(rt_t *rt, const rt_cyc_t *c)
     h->force_learn = rt->force_learn;
     h->controlled = rt->motion != RT_M_NONE && c->ds == CIA402_OPERATION_ENABLED;
     h->cam = rt->motion == RT_M_CAM || rt->motion == RT_M_CAM_HALT;
+    h->fb_rad = rt->fb_rad;
     /* Quiescence needs the crank at rest for a while, the brake or the hold settled. */
     int resting = rt->motion == RT_M_NONE || rt->motion == RT_M_HOLD;
     rt->calm = resting && fabs(rt->w_act) < RT_STANDSTILL_RAD_S ? rt->calm + 1 : 0;

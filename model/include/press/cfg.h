@@ -113,7 +113,17 @@ typedef struct cfg_learn {
 /* The runtime's control options (runtime/comp.h). Optional section [control]. */
 typedef struct cfg_control {
     double compliance_ff; /* 1: the expected wind-up, backlash and frame stretch in the target */
+    double feedback;      /* the position feedback, runtime/fbloop.h: CFG_FEEDBACK_* */
+    double dual_time_constant_s; /* feedback = dual: the ram scale below 1 / (2 pi this) */
+    double bdc_comp;             /* 1: the stroke-to-stroke BDC offset (runtime/bdc.h) */
+    double bdc_gain;             /* its learning gain per stroke, (0, 1] */
+    double bdc_offset_max_m;     /* its bound (m of ram height) */
 } cfg_control_t;
+
+/* [control] feedback = motor | ram | dual. */
+#define CFG_FEEDBACK_MOTOR 0
+#define CFG_FEEDBACK_RAM   1
+#define CFG_FEEDBACK_DUAL  2
 
 typedef struct cfg_press {
     char name[64];

@@ -27,6 +27,12 @@
 #define COMP_DS_MIN_M_RAD    0.01 /* ds/dtheta of the blend (about 0.4 mm above BDC) */
 #define COMP_MAX_RAD         0.01 /* the offset's bound, crank rad (0.57 deg) */
 #define COMP_SLEW_RAD        2e-4 /* per cycle, crank rad */
+/* Natural frequency of the offset's shaping filter (comp_shape_step): 1200 rad/s (191 Hz), the
+ * train's own mode (stiffness at the crank 1.28e7 Nm/rad between the motor side's 67 kg m^2 and
+ * the crank's ~10 kg m^2): a backlash crossing as fast as the train can follow without ringing.
+ * Measured on the realistic plant, soft motion, dual loop: touch error 19.1 um at 700 rad/s,
+ * 13.3 at 1000, 13.0 at 1300, 15.8 at 1600. */
+#define COMP_SHAPE_WN_RAD_S 1200.0
 
 typedef struct comp {
     int on;
@@ -42,5 +48,17 @@ void comp_init(comp_t *c, const cfg_press_t *cfg);
 double comp_offset(const comp_t *c, double theta, double tau_crank_Nm, double force_N);
 /* prev moved towards want by at most COMP_SLEW_RAD. */
 double comp_slew(double prev, double want);
+
+/* The offset's path to the drive: a critically damped second-order filter of natural frequency
+ * w_n (x'' = w_n^2 (u - x) - 2 w_n x'), so that a step of the offset (the backlash crossed on a
+ * torque reversal) reaches the drive as a smooth move that ends at rest: the motor side lands on
+ * the other flank without an impact. x is the offset added to the target, v its speed (the
+ * velocity offset), a_mean its mean acceleration over the cycle (for the torque offset of the
+ * motor side's inertia). */
+typedef struct comp_shape {
+    double x, v, a_mean;
+} comp_shape_t;
+
+void comp_shape_step(comp_shape_t *s, double u, double w_n, double T);
 
 #endif

@@ -33,6 +33,7 @@
 #include "runtime/cia402.h"
 #include "runtime/comp.h"
 #include "runtime/diepro.h"
+#include "runtime/fbloop.h"
 #include "runtime/learn.h"
 #include "runtime/plc.h"
 #include "runtime/spsc.h"
@@ -203,6 +204,7 @@ typedef struct rt_hist {
     double force_learn; /* the force in the torque feedforward (force_ff + learned, bounded) */
     int controlled;     /* the master's setpoint with the drive enabled */
     int cam;        /* from the cam */
+    double fb_rad;  /* the ram scale's correction in its target (fbloop.h) */
 } rt_hist_t;
 
 typedef struct rt {
@@ -289,6 +291,14 @@ typedef struct rt {
     /* Compliance-aware feedforward (comp.h): the crank angle added to the target, slewed. */
     comp_t comp;
     double comp_rad;
+    comp_shape_t comp_sh;
+    double comp_want_rad;  /* the offset the model asks for, slewed (input of comp_sh) */
+    double comp_J_Nm_s2;   /* motor torque per crank rad/s^2 of the motor side alone */
+    /* The full closed loop on the ram scale (fbloop.h): the correction added to the target, and
+     * what comp and it added to the last target sent (their change is fed forward as speed). */
+    fbloop_t fb;
+    double fb_rad, added_prev_rad;
+    double ratio; /* motor rad per crank rad */
 } rt_t;
 
 typedef enum rt_err {
