@@ -26,7 +26,7 @@ static report_stroke_t *stroke_of(report_t *r, double sc, double *first_sc)
         memset(p, 0, sizeof *p);
         p->stroke = r->n_per_stroke + 1;
         p->cmd_min = INFINITY;
-        p->bdc_height_m = p->bdc_error_m = NAN;
+        p->bdc_height_m = p->bdc_error_m = p->bdc_offset_m = NAN;
         p->force_peak_measured_N = NAN;
         r->n_per_stroke++;
     }
@@ -58,6 +58,7 @@ int report_from_csv(const char *csv_path, report_t *r, char *err, size_t errlen)
         c_truth_force = csv_column(&rd, "forming_force_N");
     int c_expected = csv_column(&rd, "force_expected_N");
     int c_bus = csv_column(&rd, "bus_power_W");
+    int c_bdc_off = csv_column(&rd, "bdc_offset_m");
     double f_exp_peak = 0, f_est_peak = 0, f_meas_peak = NAN, first_sc = -1;
     double *bus = NULL;
     size_t n_bus = 0, cap_bus = 0;
@@ -144,6 +145,7 @@ int report_from_csv(const char *csv_path, report_t *r, char *err, size_t errlen)
                 ps->cmd_min = fmin(ps->cmd_min, cmd);
                 ps->bdc_height_m = act;
                 ps->bdc_error_m = cmd - act;
+                ps->bdc_offset_m = c_bdc_off >= 0 ? csv_num(&rd, c_bdc_off) : NAN;
             }
         }
         w_max = fmax(w_max, fabs(csv_num(&rd, col[C_W])));
@@ -238,6 +240,8 @@ int report_write_json(const char *path, const report_t *r)
         cJSON_AddNumberToObject(e, "fe_max_m", s->fe_max_m);
         cJSON_AddNumberToObject(e, "bdc_height_m", s->bdc_height_m);
         cJSON_AddNumberToObject(e, "bdc_error_m", s->bdc_error_m);
+        if (isfinite(s->bdc_offset_m))
+            cJSON_AddNumberToObject(e, "bdc_offset_m", s->bdc_offset_m);
         cJSON_AddNumberToObject(e, "force_peak_measured_N", s->force_peak_measured_N);
         cJSON_AddNumberToObject(e, "force_peak_expected_N", s->force_peak_expected_N);
         cJSON_AddNumberToObject(e, "torque_ff_error_rms_ratio", s->torque_ff_error_rms_ratio);

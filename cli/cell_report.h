@@ -21,6 +21,8 @@ typedef struct report_stroke {
     double bdc_height_m;          /* the ram scale (ram_height_act_m) at the stroke's lowest
                                    * commanded point (the last row there: the end of a dwell) */
     double bdc_error_m;           /* the command there minus bdc_height_m */
+    double bdc_offset_m;          /* the BDC compensation's height offset applied in the stroke
+                                   * (cycles.csv bdc_offset_m, runtime/bdc.h); NaN: none */
     double force_peak_measured_N; /* the plant's true force (force_measured_N), NaN: none */
     double force_peak_expected_N; /* the cam table's (force_expected_N) */
     double torque_ff_error_rms_ratio;

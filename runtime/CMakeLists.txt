@@ -3,7 +3,7 @@
 # in-process against the plant library. The process (src/main.c and src/shell_*.c) wraps it with
 # a realtime thread, DDS and the profile store.
 add_library(pressrt STATIC
-  src/spsc.c src/cia402.c src/plc.c src/sup.c src/hist.c src/rt.c src/diepro.c src/learn.c src/comp.c src/fbloop.c)
+  src/spsc.c src/cia402.c src/plc.c src/sup.c src/hist.c src/rt.c src/diepro.c src/learn.c src/comp.c src/fbloop.c src/bdc.c)
 target_include_directories(pressrt PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(pressrt PUBLIC pressmodel m)
 

@@ -19,6 +19,8 @@ runtime_sim_test(test_diepro test_diepro.c)
 runtime_sim_test(test_learn test_learn.c)
 runtime_sim_test(test_tonnage test_tonnage.c)
 runtime_sim_test(test_comp test_comp.c)
+# The full closed loop on the ram scale and the BDC offset (issue 16, items 1 and 4).
+runtime_sim_test(test_fbloop test_fbloop.c)
 # No allocation in the cycle: the allocator wrapped at link time, counting while the core runs.
 runtime_sim_test(test_runtime_noalloc test_runtime_noalloc.c)
 target_link_options(test_runtime_noalloc PRIVATE -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=free)

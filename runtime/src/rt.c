@@ -47,9 +47,10 @@ rt_err_t rt_init(rt_t *rt, const cfg_press_t *cfg, double period_s)
     learn_init(&rt->learn, &rt->cfg.learn);
     comp_init(&rt->comp, &rt->cfg);
     fbloop_init(&rt->fb, &rt->cfg, rt->period_s);
+    bdc_init(&rt->bdc, &rt->cfg);
     rt->ratio = ratio;
-    rt->comp_J_Nm_s2 = drv_motor_torque(&cfg->train, 0.0, 1.0, 0.0) -
-                       drv_motor_torque(&cfg->train, 0.0, 0.0, 0.0);
+    rt->comp_J_Nm_s2 =
+        drv_motor_torque(&cfg->train, 0.0, 1.0, 0.0) - drv_motor_torque(&cfg->train, 0.0, 0.0, 0.0);
     if (spsc_init(&rt->cmds, sizeof(rt_command_t), RT_COMMAND_RING) != 0 ||
         spsc_init(&rt->events, sizeof(rt_event_t), RT_EVENT_RING) != 0 ||
         spsc_init(&rt->records, sizeof(rt_record_t), RT_RECORD_RING) != 0 ||
@@ -163,6 +164,7 @@ static void learned_reset(rt_t *rt)
 {
     diepro_reset(&rt->diepro);
     learn_reset(&rt->learn);
+    bdc_reset(&rt->bdc);
 }
 
 static void profile_event(rt_t *rt, rt_event_kind_t kind, const rt_profile_t *p)
@@ -342,6 +344,7 @@ static void begin_cam(rt_t *rt)
     rt->start_after_move = 0;
     diepro_stroke_begin(&rt->diepro);
     learn_stroke_begin(&rt->learn);
+    bdc_stroke_begin(&rt->bdc);
 }
 
 /* The run-up into a cam that starts with crank speed w0 and acceleration al0: the time reverse
@@ -617,6 +620,8 @@ static void stroke_end(rt_t *rt)
     rt->stroke_count++;
     diepro_stroke_end(&rt->diepro, 1); /* a stroke with a trip never gets here */
     learn_stroke_end(&rt->learn, 1);
+    bdc_stroke_end(&rt->bdc, 1);
+    bdc_stroke_begin(&rt->bdc);
     if (!rt->continuous && rt->strokes_left > 0)
         rt->strokes_left--;
     int more = !rt->stop_at_end && (rt->continuous || rt->strokes_left > 0);
@@ -961,8 +966,15 @@ static void make_feedforward(rt_t *rt)
         ff_eval(&rt->cfg, rt->sp_mid.th, rt->sp_mid.w, rt->sp_mid.al, rt->force_learn, &ld);
         rt->tau_ff = ld.motor_torque_Nm;
         /* The wind-up, backlash and frame stretch the load causes, added to the target. */
-        rt->comp_want_rad = comp_slew(rt->comp_want_rad, comp_offset(&rt->comp, rt->sp_end.th,
-                                                           ld.crank_torque_Nm, rt->force_learn));
+        double want = comp_offset(&rt->comp, rt->sp_end.th, ld.crank_torque_Nm, rt->force_learn);
+        /* The BDC offset near the profile's lowest point (bdc.h), as a crank angle. */
+        if (rt->motion == RT_M_CAM || rt->motion == RT_M_CAM_HALT) {
+            const kin_params_t *k = &rt->cfg.mech.kin;
+            double h = bdc_height(&rt->bdc, kin_s(k, rt->sp_end.th));
+            double ds = kin_ds(k, rt->sp_end.th), ds0 = FB_DS0_M_RAD;
+            want += h * ds / (ds * ds + ds0 * ds0);
+        }
+        rt->comp_want_rad = comp_slew(rt->comp_want_rad, want);
         /* Its path to the drive is shaped (comp_shape_step): the backlash is crossed as a move
          * that ends at rest on the other flank, its speed in the velocity offset (phase 8) and
          * the torque that accelerates the motor side through it in the torque offset. */
@@ -1096,6 +1108,14 @@ static void learn_force_sample(rt_t *rt, const rt_cyc_t *c)
     learn_sample(&rt->learn, h, c->v_cmd, F, cam_force(&rt->active->cam, h, c->v_cmd));
 }
 
+/* 7e. BDC compensation (bdc.h): the ram scale at the profile's lowest commanded point against
+ *     the command, for the next stroke's offset. */
+static void sample_bdc(rt_t *rt, const rt_cyc_t *c)
+{
+    if (rt->state != PLC_ERROR_STOP && rt->ref->cam && rt->fresh && rt->angle_known)
+        bdc_sample(&rt->bdc, c->s_cmd, rt->s_act);
+}
+
 /* 7d. Full closed loop (fbloop.h): the target's correction from the ram scale against the
  *     command of the cycle sampled, blended to the motor side near the dead centres. Only with
  *     the crank angle known (homed), the axis commanded and fresh feedback; held otherwise. */
@@ -1131,8 +1151,7 @@ static void write_outputs(rt_t *rt, rt_cyc_t *c, rt_drive_out_t *out)
     rt->added_prev_rad = rt->comp_rad;
     double added = rt->comp_rad + rt->fb_rad;
     double tgt = round((rt->sp_end.th + added - rt->off_rad) * rt->counts_per_rad);
-    double vo =
-        rt->motion != RT_M_NONE ? round((rt->sp_mid.w + w_add) * rt->counts_per_rad) : 0.0;
+    double vo = rt->motion != RT_M_NONE ? round((rt->sp_mid.w + w_add) * rt->counts_per_rad) : 0.0;
     double to = round(rt->tau_ff / rt->per_mille_Nm);
     out->cycle = rt->cycle;
     out->controlword = c->cw;
@@ -1194,6 +1213,9 @@ static void record_state(rt_t *rt, const rt_cyc_t *c)
     double Fs;
     int at_end;
     r.force_sensed_N = measured_force(rt, &Fs, &at_end) ? Fs : 0.0;
+    r.comp_offset_rad = rt->comp_rad;
+    r.fb_correction_rad = rt->fb_rad;
+    r.bdc_offset_m = rt->bdc.offset_m;
     (void)spsc_push(&rt->records, &r);
 }
 
@@ -1243,6 +1265,7 @@ void rt_cycle(rt_t *rt, const rt_drive_in_t *in, rt_drive_out_t *out)
     supervise(rt, &c);          /* 7. following errors, torque, tonnage, speed */
     protect_die(rt, &c);        /* 7b. the force against the learned envelope */
     learn_force_sample(rt, &c); /* 7c. the force measured, for the next strokes' feedforward */
+    sample_bdc(rt, &c);         /* 7e. the ram at the lowest point, for the next BDC offset */
     write_outputs(rt, &c, out); /* 8. controlword, target, offsets */
     record_state(rt, &c);       /* 9. the snapshot for the non-realtime side */
     end_cycle(rt, &c);          /* 10. history and clocks advance */

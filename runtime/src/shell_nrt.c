@@ -370,7 +370,7 @@ static const char *csv_header =
     "crank_angle_act_rad,crank_speed_cmd_rad_s,crank_speed_act_rad_s,motor_torque_ff_Nm,"
     "motor_torque_act_Nm,force_est_N,following_error_m,following_error_motor_rad,axis_state,"
     "stroke_count,stroke_phase,statusword,in_touch,force_expected_N,force_measured_N,"
-    "ram_height_true_m,bus_power_W\n";
+    "ram_height_true_m,bus_power_W,comp_offset_rad,fb_correction_rad,bdc_offset_m\n";
 
 int shell_record_open(shell_t *sh)
 {
@@ -392,10 +392,11 @@ int shell_record_open(shell_t *sh)
  * columns: PressState's fields, then force_expected_N (the cam table's force at the height,
  * PressState.force_est_N), while force_est_N is the runtime's estimate from the drive torque
  * (Eq. 7 solved for F, 0 where it is not valid); force_measured_N, ram_height_true_m and
- * bus_power_W come from the plant's truth (NaN without one). bus_power_W to 6 digits (1 ppm: the
- * energies drawn from it need no more): pinned and unpinned lockstep runs differ in it at 1e-12 W
- * in the start-up cycles before homing (test_cell_cpu; the other columns agree to their 9
- * digits there, and from the homing on everything is identical). */
+ * bus_power_W come from the plant's truth (NaN without one); then what the runtime added to the
+ * target (comp_offset_rad, fb_correction_rad: crank rad) and the stroke's BDC offset (m).
+ * bus_power_W to 6 digits (1 ppm: the energies drawn from it need no more): pinned and unpinned
+ * lockstep runs differ in it at 1e-12 W in the start-up cycles before homing (test_cell_cpu; the
+ * other columns agree to their 9 digits there, and from the homing on everything is identical). */
 void shell_record_row(shell_t *sh, const rt_record_t *r, const double *force_measured_N,
                       const double *ram_height_true_m, const double *bus_power_W)
 {
@@ -404,13 +405,14 @@ void shell_record_row(shell_t *sh, const rt_record_t *r, const double *force_mea
     double pb = bus_power_W ? *bus_power_W : NAN;
     fprintf(sh->record,
             "%s,%llu,%.3f,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%d,%lu,%.9g,"
-            "%u,%d,%.9g,%.9g,%.9g,%.6g\n",
+            "%u,%d,%.9g,%.9g,%.9g,%.6g,%.9g,%.9g,%.9g\n",
             sh->o.press, (unsigned long long)r->cycle, r->time_s, r->ram_height_cmd_m,
             r->ram_height_act_m, r->ram_speed_m_s, r->crank_angle_cmd_rad, r->crank_angle_act_rad,
             r->crank_speed_cmd_rad_s, r->crank_speed_act_rad_s, r->motor_torque_ff_Nm,
             r->motor_torque_act_Nm, r->force_meas_N, r->following_error_m,
             r->following_error_motor_rad, (int)r->axis_state, r->stroke_count, r->stroke_phase,
-            (unsigned)r->statusword, r->in_touch, r->force_est_N, fm, ht, pb);
+            (unsigned)r->statusword, r->in_touch, r->force_est_N, fm, ht, pb, r->comp_offset_rad,
+            r->fb_correction_rad, r->bdc_offset_m);
     sh->records_written++;
 }
 

@@ -30,6 +30,7 @@
 #include "press/cam.h"
 #include "press/cfg.h"
 #include "press/traj.h"
+#include "runtime/bdc.h"
 #include "runtime/cia402.h"
 #include "runtime/comp.h"
 #include "runtime/diepro.h"
@@ -165,6 +166,10 @@ typedef struct rt_record {
     unsigned long diepro_strokes;
     double force_tonnage_N; /* the force the tonnage monitor checked (gauges or estimate), or 0 */
     double force_sensed_N;  /* the force die protection and learning took (rt.c), or 0 */
+
+    /* What the runtime added to the target sent (crank rad): the compliance offset (comp.h) and
+     * the ram scale's correction (fbloop.h); the BDC offset of this stroke (bdc.h, m). */
+    double comp_offset_rad, fb_correction_rad, bdc_offset_m;
 } rt_record_t;
 
 typedef enum rt_motion {
@@ -204,7 +209,8 @@ typedef struct rt_hist {
     double force_learn; /* the force in the torque feedforward (force_ff + learned, bounded) */
     int controlled;     /* the master's setpoint with the drive enabled */
     int cam;        /* from the cam */
-    double fb_rad;  /* the ram scale's correction in its target (fbloop.h) */
+
+    double fb_rad; /* the ram scale's correction in its target (fbloop.h) */
 } rt_hist_t;
 
 typedef struct rt {
@@ -292,13 +298,15 @@ typedef struct rt {
     comp_t comp;
     double comp_rad;
     comp_shape_t comp_sh;
-    double comp_want_rad;  /* the offset the model asks for, slewed (input of comp_sh) */
-    double comp_J_Nm_s2;   /* motor torque per crank rad/s^2 of the motor side alone */
+    double comp_want_rad; /* the offset the model asks for, slewed (input of comp_sh) */
+    double comp_J_Nm_s2;  /* motor torque per crank rad/s^2 of the motor side alone */
     /* The full closed loop on the ram scale (fbloop.h): the correction added to the target, and
      * what comp and it added to the last target sent (their change is fed forward as speed). */
     fbloop_t fb;
     double fb_rad, added_prev_rad;
     double ratio; /* motor rad per crank rad */
+    /* BDC compensation (bdc.h): the height offset near the profile's lowest point. */
+    bdc_t bdc;
 } rt_t;
 
 typedef enum rt_err {
