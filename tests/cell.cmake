@@ -48,3 +48,20 @@ foreach(v double_blank scatter)
                        ENVIRONMENT "PRESS_SOURCE_DIR=${PRESS_SOURCE_DIR}")
 endforeach()
 endif()
+
+# Holding the ram (issue 16's acceptance): 10 soft-motion strokes on the realistic plant, and the
+# hard case (1.3 x force, 10 % scatter, 10 % mismatch); about 10 s each alone in lockstep.
+if(TARGET press-runtime AND TARGET press-plant)
+foreach(v soft hard)
+  set(arg "")
+  if(v STREQUAL hard)
+    set(arg --hard)
+  endif()
+  add_test(NAME test_cell_hold_${v}
+           COMMAND ${CMAKE_BINARY_DIR}/bin/test_cell_tool domain bash
+                   ${CMAKE_CURRENT_SOURCE_DIR}/test_cell_hold.sh ${CMAKE_BINARY_DIR}/bin
+                   ${PRESS_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/test_cell_hold_${v} ${arg})
+  set_tests_properties(test_cell_hold_${v} PROPERTIES TIMEOUT 180
+                       ENVIRONMENT "PRESS_SOURCE_DIR=${PRESS_SOURCE_DIR}")
+endforeach()
+endif()

@@ -47,6 +47,9 @@ static void test_cfg_reference_press_loads_with_paper_values(void **state)
     assert_near(cfg_workpiece_force(&c.workpiece, 0.004), 265000, 1e-9);
     assert_near(cfg_workpiece_force(&c.workpiece, 0.015), (188000 + 245000) / 2.0, 1e-6);
     assert_near(cfg_workpiece_force(&c.workpiece, 0.05), 0, 0);
+    /* The full closed loop: dual on the reference press (issue 16). */
+    assert_near(c.control.feedback, CFG_FEEDBACK_DUAL, 0);
+    assert_near(c.control.bdc_offset_max_m, 5e-5, 0);
 }
 
 /* Several presses: a second file describes a different machine through the same loader. */
@@ -115,6 +118,10 @@ static const bad_case_t bad[] = {
      "[die_protection] learn_strokes = 0: must be a whole number >= 1"},
     {"optional unknown key", "[die_protection]", "[die_protection]\nk_sigmaa = 3",
      "[die_protection] k_sigmaa: unknown key"},
+    {"feedback mode", "feedback = dual ", "feedback = load ",
+     "[control] feedback = load: must be motor, ram or dual"},
+    {"feedback twice", "feedback = dual ", "feedback = dual\nfeedback = motor ",
+     "[control] feedback: given twice"},
 };
 
 static void test_cfg_every_rule_has_a_named_error(void **state)

@@ -152,11 +152,58 @@ static void test_learn_converges_on_a_plant_force_that_is_not_the_table(void **s
     free(s);
 }
 
+/* The acceptance's hard case (issue 16): the blank needs 1.3 x the table, every blank scatters
+ * +-10 % and the masses and inertias are 10 % off the model, on the realistic plant with the
+ * runtime's defaults (dual loop, compliance feedforward), 10 strokes. The learned force against
+ * the plant's true force curve (1.3 x the table: the blanks' mean) after each stroke. */
+static void test_learn_converges_in_the_hard_case(void **state)
+{
+    (void)state;
+    cfg_press_t cfg;
+    sim_load_cfg(&cfg);
+    sim_t *s = calloc(1, sizeof *s);
+    sim_init_plant(s, &cfg, -M_PI, 0, 0, "soft-motion.json");
+    s->pc.faults.force_scale = 1.3;
+    s->pc.faults.scatter_pct = 10;
+    s->pc.faults.mismatch_pct = 10;
+    sim_replant(s);
+    rt_post_profile(&s->rt, sim_profile(&cfg, "soft-motion.json"));
+    sim_power_and_home(s);
+    conv_t c = {.s = s, .stroke = (unsigned long)-1};
+    s->on_record = on_rec;
+    s->ctx = &c;
+    assert_int_equal(sim_cmd(s, PLC_CMD_START, 10, 0), PLC_ACCEPTED);
+    assert_true(sim_until_state(s, PLC_SYNCHRONIZED_MOTION, 5000) > 0);
+    assert_true(sim_until_state(s, PLC_STANDSTILL, 11 * 3000) > 0);
+    assert_int_equal(s->last.stroke_count, 10);
+    assert_int_equal(s->last.alarms, 0);
+    assert_int_equal(c.n, 11);
+    print_message("hard case: learned force error against the true force curve (RMS over 1-39 mm"
+                  " / peak %.1f kN):\n",
+                  c.true_peak * 1e-3);
+    for (int k = 0; k < c.n; k++)
+        print_message("  %s %d: %.2f %%\n", k ? "after stroke" : "before learning, stroke", k,
+                      100.0 * c.err_rms[k]);
+    /* Measured: 15.74 % before learning, 7.84, 2.74, 1.30, 0.23 % after strokes 1-4, then
+     * 0.73-2.41 % (each stroke learns half of its own blank's deviation from the mean: the +-10 %
+     * scatter no stroke-to-stroke learning can predict). Each stroke better than the one before
+     * (by at least 40 %) until the error is below the scatter's 3 %; after the 4th every stroke
+     * stays below 3 %. */
+    assert_true(c.err_rms[0] > 0.1);
+    for (int k = 1; k <= 4; k++)
+        assert_true(c.err_rms[k] < 0.6 * c.err_rms[k - 1] || c.err_rms[k] < 0.03);
+    for (int k = 4; k < c.n; k++)
+        assert_true(c.err_rms[k] < 0.03);
+    sim_fini(s);
+    free(s);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_learn_update_is_gain_and_forgetting),
         cmocka_unit_test(test_learn_converges_on_a_plant_force_that_is_not_the_table),
+        cmocka_unit_test(test_learn_converges_in_the_hard_case),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
