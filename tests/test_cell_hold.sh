@@ -3,10 +3,10 @@
 # defaults (dual loop on the ram scale, compliance feedforward, learning, BDC compensation), soft
 # motion, 10 strokes. touch_fe_max_m is measured: the ram command minus the ram's linear scale
 # while in touch (summary.json per_stroke, from cycles.csv).
-#   soft: every stroke's touch_fe_max_m < 25 um, bdc_repeatability_m < 5 um (measured 9.8-17.1 um
+#   soft: every stroke's touch_fe_max_m < 25 um, bdc_repeatability_m < 5 um (measured 9.9-14.8 um
 #         and 0.0 um);
 #   --hard: the blank 1.3 x the table, +-10 % scatter, masses 10 % off the model: strokes 6-10
-#         each < 25 um (measured 9.8-12.8 um).
+#         each < 25 um (measured 9.9-12.9 um).
 # The tolerances are the issue's; the measured figures are printed.
 # Usage: test_cell_hold.sh BIN_DIR SOURCE_DIR WORK_DIR [--hard]
 BIN=$1 SRC=$2 WORK=$3 WHAT=${4:-}

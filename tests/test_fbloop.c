@@ -120,7 +120,7 @@ static void test_fbloop_in_the_cycle_passes_bdc_smoothly(void **state)
     print_message("dual loop, 2 soft-motion strokes: the correction's largest change per cycle "
                   "%.3g rad, %.3g rad within 0.05 rad of BDC\n",
                   w.worst_step, w.worst_bdc);
-    /* Measured 5.5e-5 rad per cycle at most, 2.4e-6 near BDC: bounded at 1e-4 and 1e-5 rad (a
+    /* Measured 3.8e-5 rad per cycle at most, 2.0e-6 near BDC: bounded at 1e-4 and 1e-5 rad (a
      * jump of the load side's 1 / ds would be the bound's 5e-3). */
     assert_true(w.worst_step < 1e-4);
     assert_true(w.worst_bdc < 1e-5);

@@ -184,7 +184,7 @@ static void test_learn_converges_in_the_hard_case(void **state)
     for (int k = 0; k < c.n; k++)
         print_message("  %s %d: %.2f %%\n", k ? "after stroke" : "before learning, stroke", k,
                       100.0 * c.err_rms[k]);
-    /* Measured: 15.74 % before learning, 7.84, 2.74, 1.30, 0.23 % after strokes 1-4, then
+    /* Measured: 15.74 % before learning, 7.85, 2.74, 1.30, 0.23 % after strokes 1-4, then
      * 0.73-2.41 % (each stroke learns half of its own blank's deviation from the mean: the +-10 %
      * scatter no stroke-to-stroke learning can predict). Each stroke better than the one before
      * (by at least 40 %) until the error is below the scatter's 3 %; after the 4th every stroke

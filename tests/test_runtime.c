@@ -113,8 +113,8 @@ static void soft_motion_run(int ideal, track_t *m, double *ratio)
  * 5 % RMS of the drive's torque: the control law is right for its model. On the realistic plant
  * (compliant train, backlash, frame stretch under 265 kN, friction, drive delay) the runtime's
  * defaults (issue 16: the dual loop on the ram scale, the compliance feedforward with its shaped
- * backlash crossing, the learned force) hold it too: measured 12.19 um (141 um with the motor
- * loop alone), ff error 4.2 % (friction, and the crossing's torque). The bounds: the paper's
+ * backlash crossing, the learned force) hold it too: measured 11.95 um (141 um with the motor
+ * loop alone), ff error 4.0 % (friction, and the crossing's torque). The bounds: the paper's
  * 25 um on both plants, the ff errors with margin. */
 static void test_runtime_soft_motion_tracks_within_the_prototype_figure(void **state)
 {

@@ -135,7 +135,7 @@ static const opt_key_t opt_keys[] = {
     O("learning", "forgetting", learn.forgetting, R_EFF, 0.99),
     O("learning", "height_max_m", learn.height_max_m, R_POS, 0.1),
     O("control", "compliance_ff", control.compliance_ff, R_BOOL, 1.0),
-    O("control", "dual_time_constant_s", control.dual_time_constant_s, R_POS, 0.005),
+    O("control", "dual_time_constant_s", control.dual_time_constant_s, R_POS, 0.01),
     O("control", "bdc_comp", control.bdc_comp, R_BOOL, 1.0),
     O("control", "bdc_gain", control.bdc_gain, R_EFF, 0.5),
     O("control", "bdc_offset_max_m", control.bdc_offset_max_m, R_NONNEG, 5e-5),

@@ -980,9 +980,10 @@ static void make_feedforward(rt_t *rt)
          * the torque that accelerates the motor side through it in the torque offset. */
         comp_shape_step(&rt->comp_sh, rt->comp_want_rad, COMP_SHAPE_WN_RAD_S, rt->period_s);
         rt->comp_rad = rt->comp_sh.x;
-        rt->tau_ff += rt->comp_J_Nm_s2 * rt->comp_sh.a_mean;
+        rt->tau_comp = rt->comp_J_Nm_s2 * rt->comp_sh.a_mean;
+        rt->tau_ff += rt->tau_comp;
     } else {
-        rt->tau_ff = 0.0;
+        rt->tau_ff = rt->tau_comp = 0.0;
     }
 }
 
@@ -1018,7 +1019,8 @@ static void supervise(rt_t *rt, rt_cyc_t *c)
 {
     sup_trip_t tr;
     /* The force (Eq. 7 solved for F) is the crank torque the motion with the commanded speed
-     * and acceleration does not explain. That holds while the drive follows those setpoints:
+     * and acceleration does not explain (the drive's torque less what the feedforward spent
+     * accelerating the motor side through the compliance offset, comp_shape_step). That holds while the drive follows those setpoints:
      * not in the cycles after it skipped or extrapolated some (force_settle), where its
      * torque is the position loop catching up, e.g. 400 Nm at the limit after four frames
      * that never reached it (test_fault_hostile-realtime: 221 kN at 77 mm, no workpiece).
@@ -1029,8 +1031,9 @@ static void supervise(rt_t *rt, rt_cyc_t *c)
     rt->force_valid = 0;
     rt->force_tonnage = 0.0;
     if (c->controlled && rt->fresh && rt->angle_known && rt->force_settle == 0)
-        rt->force_valid = sup_force_estimate(&rt->sup, rt->ref->mid.th, rt->ref->mid.w,
-                                             rt->ref->mid.al, rt->tau_act, &rt->force_meas);
+        rt->force_valid =
+            sup_force_estimate(&rt->sup, rt->ref->mid.th, rt->ref->mid.w, rt->ref->mid.al,
+                               rt->tau_act - rt->ref->tau_comp, &rt->force_meas);
     /* Until homing has related the encoder to the crank, the ram command is unknown: the ram
      * following error is not checked (the motor's is). The command's height and speed (for the
      * record) come from one evaluation at its angle. */
@@ -1233,6 +1236,7 @@ static void end_cycle(rt_t *rt, const rt_cyc_t *c)
     h->controlled = rt->motion != RT_M_NONE && c->ds == CIA402_OPERATION_ENABLED;
     h->cam = rt->motion == RT_M_CAM || rt->motion == RT_M_CAM_HALT;
     h->fb_rad = rt->fb_rad;
+    h->tau_comp = rt->tau_comp;
     /* Quiescence needs the crank at rest for a while, the brake or the hold settled. */
     int resting = rt->motion == RT_M_NONE || rt->motion == RT_M_HOLD;
     rt->calm = resting && fabs(rt->w_act) < RT_STANDSTILL_RAD_S ? rt->calm + 1 : 0;

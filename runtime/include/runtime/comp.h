@@ -30,8 +30,8 @@
 /* Natural frequency of the offset's shaping filter (comp_shape_step): 1200 rad/s (191 Hz), the
  * train's own mode (stiffness at the crank 1.28e7 Nm/rad between the motor side's 67 kg m^2 and
  * the crank's ~10 kg m^2): a backlash crossing as fast as the train can follow without ringing.
- * Measured on the realistic plant, soft motion, dual loop: touch error 19.1 um at 700 rad/s,
- * 13.3 at 1000, 13.0 at 1300, 15.8 at 1600. */
+ * Measured on the realistic plant, soft motion, dual loop (5 ms), 10 strokes: the largest touch
+ * error 19.1 um at 700 rad/s, 13.3 at 1000, 13.0 at 1300, 15.8 at 1600. */
 #define COMP_SHAPE_WN_RAD_S 1200.0
 
 typedef struct comp {

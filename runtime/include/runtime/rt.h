@@ -210,7 +210,8 @@ typedef struct rt_hist {
     int controlled;     /* the master's setpoint with the drive enabled */
     int cam;        /* from the cam */
 
-    double fb_rad; /* the ram scale's correction in its target (fbloop.h) */
+    double fb_rad;     /* the ram scale's correction in its target (fbloop.h) */
+    double tau_comp;   /* the part of tau_ff that accelerates the motor side through comp */
 } rt_hist_t;
 
 typedef struct rt {
@@ -300,6 +301,7 @@ typedef struct rt {
     comp_shape_t comp_sh;
     double comp_want_rad; /* the offset the model asks for, slewed (input of comp_sh) */
     double comp_J_Nm_s2;  /* motor torque per crank rad/s^2 of the motor side alone */
+    double tau_comp;      /* this cycle's part of tau_ff for it: comp_J_Nm_s2 x comp_sh.a_mean */
     /* The full closed loop on the ram scale (fbloop.h): the correction added to the target, and
      * what comp and it added to the last target sent (their change is fed forward as speed). */
     fbloop_t fb;
