@@ -22,7 +22,9 @@
  * BDC with FB_DS0_M_RAD, is held by the motor encoder and the compliance model alone).
  *   feedback = motor: c = 0 (the kinematic target and the compliance model, motor encoder only).
  *   feedback = ram:   c = c_meas each cycle: the position loop on the ram scale, the velocity
- *                     loop on the motor encoder (full closed loop).
+ *                     loop on the motor encoder (full closed loop). On the reference press the
+ *                     compliant train inside that loop makes it unstable (torque saturation in
+ *                     the first stroke, measured): it shows why dual is the default.
  *   feedback = dual:  c follows c_meas through a first-order low pass of time constant
  *                     dual_time_constant_s: the ram scale below its corner, the motor encoder
  *                     above it (dual loop: the train's resonance stays out of the position loop).
