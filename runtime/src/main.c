@@ -121,9 +121,11 @@ static const opt_t options[] = {
     {O_STATUS_RETENTION_S, "status-retention-s", OPT_ARG, 0, "S",
      "how long a rejected upload's status is kept (default 60)"},
     {O_RIGID, "rigid", OPT_FLAG, 0, NULL,
-     "the press is rigid: no compliance feedforward (the\n"
-     "config's [control] compliance_ff off; for press-plant\n"
-     "--ideal, whose train and frame do not deflect)"},
+     "the press is rigid: no compliance feedforward, the\n"
+     "motor encoder alone, no BDC offset (the config's\n"
+     "[control] compliance_ff = 0, feedback = motor,\n"
+     "bdc_comp = 0; for press-plant --ideal, whose train\n"
+     "and frame do not deflect)"},
     {O_QUIET, "quiet", OPT_FLAG, 0, NULL, "fewer log lines"},
     PDDS_OPT_ROWS(O_DDS_CONFIG, O_SECURITY),
     OPT_END_ROW,
@@ -344,8 +346,13 @@ int main(int argc, char **argv)
     diag_fini(&d);
     if (n != 0)
         return 1;
-    if (sh.o.rigid)
+    if (sh.o.rigid) {
+        /* A rigid press: the motor encoder is the ram's position (nothing to close on the
+         * scale, no stretch at BDC to compensate). */
         sh.cfg.control.compliance_ff = 0;
+        sh.cfg.control.feedback = CFG_FEEDBACK_MOTOR;
+        sh.cfg.control.bdc_comp = 0;
+    }
     sh.lockstep = strcmp(sh.o.mode, "lockstep") == 0;
     rt_err_t e = rt_init(&sh.rt, &sh.cfg, (double)sh.o.period_us * 1e-6);
     if (e != RT_OK) {
