@@ -21,7 +21,12 @@ if(FASTDDSGEN_EXE AND fastrtps_FOUND AND fastcdr_FOUND AND TARGET press-runtime)
     COMMAND ${FASTDDSGEN_EXE} -replace -d ${FASTDDS_GEN} ${PRESS_SOURCE_DIR}/idl/press.idl
     DEPENDS ${PRESS_SOURCE_DIR}/idl/press.idl
     COMMENT "fastddsgen idl/press.idl")
+  # The client's own source includes the generated headers: a target that generates them first,
+  # or a parallel build of a fresh tree compiles press_fastdds_client.cpp before they exist.
+  add_custom_target(press_fastdds_gen DEPENDS ${FASTDDS_GEN_SRC} ${FASTDDS_GEN}/press.h
+                                              ${FASTDDS_GEN}/pressPubSubTypes.h)
   add_executable(press_fastdds_client fastdds/press_fastdds_client.cpp ${FASTDDS_GEN_SRC})
+  add_dependencies(press_fastdds_client press_fastdds_gen)
   set_target_properties(press_fastdds_client PROPERTIES CXX_STANDARD 14)
   target_include_directories(press_fastdds_client PRIVATE ${FASTDDS_GEN})
   target_link_libraries(press_fastdds_client PRIVATE fastrtps fastcdr)
