@@ -6,6 +6,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "press/axis_state.h"
+
 /* Splits the line in place at commas; returns the number of fields. */
 static int split(char *line, char **fields, int max)
 {
@@ -134,16 +136,11 @@ bool csv_bool(const csv_reader_t *r, int col)
 
 int csv_axis_state(const csv_reader_t *r, int col)
 {
-    static const char *const names[] = {"Disabled",       "Standstill",         "Homing",
-                                        "DiscreteMotion", "SynchronizedMotion", "Stopping",
-                                        "ErrorStop"};
     double v = csv_num(r, col);
     if (!isnan(v))
         return (int)v;
     if (col < 0 || col >= r->n_fields)
         return -1;
-    for (int i = 0; i < (int)(sizeof names / sizeof names[0]); i++)
-        if (strcmp(r->fields[col], names[i]) == 0)
-            return i;
-    return -1;
+    /* A name as pdds_axis_state_name writes it: the one table (model/axis_state). */
+    return press_axis_state_parse(r->fields[col]);
 }

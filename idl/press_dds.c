@@ -1,5 +1,7 @@
 #include "press_dds.h"
 
+#include "press/axis_state.h"
+
 #include <dirent.h>
 #include <errno.h>
 #include <stdio.h>
@@ -640,18 +642,15 @@ int pdds_kernel_is_rt(void)
     return v == 1;
 }
 
+/* The one table is press_axis_state_name's (model/axis_state); AxisState numbers the states as
+ * it does. */
+_Static_assert(press_AXIS_DISABLED == 0 && press_AXIS_STANDSTILL == 1 && press_AXIS_HOMING == 2 &&
+                   press_AXIS_DISCRETE_MOTION == 3 && press_AXIS_SYNCHRONIZED_MOTION == 4 &&
+                   press_AXIS_STOPPING == 5 && press_AXIS_ERROR_STOP == 6 &&
+                   PRESS_AXIS_STATE_COUNT == 7,
+               "AxisState (idl/press.idl) numbered as model/axis_state's table");
+
 const char *pdds_axis_state_name(press_AxisState s)
 {
-    static const char *const names[] = {
-        [press_AXIS_DISABLED] = "Disabled",
-        [press_AXIS_STANDSTILL] = "Standstill",
-        [press_AXIS_HOMING] = "Homing",
-        [press_AXIS_DISCRETE_MOTION] = "DiscreteMotion",
-        [press_AXIS_SYNCHRONIZED_MOTION] = "SynchronizedMotion",
-        [press_AXIS_STOPPING] = "Stopping",
-        [press_AXIS_ERROR_STOP] = "ErrorStop",
-    };
-    if ((unsigned)s >= sizeof names / sizeof names[0] || names[s] == NULL)
-        return "Unknown";
-    return names[s];
+    return press_axis_state_name((int)s);
 }

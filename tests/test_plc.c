@@ -1,5 +1,6 @@
 /* plc: every command in every axis state, against the table below (the PLCopen rules the
  * runtime follows), and the refusal text a client sees. */
+#include "press/axis_state.h"
 #include "press_test.h"
 
 #include <string.h>
@@ -89,6 +90,10 @@ static void test_plc_names_cover_every_value(void **state)
     for (int r = 0; r < PLC_REASON_COUNT; r++)
         assert_string_not_equal(plc_reason_text((plc_reason_t)r), "unknown reason");
     assert_string_equal(plc_state_name(PLC_STATE_COUNT), "Unknown");
+    /* The runtime's names are the one table's (model/axis_state), which pressctl, press-cell
+     * and the bridge print through pdds_axis_state_name. */
+    for (int s = 0; s <= PLC_STATE_COUNT; s++)
+        assert_ptr_equal(plc_state_name((plc_state_t)s), press_axis_state_name(s));
 }
 
 int main(void)

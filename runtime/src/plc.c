@@ -2,13 +2,18 @@
 
 #include <stdio.h>
 
+#include "press/axis_state.h"
+
+/* The names are model/axis_state's, the one table that pressctl, press-cell and the bridge print
+ * too (through pdds_axis_state_name); plc_state_t numbers the states as it does. */
+_Static_assert(PLC_DISABLED == 0 && PLC_STANDSTILL == 1 && PLC_HOMING == 2 &&
+                   PLC_DISCRETE_MOTION == 3 && PLC_SYNCHRONIZED_MOTION == 4 && PLC_STOPPING == 5 &&
+                   PLC_ERROR_STOP == 6 && PLC_STATE_COUNT == PRESS_AXIS_STATE_COUNT,
+               "plc_state_t numbered as model/axis_state's table");
+
 const char *plc_state_name(plc_state_t s)
 {
-    static const char *names[PLC_STATE_COUNT] = {
-        "Disabled",           "Standstill", "Homing",    "DiscreteMotion",
-        "SynchronizedMotion", "Stopping",   "ErrorStop",
-    };
-    return (unsigned)s < PLC_STATE_COUNT ? names[s] : "Unknown";
+    return press_axis_state_name((int)s);
 }
 
 const char *plc_cmd_name(plc_cmd_t c)
