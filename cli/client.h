@@ -127,4 +127,11 @@ void client_sleep_ms(int ms);
 void client_state_csv_header(FILE *f);
 void client_state_csv_row(FILE *f, const press_PressState *s);
 
+/* v, or +0 when v prints as zero with `decimals` decimals (printf writes -0.0000 for -0.00004):
+ * what an operator reads is "0.0000", never "-0.0000". */
+double client_unsigned_zero(double v, int decimals);
+/* pressctl watch's PressState line (ram, following error, crank speed, torque, force), in mm,
+ * rad/s, Nm and kN, no value that rounds to zero printed with a minus; `eol` ends it. */
+void client_watch_line(char *buf, size_t n, const press_PressState *s, const char *eol);
+
 #endif

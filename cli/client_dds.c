@@ -383,3 +383,25 @@ void client_state_csv_row(FILE *f, const press_PressState *s)
             s->following_error_motor_rad, (int)s->axis_state, (unsigned long)s->stroke_count,
             s->stroke_phase, (unsigned)s->statusword, s->in_touch ? 1 : 0);
 }
+
+double client_unsigned_zero(double v, int decimals)
+{
+    char b[64];
+    snprintf(b, sizeof b, "%.*f", decimals, v);
+    /* Negative and every digit 0: the text is "-0", "-0.0..." . */
+    return b[0] == '-' && strspn(b + 1, "0.") == strlen(b + 1) ? 0.0 : v;
+}
+
+void client_watch_line(char *buf, size_t n, const press_PressState *s, const char *eol)
+{
+    snprintf(buf, n,
+             "ram %7.2f mm (cmd %7.2f)  following error %8.4f mm  crank %6.2f rad/s  "
+             "torque %7.1f Nm (ff %7.1f)  force %7.1f kN%s%s",
+             client_unsigned_zero(s->ram_height_act_m * 1e3, 2),
+             client_unsigned_zero(s->ram_height_cmd_m * 1e3, 2),
+             client_unsigned_zero(s->following_error_m * 1e3, 4),
+             client_unsigned_zero(s->crank_speed_act_rad_s, 2),
+             client_unsigned_zero(s->motor_torque_act_Nm, 1),
+             client_unsigned_zero(s->motor_torque_ff_Nm, 1),
+             client_unsigned_zero(s->force_est_N / 1e3, 1), s->in_touch ? "  touch" : "", eol);
+}

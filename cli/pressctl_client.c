@@ -432,13 +432,11 @@ static int do_watch(client_t *c, const args_t *a)
         if (tty)
             fputs("\033[H\033[2J", stdout);
         print_status_text(stdout, &c->status, eol);
-        if (have_ps)
-            printf("ram %7.2f mm (cmd %7.2f)  following error %8.4f mm  crank %6.2f rad/s  "
-                   "torque %7.1f Nm (ff %7.1f)  force %7.1f kN%s%s",
-                   ps.ram_height_act_m * 1e3, ps.ram_height_cmd_m * 1e3, ps.following_error_m * 1e3,
-                   ps.crank_speed_act_rad_s, ps.motor_torque_act_Nm, ps.motor_torque_ff_Nm,
-                   ps.force_est_N / 1e3, ps.in_touch ? "  touch" : "", eol);
-        else
+        if (have_ps) {
+            char line[256];
+            client_watch_line(line, sizeof line, &ps, eol);
+            fputs(line, stdout);
+        } else
             printf("(no PressState yet)%s", eol);
         for (int i = 0; i < n_alarms; i++)
             printf("alarm %s%s", alarms[i], eol);

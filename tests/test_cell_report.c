@@ -6,7 +6,9 @@
 
 #include <cjson/cJSON.h>
 
+#include "cell_csv.h"
 #include "cell_report.h"
+#include "press/axis_state.h"
 #include "client.h"
 #include "press_test.h"
 
@@ -113,6 +115,67 @@ static void test_report_names_a_missing_column(void **state)
     unlink(path);
 }
 
+/* One spelling of axis states: the CSV reader reads every name pdds_axis_state_name writes (the
+ * one table, model/axis_state) back to its state, and numbers as numbers; anything else is -1. */
+static void test_csv_reads_the_axis_state_names_pressctl_writes(void **state)
+{
+    (void)state;
+    char path[] = "/tmp/test_cell_report_XXXXXX";
+    int fd = mkstemp(path);
+    FILE *f = fdopen(fd, "w");
+    assert_non_null(f);
+    fputs("axis_state\n", f);
+    for (int s = 0; s < PRESS_AXIS_STATE_COUNT; s++)
+        fprintf(f, "%s\n%d\n", pdds_axis_state_name((press_AxisState)s), s);
+    fputs("SYNCHRONIZED_MOTION\nUnknown\n", f);
+    fclose(f);
+    csv_reader_t r;
+    char err[256] = "";
+    assert_int_equal(csv_open(&r, path, err, sizeof err), 0);
+    for (int s = 0; s < PRESS_AXIS_STATE_COUNT; s++) {
+        assert_string_equal(pdds_axis_state_name((press_AxisState)s), press_axis_state_name(s));
+        assert_int_equal(csv_next(&r), 1);
+        assert_int_equal(csv_axis_state(&r, 0), s);
+        assert_int_equal(csv_next(&r), 1);
+        assert_int_equal(csv_axis_state(&r, 0), s);
+    }
+    assert_int_equal(csv_next(&r), 1);
+    assert_int_equal(csv_axis_state(&r, 0), -1); /* the old upper-case spelling is not a name */
+    assert_int_equal(csv_next(&r), 1);
+    assert_int_equal(csv_axis_state(&r, 0), -1);
+    csv_close(&r);
+    unlink(path);
+}
+
+/* pressctl watch: values that round to zero at their decimals print as 0 (printf alone wrote
+ * "-0.0000 mm" for a following error of -40 nm); values that do not keep their sign. */
+static void test_watch_prints_no_negative_zero(void **state)
+{
+    (void)state;
+    press_PressState s;
+    memset(&s, 0, sizeof s);
+    s.ram_height_act_m = -1e-6;       /* -0.001 mm: "0.00" */
+    s.ram_height_cmd_m = -4e-6;       /* -0.004 mm: "0.00" */
+    s.following_error_m = -4e-8;      /* -0.00004 mm: "0.0000" */
+    s.crank_speed_act_rad_s = -0.004; /* "0.00" */
+    s.motor_torque_act_Nm = -0.04;    /* "0.0" */
+    s.motor_torque_ff_Nm = -12.34;    /* a real negative: "-12.3" */
+    s.force_est_N = -40.0;            /* -0.04 kN: "0.0" */
+    char line[256];
+    client_watch_line(line, sizeof line, &s, "\n");
+    assert_null(strstr(line, "-0.0"));
+    assert_null(strstr(line, "-0 "));
+    assert_non_null(strstr(line, "following error   0.0000 mm"));
+    assert_non_null(strstr(line, "ram    0.00 mm (cmd    0.00)"));
+    assert_non_null(strstr(line, "(ff   -12.3)"));
+    s.following_error_m = -6e-8; /* -0.00006 mm rounds to -0.0001: the sign stays */
+    client_watch_line(line, sizeof line, &s, "\n");
+    assert_non_null(strstr(line, "following error  -0.0001 mm"));
+    assert_true(client_unsigned_zero(-0.0, 3) == 0.0 && !signbit(client_unsigned_zero(-0.0, 3)));
+    assert_true(client_unsigned_zero(-0.5, 0) == 0.0);  /* printf: "-0" */
+    assert_true(client_unsigned_zero(-0.6, 0) == -0.6); /* printf: "-1" */
+}
+
 static void test_summary_json_has_exactly_the_issue_keys(void **state)
 {
     (void)state;
@@ -159,6 +222,8 @@ int main(void)
         cmocka_unit_test(test_report_reads_a_recording_cut_mid_row),
         cmocka_unit_test(test_report_names_a_missing_column),
         cmocka_unit_test(test_summary_json_has_exactly_the_issue_keys),
+        cmocka_unit_test(test_csv_reads_the_axis_state_names_pressctl_writes),
+        cmocka_unit_test(test_watch_prints_no_negative_zero),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
