@@ -19,8 +19,10 @@ find_program(NODE_EXE node)
 
 add_executable(fake_runtime ${CMAKE_CURRENT_SOURCE_DIR}/hmi/fake_runtime.c)
 target_link_libraries(fake_runtime PRIVATE press_dds PkgConfig::CJSON m)
-add_executable(stall_client ${CMAKE_CURRENT_SOURCE_DIR}/hmi/stall_client.c)
-add_executable(slow_client ${CMAKE_CURRENT_SOURCE_DIR}/hmi/slow_client.c)
+add_executable(stall_client ${CMAKE_CURRENT_SOURCE_DIR}/hmi/stall_client.c
+               ${CMAKE_CURRENT_SOURCE_DIR}/hmi/ws_client.c)
+add_executable(slow_client ${CMAKE_CURRENT_SOURCE_DIR}/hmi/slow_client.c
+               ${CMAKE_CURRENT_SOURCE_DIR}/hmi/ws_client.c)
 target_link_libraries(slow_client PRIVATE PkgConfig::CJSON)
 
 press_unit_test(test_bridge_json test_bridge_json.c)

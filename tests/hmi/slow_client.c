@@ -5,8 +5,6 @@
  * usage: slow_client PORT SECONDS BYTES_PER_S
  * Prints "slow_client: connected" after the handshake, then at the end one JSON line
  *   {"frames": n, "bytes": b, "trace_lost": k, "cycles": [cycle of every trace row, in order]} */
-#include <arpa/inet.h>
-#include <netinet/in.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -15,6 +13,8 @@
 #include <unistd.h>
 
 #include <cjson/cJSON.h>
+
+#include "ws_client.h"
 
 static double now_s(void)
 {
@@ -31,44 +31,13 @@ int main(int argc, char **argv)
     }
     int port = atoi(argv[1]);
     double seconds = atof(argv[2]), rate = atof(argv[3]);
-    int s = socket(AF_INET, SOCK_STREAM, 0);
-    int rcvbuf = 4096;
-    setsockopt(s, SOL_SOCKET, SO_RCVBUF, &rcvbuf, sizeof rcvbuf);
-    struct sockaddr_in a;
-    memset(&a, 0, sizeof a);
-    a.sin_family = AF_INET;
-    a.sin_port = htons((uint16_t)port);
-    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    if (connect(s, (struct sockaddr *)&a, sizeof a) != 0) {
-        perror("slow_client: connect");
-        return 1;
-    }
-    char req[512];
-    int n = snprintf(req, sizeof req,
-                     "GET /ws HTTP/1.1\r\nHost: 127.0.0.1:%d\r\nUpgrade: websocket\r\n"
-                     "Connection: Upgrade\r\nSec-WebSocket-Key: c2xvdy1jbGllbnQtMDAwMDE=\r\n"
-                     "Sec-WebSocket-Version: 13\r\n\r\n",
-                     port);
-    if (write(s, req, (size_t)n) != n)
+    int s = ws_client_open(port, 4096, "c2xvdy1jbGllbnQtMDAwMDE=", "slow_client");
+    if (s < 0)
         return 1;
     size_t cap = 1 << 20, len = 0;
     unsigned char *buf = malloc(cap);
-    size_t head_end = 0;
-    while (head_end == 0) {
-        ssize_t r = read(s, buf + len, 1);
-        if (r <= 0)
-            return 1;
-        len += (size_t)r;
-        if (len >= 4 && memcmp(buf + len - 4, "\r\n\r\n", 4) == 0)
-            head_end = len;
-    }
-    if (strncmp((char *)buf, "HTTP/1.1 101", 12) != 0) {
-        fprintf(stderr, "slow_client: handshake refused: %.60s\n", buf);
-        return 1;
-    }
     printf("slow_client: connected\n");
     fflush(stdout);
-    len = 0;
     long frames = 0, bytes = 0, lost = 0;
     size_t ncyc = 0, capcyc = 1 << 16;
     double *cycles = malloc(capcyc * sizeof *cycles);
