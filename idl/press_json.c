@@ -67,3 +67,33 @@ cJSON *press_json_status(const press_RuntimeStatus *s, const char *axis_state_na
     cJSON_AddNumberToObject(o, "diepro_strokes", s->diepro_strokes);
     return o;
 }
+
+cJSON *press_json_state(const press_PressState *s, const char *axis_state_name)
+{
+    cJSON *o = cJSON_CreateObject();
+    cJSON_AddStringToObject(o, "press_id", s->press_id);
+    cJSON_AddNumberToObject(o, "cycle", (double)s->cycle);
+    add_num(o, "time_s", s->time_s);
+    add_num(o, "ram_height_cmd_m", s->ram_height_cmd_m);
+    add_num(o, "ram_height_act_m", s->ram_height_act_m);
+    add_num(o, "ram_speed_cmd_m_s", s->ram_speed_cmd_m_s);
+    add_num(o, "crank_angle_cmd_rad", s->crank_angle_cmd_rad);
+    add_num(o, "crank_angle_act_rad", s->crank_angle_act_rad);
+    add_num(o, "crank_speed_cmd_rad_s", s->crank_speed_cmd_rad_s);
+    add_num(o, "crank_speed_act_rad_s", s->crank_speed_act_rad_s);
+    add_num(o, "motor_torque_ff_Nm", s->motor_torque_ff_Nm);
+    add_num(o, "motor_torque_act_Nm", s->motor_torque_act_Nm);
+    add_num(o, "force_est_N", s->force_est_N);
+    add_num(o, "following_error_m", s->following_error_m);
+    add_num(o, "following_error_motor_rad", s->following_error_motor_rad);
+    if (axis_state_name != NULL)
+        cJSON_AddStringToObject(o, "axis_state", axis_state_name);
+    else
+        cJSON_AddNumberToObject(o, "axis_state", (double)s->axis_state);
+    cJSON_AddNumberToObject(o, "stroke_count", s->stroke_count);
+    add_num(o, "stroke_phase", s->stroke_phase);
+    cJSON_AddNumberToObject(o, "statusword", s->statusword);
+    cJSON_AddBoolToObject(o, "in_touch", s->in_touch);
+    add_num(o, "force_learned_N", s->force_learned_N);
+    return o;
+}

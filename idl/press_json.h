@@ -13,4 +13,10 @@
  * Non-finite numbers become null. */
 cJSON *press_json_status(const press_RuntimeStatus *s, const char *axis_state_name);
 
+/* PressState as a JSON object (caller deletes it): every field of idl/press.idl under its own
+ * name, in its order; the axis state as the text given, or as its number when axis_state_name
+ * is NULL (the Foxglove channel's schema has it as a number). Non-finite numbers become null.
+ * The one form for the bridge's /ws stream and its Foxglove PressState channel. */
+cJSON *press_json_state(const press_PressState *s, const char *axis_state_name);
+
 #endif

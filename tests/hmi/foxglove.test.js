@@ -19,7 +19,7 @@ const PRESS_STATE_FIELDS = ['press_id', 'cycle', 'time_s', 'ram_height_cmd_m', '
   'ram_speed_cmd_m_s', 'crank_angle_cmd_rad', 'crank_angle_act_rad', 'crank_speed_cmd_rad_s',
   'crank_speed_act_rad_s', 'motor_torque_ff_Nm', 'motor_torque_act_Nm', 'force_est_N',
   'following_error_m', 'following_error_motor_rad', 'axis_state', 'stroke_count', 'stroke_phase',
-  'statusword', 'in_touch'];
+  'statusword', 'in_touch', 'force_learned_N'];
 
 before(async () => {
   assert.ok(BRIDGE && FAKE, 'BRIDGE_BIN and FAKE_BIN come from ctest (tests/hmi.cmake)');
