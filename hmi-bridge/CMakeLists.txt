@@ -25,6 +25,9 @@ target_sources(bridge_core PRIVATE src/bridge_auth.c)
 find_package(OpenSSL 3 REQUIRED COMPONENTS SSL)
 add_library(bridge_tls_compat SHARED src/bridge_tls_compat.c)
 target_link_libraries(bridge_tls_compat PRIVATE OpenSSL::SSL)
+# The WebSocket reader reads TLS connections through civetweb's OpenSSL sessions (src/bridge_tls.c).
+target_sources(bridge_core PRIVATE src/bridge_tls.c)
+target_link_libraries(bridge_core PUBLIC OpenSSL::SSL)
 set_target_properties(bridge_tls_compat PROPERTIES OUTPUT_NAME ssl NO_SONAME ON
   LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib/tls-compat)
 target_link_options(bridge_tls_compat PRIVATE -Wl,-soname,libssl.so)

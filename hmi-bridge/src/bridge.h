@@ -35,10 +35,12 @@
 #define BRIDGE_MAX_CLIENTS_LIMIT 256      /* upper bound of --max-clients */
 #define BRIDGE_MAX_STROKES       1000000u /* "strokes" of a start command */
 
-#define BRIDGE_TRACE_LEN   1024 /* PressState points kept for the plots (>= 5 s at 200 Hz) */
-#define BRIDGE_ALARMS_KEPT 16   /* recent Alarm events kept and streamed */
-#define BRIDGE_REASONS_MAX 4096 /* ProfileStatus.reasons kept per status (truncated) */
-#define BRIDGE_PENDING_MAX 16   /* commands and uploads waiting for the runtime at once */
+#define BRIDGE_TRACE_LEN          1024 /* PressState points kept for the plots (4.1 s of the press) */
+#define BRIDGE_TRACE_EVERY_CYCLES 4u   /* one trace point per 4 runtime cycles (4 ms at 1 kHz) */
+#define BRIDGE_STATE_DEPTH        1024 /* PressState samples the bridge's reader holds (~1 s) */
+#define BRIDGE_ALARMS_KEPT        16   /* recent Alarm events kept and streamed */
+#define BRIDGE_REASONS_MAX        4096 /* ProfileStatus.reasons kept per status (truncated) */
+#define BRIDGE_PENDING_MAX        16   /* commands and uploads waiting for the runtime at once */
 
 #define BRIDGE_ORIGIN_LEN       256 /* one --allow-origin entry, bytes */
 #define BRIDGE_ALLOW_ORIGIN_MAX 8   /* --allow-origin entries */
@@ -188,7 +190,8 @@ typedef struct bridge_dds {
     pthread_cond_t answered;
     bridge_view_t view;
     bridge_trace_point_t trace[BRIDGE_TRACE_LEN];
-    uint64_t trace_head; /* points written in all; the newest is trace[(head - 1) % LEN] */
+    uint64_t trace_head;       /* points written in all; the newest is trace[(head - 1) % LEN] */
+    uint64_t trace_last_cycle; /* runtime cycle of the newest trace point */
     bridge_pending_t pending[BRIDGE_PENDING_MAX];
     uint32_t next_seq;
 } bridge_dds_t;
@@ -355,12 +358,32 @@ void bridge_sha1(const void *data, size_t len, unsigned char out[20]);
 bool bridge_ws_accept_key(const char *client_key, char out[29]);
 /* Parses a frame header from n bytes: its length in bytes, or 0 when more bytes are needed. */
 int bridge_ws_parse_header(const unsigned char *b, size_t n, bridge_ws_frame_t *f);
-/* Reads one client frame from fd into payload (at most max bytes), unmasked. Waits up to
- * idle_ms for a frame to begin. Returns one of the BRIDGE_WS_ codes above. */
-int bridge_ws_read_frame(int fd, bridge_ws_frame_t *f, char *payload, size_t max, int idle_ms,
-                         const bool *stop);
+/* The connection a frame reader reads: its socket and, on a TLS connection, civetweb's OpenSSL
+ * session of it (bridge_tls_session), read with the connection locked (bridge_ws.c). */
+struct ssl_st;
+typedef struct bridge_ws_io {
+    int fd;
+    struct ssl_st *ssl;         /* NULL: plain TCP */
+    struct mg_connection *conn; /* locked around each read of ssl */
+} bridge_ws_io_t;
+
+/* Reads one client frame into payload (at most max bytes), unmasked: the header first, and a
+ * declared length over max is refused before any payload byte is read. Waits up to idle_ms for
+ * a frame to begin. Returns one of the BRIDGE_WS_ codes above. */
+int bridge_ws_read_frame(const bridge_ws_io_t *io, bridge_ws_frame_t *f, char *payload, size_t max,
+                         int idle_ms, const bool *stop);
 /* After a close frame: FIN, then drops what the peer still sends (at most 64 KiB, ms). */
-void bridge_ws_discard(int fd, int ms);
+void bridge_ws_discard(const bridge_ws_io_t *io, int ms);
+
+/* ---- TLS sessions (bridge_tls.c) ------------------------------------------------------------ */
+
+/* civetweb's init_ssl callback: notes, on the worker thread that serves it, the OpenSSL session
+ * of each TLS connection once its handshake is done. Returns 0 (civetweb loads the
+ * certificate). */
+int bridge_tls_init_ctx(void *ssl_ctx, void *user_data);
+/* The OpenSSL session of the TLS connection conn that this worker thread serves, on socket fd;
+ * NULL when there is none. */
+struct ssl_st *bridge_tls_session(const struct mg_connection *conn, int fd);
 /* Counters for /api/status: open clients, rejected connections, frames built, and per-client
  * sent/dropped sums. */
 struct cJSON *bridge_stream_json(bridge_stream_t *s);

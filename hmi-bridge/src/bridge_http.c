@@ -403,7 +403,8 @@ bridge_err_t bridge_http_init(bridge_http_t *h, const bridge_config_t *cfg, brid
         "num_threads", threads,
         "request_timeout_ms", req_timeout,
         "enable_keep_alive", "no",
-        /* civetweb's WebSocket reader serves TLS connections only (bridge_stream.c): its ping */
+        /* civetweb's WebSocket reader serves the Foxglove protocol on "/" (bridge_foxglove.c):
+         * its ping (/ws has the bridge's own reader, bridge_ws.c) */
         "websocket_timeout_ms", "5000",
         "enable_websocket_ping_pong", "yes",
         cfg->tls_cert[0] ? "ssl_certificate" : NULL, cfg->tls_cert,
@@ -416,6 +417,7 @@ bridge_err_t bridge_http_init(bridge_http_t *h, const bridge_config_t *cfg, brid
     cb.begin_request = begin_request;
     cb.init_connection = bridge_conn_on_init;
     cb.connection_close = bridge_conn_on_close;
+    cb.init_ssl = bridge_tls_init_ctx; /* the sessions, for /ws's reader (bridge_tls.c) */
     mg_init_library(cfg->tls_cert[0] ? MG_FEATURES_SSL : 0);
     h->ctx = mg_start(&cb, h, options);
     if (h->ctx == NULL) {

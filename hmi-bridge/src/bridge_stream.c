@@ -26,7 +26,6 @@
 
 #include "bridge.h"
 #include "bridge_auth.h"
-#include "bridge_auth.h"
 
 struct bridge_frame {
     atomic_int refs;
@@ -298,14 +297,15 @@ static int h_ws(const struct mg_connection *cconn, void *cbdata)
                         "Content-Length: 0\r\nConnection: close\r\n\r\n");
         return 1;
     }
-    /* TLS (--tls-cert): the bytes on the socket are ciphertext, so civetweb does the handshake
-     * and reads the frames (tls_on_ready, tls_on_data, tls_on_close below); its reader buffers
-     * a frame whole before the length is checked (bridge_ws.c says why). */
-    if (ri->is_ssl)
-        return 0;
     int fd = bridge_conns_fd(s->listen_port, ri->remote_addr, ri->remote_port);
-    if (fd < 0) {
-        const char *why = "the connection's socket was not found";
+    /* TLS (--tls-cert): the frames are read through civetweb's session of the connection
+     * (bridge_ws.c), with the same bound from the header as on plain TCP. */
+    bridge_ws_io_t io = {.fd = fd, .ssl = NULL, .conn = conn};
+    if (fd >= 0 && ri->is_ssl)
+        io.ssl = bridge_tls_session(conn, fd);
+    if (fd < 0 || (ri->is_ssl && io.ssl == NULL)) {
+        const char *why = fd < 0 ? "the connection's socket was not found"
+                                 : "the TLS connection's session was not found";
         mg_printf(conn,
                   "HTTP/1.1 501 Not Implemented\r\nContent-Type: text/plain\r\n"
                   "Content-Length: %zu\r\nConnection: close\r\n\r\n%s",
@@ -329,7 +329,7 @@ static int h_ws(const struct mg_connection *cconn, void *cbdata)
         snprintf(reason, sizeof reason, "too many clients: the limit is %d (--max-clients)",
                  s->cfg->max_clients);
         ws_close(conn, 1013, reason);
-        bridge_ws_discard(fd, 1000);
+        bridge_ws_discard(&io, 1000);
         return 1;
     }
     if (pthread_create(&c->sender, NULL, sender_thread, c) == 0)
@@ -344,7 +344,7 @@ static int h_ws(const struct mg_connection *cconn, void *cbdata)
     bool discard = false;
     while (payload != NULL && c->sender_started) {
         bridge_ws_frame_t f;
-        int r = bridge_ws_read_frame(fd, &f, payload, BRIDGE_WS_MSG_MAX, BRIDGE_WS_IDLE_MS,
+        int r = bridge_ws_read_frame(&io, &f, payload, BRIDGE_WS_MSG_MAX, BRIDGE_WS_IDLE_MS,
                                      &s->stopping);
         if (r == BRIDGE_WS_IDLE) {
             if (++unanswered > BRIDGE_WS_PINGS) {
@@ -377,57 +377,11 @@ static int h_ws(const struct mg_connection *cconn, void *cbdata)
     }
     free(payload);
     if (discard)
-        bridge_ws_discard(fd, 1000);
+        bridge_ws_discard(&io, 1000);
     /* A sender blocked on a full socket fails at once instead of at its write timeout. */
     shutdown(fd, SHUT_RDWR);
     close_slot(s, c);
     return 1;
-}
-
-/* civetweb's reader, for TLS connections only (h_ws returned 0 for them). */
-static void tls_on_ready(struct mg_connection *conn, void *cbdata)
-{
-    bridge_stream_t *s = cbdata;
-    bridge_client_t *c = open_slot(s, conn);
-    mg_set_user_connection_data(conn, c);
-    if (c == NULL) {
-        char reason[120];
-        snprintf(reason, sizeof reason, "too many clients: the limit is %d (--max-clients)",
-                 s->cfg->max_clients);
-        ws_close(conn, 1013, reason);
-        return;
-    }
-    if (pthread_create(&c->sender, NULL, sender_thread, c) == 0)
-        c->sender_started = true;
-    else
-        ws_close(conn, 1011, "bridge could not start a sender thread");
-}
-
-static int tls_on_data(struct mg_connection *conn, int bits, char *data, size_t len, void *cbdata)
-{
-    (void)cbdata;
-    if (mg_get_user_connection_data(conn) == NULL)
-        return 0; /* a rejected client: its close is on the way */
-    bridge_ws_frame_t f = {.fin = (bits & 0x80) != 0,
-                           .masked = true,
-                           .rsv = 0,
-                           .opcode = (unsigned)(bits & 0x0f),
-                           .length = len};
-    if (len > BRIDGE_WS_MSG_MAX) {
-        char reason[120];
-        snprintf(reason, sizeof reason, "message of %zu bytes exceeds the limit of %u bytes", len,
-                 BRIDGE_WS_MSG_MAX);
-        ws_close(conn, 1009, reason);
-        return 0;
-    }
-    return on_frame(conn, &f, data) ? 1 : 0;
-}
-
-static void tls_on_close(const struct mg_connection *conn, void *cbdata)
-{
-    bridge_client_t *c = mg_get_user_connection_data(conn);
-    if (c != NULL)
-        close_slot(cbdata, c);
 }
 
 /* ---- broadcast thread ------------------------------------------------------------------------ */
@@ -521,7 +475,9 @@ void bridge_stream_fini(bridge_stream_t *s)
 void bridge_stream_attach(bridge_stream_t *s, struct mg_context *ctx, int listen_port)
 {
     s->listen_port = listen_port;
-    mg_set_websocket_handler(ctx, "/ws", h_ws, tls_on_ready, tls_on_data, tls_on_close, s);
+    /* h_ws serves every connection to its end (plain TCP and TLS): civetweb's reader, its ready,
+     * data and close handlers never run. */
+    mg_set_websocket_handler(ctx, "/ws", h_ws, NULL, NULL, NULL, s);
 }
 
 void bridge_stream_stop_readers(bridge_stream_t *s)

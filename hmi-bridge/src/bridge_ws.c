@@ -11,14 +11,23 @@
  *
  * civetweb hands a request handler no way to read past the request head (mg_read stops at the
  * declared body, none for a GET), so frames are read from the connection's socket, found by its
- * peer address (bridge_conn.c). That holds for plain TCP; a TLS listener needs civetweb's reader
- * (bridge_stream.c refuses the upgrade on TLS with a message until then). */
+ * peer address (bridge_conn.c). On a TLS connection (--tls-cert) the socket carries ciphertext:
+ * the frames are read through civetweb's own OpenSSL session of the connection (bridge_tls.c
+ * finds it), with SSL_read under the connection's lock, the lock civetweb's writes take (one
+ * SSL object must not be read and written by two threads at once); the socket is non-blocking
+ * (civetweb makes it so), so a read waits in poll(), never inside SSL_read with the lock held.
+ * The header is read first there too, so the bound holds under TLS the same way. */
 #include <errno.h>
+#include <limits.h>
 #include <poll.h>
 #include <stdio.h>
 #include <string.h>
 #include <sys/socket.h>
 #include <unistd.h>
+
+#include <civetweb.h>
+#include <openssl/err.h>
+#include <openssl/ssl.h>
 
 #include "bridge.h"
 
@@ -163,15 +172,54 @@ int bridge_ws_parse_header(const unsigned char *b, size_t n, bridge_ws_frame_t *
     return (int)need;
 }
 
+/* One read of at most n bytes from the connection: > 0 bytes read, 0 the peer closed, -1 an
+ * error, -EAGAIN nothing there yet (*events: what to poll for). */
+static ssize_t read_some(const bridge_ws_io_t *io, unsigned char *buf, size_t n, short *events)
+{
+    *events = POLLIN;
+    if (io->ssl == NULL) {
+        ssize_t r = recv(io->fd, buf, n, 0);
+        if (r < 0 && (errno == EINTR || errno == EAGAIN || errno == EWOULDBLOCK))
+            return -EAGAIN;
+        return r < 0 ? -1 : r;
+    }
+    mg_lock_connection(io->conn);
+    ERR_clear_error();
+    int r = SSL_read(io->ssl, buf, n > INT_MAX ? INT_MAX : (int)n);
+    int e = r > 0 ? SSL_ERROR_NONE : SSL_get_error(io->ssl, r);
+    mg_unlock_connection(io->conn);
+    if (r > 0)
+        return r;
+    if (e == SSL_ERROR_WANT_READ || e == SSL_ERROR_WANT_WRITE) {
+        *events = e == SSL_ERROR_WANT_WRITE ? POLLOUT : POLLIN;
+        return -EAGAIN;
+    }
+    /* A close_notify, or end of file without one (SSL_ERROR_SYSCALL / SSL_ERROR_SSL). */
+    return e == SSL_ERROR_ZERO_RETURN ? 0 : -1;
+}
+
 /* Reads exactly n bytes, waiting up to timeout_ms for each part. 1: done, 0: the peer closed,
  * -1: error or timeout, -2: the bridge is stopping (*stop set). */
-static int read_exact(int fd, unsigned char *buf, size_t n, int timeout_ms, const bool *stop)
+static int read_exact(const bridge_ws_io_t *io, unsigned char *buf, size_t n, int timeout_ms,
+                      const bool *stop)
 {
     size_t got = 0;
     while (got < n) {
         if (__atomic_load_n(stop, __ATOMIC_ACQUIRE))
             return -2;
-        struct pollfd pfd = {.fd = fd, .events = POLLIN};
+        short events;
+        /* TLS: bytes may wait decrypted in the session with nothing on the socket, so the read
+         * comes first and poll() only when it had nothing. */
+        ssize_t r = read_some(io, buf + got, n - got, &events);
+        if (r > 0) {
+            got += (size_t)r;
+            continue;
+        }
+        if (r == 0)
+            return 0;
+        if (r != -EAGAIN)
+            return -1;
+        struct pollfd pfd = {.fd = io->fd, .events = events};
         int waited = 0, pr;
         /* In slices, so that a stop is seen within 200 ms. */
         while ((pr = poll(&pfd, 1, 200)) == 0) {
@@ -181,29 +229,17 @@ static int read_exact(int fd, unsigned char *buf, size_t n, int timeout_ms, cons
             if (waited >= timeout_ms)
                 return -1;
         }
-        if (pr < 0) {
-            if (errno == EINTR)
-                continue;
+        if (pr < 0 && errno != EINTR)
             return -1;
-        }
-        ssize_t r = recv(fd, buf + got, n - got, 0);
-        if (r == 0)
-            return 0;
-        if (r < 0) {
-            if (errno == EINTR || errno == EAGAIN)
-                continue;
-            return -1;
-        }
-        got += (size_t)r;
     }
     return 1;
 }
 
-int bridge_ws_read_frame(int fd, bridge_ws_frame_t *f, char *payload, size_t max, int idle_ms,
-                         const bool *stop)
+int bridge_ws_read_frame(const bridge_ws_io_t *io, bridge_ws_frame_t *f, char *payload, size_t max,
+                         int idle_ms, const bool *stop)
 {
     unsigned char hdr[14];
-    int r = read_exact(fd, hdr, 2, idle_ms, stop);
+    int r = read_exact(io, hdr, 2, idle_ms, stop);
     if (r != 1)
         return r == 0 ? BRIDGE_WS_PEER_CLOSED : r == -2 ? BRIDGE_WS_STOPPING : BRIDGE_WS_IDLE;
     size_t need = 2u +
@@ -212,13 +248,13 @@ int bridge_ws_read_frame(int fd, bridge_ws_frame_t *f, char *payload, size_t max
                                             : 0u) +
                   ((hdr[1] & 0x80) ? 4u : 0u);
     /* The rest of the header belongs to the frame already begun: a short wait only. */
-    r = read_exact(fd, hdr + 2, need - 2, 5000, stop);
+    r = read_exact(io, hdr + 2, need - 2, 5000, stop);
     if (r != 1)
         return r == -2 ? BRIDGE_WS_STOPPING : BRIDGE_WS_PEER_CLOSED;
     bridge_ws_parse_header(hdr, need, f);
     if (f->length > max)
         return BRIDGE_WS_TOO_LONG; /* refused from the header: no payload byte is read */
-    r = read_exact(fd, (unsigned char *)payload, (size_t)f->length, 5000, stop);
+    r = read_exact(io, (unsigned char *)payload, (size_t)f->length, 5000, stop);
     if (r != 1)
         return r == -2 ? BRIDGE_WS_STOPPING : BRIDGE_WS_PEER_CLOSED;
     for (size_t i = 0; i < f->length; i++)
@@ -226,24 +262,30 @@ int bridge_ws_read_frame(int fd, bridge_ws_frame_t *f, char *payload, size_t max
     return BRIDGE_WS_FRAME;
 }
 
-void bridge_ws_discard(int fd, int ms)
+void bridge_ws_discard(const bridge_ws_io_t *io, int ms)
 {
-    /* After a close frame: our FIN follows it, and up to 64 KiB that the peer still sends (the
-     * rest of a refused frame) are read into a fixed scratch buffer and dropped, so that the
-     * close frame is not lost under a reset; after that, or ms, the socket is closed (a reset
-     * if the peer still sends). */
-    shutdown(fd, SHUT_WR);
-    char scratch[4096];
+    /* After a close frame: our FIN follows it (plain TCP; under TLS civetweb's close sends the
+     * close_notify and the FIN), and up to 64 KiB that the peer still sends (the rest of a
+     * refused frame) are read into a fixed scratch buffer and dropped, so that the close frame
+     * is not lost under a reset; after that, or ms, the socket is closed (a reset if the peer
+     * still sends). */
+    if (io->ssl == NULL)
+        shutdown(io->fd, SHUT_WR);
+    unsigned char scratch[4096];
     double end = bridge_now_s() + ms / 1000.0;
     size_t dropped = 0;
     while (bridge_now_s() < end && dropped < 65536) {
-        struct pollfd pfd = {.fd = fd, .events = POLLIN};
+        short events;
+        ssize_t r = read_some(io, scratch, sizeof scratch, &events);
+        if (r > 0) {
+            dropped += (size_t)r;
+            continue;
+        }
+        if (r != -EAGAIN)
+            break;
+        struct pollfd pfd = {.fd = io->fd, .events = events};
         int left = (int)((end - bridge_now_s()) * 1000.0) + 1;
         if (poll(&pfd, 1, left) <= 0)
             break;
-        ssize_t r = recv(fd, scratch, sizeof scratch, 0);
-        if (r <= 0)
-            break;
-        dropped += (size_t)r;
     }
 }

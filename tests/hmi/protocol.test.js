@@ -6,6 +6,11 @@ const { test, before, after } = require('node:test');
 const assert = require('node:assert/strict');
 const fs = require('node:fs');
 const net = require('node:net');
+const os = require('node:os');
+const path = require('node:path');
+const http = require('node:http');
+const https = require('node:https');
+const { execFileSync } = require('node:child_process');
 const { WsClient } = require('./wsclient');
 const { startFakeRuntime, startBridge, startAndWait, stop, until } = require('./procs');
 
@@ -412,56 +417,96 @@ test('a slow client loses frames but no trace point: each client reads the trace
   }
 });
 
+// N clients at once on the bridge b, each declaring a 16 MiB text frame: half of them send the
+// payload right behind the header (the memory attack); the other half send the header alone and
+// wait: the bridge must refuse from the header, so their close arrives with no payload sent (the
+// old bridge waited for the payload, and then read it whole). Returns the bridge's RSS growth, kB.
+async function hugeFrames(b, N, secure) {
+  const opts = { secure, timeoutMs: 15000 };
+  const base = `http${secure ? 's' : ''}://127.0.0.1:${b.port}`;
+  const rss = () => Number(fs.readFileSync(`/proc/${b.child.pid}/status`, 'utf8').match(/VmRSS:\s+(\d+)/)[1]);
+  const clientsNow = async () => {
+    const r = await new Promise((resolve, reject) => {
+      const req = (secure ? https : http).get(`${base}/api/status`, { rejectUnauthorized: false }, (res) => {
+        let t = '';
+        res.on('data', (d) => { t += d; });
+        res.on('end', () => resolve(JSON.parse(t)));
+      });
+      req.on('error', reject);
+    });
+    return r.bridge.clients;
+  };
+  // Warm-up: N ordinary clients at once (their sender threads and malloc arenas), then closed.
+  const warm = await Promise.all(Array.from({ length: N }, () => WsClient.connect(b.port, opts)));
+  await Promise.all(warm.map((c) => c.next((m) => m.type === 'state')));
+  for (const c of warm) c.close();
+  await until(async () => (await clientsNow()) === 0, 5000, 50, 'warm-up clients gone');
+  const rss0 = rss();
+  const FRAME = 16 * 1024 * 1024;
+  const payload = Buffer.alloc(FRAME, 0x61);
+  const clients = await Promise.all(Array.from({ length: N }, () => WsClient.connect(b.port, opts)));
+  for (const c of clients) c.on('error', () => {}); // the bridge may reset them mid-payload
+  const closes = clients.map((c) => c.closedWithin(20000));
+  clients.forEach((c, i) => {
+    c.sendFrame(1, Buffer.alloc(0), { declaredLength: FRAME });
+    if (i % 2 === 0) c.sock.write(payload);
+  });
+  const res = await Promise.all(closes);
+  await new Promise((r) => setTimeout(r, 500));
+  const grown = rss() - rss0;
+  console.log(`# ${secure ? 'TLS: ' : ''}${N} frames of 16 MiB declared (${N / 2} with their payload): bridge RSS ${rss0} -> ${rss0 + grown} kB; ` +
+    `closes ${JSON.stringify(res.map((r) => r.code))}`);
+  res.forEach((r, i) => {
+    if (i % 2 === 1) {
+      assert.equal(r.code, 1009, JSON.stringify(r));
+      assert.match(r.reason, /message of 16777216 bytes exceeds the limit of 4096 bytes \(refused from its header\)/);
+    } else {
+      // With the payload streaming in, the close frame may be lost under the reset that
+      // closing a socket with unread data sends: 1009 or a reset (1006), never acceptance.
+      assert.ok(r.code === 1009 || r.code === 1006, JSON.stringify(r));
+    }
+  });
+  // The bridge still serves a client normally.
+  const ok = await WsClient.connect(b.port, opts);
+  await ok.next((m) => m.type === 'state');
+  ok.close();
+  for (const c of clients) c.destroy();
+  return grown;
+}
+
 test('16 MiB WebSocket frames are refused from their header: the bridge RSS does not grow', async () => {
   const N = 30;
   // One test address opens them all: the per-address limit is raised for it.
   const b = await startBridge(BRIDGE, fake.domain, ['--max-clients', String(N + 2), '--max-conn-per-addr', String(2 * N)]);
   try {
-    const rss = () => Number(fs.readFileSync(`/proc/${b.child.pid}/status`, 'utf8').match(/VmRSS:\s+(\d+)/)[1]);
-    // Warm-up: N ordinary clients at once (their sender threads and malloc arenas), then closed.
-    const warm = await Promise.all(Array.from({ length: N }, () => WsClient.connect(b.port)));
-    await Promise.all(warm.map((c) => c.next((m) => m.type === 'state')));
-    for (const c of warm) c.close();
-    await until(async () => (await (await fetch(`http://127.0.0.1:${b.port}/api/status`)).json()).bridge.clients === 0, 5000, 50, 'warm-up clients gone');
-    const rss0 = rss();
-    // N clients at once, each declaring a 16 MiB text frame. Half of them send the payload
-    // right behind the header (the memory attack); the other half send the header alone and
-    // wait: the bridge must refuse from the header, so their close arrives with no payload sent
-    // (the old bridge waited for the payload, and then read it whole).
-    const FRAME = 16 * 1024 * 1024;
-    const payload = Buffer.alloc(FRAME, 0x61);
-    const clients = await Promise.all(Array.from({ length: N }, () => WsClient.connect(b.port)));
-    for (const c of clients) c.on('error', () => {}); // the bridge may reset them mid-payload
-    const closes = clients.map((c) => c.closedWithin(20000));
-    clients.forEach((c, i) => {
-      c.sendFrame(1, Buffer.alloc(0), { declaredLength: FRAME });
-      if (i % 2 === 0) c.sock.write(payload);
-    });
-    const res = await Promise.all(closes);
-    await new Promise((r) => setTimeout(r, 500));
-    const grown = rss() - rss0;
-    console.log(`# ${N} frames of 16 MiB declared (${N / 2} with their payload): bridge RSS ${rss0} -> ${rss0 + grown} kB; ` +
-      `closes ${JSON.stringify(res.map((r) => r.code))}`);
-    res.forEach((r, i) => {
-      if (i % 2 === 1) {
-        assert.equal(r.code, 1009, JSON.stringify(r));
-        assert.match(r.reason, /message of 16777216 bytes exceeds the limit of 4096 bytes \(refused from its header\)/);
-      } else {
-        // With the payload streaming in, the close frame may be lost under the reset that
-        // closing a socket with unread data sends: 1009 or a reset (1006), never acceptance.
-        assert.ok(r.code === 1009 || r.code === 1006, JSON.stringify(r));
-      }
-    });
+    const grown = await hugeFrames(b, N, false);
     // One 16 MiB frame read whole would be 16384 kB on its own (the old bridge: +64 MB after
     // five, +330 MB after 30): the payloads were never buffered.
     assert.ok(grown < 16384, `bridge RSS grew by ${grown} kB`);
-    // The bridge still serves a client normally.
-    const ok = await WsClient.connect(b.port);
-    await ok.next((m) => m.type === 'state');
-    ok.close();
-    for (const c of clients) c.destroy();
   } finally {
     await stop(b.child);
+  }
+});
+
+test('under TLS too: 16 MiB WSS frames are refused from their header, the RSS does not grow', async () => {
+  // civetweb read TLS connections' frames itself, each whole into a buffer of the declared
+  // length before any handler saw it (+16 MiB per frame, the header-only ones never answered);
+  // the bridge now reads them through civetweb's TLS session with the bound from the header.
+  const dir = fs.mkdtempSync(path.join(os.tmpdir(), 'bridge-tls-'));
+  const key = path.join(dir, 'key.pem'), cert = path.join(dir, 'cert.pem'), pem = path.join(dir, 'tls.pem');
+  execFileSync('openssl', ['req', '-x509', '-newkey', 'ec', '-pkeyopt', 'ec_paramgen_curve:P-256', '-nodes', '-days', '2',
+    '-subj', '/CN=localhost', '-keyout', key, '-out', cert], { stdio: 'ignore' });
+  fs.writeFileSync(pem, fs.readFileSync(cert) + fs.readFileSync(key));
+  const N = 10;
+  const { child, match } = await startAndWait(BRIDGE, ['--domain', String(fake.domain), '--listen', '127.0.0.1:0', '--tls-cert', pem,
+    '--max-clients', String(N + 2), '--max-conn-per-addr', String(2 * N)], /listening on https:\/\/127\.0\.0\.1:(\d+)\//, { name: 'press-hmi-bridge' });
+  try {
+    const grown = await hugeFrames({ child, port: Number(match[1]) }, N, true);
+    // 5 frames read whole would be 81920 kB; one alone 16384 kB.
+    assert.ok(grown < 16384, `bridge RSS grew by ${grown} kB`);
+  } finally {
+    await stop(child);
+    fs.rmSync(dir, { recursive: true, force: true });
   }
 });
 

@@ -3,22 +3,24 @@
 // fragmented, oversized and garbage frames) and to stall reading like a slow client.
 'use strict';
 const net = require('node:net');
+const tls = require('node:tls');
 const crypto = require('node:crypto');
 const { EventEmitter } = require('node:events');
 
 class WsClient extends EventEmitter {
   // Connects and completes the handshake; resolves with the client. Events: 'message' (text),
-  // 'close' ({code, reason}), 'frame' ({opcode, payload}).
-  static connect(port, { path = '/ws', host = '127.0.0.1', hostHeader, headers = {}, timeoutMs = 5000 } = {}) {
+  // 'close' ({code, reason}), 'frame' ({opcode, payload}). secure: over TLS (wss; the test
+  // certificate is self-signed, so it is not verified).
+  static connect(port, { path = '/ws', host = '127.0.0.1', hostHeader, headers = {}, timeoutMs = 5000, secure = false } = {}) {
     return new Promise((resolve, reject) => {
       const c = new WsClient();
-      const sock = net.connect(port, host);
+      const sock = secure ? tls.connect({ port, host, rejectUnauthorized: false }) : net.connect(port, host);
       const timer = setTimeout(() => { sock.destroy(); reject(new Error(`no handshake in ${timeoutMs} ms`)); }, timeoutMs);
       c.sock = sock;
       const key = crypto.randomBytes(16).toString('base64');
       let buf = Buffer.alloc(0);
       let open = false, ready = false;
-      sock.on('connect', () => {
+      sock.on(secure ? 'secureConnect' : 'connect', () => {
         const extra = Object.entries(headers).map(([k, v]) => `${k}: ${v}\r\n`).join('');
         sock.write(`GET ${path} HTTP/1.1\r\nHost: ${hostHeader || `${host}:${port}`}\r\nUpgrade: websocket\r\n` +
                    `Connection: Upgrade\r\nSec-WebSocket-Key: ${key}\r\n` +
