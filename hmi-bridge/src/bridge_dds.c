@@ -12,8 +12,8 @@
 
 #include "bridge.h"
 
-/* The DDS thread sleeps this long after each round of takes, so that 1 kHz PressState wakes it
- * at most ~250 times a second (the trace is then ~200 Hz, ample for a 20-50 Hz page). */
+/* The DDS thread sleeps this long after each round of takes (so that 1 kHz PressState wakes it
+ * at most ~250 times a second; the samples in between wait in the reader's history). */
 #define BRIDGE_DDS_NAP_NS 4000000L
 
 double bridge_now_s(void)
@@ -28,35 +28,57 @@ static bool ours(const bridge_dds_t *d, const char *press_id)
     return strcmp(press_id, d->cfg->press_id) == 0;
 }
 
+/* Whether the PressState of `cycle` goes into the trace: every BRIDGE_TRACE_EVERY_CYCLES-th
+ * cycle of the runtime's own count, so that the trace is evenly spaced in the press's time
+ * whenever the bridge's thread runs (it used to keep the newest sample of each wake-up: a wake-up
+ * late by 20 ms under load left a 20 ms hole in the plot). A cycle count that goes back (a new
+ * runtime) starts over. */
+static bool trace_keeps(bridge_dds_t *d, uint64_t cycle)
+{
+    if (d->trace_head != 0 && cycle >= d->trace_last_cycle &&
+        cycle - d->trace_last_cycle < BRIDGE_TRACE_EVERY_CYCLES)
+        return false;
+    d->trace_last_cycle = cycle;
+    return true;
+}
+
+/* Takes every PressState the reader holds (its history keeps BRIDGE_STATE_DEPTH, about a second
+ * of the 1 kHz cycle, so a late wake-up of this thread loses nothing) in batches of N. */
 static void take_state(bridge_dds_t *d)
 {
-    enum { N = 8 };
-    press_PressState s[N];
+    enum { N = 64 };
+    static press_PressState s[N]; /* one DDS thread; 64 samples are too large for its stack */
     void *buf[N];
     dds_sample_info_t si[N];
     for (int i = 0; i < N; i++)
         buf[i] = &s[i];
-    dds_return_t n = dds_take(d->rd_state, buf, si, N, N);
-    for (int i = 0; i < n; i++) {
-        if (!si[i].valid_data || !ours(d, s[i].press_id))
-            continue;
+    dds_return_t n;
+    while ((n = dds_take(d->rd_state, buf, si, N, N)) > 0) {
         pthread_mutex_lock(&d->lock);
-        d->view.state = s[i];
-        d->view.have_state = true;
-        d->view.state_rx_s = bridge_now_s();
-        d->view.version++;
-        bridge_trace_point_t *p = &d->trace[d->trace_head % BRIDGE_TRACE_LEN];
-        p->cycle = s[i].cycle;
-        p->t_s = s[i].time_s;
-        p->h_cmd_m = s[i].ram_height_cmd_m;
-        p->h_act_m = s[i].ram_height_act_m;
-        p->tau_ff_Nm = s[i].motor_torque_ff_Nm;
-        p->tau_act_Nm = s[i].motor_torque_act_Nm;
-        p->force_est_N = s[i].force_est_N;
-        p->force_act_N = d->view.have_truth ? d->view.truth.forming_force_N : NAN;
-        p->force_h_m = d->view.have_truth ? d->view.truth.ram_height_m : NAN;
-        d->trace_head++;
+        for (int i = 0; i < n; i++) {
+            if (!si[i].valid_data || !ours(d, s[i].press_id))
+                continue;
+            d->view.state = s[i];
+            d->view.have_state = true;
+            d->view.state_rx_s = bridge_now_s();
+            d->view.version++;
+            if (!trace_keeps(d, s[i].cycle))
+                continue;
+            bridge_trace_point_t *p = &d->trace[d->trace_head % BRIDGE_TRACE_LEN];
+            p->cycle = s[i].cycle;
+            p->t_s = s[i].time_s;
+            p->h_cmd_m = s[i].ram_height_cmd_m;
+            p->h_act_m = s[i].ram_height_act_m;
+            p->tau_ff_Nm = s[i].motor_torque_ff_Nm;
+            p->tau_act_Nm = s[i].motor_torque_act_Nm;
+            p->force_est_N = s[i].force_est_N;
+            p->force_act_N = d->view.have_truth ? d->view.truth.forming_force_N : NAN;
+            p->force_h_m = d->view.have_truth ? d->view.truth.ram_height_m : NAN;
+            d->trace_head++;
+        }
         pthread_mutex_unlock(&d->lock);
+        if (n < N)
+            break;
     }
 }
 
@@ -252,7 +274,11 @@ bridge_err_t bridge_dds_init(bridge_dds_t *d, const bridge_config_t *cfg)
     if (d->waitset < 0)
         goto err_dds;
     for (size_t i = 0; i < sizeof ents / sizeof ents[0]; i++) {
-        *ents[i].e = ents[i].reader ? pdds_reader(d->pp, ents[i].t) : pdds_writer(d->pp, ents[i].t);
+        /* PressState: a history of BRIDGE_STATE_DEPTH samples (take_state says why). */
+        *ents[i].e = !ents[i].reader ? pdds_writer(d->pp, ents[i].t)
+                     : ents[i].t == PDDS_PRESS_STATE
+                         ? pdds_reader_depth(d->pp, ents[i].t, BRIDGE_STATE_DEPTH)
+                         : pdds_reader(d->pp, ents[i].t);
         if (*ents[i].e < 0) {
             fprintf(stderr, "press-hmi-bridge: %s on %s: %s\n",
                     ents[i].reader ? "reader" : "writer", pdds_topic_name(ents[i].t),

@@ -1,18 +1,22 @@
 // The shift-long soak (label soak, `make soak`; not in `make test`): `press-cell --live --hmi` as
 // an operator starts it, for SOAK_MINUTES (default 30) with the page open in headless Chromium,
 // 3 DDS readers (`pressctl record` for the whole run), SOAK_UPLOADS profile uploads (default 1000
-// for 30 minutes, in proportion for a shorter run; soft-motion and crank stored again, every 25th
+// for 30 minutes, in proportion for a shorter run; soft-motion and link stored again, every 25th
 // one activated, so that the profile swaps at TDC between the two) and periodic commands (status,
-// reset-stats, select). Checks:
+// reset-stats, select). soft-motion and link press the same deep-drawing blank (the plant's,
+// from soft-motion); crank, a blanking profile without a forming force, would meet that blank at
+// full speed and trip on torque saturation, truly (the plant's torque saturates). Checks:
 //   - no trip: no alarm is raised but the emergency stop this test presses (a trip here would be
 //     a deviation of a cell whose plant steps on the runtime's frames; test_fault_truth checks
 //     the realtime ones against the plant's truth);
 //   - no lost trace points at the page: in the trace rows the page received over its WebSocket,
-//     no gap in simulated time wider than SOAK_GAP_MS (12 ms; the points come every 4-5 ms)
-//     across a frame the bridge skipped for it (gaps of the bridge's own sampling are counted
-//     and printed apart);
+//     no gap in the press's time wider than SOAK_GAP_MS (12 ms; the bridge keeps every 4th
+//     cycle, 4 ms apart) anywhere: a PressState sample lost between the runtime and the bridge
+//     is such a gap as much as one lost across a frame the bridge skipped for the page (both are
+//     counted, and printed apart);
 //   - press-runtime's and press-hmi-bridge's RSS flat: growth from the sample at 20 % of the run
-//     (start-up allocations done) to the end below 5 %;
+//     (the warm-up: start-up allocations, the first uploads' and the readers' buffers are done by
+//     then) to the end below 5 %;
 //   - at 60 % of the run, EMERGENCY STOP from the page -> ErrorStop and its alarm on the page ->
 //     Reset, Power on, Start from the page -> stroking again, the cell up;
 //   - every upload accepted, every reader's recording complete, press-cell's exit 0 on SIGTERM.
@@ -33,6 +37,11 @@ const ART = process.env.HMI_ARTIFACTS || path.resolve('artifacts');
 function step(msg) { process.stdout.write(`soak: ${msg}\n`); }
 function measured(msg) { process.stdout.write(`measured: ${msg}\n`); }
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+
+// The alarms raised in the runtime's log but the emergency stop (alarm 8) this test presses.
+function tripsIn(log) {
+  return log.split('\n').filter((l) => /alarm \d+ raised/.test(l) && !/alarm 8 raised/.test(l));
+}
 
 // Runs a program to its end; resolves with {code, out}.
 function run(cmd, args, timeoutMs = 60000) {
@@ -77,11 +86,10 @@ async function main() {
 
     // The page, and every trace row it receives.
     browser = await launch();
-    // A point is lost at the page when a frame the bridge skipped for this client took it along:
-    // across a skipped frame the trace must go on where it stopped (a gap there wider than
-    // GAP_MS). Gaps inside the frames that came are the bridge's own sampling of PressState
-    // (its DDS thread takes the newest sample every ~4 ms), counted apart.
-    const trace = { frames: 0, rows: 0, lost: 0, lostMs: 0, sampling: 0, worstGapMs: 0, lastT: null, lastCycle: null, seqGaps: 0, lastSeq: null, sockets: 0 };
+    // A point is lost at the page wherever the press's time between two trace rows is wider
+    // than GAP_MS: across a frame the bridge skipped for this client (the per-client cursor
+    // should carry them) or inside a frame (a PressState sample the bridge never got).
+    const trace = { frames: 0, rows: 0, lost: 0, lostSkipped: 0, lostMs: 0, sampling: 0, worstGapMs: 0, lastT: null, lastCycle: null, seqGaps: 0, lastSeq: null, sockets: 0 };
     page = await browser.context.newPage();
     page.errors = [];
     page.on('pageerror', (e) => page.errors.push(String(e)));
@@ -102,8 +110,12 @@ async function main() {
           trace.rows++;
           if (trace.lastT !== null && cycle > trace.lastCycle) {
             const gap = (t - trace.lastT) * 1000;
-            if (gap > GAP_MS && first && skipped) { trace.lost++; trace.lostMs += gap; }
-            else if (gap > GAP_MS) trace.sampling++;
+            if (gap > GAP_MS) {
+              trace.lost++;
+              trace.lostMs += gap;
+              if (first && skipped) trace.lostSkipped++;
+              else trace.sampling++;
+            }
             if (gap > trace.worstGapMs) trace.worstGapMs = gap;
           }
           trace.lastT = t;
@@ -118,10 +130,11 @@ async function main() {
     await page.locator('#conn-state', { hasText: 'connected' }).waitFor({ timeout: 30000 });
     await axis('SynchronizedMotion');
 
-    // Uploads (stored; every 25th activated, alternating crank and soft-motion), commands, RSS.
-    const profiles = ['soft-motion', 'crank'].map((n) => path.join(SRC, `profiles/${n}.json`));
+    // Uploads (stored; every 25th activated, alternating link and soft-motion), commands, RSS.
+    const profiles = ['soft-motion', 'link'].map((n) => path.join(SRC, `profiles/${n}.json`));
     const t0 = Date.now();
     const rss = { runtime: [], bridge: [] };
+    const rtLogPath = path.join(c.out, 'cell', 'press-runtime.log');
     const sampleRss = () => {
       const t = (Date.now() - t0) / durMs;
       rss.runtime.push([t, rssKb(rtPid)]);
@@ -153,6 +166,9 @@ async function main() {
       if (el >= nextRss) {
         sampleRss();
         nextRss += 10000;
+        // A trip ends the run at once (the checks at the end would find it 30 minutes later).
+        const tripped = tripsIn(fs.readFileSync(rtLogPath, 'utf8'));
+        if (tripped.length) throw new Error(`trip at ${(el / 1000).toFixed(0)} s: ${tripped.join(' | ')}`);
       }
       if (!estopDone && el >= 0.6 * durMs) {
         estopDone = true;
@@ -178,7 +194,7 @@ async function main() {
       if (el >= nextCommand) {
         const cmds = [['status', '--json'], ['cmd', 'reset-stats']];
         // Every fourth round a select (stored, swapped at the next TDC).
-        if (selects++ % 4 === 3) cmds.push(['cmd', 'select', selects % 8 === 0 ? 'soft-motion' : 'crank']);
+        if (selects++ % 4 === 3) cmds.push(['cmd', 'select', selects % 8 === 0 ? 'soft-motion' : 'link']);
         for (const a of cmds) {
           const r = await run(ctl, [...a, ...dom]);
           if (r.code === 0) commandsOk++;
@@ -209,9 +225,11 @@ async function main() {
     const r = await stopCell(c, 600000); // the report of a 30-minute recording takes a while
 
     // Trips: every alarm raised in the runtime's log; only the emergency stop was asked for.
-    const rtLog = fs.readFileSync(path.join(c.out, 'cell', 'press-runtime.log'), 'utf8');
+    const rtLog = fs.readFileSync(rtLogPath, 'utf8');
     const raised = rtLog.split('\n').filter((l) => /alarm \d+ raised/.test(l));
-    const trips = raised.filter((l) => !/alarm 8 raised/.test(l));
+    const trips = tripsIn(rtLog);
+    fs.mkdirSync(ART, { recursive: true });
+    fs.writeFileSync(path.join(ART, 'soak-rss.csv'), `fraction_of_run,runtime_rss_kB,bridge_rss_kB\n${rss.runtime.map(([t, v], i) => `${t.toFixed(4)},${v},${rss.bridge[i][1]}`).join('\n')}\n`);
     const growth = (s) => {
       const base = s.find(([t, v]) => t >= 0.2 && v)?.[1];
       const end = [...s].reverse().find(([, v]) => v)?.[1];
@@ -221,7 +239,7 @@ async function main() {
     const g = { runtime: growth(rss.runtime), bridge: growth(rss.bridge) };
     measured(`duration ${MINUTES} min; strokes ${status.stroke_count}; frames lost ${status.stats.frames_lost}; overruns ${status.stats.overruns} (runtime status at the end)`);
     measured(`uploads ${uploadsOk} accepted, ${uploadsFailed} failed (${activations} activated); commands ${commandsOk} ok, ${commandsFailed} failed`);
-    measured(`page: ${trace.frames} frames over ${trace.sockets} WebSocket(s), ${trace.seqGaps} frames skipped by the bridge for it, ${trace.rows} trace rows; trace lost across skipped frames: ${trace.lost} gaps > ${GAP_MS} ms (${trace.lostMs.toFixed(0)} ms simulated); gaps > ${GAP_MS} ms in the bridge's sampling: ${trace.sampling} (widest ${trace.worstGapMs.toFixed(1)} ms)`);
+    measured(`page: ${trace.frames} frames over ${trace.sockets} WebSocket(s), ${trace.seqGaps} frames skipped by the bridge for it, ${trace.rows} trace rows; trace lost: ${trace.lost} gaps > ${GAP_MS} ms (${trace.lostMs.toFixed(0)} ms of the press's time): ${trace.lostSkipped} across frames skipped for the page, ${trace.sampling} inside frames (samples the bridge did not get); widest gap ${trace.worstGapMs.toFixed(1)} ms`);
     measured(`DDS readers: ${rows.join(', ')} rows recorded`);
     for (const n of ['runtime', 'bridge']) measured(`${n} RSS ${g[n].base} kB at 20 % -> ${g[n].end} kB at the end (${g[n].pct.toFixed(2)} %), max ${g[n].max} kB`);
     measured(`alarms raised: ${raised.length} (${raised.length - trips.length} emergency stop), trips ${trips.length}${trips.length ? `: ${trips.join(' | ')}` : ''}`);
