@@ -37,6 +37,11 @@
 
 #define BRIDGE_TRACE_LEN          1024 /* PressState points kept for the plots (4.1 s of the press) */
 #define BRIDGE_TRACE_EVERY_CYCLES 4u   /* one trace point per 4 runtime cycles (4 ms at 1 kHz) */
+/* Trace points in one /ws frame at most (~25 kB); the rest come with the next frames (a new
+ * client's 1024 take 4). A frame over 100 kB would go out deflated with RSV1 set
+ * (mg_websocket_write compresses those when the request offered gzip), which the bridge's own
+ * handshake never negotiated: Chromium closes with "Invalid frame header". */
+#define BRIDGE_TRACE_PER_FRAME 256
 #define BRIDGE_STATE_DEPTH        1024 /* PressState samples the bridge's reader holds (~1 s) */
 #define BRIDGE_ALARMS_KEPT        16   /* recent Alarm events kept and streamed */
 #define BRIDGE_REASONS_MAX        4096 /* ProfileStatus.reasons kept per status (truncated) */
@@ -182,6 +187,7 @@ typedef struct bridge_pending {
 typedef struct bridge_dds {
     const bridge_config_t *cfg;
     dds_entity_t pp, rd_state, rd_status, rd_alarm, rd_pstatus, rd_truth, rd_result;
+    dds_entity_t rd_trace; /* PressState of every BRIDGE_TRACE_EVERY_CYCLES-th cycle, deep */
     dds_entity_t wr_cmd, wr_upload, waitset;
     char client_id[33];
     pthread_t thread;
@@ -374,6 +380,22 @@ int bridge_ws_read_frame(const bridge_ws_io_t *io, bridge_ws_frame_t *f, char *p
                          int idle_ms, const bool *stop);
 /* After a close frame: FIN, then drops what the peer still sends (at most 64 KiB, ms). */
 void bridge_ws_discard(const bridge_ws_io_t *io, int ms);
+/* A close frame with an RFC 6455 status code and a reason (at most 123 bytes). */
+void bridge_ws_close(struct mg_connection *conn, unsigned code, const char *reason);
+/* The opening handshake of a connection that civetweb's WebSocket connect handler hands over
+ * (civetweb's own reader then never runs): checks the request (GET, Upgrade: websocket, a key,
+ * version 13), finds the connection's socket (bridge_conns_fd on listen_port) and, under TLS,
+ * its session, and answers 101 (with Sec-WebSocket-Protocol: subprotocol unless NULL). true
+ * with *io set, or false with the refusal sent. */
+bool bridge_ws_accept(struct mg_connection *conn, int listen_port, const char *subprotocol,
+                      bridge_ws_io_t *io);
+/* Reads the client's frames to the end of the connection, with the bound of max bytes from the
+ * header (a longer frame is closed with 1009, no payload byte read); a ping after
+ * BRIDGE_WS_IDLE_MS of silence (closed after BRIDGE_WS_PINGS unanswered); every other frame to
+ * on_frame (false: close, the close frame already sent). Ends with the socket shut down. */
+void bridge_ws_serve(const bridge_ws_io_t *io, size_t max, const bool *stop,
+                     bool (*on_frame)(void *ctx, const bridge_ws_frame_t *f, char *payload),
+                     void *ctx);
 
 /* ---- TLS sessions (bridge_tls.c) ------------------------------------------------------------ */
 

@@ -8,8 +8,9 @@
  * payload. Each client has its own sender thread that wakes FOXGLOVE_RATE_HZ times a second,
  * copies the bridge's latest view (bridge_dds_snapshot) and sends what is new on the channels it
  * subscribed; a slow client only slows its own thread (it then skips PressState samples: each
- * tick sends the newest). Client messages larger than BRIDGE_WS_MSG_MAX, binary or malformed
- * ones close the connection with a reason, like the /ws stream. */
+ * tick sends the newest). Client messages larger than BRIDGE_WS_MSG_MAX (refused from the frame
+ * header: the bridge's own reader, bridge_ws.c, plain TCP and TLS), binary or malformed ones
+ * close the connection with a reason, like the /ws stream. */
 #include "bridge_foxglove.h"
 
 #include <math.h>
@@ -43,6 +44,8 @@ typedef struct fg_client {
 static struct {
     bridge_dds_t *dds;
     const bridge_config_t *cfg;
+    int listen_port; /* the bound port, to find a connection's socket */
+    bool stopping;   /* the readers end (bridge_foxglove_stop_readers) */
     char *schema[CH_COUNT + 1];
     pthread_mutex_t lock;
     int n_clients;
@@ -327,6 +330,10 @@ static int refuse(const struct mg_connection *conn, int status, const char *why)
     return 1;
 }
 
+static fg_client_t *on_ready(struct mg_connection *conn);
+static bool on_frame(void *ctx, const bridge_ws_frame_t *f, char *data);
+static void on_close(fg_client_t *c);
+
 static int on_connect(const struct mg_connection *conn, void *cbdata)
 {
     (void)cbdata;
@@ -359,16 +366,31 @@ static int on_connect(const struct mg_connection *conn, void *cbdata)
                  FOXGLOVE_MAX_CLIENTS);
         return refuse(conn, 503, why);
     }
-    return 0;
+    /* The bridge's handshake and reader, as for /ws (bridge_ws.c): a frame's length is refused
+     * from its header, plain TCP and TLS; civetweb's reader, which read a frame whole first,
+     * never runs (this handler returns 1: civetweb then closes the connection). */
+    struct mg_connection *wconn = (struct mg_connection *)conn; /* this thread's */
+    bridge_ws_io_t io;
+    if (bridge_ws_accept(wconn, fg.listen_port, FOXGLOVE_SUBPROTOCOL, &io)) {
+        fg_client_t *c = on_ready(wconn);
+        if (c != NULL && c->started)
+            bridge_ws_serve(&io, BRIDGE_WS_MSG_MAX, &fg.stopping, on_frame, c);
+        on_close(c);
+    } else {
+        pthread_mutex_lock(&fg.lock);
+        fg.n_clients--;
+        pthread_mutex_unlock(&fg.lock);
+    }
+    return 1;
 }
 
-static void on_ready(struct mg_connection *conn, void *cbdata)
+/* The client of a new connection, with its sender thread (NULL: out of memory). */
+static fg_client_t *on_ready(struct mg_connection *conn)
 {
-    (void)cbdata;
     fg_client_t *c = calloc(1, sizeof *c);
     if (c == NULL) {
-        mg_set_user_connection_data(conn, NULL);
-        return;
+        bridge_ws_close(conn, 1011, "bridge out of memory");
+        return NULL;
     }
     c->conn = conn;
     atomic_init(&c->open, true);
@@ -376,10 +398,10 @@ static void on_ready(struct mg_connection *conn, void *cbdata)
         c->sub_id[i] = -1;
     pthread_mutex_init(&c->lock, NULL);
     pthread_mutex_init(&c->write_lock, NULL);
-    mg_set_user_connection_data(conn, c);
     c->started = pthread_create(&c->thread, NULL, sender, c) == 0;
     if (!c->started)
         fg_close(c, 1011, "bridge could not start a sender thread");
+    return c;
 }
 
 /* subscribe / unsubscribe; anything else is answered with a status message (level 2, error). */
@@ -432,31 +454,37 @@ static int client_op(fg_client_t *c, const cJSON *m, char *why, size_t wn)
     return -1;
 }
 
-static int on_data(struct mg_connection *conn, int bits, char *data, size_t len, void *cbdata)
+/* One client frame, unmasked, at most BRIDGE_WS_MSG_MAX bytes (bridge_ws_serve refused longer
+ * ones from the header). Returns false when the connection must close (the close sent). */
+static bool on_frame(void *ctx, const bridge_ws_frame_t *f, char *data)
 {
-    (void)cbdata;
-    fg_client_t *c = mg_get_user_connection_data(conn);
-    int opcode = bits & 0x0f;
-    if (c == NULL || opcode == MG_WEBSOCKET_OPCODE_CONNECTION_CLOSE)
-        return 0;
-    if (opcode == MG_WEBSOCKET_OPCODE_PING || opcode == MG_WEBSOCKET_OPCODE_PONG)
-        return 1;
-    if (opcode != MG_WEBSOCKET_OPCODE_TEXT || !(bits & 0x80)) {
-        fg_close(c, 1003, "only whole JSON text messages are accepted");
-        return 0;
+    fg_client_t *c = ctx;
+    size_t len = (size_t)f->length;
+    if (f->opcode == MG_WEBSOCKET_OPCODE_CONNECTION_CLOSE) {
+        fg_close(c, 1000, "closed by the client");
+        return false;
     }
-    if (len > BRIDGE_WS_MSG_MAX) {
-        char reason[100];
-        snprintf(reason, sizeof reason, "message of %zu bytes exceeds the limit of %u bytes", len,
-                 BRIDGE_WS_MSG_MAX);
-        fg_close(c, 1009, reason);
-        return 0;
+    if (f->opcode == MG_WEBSOCKET_OPCODE_PING) {
+        pthread_mutex_lock(&c->write_lock);
+        mg_websocket_write(c->conn, MG_WEBSOCKET_OPCODE_PONG, data, len);
+        pthread_mutex_unlock(&c->write_lock);
+        return true;
+    }
+    if (f->opcode == MG_WEBSOCKET_OPCODE_PONG)
+        return true;
+    if (!f->masked || f->rsv != 0) {
+        fg_close(c, 1002, f->masked ? "reserved bits set" : "client frames must be masked");
+        return false;
+    }
+    if (f->opcode != MG_WEBSOCKET_OPCODE_TEXT || !f->fin) {
+        fg_close(c, 1003, "only whole JSON text messages are accepted");
+        return false;
     }
     cJSON *m = cJSON_ParseWithLength(data, len);
     if (!cJSON_IsObject(m)) {
         cJSON_Delete(m);
         fg_close(c, 1007, "not a JSON object");
-        return 0;
+        return false;
     }
     char why[160];
     if (client_op(c, m, why, sizeof why) != 0) {
@@ -468,13 +496,12 @@ static int on_data(struct mg_connection *conn, int bits, char *data, size_t len,
         cJSON_Delete(st);
     }
     cJSON_Delete(m);
-    return 1;
+    return true;
 }
 
-static void on_close(const struct mg_connection *conn, void *cbdata)
+/* The end of a connection: its sender stopped, the client freed, the count down. */
+static void on_close(fg_client_t *c)
 {
-    (void)cbdata;
-    fg_client_t *c = mg_get_user_connection_data(conn);
     if (c != NULL) {
         atomic_store(&c->open, false);
         if (c->started)
@@ -488,10 +515,13 @@ static void on_close(const struct mg_connection *conn, void *cbdata)
     pthread_mutex_unlock(&fg.lock);
 }
 
-int bridge_foxglove_attach(struct mg_context *ctx, bridge_dds_t *dds, const bridge_config_t *cfg)
+int bridge_foxglove_attach(struct mg_context *ctx, bridge_dds_t *dds, const bridge_config_t *cfg,
+                           int listen_port)
 {
     fg.dds = dds;
     fg.cfg = cfg;
+    fg.listen_port = listen_port;
+    fg.stopping = false;
     pthread_mutex_init(&fg.lock, NULL);
     static press_PressState s0;
     static press_RuntimeStatus r0;
@@ -508,9 +538,15 @@ int bridge_foxglove_attach(struct mg_context *ctx, bridge_dds_t *dds, const brid
             return -1;
     static const char *protos[] = {FOXGLOVE_SUBPROTOCOL};
     static struct mg_websocket_subprotocols sp = {1, protos};
-    mg_set_websocket_handler_with_subprotocols(ctx, "/", &sp, on_connect, on_ready, on_data,
-                                               on_close, NULL);
+    /* on_connect serves every connection to its end: civetweb's ready, data and close handlers
+     * never run. */
+    mg_set_websocket_handler_with_subprotocols(ctx, "/", &sp, on_connect, NULL, NULL, NULL, NULL);
     return 0;
+}
+
+void bridge_foxglove_stop_readers(void)
+{
+    __atomic_store_n(&fg.stopping, true, __ATOMIC_RELEASE);
 }
 
 void bridge_foxglove_detach(void)

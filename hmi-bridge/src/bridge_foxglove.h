@@ -14,13 +14,17 @@
 
 #include "bridge.h"
 
-#define FOXGLOVE_SUBPROTOCOL "foxglove.websocket.v1"
-#define FOXGLOVE_RATE_HZ     200 /* the per-client send tick: PressState at up to this rate */
-#define FOXGLOVE_MAX_CLIENTS 4   /* Foxglove connections at once (each holds a civetweb worker) */
+#define FOXGLOVE_SUBPROTOCOL    "foxglove.websocket.v1"
+#define FOXGLOVE_RATE_HZ        200 /* the per-client send tick: PressState at up to this rate */
+#define FOXGLOVE_MAX_CLIENTS    4  /* Foxglove connections at once (each holds a civetweb worker) */
 #define FOXGLOVE_TRACE_PER_TICK 64 /* tonnage-trace points sent per tick at most */
 
-/* Registers the handler for "/" on ctx (after mg_start); detach after mg_stop. */
-int bridge_foxglove_attach(struct mg_context *ctx, bridge_dds_t *dds, const bridge_config_t *cfg);
+/* Registers the handler for "/" on ctx (after mg_start; listen_port: the bound port, to find a
+ * connection's socket); detach after mg_stop. */
+int bridge_foxglove_attach(struct mg_context *ctx, bridge_dds_t *dds, const bridge_config_t *cfg,
+                           int listen_port);
+/* Makes every connection's reader end within 200 ms (before mg_stop, which waits for them). */
+void bridge_foxglove_stop_readers(void);
 void bridge_foxglove_detach(void);
 
 /* The JSON Schema of a channel ("PressState", "RuntimeStatus", "Alarm", "TonnageTrace") as

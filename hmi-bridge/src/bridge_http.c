@@ -403,10 +403,7 @@ bridge_err_t bridge_http_init(bridge_http_t *h, const bridge_config_t *cfg, brid
         "num_threads", threads,
         "request_timeout_ms", req_timeout,
         "enable_keep_alive", "no",
-        /* civetweb's WebSocket reader serves the Foxglove protocol on "/" (bridge_foxglove.c):
-         * its ping (/ws has the bridge's own reader, bridge_ws.c) */
-        "websocket_timeout_ms", "5000",
-        "enable_websocket_ping_pong", "yes",
+        /* No civetweb WebSocket reader runs: /ws and "/" have the bridge's (bridge_ws.c). */
         cfg->tls_cert[0] ? "ssl_certificate" : NULL, cfg->tls_cert,
         NULL, NULL,
     };
@@ -439,7 +436,7 @@ bridge_err_t bridge_http_init(bridge_http_t *h, const bridge_config_t *cfg, brid
     h->port = n > 0 ? ports[0].port : -1;
     bridge_stream_attach(stream, h->ctx, h->port);
     /* A WebSocket on "/" with the subprotocol foxglove.websocket.v1: standard viewers. */
-    if (bridge_foxglove_attach(h->ctx, dds, cfg) != 0)
+    if (bridge_foxglove_attach(h->ctx, dds, cfg, h->port) != 0)
         fprintf(stderr, "press-hmi-bridge: warning: Foxglove protocol not available\n");
     mg_set_request_handler(h->ctx, "/", h_static, h);
     bridge_conns_start(&h->conns, h->port);
@@ -459,6 +456,7 @@ void bridge_http_fini(bridge_http_t *h)
 {
     if (h->ctx != NULL) {
         bridge_stream_stop_readers(h->stream); /* mg_stop waits for their worker threads */
+        bridge_foxglove_stop_readers();
         bridge_conns_stop(&h->conns);
         mg_stop(h->ctx);
         h->ctx = NULL;

@@ -56,19 +56,6 @@ static void frame_unref(bridge_frame_t *f)
         free(f);
 }
 
-/* Writes a close frame with an RFC 6455 status code and a reason (at most 123 bytes). */
-static void ws_close(struct mg_connection *conn, unsigned code, const char *reason)
-{
-    char payload[125];
-    size_t n = strlen(reason);
-    if (n > sizeof payload - 2)
-        n = sizeof payload - 2;
-    payload[0] = (char)((code >> 8) & 0xff);
-    payload[1] = (char)(code & 0xff);
-    memcpy(payload + 2, reason, n);
-    mg_websocket_write(conn, MG_WEBSOCKET_OPCODE_CONNECTION_CLOSE, payload, n + 2);
-}
-
 static void ws_send_json(struct mg_connection *conn, cJSON *o)
 {
     char *text = cJSON_PrintUnformatted(o);
@@ -97,7 +84,7 @@ static char *with_trace(bridge_client_t *c, const bridge_frame_t *f, bridge_trac
                         size_t *len)
 {
     uint64_t lost = 0;
-    int n = bridge_dds_trace(c->stream->dds, pts, BRIDGE_TRACE_LEN, &c->trace_from, &lost);
+    int n = bridge_dds_trace(c->stream->dds, pts, BRIDGE_TRACE_PER_FRAME, &c->trace_from, &lost);
     cJSON *tr = bridge_trace_json(pts, n);
     char *rows = cJSON_PrintUnformatted(tr);
     cJSON_Delete(tr);
@@ -216,11 +203,12 @@ static void close_slot(bridge_stream_t *s, bridge_client_t *c)
 
 /* One client frame, already unmasked. Returns false when the connection must close (the close
  * frame already sent). */
-static bool on_frame(struct mg_connection *conn, const bridge_ws_frame_t *f, char *data)
+static bool on_frame(void *ctx, const bridge_ws_frame_t *f, char *data)
 {
+    struct mg_connection *conn = ctx;
     size_t len = (size_t)f->length;
     if (f->opcode == MG_WEBSOCKET_OPCODE_CONNECTION_CLOSE) {
-        ws_close(conn, 1000, "closed by the client");
+        bridge_ws_close(conn, 1000, "closed by the client");
         return false;
     }
     if (f->opcode == MG_WEBSOCKET_OPCODE_PING) {
@@ -230,25 +218,26 @@ static bool on_frame(struct mg_connection *conn, const bridge_ws_frame_t *f, cha
     if (f->opcode == MG_WEBSOCKET_OPCODE_PONG)
         return true;
     if (!f->masked || f->rsv != 0) {
-        ws_close(conn, 1002, f->masked ? "reserved bits set" : "client frames must be masked");
+        bridge_ws_close(conn, 1002,
+                        f->masked ? "reserved bits set" : "client frames must be masked");
         return false;
     }
     if (!f->fin || f->opcode == MG_WEBSOCKET_OPCODE_CONTINUATION) {
-        ws_close(conn, 1003, "fragmented messages are not accepted");
+        bridge_ws_close(conn, 1003, "fragmented messages are not accepted");
         return false;
     }
     if (f->opcode == MG_WEBSOCKET_OPCODE_BINARY) {
-        ws_close(conn, 1003, "binary frames are not accepted: send JSON text");
+        bridge_ws_close(conn, 1003, "binary frames are not accepted: send JSON text");
         return false;
     }
     if (f->opcode != MG_WEBSOCKET_OPCODE_TEXT) {
-        ws_close(conn, 1002, "unknown WebSocket opcode");
+        bridge_ws_close(conn, 1002, "unknown WebSocket opcode");
         return false;
     }
     cJSON *reply = NULL;
     char msg[120];
     if (!bridge_ws_message(data, len, &reply, msg, sizeof msg)) {
-        ws_close(conn, 1007, msg);
+        bridge_ws_close(conn, 1007, msg);
         return false;
     }
     ws_send_json(conn, reply);
@@ -264,10 +253,6 @@ static int h_ws(const struct mg_connection *cconn, void *cbdata)
 {
     bridge_stream_t *s = cbdata;
     struct mg_connection *conn = (struct mg_connection *)cconn; /* it is this thread's */
-    const struct mg_request_info *ri = mg_get_request_info(conn);
-    const char *up = mg_get_header(conn, "Upgrade");
-    const char *key = mg_get_header(conn, "Sec-WebSocket-Key");
-    const char *ver = mg_get_header(conn, "Sec-WebSocket-Version");
     /* The login (--auth-tokens, bridge_auth.h): a token for the WebSocket too. */
     char amsg[256];
     int astatus = bridge_auth_check(s->cfg->auth, conn, 0, amsg, sizeof amsg);
@@ -285,101 +270,24 @@ static int h_ws(const struct mg_connection *cconn, void *cbdata)
         cJSON_free(body);
         return 1;
     }
-    char accept[29];
-    if (strcmp(ri->request_method, "GET") != 0 || up == NULL || strcasecmp(up, "websocket") != 0 ||
-        key == NULL || !bridge_ws_accept_key(key, accept)) {
-        mg_printf(conn,
-                  "HTTP/1.1 400 Bad Request\r\nContent-Length: 0\r\nConnection: close\r\n\r\n");
+    bridge_ws_io_t io;
+    if (!bridge_ws_accept(conn, s->listen_port, NULL, &io))
         return 1;
-    }
-    if (ver == NULL || strcmp(ver, "13") != 0) {
-        mg_printf(conn, "HTTP/1.1 426 Upgrade Required\r\nSec-WebSocket-Version: 13\r\n"
-                        "Content-Length: 0\r\nConnection: close\r\n\r\n");
-        return 1;
-    }
-    int fd = bridge_conns_fd(s->listen_port, ri->remote_addr, ri->remote_port);
-    /* TLS (--tls-cert): the frames are read through civetweb's session of the connection
-     * (bridge_ws.c), with the same bound from the header as on plain TCP. */
-    bridge_ws_io_t io = {.fd = fd, .ssl = NULL, .conn = conn};
-    if (fd >= 0 && ri->is_ssl)
-        io.ssl = bridge_tls_session(conn, fd);
-    if (fd < 0 || (ri->is_ssl && io.ssl == NULL)) {
-        const char *why = fd < 0 ? "the connection's socket was not found"
-                                 : "the TLS connection's session was not found";
-        mg_printf(conn,
-                  "HTTP/1.1 501 Not Implemented\r\nContent-Type: text/plain\r\n"
-                  "Content-Length: %zu\r\nConnection: close\r\n\r\n%s",
-                  strlen(why), why);
-        return 1;
-    }
-    /* Bounded kernel memory and backlog per client: a slow client's socket holds about
-     * BRIDGE_WS_SNDBUF bytes (the kernel doubles it) instead of the default growth to 4 MB, so
-     * its frames are dropped (and their trace points sent with the next one) within a few
-     * frames instead of arriving seconds late. */
-    int sndbuf = BRIDGE_WS_SNDBUF;
-    setsockopt(fd, SOL_SOCKET, SO_SNDBUF, &sndbuf, sizeof sndbuf);
-    mg_printf(conn,
-              "HTTP/1.1 101 Switching Protocols\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
-              "Sec-WebSocket-Accept: %s\r\n\r\n",
-              accept);
-
     bridge_client_t *c = open_slot(s, conn);
     if (c == NULL) {
         char reason[120];
         snprintf(reason, sizeof reason, "too many clients: the limit is %d (--max-clients)",
                  s->cfg->max_clients);
-        ws_close(conn, 1013, reason);
+        bridge_ws_close(conn, 1013, reason);
         bridge_ws_discard(&io, 1000);
         return 1;
     }
     if (pthread_create(&c->sender, NULL, sender_thread, c) == 0)
         c->sender_started = true;
     else
-        ws_close(conn, 1011, "bridge could not start a sender thread");
-
-    /* A client silent for BRIDGE_WS_IDLE_MS gets a ping (browsers answer it); after
-     * BRIDGE_WS_PINGS unanswered ones the connection is closed, so a dead peer frees its slot. */
-    char *payload = malloc(BRIDGE_WS_MSG_MAX);
-    int unanswered = 0;
-    bool discard = false;
-    while (payload != NULL && c->sender_started) {
-        bridge_ws_frame_t f;
-        int r = bridge_ws_read_frame(&io, &f, payload, BRIDGE_WS_MSG_MAX, BRIDGE_WS_IDLE_MS,
-                                     &s->stopping);
-        if (r == BRIDGE_WS_IDLE) {
-            if (++unanswered > BRIDGE_WS_PINGS) {
-                ws_close(conn, 1001, "no answer to pings");
-                break;
-            }
-            mg_websocket_write(conn, MG_WEBSOCKET_OPCODE_PING, "", 0);
-            continue;
-        }
-        if (r != BRIDGE_WS_FRAME && r != BRIDGE_WS_TOO_LONG) {
-            if (r == BRIDGE_WS_STOPPING)
-                ws_close(conn, 1001, "the bridge is stopping");
-            break;
-        }
-        unanswered = 0;
-        if (r == BRIDGE_WS_TOO_LONG) {
-            char reason[120];
-            snprintf(reason, sizeof reason,
-                     "message of %llu bytes exceeds the limit of %u bytes (refused from its "
-                     "header)",
-                     (unsigned long long)f.length, BRIDGE_WS_MSG_MAX);
-            ws_close(conn, 1009, reason);
-            discard = true;
-            break;
-        }
-        if (!on_frame(conn, &f, payload)) {
-            discard = true;
-            break;
-        }
-    }
-    free(payload);
-    if (discard)
-        bridge_ws_discard(&io, 1000);
-    /* A sender blocked on a full socket fails at once instead of at its write timeout. */
-    shutdown(fd, SHUT_RDWR);
+        bridge_ws_close(conn, 1011, "bridge could not start a sender thread");
+    if (c->sender_started)
+        bridge_ws_serve(&io, BRIDGE_WS_MSG_MAX, &s->stopping, on_frame, conn);
     close_slot(s, c);
     return 1;
 }

@@ -21,7 +21,9 @@
 #include <limits.h>
 #include <poll.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
@@ -288,4 +290,116 @@ void bridge_ws_discard(const bridge_ws_io_t *io, int ms)
         if (poll(&pfd, 1, left) <= 0)
             break;
     }
+}
+
+/* ---- a connection: handshake, reader loop ----------------------------------------------------
+ */
+
+void bridge_ws_close(struct mg_connection *conn, unsigned code, const char *reason)
+{
+    char payload[125];
+    size_t n = strlen(reason);
+    if (n > sizeof payload - 2)
+        n = sizeof payload - 2;
+    payload[0] = (char)((code >> 8) & 0xff);
+    payload[1] = (char)(code & 0xff);
+    memcpy(payload + 2, reason, n);
+    mg_websocket_write(conn, MG_WEBSOCKET_OPCODE_CONNECTION_CLOSE, payload, n + 2);
+}
+
+bool bridge_ws_accept(struct mg_connection *conn, int listen_port, const char *subprotocol,
+                      bridge_ws_io_t *io)
+{
+    const struct mg_request_info *ri = mg_get_request_info(conn);
+    const char *up = mg_get_header(conn, "Upgrade");
+    const char *key = mg_get_header(conn, "Sec-WebSocket-Key");
+    const char *ver = mg_get_header(conn, "Sec-WebSocket-Version");
+    char accept[29];
+    if (strcmp(ri->request_method, "GET") != 0 || up == NULL || strcasecmp(up, "websocket") != 0 ||
+        key == NULL || !bridge_ws_accept_key(key, accept)) {
+        mg_printf(conn,
+                  "HTTP/1.1 400 Bad Request\r\nContent-Length: 0\r\nConnection: close\r\n\r\n");
+        return false;
+    }
+    if (ver == NULL || strcmp(ver, "13") != 0) {
+        mg_printf(conn, "HTTP/1.1 426 Upgrade Required\r\nSec-WebSocket-Version: 13\r\n"
+                        "Content-Length: 0\r\nConnection: close\r\n\r\n");
+        return false;
+    }
+    io->fd = bridge_conns_fd(listen_port, ri->remote_addr, ri->remote_port);
+    io->conn = conn;
+    io->ssl = NULL;
+    /* TLS (--tls-cert): the frames are read through civetweb's session of the connection, with
+     * the same bound from the header as on plain TCP. */
+    if (io->fd >= 0 && ri->is_ssl)
+        io->ssl = bridge_tls_session(conn, io->fd);
+    if (io->fd < 0 || (ri->is_ssl && io->ssl == NULL)) {
+        const char *why = io->fd < 0 ? "the connection's socket was not found"
+                                     : "the TLS connection's session was not found";
+        mg_printf(conn,
+                  "HTTP/1.1 501 Not Implemented\r\nContent-Type: text/plain\r\n"
+                  "Content-Length: %zu\r\nConnection: close\r\n\r\n%s",
+                  strlen(why), why);
+        return false;
+    }
+    /* Bounded kernel memory and backlog per client: a slow client's socket holds about
+     * BRIDGE_WS_SNDBUF bytes (the kernel doubles it) instead of the default growth to 4 MB, so
+     * its frames are dropped (and their trace points sent with the next one) within a few
+     * frames instead of arriving seconds late. */
+    int sndbuf = BRIDGE_WS_SNDBUF;
+    setsockopt(io->fd, SOL_SOCKET, SO_SNDBUF, &sndbuf, sizeof sndbuf);
+    mg_printf(conn,
+              "HTTP/1.1 101 Switching Protocols\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
+              "Sec-WebSocket-Accept: %s\r\n%s%s%s\r\n",
+              accept, subprotocol != NULL ? "Sec-WebSocket-Protocol: " : "",
+              subprotocol != NULL ? subprotocol : "", subprotocol != NULL ? "\r\n" : "");
+    return true;
+}
+
+void bridge_ws_serve(const bridge_ws_io_t *io, size_t max, const bool *stop,
+                     bool (*on_frame)(void *ctx, const bridge_ws_frame_t *f, char *payload),
+                     void *ctx)
+{
+    /* A client silent for BRIDGE_WS_IDLE_MS gets a ping (browsers answer it); after
+     * BRIDGE_WS_PINGS unanswered ones the connection is closed, so a dead peer frees its slot. */
+    char *payload = malloc(max);
+    int unanswered = 0;
+    bool discard = false;
+    while (payload != NULL) {
+        bridge_ws_frame_t f;
+        int r = bridge_ws_read_frame(io, &f, payload, max, BRIDGE_WS_IDLE_MS, stop);
+        if (r == BRIDGE_WS_IDLE) {
+            if (++unanswered > BRIDGE_WS_PINGS) {
+                bridge_ws_close(io->conn, 1001, "no answer to pings");
+                break;
+            }
+            mg_websocket_write(io->conn, MG_WEBSOCKET_OPCODE_PING, "", 0);
+            continue;
+        }
+        if (r != BRIDGE_WS_FRAME && r != BRIDGE_WS_TOO_LONG) {
+            if (r == BRIDGE_WS_STOPPING)
+                bridge_ws_close(io->conn, 1001, "the bridge is stopping");
+            break;
+        }
+        unanswered = 0;
+        if (r == BRIDGE_WS_TOO_LONG) {
+            char reason[120];
+            snprintf(reason, sizeof reason,
+                     "message of %llu bytes exceeds the limit of %zu bytes (refused from its "
+                     "header)",
+                     (unsigned long long)f.length, max);
+            bridge_ws_close(io->conn, 1009, reason);
+            discard = true;
+            break;
+        }
+        if (!on_frame(ctx, &f, payload)) {
+            discard = true;
+            break;
+        }
+    }
+    free(payload);
+    if (discard)
+        bridge_ws_discard(io, 1000);
+    /* A sender blocked on a full socket fails at once instead of at its write timeout. */
+    shutdown(io->fd, SHUT_RDWR);
 }

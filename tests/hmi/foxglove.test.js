@@ -113,3 +113,34 @@ test('a WebSocket on / without the Foxglove subprotocol is refused', async () =>
   });
   assert.equal(outcome, 'error');
 });
+
+test('a 16 MiB frame on / is refused from its header (1009), the bridge RSS does not grow', async () => {
+  // civetweb's reader, which served "/" before, read a frame whole into a buffer of the length
+  // its header declared before the 4096-byte limit applied (and never answered a header whose
+  // payload did not come); the bridge's own reader refuses it from the header.
+  const { WsClient } = require('./wsclient');
+  const fs = require('node:fs');
+  const rss = () => Number(fs.readFileSync(`/proc/${bridge.child.pid}/status`, 'utf8').match(/VmRSS:\s+(\d+)/)[1]);
+  const proto = { 'Sec-WebSocket-Protocol': FoxgloveClient.SUPPORTED_SUBPROTOCOL };
+  const rss0 = rss();
+  const res = [];
+  for (const withPayload of [false, true]) {
+    const c = await WsClient.connect(bridge.port, { path: '/', headers: proto });
+    c.on('error', () => {});
+    const closed = c.closedWithin(10000);
+    c.sendFrame(1, Buffer.alloc(0), { declaredLength: 16 * 1024 * 1024 });
+    if (withPayload) c.sock.write(Buffer.alloc(16 * 1024 * 1024, 0x61));
+    res.push(await closed);
+    c.destroy();
+  }
+  const grown = rss() - rss0;
+  console.log(`# Foxglove: 16 MiB frames declared: closes ${JSON.stringify(res)}; bridge RSS ${rss0} -> ${rss0 + grown} kB`);
+  assert.equal(res[0].code, 1009, JSON.stringify(res[0]));
+  assert.match(res[0].reason, /message of 16777216 bytes exceeds the limit of 4096 bytes \(refused from its header\)/);
+  assert.ok(res[1].code === 1009 || res[1].code === 1006, JSON.stringify(res[1]));
+  assert.ok(grown < 16384, `bridge RSS grew by ${grown} kB`);
+  // And the protocol still works on a new connection.
+  const { ws, client } = connect();
+  await new Promise((r) => client.on('advertise', r));
+  ws.close();
+});
