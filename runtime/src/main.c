@@ -363,10 +363,11 @@ int main(int argc, char **argv)
     if (!sh.o.quiet)
         fprintf(stderr,
                 "press-runtime: %s: %llu cycles, %lu frames lost, %lu overruns, %lu records "
-                "written, longest exchange %.0f us, final state %s\n",
+                "written, %lu records dropped, longest exchange %.0f us, final state %s\n",
                 sh.o.press, (unsigned long long)atomic_load(&sh.stats->cycles), sh.last.frames_lost,
                 (unsigned long)atomic_load(&sh.stats->overruns), sh.records_written,
-                hist_max_us(&sh.stats->exchange), plc_state_name(sh.last.axis_state));
+                spsc_dropped(&sh.rt.records), hist_max_us(&sh.stats->exchange),
+                plc_state_name(sh.last.axis_state));
     if (!sh.lockstep && !sh.o.quiet) {
         fprintf(stderr, "press-runtime: feedback age (cycles since the answered one):");
         for (int i = 1; i < 8; i++)

@@ -148,9 +148,22 @@ void shell_rt_fini(shell_t *sh)
 }
 
 /* May the chain of cycles run on (a matched plant, and something for the axis to do)? */
+/* Is the ring of state records 3/4 full? The main thread, which publishes PressState and writes
+ * --record, is that far behind (seen in the 6-minute soak on this 2-vCPU VM at a load of 25: it
+ * waited for a CPU ~12 s of every 15 s, the ring filled and 1534 records were dropped, holes of
+ * 0.6-0.9 s in every subscriber's PressState). In lockstep the next cycle then waits for it:
+ * the press's time stands still meanwhile, as for any stall of the host (the plant steps on the
+ * runtime's frames), and no record is dropped. Realtime mode cannot wait: there a full ring
+ * drops records, counted (records_dropped). */
+static int ls_records_behind(shell_t *sh)
+{
+    return spsc_count(&sh->rt.records) >= RT_RECORD_RING * 3 / 4;
+}
+
 static int ls_may_run(shell_t *sh)
 {
-    return !done(sh) && plant_matched(sh) && !(rt_quiescent(&sh->rt) && sh->rt.link_up);
+    return !done(sh) && plant_matched(sh) && !(rt_quiescent(&sh->rt) && sh->rt.link_up) &&
+           !ls_records_behind(sh);
 }
 
 /* --lockstep-max-speed: is it too early for the next frame? */
@@ -330,6 +343,10 @@ static void run_lockstep(shell_t *sh)
             !ls_heartbeat_lost(sh, ls, timeout_ns)) {
             rt_idle(&sh->rt);
             ls_sleep_1ms(ls);
+            continue;
+        }
+        if (ls_records_behind(sh)) {
+            ls_sleep_1ms(ls); /* the main thread catches up (ls_records_behind) */
             continue;
         }
         if (ls_early(ls)) {
