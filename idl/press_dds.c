@@ -448,11 +448,19 @@ static void partition(dds_qos_t *q)
     dds_qset_partition(q, (uint32_t)dep.n_presses, ps);
 }
 
-static dds_entity_t reader(dds_entity_t pp, pdds_topic_t t, const dds_listener_t *l, int depth)
+static dds_entity_t reader_filtered(dds_entity_t pp, pdds_topic_t t, const dds_listener_t *l,
+                                    int depth, dds_topic_filter_arg_fn filter, void *arg)
 {
     dds_entity_t tp = pdds_topic(pp, t);
     if (tp < 0)
         return tp;
+    /* A topic entity of this reader's own (pdds_topic creates one per call): its filter applies
+     * to this reader only. */
+    if (filter != NULL) {
+        dds_return_t rc = dds_set_topic_filter_and_arg(tp, filter, arg);
+        if (rc < 0)
+            return rc;
+    }
     dds_qos_t *q = pdds_qos(t);
     partition(q);
     if (depth > 0)
@@ -460,6 +468,17 @@ static dds_entity_t reader(dds_entity_t pp, pdds_topic_t t, const dds_listener_t
     dds_entity_t rd = dds_create_reader(pp, tp, q, l);
     dds_delete_qos(q);
     return rd;
+}
+
+static dds_entity_t reader(dds_entity_t pp, pdds_topic_t t, const dds_listener_t *l, int depth)
+{
+    return reader_filtered(pp, t, l, depth, NULL, NULL);
+}
+
+dds_entity_t pdds_reader_filtered(dds_entity_t pp, pdds_topic_t t, int depth,
+                                  dds_topic_filter_arg_fn filter, void *arg)
+{
+    return reader_filtered(pp, t, NULL, depth, filter, arg);
 }
 
 dds_entity_t pdds_reader_listener(dds_entity_t pp, pdds_topic_t t, const dds_listener_t *l)

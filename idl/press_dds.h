@@ -115,6 +115,11 @@ dds_entity_t pdds_reader_listener(dds_entity_t pp, pdds_topic_t t, const dds_lis
 /* A reader that keeps the last `depth` samples per instance instead of the topic's history (the
  * history is the reader's own affair: it matches the same writers). */
 dds_entity_t pdds_reader_depth(dds_entity_t pp, pdds_topic_t t, int depth);
+/* As pdds_reader_depth, with a filter on the samples (Cyclone's topic filter, on a topic entity
+ * of this reader's own): a sample for which filter(sample, arg) is false is never stored in the
+ * reader's history. */
+dds_entity_t pdds_reader_filtered(dds_entity_t pp, pdds_topic_t t, int depth,
+                                  dds_topic_filter_arg_fn filter, void *arg);
 dds_entity_t pdds_writer(dds_entity_t pp, pdds_topic_t t);
 
 /* Whether another press-runtime serves `press_id` on the participant's domain: a RuntimeStatus

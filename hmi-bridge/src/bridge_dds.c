@@ -12,8 +12,8 @@
 
 #include "bridge.h"
 
-/* The DDS thread sleeps this long after each round of takes (so that 1 kHz PressState wakes it
- * at most ~250 times a second; the samples in between wait in the reader's history). */
+/* The DDS thread sleeps this long after each round of takes, so that 1 kHz PressState wakes it
+ * at most ~250 times a second (the trace's samples in between wait in its reader's history). */
 #define BRIDGE_DDS_NAP_NS 4000000L
 
 double bridge_now_s(void)
@@ -28,23 +28,43 @@ static bool ours(const bridge_dds_t *d, const char *press_id)
     return strcmp(press_id, d->cfg->press_id) == 0;
 }
 
-/* Whether the PressState of `cycle` goes into the trace: every BRIDGE_TRACE_EVERY_CYCLES-th
- * cycle of the runtime's own count, so that the trace is evenly spaced in the press's time
- * whenever the bridge's thread runs (it used to keep the newest sample of each wake-up: a wake-up
- * late by 20 ms under load left a 20 ms hole in the plot). A cycle count that goes back (a new
- * runtime) starts over. */
-static bool trace_keeps(bridge_dds_t *d, uint64_t cycle)
+/* The trace reader's filter: the PressState of every BRIDGE_TRACE_EVERY_CYCLES-th cycle of the
+ * runtime's own count, so that the trace is evenly spaced in the press's time whenever the
+ * bridge's thread runs, and its history (BRIDGE_STATE_DEPTH samples) holds that many times as
+ * long a stretch of the press. */
+static bool trace_cycle(const void *sample, void *arg)
 {
-    if (d->trace_head != 0 && cycle >= d->trace_last_cycle &&
-        cycle - d->trace_last_cycle < BRIDGE_TRACE_EVERY_CYCLES)
-        return false;
-    d->trace_last_cycle = cycle;
-    return true;
+    (void)arg;
+    return ((const press_PressState *)sample)->cycle % BRIDGE_TRACE_EVERY_CYCLES == 0;
 }
 
-/* Takes every PressState the reader holds (its history keeps BRIDGE_STATE_DEPTH, about a second
- * of the 1 kHz cycle, so a late wake-up of this thread loses nothing) in batches of N. */
+/* The newest PressState (the view): the topic's own history, the last sample. */
 static void take_state(bridge_dds_t *d)
+{
+    enum { N = 8 };
+    press_PressState s[N];
+    void *buf[N];
+    dds_sample_info_t si[N];
+    for (int i = 0; i < N; i++)
+        buf[i] = &s[i];
+    dds_return_t n = dds_take(d->rd_state, buf, si, N, N);
+    for (int i = 0; i < n; i++) {
+        if (!si[i].valid_data || !ours(d, s[i].press_id))
+            continue;
+        pthread_mutex_lock(&d->lock);
+        d->view.state = s[i];
+        d->view.have_state = true;
+        d->view.state_rx_s = bridge_now_s();
+        d->view.version++;
+        pthread_mutex_unlock(&d->lock);
+    }
+}
+
+/* The trace: every sample the trace reader holds (its history keeps BRIDGE_STATE_DEPTH of
+ * them, BRIDGE_STATE_DEPTH x BRIDGE_TRACE_EVERY_CYCLES cycles of the press, 8 s at 1 kHz), so a
+ * late wake-up of this thread loses no point (it used to keep the newest sample of each
+ * wake-up: one late by 20 ms left a 20 ms hole in the plot). Taken in batches of N. */
+static void take_trace(bridge_dds_t *d)
 {
     enum { N = 64 };
     static press_PressState s[N]; /* one DDS thread; 64 samples are too large for its stack */
@@ -53,16 +73,10 @@ static void take_state(bridge_dds_t *d)
     for (int i = 0; i < N; i++)
         buf[i] = &s[i];
     dds_return_t n;
-    while ((n = dds_take(d->rd_state, buf, si, N, N)) > 0) {
+    while ((n = dds_take(d->rd_trace, buf, si, N, N)) > 0) {
         pthread_mutex_lock(&d->lock);
         for (int i = 0; i < n; i++) {
             if (!si[i].valid_data || !ours(d, s[i].press_id))
-                continue;
-            d->view.state = s[i];
-            d->view.have_state = true;
-            d->view.state_rx_s = bridge_now_s();
-            d->view.version++;
-            if (!trace_keeps(d, s[i].cycle))
                 continue;
             bridge_trace_point_t *p = &d->trace[d->trace_head % BRIDGE_TRACE_LEN];
             p->cycle = s[i].cycle;
@@ -232,6 +246,7 @@ static void *dds_thread(void *arg)
         dds_waitset_wait(d->waitset, NULL, 0, DDS_MSECS(100));
         take_truth(d);
         take_state(d);
+        take_trace(d);
         take_status(d);
         take_alarms(d);
         take_profile_status(d);
@@ -274,11 +289,7 @@ bridge_err_t bridge_dds_init(bridge_dds_t *d, const bridge_config_t *cfg)
     if (d->waitset < 0)
         goto err_dds;
     for (size_t i = 0; i < sizeof ents / sizeof ents[0]; i++) {
-        /* PressState: a history of BRIDGE_STATE_DEPTH samples (take_state says why). */
-        *ents[i].e = !ents[i].reader ? pdds_writer(d->pp, ents[i].t)
-                     : ents[i].t == PDDS_PRESS_STATE
-                         ? pdds_reader_depth(d->pp, ents[i].t, BRIDGE_STATE_DEPTH)
-                         : pdds_reader(d->pp, ents[i].t);
+        *ents[i].e = ents[i].reader ? pdds_reader(d->pp, ents[i].t) : pdds_writer(d->pp, ents[i].t);
         if (*ents[i].e < 0) {
             fprintf(stderr, "press-hmi-bridge: %s on %s: %s\n",
                     ents[i].reader ? "reader" : "writer", pdds_topic_name(ents[i].t),
@@ -288,6 +299,17 @@ bridge_err_t bridge_dds_init(bridge_dds_t *d, const bridge_config_t *cfg)
         if (ents[i].reader && attach(d, *ents[i].e) < 0)
             goto err_dds;
     }
+    /* PressState again for the trace: a reader of its own with a deep history of every
+     * BRIDGE_TRACE_EVERY_CYCLES-th cycle (take_trace says why). */
+    d->rd_trace =
+        pdds_reader_filtered(d->pp, PDDS_PRESS_STATE, BRIDGE_STATE_DEPTH, trace_cycle, NULL);
+    if (d->rd_trace < 0) {
+        fprintf(stderr, "press-hmi-bridge: trace reader on %s: %s\n",
+                pdds_topic_name(PDDS_PRESS_STATE), dds_strretcode(d->rd_trace));
+        goto err_dds;
+    }
+    if (attach(d, d->rd_trace) < 0)
+        goto err_dds;
     pthread_condattr_t ca;
     pthread_condattr_init(&ca);
     pthread_condattr_setclock(&ca, CLOCK_MONOTONIC);

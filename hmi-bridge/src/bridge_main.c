@@ -1,5 +1,6 @@
 /* press-hmi-bridge: the web HMI's server (see bridge.h for the threads and hmi-bridge/README.md
  * for the protocol). Exit codes: 0 after SIGINT/SIGTERM, 1 when it cannot start, 2 usage. */
+#include <malloc.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -171,6 +172,15 @@ int main(int argc, char **argv)
     bridge_config_t cfg;
     if (parse_args(argc, argv, &cfg) != BRIDGE_OK)
         return 2;
+
+    /* One malloc arena for every thread. glibc gives threads arenas of their own (up to 8 per
+     * core), and the bridge has many threads that allocate now and then (civetweb's workers, a
+     * sender per WebSocket client, the DDS and broadcast threads): each worker that served its
+     * first request touched one more arena, so the RSS crept up for hours without a leak (the
+     * soak: +1.7 MB, +12.7 %, in 5 minutes, in 3 then 4 arenas of 0.4-0.7 MB each). With one
+     * arena what any thread frees is reused by all. Nothing here allocates on a path where the
+     * arena's lock could matter. */
+    mallopt(M_ARENA_MAX, 1);
 
     /* Signals are taken by sigwait below; every thread started from here on blocks them. */
     sigset_t sigs;
