@@ -10,6 +10,8 @@
 #include "bridge.h"
 #include "bridge_auth.h"
 
+#define BRIDGE_TRIM_S 10 /* seconds between two malloc_trim() of the heap */
+
 #ifndef PRESS_SOURCE_DIR
 #define PRESS_SOURCE_DIR "."
 #endif
@@ -217,8 +219,16 @@ int main(int argc, char **argv)
         fprintf(stderr, "press-hmi-bridge: warning: listening beyond loopback (%s) without %s\n",
                 cfg.listen, !cfg.tls_cert[0] ? "--tls-cert" : "--auth-tokens");
 
+    /* Waits for SIGINT / SIGTERM; every BRIDGE_TRIM_S meanwhile the heap's free pages go back to
+     * the system (malloc_trim). The bridge's memory in use is flat (heaptrack over 150 s against
+     * the fake runtime: 2,844,251 -> 2,844,915 bytes), but its RSS crept up some 40-75 kB a
+     * minute without clients as with the page (freed chunks inside the heap stay resident when
+     * the next allocation lands elsewhere; glibc returns only the heap's top), which would pass
+     * 5 % of its 11-13 MB within an hour. */
     int sig = 0;
-    sigwait(&sigs, &sig);
+    const struct timespec trim_every = {BRIDGE_TRIM_S, 0};
+    while ((sig = sigtimedwait(&sigs, NULL, &trim_every)) < 0)
+        malloc_trim(0);
     fprintf(stderr, "press-hmi-bridge: signal %d, stopping\n", sig);
 
     bridge_http_fini(&http); /* closes every WebSocket: their sender threads end */
