@@ -235,21 +235,35 @@ static void ls_sleep_1ms(shell_lockstep_t *ls)
     pthread_mutex_lock(&ls->mu);
 }
 
+/* A wait that ends this much later than asked is a stall of this process (the host gave it no
+ * CPU), not time the plant had to answer in. */
+#define LS_STALL_NS 100000000LL
+
 /* Waits for the answer to the frame out (waitset or the listener's signal) until the deadline,
- * at most 50 ms at a time (so that a stop is noticed). */
+ * at most 50 ms at a time (so that a stop is noticed). A wait that ended more than LS_STALL_NS
+ * late moves the frame's deadlines by as much: in lockstep a stall of the host delays both sides
+ * alike, and the answer may be waiting already. (The 30-minute soak on this VM at a load of 25
+ * tripped the watchdog on three frames in a row counted lost while the plant had answered every
+ * one, the longest answer seen 1.76 s.) A dead plant still trips it: its frames go unanswered
+ * while this process runs. */
 static void ls_wait(shell_t *sh, shell_lockstep_t *ls, dds_entity_t ws, int64_t deadline)
 {
     int64_t until = deadline < now_ns() + 50000000LL ? deadline : now_ns() + 50000000LL;
     if (ls->listener) {
         struct timespec ts = ts_of(until);
         pthread_cond_timedwait(&ls->cv, &ls->mu, &ts);
-        return;
+    } else {
+        pthread_mutex_unlock(&ls->mu);
+        dds_waitset_wait(ws, NULL, 0, until - now_ns());
+        pthread_mutex_lock(&ls->mu);
+        if (ls_take(sh, ls))
+            ls->waiting = 0;
     }
-    pthread_mutex_unlock(&ls->mu);
-    dds_waitset_wait(ws, NULL, 0, until - now_ns());
-    pthread_mutex_lock(&ls->mu);
-    if (ls_take(sh, ls))
-        ls->waiting = 0;
+    int64_t late = now_ns() - until;
+    if (ls->waiting && late > LS_STALL_NS) {
+        ls->first_ns += late;
+        ls->sent_ns += late;
+    }
 }
 
 /* While the core rests (no cycle runs): the heartbeat. Sends the last frame again every
