@@ -42,10 +42,10 @@
  * (mg_websocket_write compresses those when the request offered gzip), which the bridge's own
  * handshake never negotiated: Chromium closes with "Invalid frame header". */
 #define BRIDGE_TRACE_PER_FRAME 256
-#define BRIDGE_STATE_DEPTH        1024 /* PressState samples the bridge's reader holds (~1 s) */
-#define BRIDGE_ALARMS_KEPT        16   /* recent Alarm events kept and streamed */
-#define BRIDGE_REASONS_MAX        4096 /* ProfileStatus.reasons kept per status (truncated) */
-#define BRIDGE_PENDING_MAX        16   /* commands and uploads waiting for the runtime at once */
+#define BRIDGE_STATE_DEPTH     1024 /* trace samples its reader holds (4.1 s of the press) */
+#define BRIDGE_ALARMS_KEPT     16   /* recent Alarm events kept and streamed */
+#define BRIDGE_REASONS_MAX     4096 /* ProfileStatus.reasons kept per status (truncated) */
+#define BRIDGE_PENDING_MAX     16   /* commands and uploads waiting for the runtime at once */
 
 #define BRIDGE_ORIGIN_LEN       256 /* one --allow-origin entry, bytes */
 #define BRIDGE_ALLOW_ORIGIN_MAX 8   /* --allow-origin entries */

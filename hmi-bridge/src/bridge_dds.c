@@ -61,7 +61,7 @@ static void take_state(bridge_dds_t *d)
 }
 
 /* The trace: every sample the trace reader holds (its history keeps BRIDGE_STATE_DEPTH of
- * them, BRIDGE_STATE_DEPTH x BRIDGE_TRACE_EVERY_CYCLES cycles of the press, 8 s at 1 kHz), so a
+ * them, BRIDGE_STATE_DEPTH x BRIDGE_TRACE_EVERY_CYCLES cycles of the press, 4.1 s at 1 kHz), so a
  * late wake-up of this thread loses no point (it used to keep the newest sample of each
  * wake-up: one late by 20 ms left a 20 ms hole in the plot). Taken in batches of N. */
 static void take_trace(bridge_dds_t *d)
