@@ -1,5 +1,7 @@
 #include "press_dds.h"
 
+#include "press/axis_state.h"
+
 #include <dirent.h>
 #include <errno.h>
 #include <stdio.h>
@@ -446,11 +448,19 @@ static void partition(dds_qos_t *q)
     dds_qset_partition(q, (uint32_t)dep.n_presses, ps);
 }
 
-static dds_entity_t reader(dds_entity_t pp, pdds_topic_t t, const dds_listener_t *l, int depth)
+static dds_entity_t reader_filtered(dds_entity_t pp, pdds_topic_t t, const dds_listener_t *l,
+                                    int depth, dds_topic_filter_arg_fn filter, void *arg)
 {
     dds_entity_t tp = pdds_topic(pp, t);
     if (tp < 0)
         return tp;
+    /* A topic entity of this reader's own (pdds_topic creates one per call): its filter applies
+     * to this reader only. */
+    if (filter != NULL) {
+        dds_return_t rc = dds_set_topic_filter_and_arg(tp, filter, arg);
+        if (rc < 0)
+            return rc;
+    }
     dds_qos_t *q = pdds_qos(t);
     partition(q);
     if (depth > 0)
@@ -458,6 +468,17 @@ static dds_entity_t reader(dds_entity_t pp, pdds_topic_t t, const dds_listener_t
     dds_entity_t rd = dds_create_reader(pp, tp, q, l);
     dds_delete_qos(q);
     return rd;
+}
+
+static dds_entity_t reader(dds_entity_t pp, pdds_topic_t t, const dds_listener_t *l, int depth)
+{
+    return reader_filtered(pp, t, l, depth, NULL, NULL);
+}
+
+dds_entity_t pdds_reader_filtered(dds_entity_t pp, pdds_topic_t t, int depth,
+                                  dds_topic_filter_arg_fn filter, void *arg)
+{
+    return reader_filtered(pp, t, NULL, depth, filter, arg);
 }
 
 dds_entity_t pdds_reader_listener(dds_entity_t pp, pdds_topic_t t, const dds_listener_t *l)
@@ -640,18 +661,15 @@ int pdds_kernel_is_rt(void)
     return v == 1;
 }
 
+/* The one table is press_axis_state_name's (model/axis_state); AxisState numbers the states as
+ * it does. */
+_Static_assert(press_AXIS_DISABLED == 0 && press_AXIS_STANDSTILL == 1 && press_AXIS_HOMING == 2 &&
+                   press_AXIS_DISCRETE_MOTION == 3 && press_AXIS_SYNCHRONIZED_MOTION == 4 &&
+                   press_AXIS_STOPPING == 5 && press_AXIS_ERROR_STOP == 6 &&
+                   PRESS_AXIS_STATE_COUNT == 7,
+               "AxisState (idl/press.idl) numbered as model/axis_state's table");
+
 const char *pdds_axis_state_name(press_AxisState s)
 {
-    static const char *const names[] = {
-        [press_AXIS_DISABLED] = "Disabled",
-        [press_AXIS_STANDSTILL] = "Standstill",
-        [press_AXIS_HOMING] = "Homing",
-        [press_AXIS_DISCRETE_MOTION] = "DiscreteMotion",
-        [press_AXIS_SYNCHRONIZED_MOTION] = "SynchronizedMotion",
-        [press_AXIS_STOPPING] = "Stopping",
-        [press_AXIS_ERROR_STOP] = "ErrorStop",
-    };
-    if ((unsigned)s >= sizeof names / sizeof names[0] || names[s] == NULL)
-        return "Unknown";
-    return names[s];
+    return press_axis_state_name((int)s);
 }

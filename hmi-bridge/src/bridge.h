@@ -35,10 +35,17 @@
 #define BRIDGE_MAX_CLIENTS_LIMIT 256      /* upper bound of --max-clients */
 #define BRIDGE_MAX_STROKES       1000000u /* "strokes" of a start command */
 
-#define BRIDGE_TRACE_LEN   1024 /* PressState points kept for the plots (>= 5 s at 200 Hz) */
-#define BRIDGE_ALARMS_KEPT 16   /* recent Alarm events kept and streamed */
-#define BRIDGE_REASONS_MAX 4096 /* ProfileStatus.reasons kept per status (truncated) */
-#define BRIDGE_PENDING_MAX 16   /* commands and uploads waiting for the runtime at once */
+#define BRIDGE_TRACE_LEN          1024 /* PressState points kept for the plots (4.1 s of the press) */
+#define BRIDGE_TRACE_EVERY_CYCLES 4u   /* one trace point per 4 runtime cycles (4 ms at 1 kHz) */
+/* Trace points in one /ws frame at most (~25 kB); the rest come with the next frames (a new
+ * client's 1024 take 4). A frame over 100 kB would go out deflated with RSV1 set
+ * (mg_websocket_write compresses those when the request offered gzip), which the bridge's own
+ * handshake never negotiated: Chromium closes with "Invalid frame header". */
+#define BRIDGE_TRACE_PER_FRAME 256
+#define BRIDGE_STATE_DEPTH     1024 /* trace samples its reader holds (4.1 s of the press) */
+#define BRIDGE_ALARMS_KEPT     16   /* recent Alarm events kept and streamed */
+#define BRIDGE_REASONS_MAX     4096 /* ProfileStatus.reasons kept per status (truncated) */
+#define BRIDGE_PENDING_MAX     16   /* commands and uploads waiting for the runtime at once */
 
 #define BRIDGE_PRESSES_MAX PDDS_MAX_PRESSES /* presses one bridge serves (--press, repeatable) */
 
@@ -198,6 +205,7 @@ typedef struct bridge_press {
 typedef struct bridge_dds {
     const bridge_config_t *cfg;
     dds_entity_t pp, rd_state, rd_status, rd_alarm, rd_pstatus, rd_truth, rd_result, rd_plist;
+    dds_entity_t rd_trace; /* PressState of every BRIDGE_TRACE_EVERY_CYCLES-th cycle, deep */
     dds_entity_t waitset;
     /* One PressCommand and one ProfileUpload writer per press (in its partition alone under
      * DDS Security). */
@@ -409,12 +417,48 @@ void bridge_sha1(const void *data, size_t len, unsigned char out[20]);
 bool bridge_ws_accept_key(const char *client_key, char out[29]);
 /* Parses a frame header from n bytes: its length in bytes, or 0 when more bytes are needed. */
 int bridge_ws_parse_header(const unsigned char *b, size_t n, bridge_ws_frame_t *f);
-/* Reads one client frame from fd into payload (at most max bytes), unmasked. Waits up to
- * idle_ms for a frame to begin. Returns one of the BRIDGE_WS_ codes above. */
-int bridge_ws_read_frame(int fd, bridge_ws_frame_t *f, char *payload, size_t max, int idle_ms,
-                         const bool *stop);
+/* The connection a frame reader reads: its socket and, on a TLS connection, civetweb's OpenSSL
+ * session of it (bridge_tls_session), read with the connection locked (bridge_ws.c). */
+struct ssl_st;
+typedef struct bridge_ws_io {
+    int fd;
+    struct ssl_st *ssl;         /* NULL: plain TCP */
+    struct mg_connection *conn; /* locked around each read of ssl */
+} bridge_ws_io_t;
+
+/* Reads one client frame into payload (at most max bytes), unmasked: the header first, and a
+ * declared length over max is refused before any payload byte is read. Waits up to idle_ms for
+ * a frame to begin. Returns one of the BRIDGE_WS_ codes above. */
+int bridge_ws_read_frame(const bridge_ws_io_t *io, bridge_ws_frame_t *f, char *payload, size_t max,
+                         int idle_ms, const bool *stop);
 /* After a close frame: FIN, then drops what the peer still sends (at most 64 KiB, ms). */
-void bridge_ws_discard(int fd, int ms);
+void bridge_ws_discard(const bridge_ws_io_t *io, int ms);
+/* A close frame with an RFC 6455 status code and a reason (at most 123 bytes). */
+void bridge_ws_close(struct mg_connection *conn, unsigned code, const char *reason);
+/* The opening handshake of a connection that civetweb's WebSocket connect handler hands over
+ * (civetweb's own reader then never runs): checks the request (GET, Upgrade: websocket, a key,
+ * version 13), finds the connection's socket (bridge_conns_fd on listen_port) and, under TLS,
+ * its session, and answers 101 (with Sec-WebSocket-Protocol: subprotocol unless NULL). true
+ * with *io set, or false with the refusal sent. */
+bool bridge_ws_accept(struct mg_connection *conn, int listen_port, const char *subprotocol,
+                      bridge_ws_io_t *io);
+/* Reads the client's frames to the end of the connection, with the bound of max bytes from the
+ * header (a longer frame is closed with 1009, no payload byte read); a ping after
+ * BRIDGE_WS_IDLE_MS of silence (closed after BRIDGE_WS_PINGS unanswered); every other frame to
+ * on_frame (false: close, the close frame already sent). Ends with the socket shut down. */
+void bridge_ws_serve(const bridge_ws_io_t *io, size_t max, const bool *stop,
+                     bool (*on_frame)(void *ctx, const bridge_ws_frame_t *f, char *payload),
+                     void *ctx);
+
+/* ---- TLS sessions (bridge_tls.c) ------------------------------------------------------------ */
+
+/* civetweb's init_ssl callback: notes, on the worker thread that serves it, the OpenSSL session
+ * of each TLS connection once its handshake is done. Returns 0 (civetweb loads the
+ * certificate). */
+int bridge_tls_init_ctx(void *ssl_ctx, void *user_data);
+/* The OpenSSL session of the TLS connection conn that this worker thread serves, on socket fd;
+ * NULL when there is none. */
+struct ssl_st *bridge_tls_session(const struct mg_connection *conn, int fd);
 /* Counters for /api/status: open clients, rejected connections, frames built, and per-client
  * sent/dropped sums. */
 struct cJSON *bridge_stream_json(bridge_stream_t *s);

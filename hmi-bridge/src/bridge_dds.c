@@ -20,7 +20,7 @@
 #include "bridge.h"
 
 /* The DDS thread sleeps this long after each round of takes, so that 1 kHz PressState wakes it
- * at most ~250 times a second (the trace is then ~200 Hz, ample for a 20-50 Hz page). */
+ * at most ~250 times a second (the trace's samples in between wait in its reader's history). */
 #define BRIDGE_DDS_NAP_NS 4000000L
 
 double bridge_now_s(void)
@@ -49,6 +49,17 @@ int bridge_dds_press_index(const bridge_dds_t *d, const char *press_id)
     return -1;
 }
 
+/* The trace reader's filter: the PressState of every BRIDGE_TRACE_EVERY_CYCLES-th cycle of the
+ * runtime's own count, so that the trace is evenly spaced in the press's time whenever the
+ * bridge's thread runs, and its history (BRIDGE_STATE_DEPTH samples) holds that many times as
+ * long a stretch of the press. */
+static bool trace_cycle(const void *sample, void *arg)
+{
+    (void)arg;
+    return ((const press_PressState *)sample)->cycle % BRIDGE_TRACE_EVERY_CYCLES == 0;
+}
+
+/* The newest PressState (the view): the topic's own history, the last sample. */
 static void take_state(bridge_dds_t *d)
 {
     enum { N = 8 };
@@ -67,18 +78,44 @@ static void take_state(bridge_dds_t *d)
         pr->view.have_state = true;
         pr->view.state_rx_s = bridge_now_s();
         pr->view.version++;
-        bridge_trace_point_t *p = &pr->trace[pr->trace_head % BRIDGE_TRACE_LEN];
-        p->cycle = s[i].cycle;
-        p->t_s = s[i].time_s;
-        p->h_cmd_m = s[i].ram_height_cmd_m;
-        p->h_act_m = s[i].ram_height_act_m;
-        p->tau_ff_Nm = s[i].motor_torque_ff_Nm;
-        p->tau_act_Nm = s[i].motor_torque_act_Nm;
-        p->force_est_N = s[i].force_est_N;
-        p->force_act_N = pr->view.have_truth ? pr->view.truth.forming_force_N : NAN;
-        p->force_h_m = pr->view.have_truth ? pr->view.truth.ram_height_m : NAN;
-        pr->trace_head++;
         pthread_mutex_unlock(&d->lock);
+    }
+}
+
+/* The trace: every sample the trace reader holds (its history keeps BRIDGE_STATE_DEPTH of
+ * them, BRIDGE_STATE_DEPTH x BRIDGE_TRACE_EVERY_CYCLES cycles of the press, 4.1 s at 1 kHz), so a
+ * late wake-up of this thread loses no point (it used to keep the newest sample of each
+ * wake-up: one late by 20 ms left a 20 ms hole in the plot). Taken in batches of N. */
+static void take_trace(bridge_dds_t *d)
+{
+    enum { N = 64 };
+    static press_PressState s[N]; /* one DDS thread; 64 samples are too large for its stack */
+    void *buf[N];
+    dds_sample_info_t si[N];
+    for (int i = 0; i < N; i++)
+        buf[i] = &s[i];
+    dds_return_t n;
+    while ((n = dds_take(d->rd_trace, buf, si, N, N)) > 0) {
+        pthread_mutex_lock(&d->lock);
+        for (int i = 0; i < n; i++) {
+            bridge_press_t *pr = si[i].valid_data ? ours(d, s[i].press_id) : NULL;
+            if (pr == NULL)
+                continue;
+            bridge_trace_point_t *p = &pr->trace[pr->trace_head % BRIDGE_TRACE_LEN];
+            p->cycle = s[i].cycle;
+            p->t_s = s[i].time_s;
+            p->h_cmd_m = s[i].ram_height_cmd_m;
+            p->h_act_m = s[i].ram_height_act_m;
+            p->tau_ff_Nm = s[i].motor_torque_ff_Nm;
+            p->tau_act_Nm = s[i].motor_torque_act_Nm;
+            p->force_est_N = s[i].force_est_N;
+            p->force_act_N = pr->view.have_truth ? pr->view.truth.forming_force_N : NAN;
+            p->force_h_m = pr->view.have_truth ? pr->view.truth.ram_height_m : NAN;
+            pr->trace_head++;
+        }
+        pthread_mutex_unlock(&d->lock);
+        if (n < N)
+            break;
     }
 }
 
@@ -264,6 +301,7 @@ static void *dds_thread(void *arg)
         dds_waitset_wait(d->waitset, NULL, 0, DDS_MSECS(100));
         take_truth(d);
         take_state(d);
+        take_trace(d);
         take_status(d);
         take_alarms(d);
         take_profile_status(d);
@@ -339,6 +377,17 @@ bridge_err_t bridge_dds_init(bridge_dds_t *d, const bridge_config_t *cfg)
             goto err_dds;
         }
     }
+    /* PressState again for the trace: a reader of its own with a deep history of every
+     * BRIDGE_TRACE_EVERY_CYCLES-th cycle (take_trace says why). */
+    d->rd_trace =
+        pdds_reader_filtered(d->pp, PDDS_PRESS_STATE, BRIDGE_STATE_DEPTH, trace_cycle, NULL);
+    if (d->rd_trace < 0) {
+        fprintf(stderr, "press-hmi-bridge: trace reader on %s: %s\n",
+                pdds_topic_name(PDDS_PRESS_STATE), dds_strretcode(d->rd_trace));
+        goto err_dds;
+    }
+    if (attach(d, d->rd_trace) < 0)
+        goto err_dds;
     pthread_condattr_t ca;
     pthread_condattr_init(&ca);
     pthread_condattr_setclock(&ca, CLOCK_MONOTONIC);

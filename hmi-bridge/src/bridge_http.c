@@ -431,9 +431,7 @@ bridge_err_t bridge_http_init(bridge_http_t *h, const bridge_config_t *cfg, brid
         "num_threads", threads,
         "request_timeout_ms", req_timeout,
         "enable_keep_alive", "no",
-        /* civetweb's WebSocket reader serves TLS connections only (bridge_stream.c): its ping */
-        "websocket_timeout_ms", "5000",
-        "enable_websocket_ping_pong", "yes",
+        /* No civetweb WebSocket reader runs: /ws and "/" have the bridge's (bridge_ws.c). */
         cfg->tls_cert[0] ? "ssl_certificate" : NULL, cfg->tls_cert,
         NULL, NULL,
     };
@@ -444,6 +442,7 @@ bridge_err_t bridge_http_init(bridge_http_t *h, const bridge_config_t *cfg, brid
     cb.begin_request = begin_request;
     cb.init_connection = bridge_conn_on_init;
     cb.connection_close = bridge_conn_on_close;
+    cb.init_ssl = bridge_tls_init_ctx; /* the sessions, for /ws's reader (bridge_tls.c) */
     mg_init_library(cfg->tls_cert[0] ? MG_FEATURES_SSL : 0);
     h->ctx = mg_start(&cb, h, options);
     if (h->ctx == NULL) {
@@ -465,7 +464,7 @@ bridge_err_t bridge_http_init(bridge_http_t *h, const bridge_config_t *cfg, brid
     h->port = n > 0 ? ports[0].port : -1;
     bridge_stream_attach(stream, h->ctx, h->port);
     /* A WebSocket on "/" with the subprotocol foxglove.websocket.v1: standard viewers. */
-    if (bridge_foxglove_attach(h->ctx, dds, cfg) != 0)
+    if (bridge_foxglove_attach(h->ctx, dds, cfg, h->port) != 0)
         fprintf(stderr, "press-hmi-bridge: warning: Foxglove protocol not available\n");
     mg_set_request_handler(h->ctx, "/", h_static, h);
     bridge_conns_start(&h->conns, h->port);
@@ -485,6 +484,7 @@ void bridge_http_fini(bridge_http_t *h)
 {
     if (h->ctx != NULL) {
         bridge_stream_stop_readers(h->stream); /* mg_stop waits for their worker threads */
+        bridge_foxglove_stop_readers();
         bridge_conns_stop(&h->conns);
         mg_stop(h->ctx);
         h->ctx = NULL;

@@ -1,5 +1,6 @@
 /* press-hmi-bridge: the web HMI's server (see bridge.h for the threads and hmi-bridge/README.md
  * for the protocol). Exit codes: 0 after SIGINT/SIGTERM, 1 when it cannot start, 2 usage. */
+#include <malloc.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -9,6 +10,8 @@
 #include "bridge.h"
 #include "bridge_auth.h"
 #include "press/opt.h"
+
+#define BRIDGE_TRIM_S 10 /* seconds between two malloc_trim() of the heap */
 
 #ifndef PRESS_SOURCE_DIR
 #define PRESS_SOURCE_DIR "."
@@ -267,6 +270,15 @@ int main(int argc, char **argv)
     if (parse_args(argc, argv, &cfg) != BRIDGE_OK)
         return 2;
 
+    /* One malloc arena for every thread. glibc gives threads arenas of their own (up to 8 per
+     * core), and the bridge has many threads that allocate now and then (civetweb's workers, a
+     * sender per WebSocket client, the DDS and broadcast threads): each worker that served its
+     * first request touched one more arena, so the RSS crept up for hours without a leak (the
+     * soak: +1.7 MB, +12.7 %, in 5 minutes, in 3 then 4 arenas of 0.4-0.7 MB each). With one
+     * arena what any thread frees is reused by all. Nothing here allocates on a path where the
+     * arena's lock could matter. */
+    mallopt(M_ARENA_MAX, 1);
+
     /* Signals are taken by sigwait below; every thread started from here on blocks them. */
     sigset_t sigs;
     sigemptyset(&sigs);
@@ -307,8 +319,16 @@ int main(int argc, char **argv)
         fprintf(stderr, "press-hmi-bridge: warning: listening beyond loopback (%s) without %s\n",
                 cfg.listen, !cfg.tls_cert[0] ? "--tls-cert" : "--auth-tokens");
 
+    /* Waits for SIGINT / SIGTERM; every BRIDGE_TRIM_S meanwhile the heap's free pages go back to
+     * the system (malloc_trim). The bridge's memory in use is flat (heaptrack over 150 s against
+     * the fake runtime: 2,844,251 -> 2,844,915 bytes), but its RSS crept up some 40-75 kB a
+     * minute without clients as with the page (freed chunks inside the heap stay resident when
+     * the next allocation lands elsewhere; glibc returns only the heap's top), which would pass
+     * 5 % of its 11-13 MB within an hour. */
     int sig = 0;
-    sigwait(&sigs, &sig);
+    const struct timespec trim_every = {BRIDGE_TRIM_S, 0};
+    while ((sig = sigtimedwait(&sigs, NULL, &trim_every)) < 0)
+        malloc_trim(0);
     fprintf(stderr, "press-hmi-bridge: signal %d, stopping\n", sig);
 
     bridge_http_fini(&http); /* closes every WebSocket: their sender threads end */

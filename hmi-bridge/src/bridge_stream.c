@@ -63,19 +63,6 @@ static void frame_unref(bridge_frame_t *f)
         free(f);
 }
 
-/* Writes a close frame with an RFC 6455 status code and a reason (at most 123 bytes). */
-static void ws_close(struct mg_connection *conn, unsigned code, const char *reason)
-{
-    char payload[125];
-    size_t n = strlen(reason);
-    if (n > sizeof payload - 2)
-        n = sizeof payload - 2;
-    payload[0] = (char)((code >> 8) & 0xff);
-    payload[1] = (char)(code & 0xff);
-    memcpy(payload + 2, reason, n);
-    mg_websocket_write(conn, MG_WEBSOCKET_OPCODE_CONNECTION_CLOSE, payload, n + 2);
-}
-
 static void ws_send_json(struct mg_connection *conn, cJSON *o)
 {
     char *text = cJSON_PrintUnformatted(o);
@@ -114,7 +101,8 @@ static char *with_trace(bridge_client_t *c, const bridge_frame_t *f, bridge_trac
         *skip = true; /* selected another press since the frame was offered */
         return NULL;
     }
-    int n = bridge_dds_trace(c->stream->dds, f->press, pts, BRIDGE_TRACE_LEN, &from, &lost);
+    int n = bridge_dds_trace(c->stream->dds, f->press, pts, BRIDGE_TRACE_PER_FRAME, &from,
+                             &lost);
     pthread_mutex_lock(&c->lock);
     same = c->select_gen == gen;
     if (same)
@@ -297,7 +285,7 @@ static bool on_frame(bridge_client_t *c, struct mg_connection *conn, const bridg
 {
     size_t len = (size_t)f->length;
     if (f->opcode == MG_WEBSOCKET_OPCODE_CONNECTION_CLOSE) {
-        ws_close(conn, 1000, "closed by the client");
+        bridge_ws_close(conn, 1000, "closed by the client");
         return false;
     }
     if (f->opcode == MG_WEBSOCKET_OPCODE_PING) {
@@ -307,19 +295,20 @@ static bool on_frame(bridge_client_t *c, struct mg_connection *conn, const bridg
     if (f->opcode == MG_WEBSOCKET_OPCODE_PONG)
         return true;
     if (!f->masked || f->rsv != 0) {
-        ws_close(conn, 1002, f->masked ? "reserved bits set" : "client frames must be masked");
+        bridge_ws_close(conn, 1002,
+                        f->masked ? "reserved bits set" : "client frames must be masked");
         return false;
     }
     if (!f->fin || f->opcode == MG_WEBSOCKET_OPCODE_CONTINUATION) {
-        ws_close(conn, 1003, "fragmented messages are not accepted");
+        bridge_ws_close(conn, 1003, "fragmented messages are not accepted");
         return false;
     }
     if (f->opcode == MG_WEBSOCKET_OPCODE_BINARY) {
-        ws_close(conn, 1003, "binary frames are not accepted: send JSON text");
+        bridge_ws_close(conn, 1003, "binary frames are not accepted: send JSON text");
         return false;
     }
     if (f->opcode != MG_WEBSOCKET_OPCODE_TEXT) {
-        ws_close(conn, 1002, "unknown WebSocket opcode");
+        bridge_ws_close(conn, 1002, "unknown WebSocket opcode");
         return false;
     }
     cJSON *reply = NULL;
@@ -334,7 +323,7 @@ static bool on_frame(bridge_client_t *c, struct mg_connection *conn, const bridg
         cJSON_AddStringToObject(reply, "type", "error");
         cJSON_AddStringToObject(reply, "message", msg);
     } else if (!bridge_ws_message(data, len, &reply, msg, sizeof msg)) {
-        ws_close(conn, 1007, msg);
+        bridge_ws_close(conn, 1007, msg);
         return false;
     }
     ws_send_json(conn, reply);
@@ -353,6 +342,13 @@ static int ws_press(bridge_stream_t *s, const struct mg_connection *conn)
     return bridge_dds_press_index(s->dds, id);
 }
 
+/* bridge_ws_serve's frame callback: ctx is the client. */
+static bool on_ws_frame(void *ctx, const bridge_ws_frame_t *f, char *data)
+{
+    bridge_client_t *c = ctx;
+    return on_frame(c, c->conn, f, data);
+}
+
 /* civetweb's WebSocket connect handler, called on the worker thread before its handshake, once
  * civetweb has checked the version and the key: the bridge answers the handshake itself, runs
  * the connection to its end here, and returns 1 so that civetweb does not run its own reader
@@ -361,10 +357,6 @@ static int h_ws(const struct mg_connection *cconn, void *cbdata)
 {
     bridge_stream_t *s = cbdata;
     struct mg_connection *conn = (struct mg_connection *)cconn; /* it is this thread's */
-    const struct mg_request_info *ri = mg_get_request_info(conn);
-    const char *up = mg_get_header(conn, "Upgrade");
-    const char *key = mg_get_header(conn, "Sec-WebSocket-Key");
-    const char *ver = mg_get_header(conn, "Sec-WebSocket-Version");
     /* The login (--auth-tokens, bridge_auth.h): a token for the WebSocket too. */
     char amsg[256];
     int astatus = bridge_auth_check(s->cfg->auth, conn, 0, amsg, sizeof amsg);
@@ -382,18 +374,6 @@ static int h_ws(const struct mg_connection *cconn, void *cbdata)
         cJSON_free(body);
         return 1;
     }
-    char accept[29];
-    if (strcmp(ri->request_method, "GET") != 0 || up == NULL || strcasecmp(up, "websocket") != 0 ||
-        key == NULL || !bridge_ws_accept_key(key, accept)) {
-        mg_printf(conn,
-                  "HTTP/1.1 400 Bad Request\r\nContent-Length: 0\r\nConnection: close\r\n\r\n");
-        return 1;
-    }
-    if (ver == NULL || strcmp(ver, "13") != 0) {
-        mg_printf(conn, "HTTP/1.1 426 Upgrade Required\r\nSec-WebSocket-Version: 13\r\n"
-                        "Content-Length: 0\r\nConnection: close\r\n\r\n");
-        return 1;
-    }
     int press = ws_press(s, conn);
     if (press < 0) {
         const char *why = "{\"error\":\"/ws?press=: a press this bridge does not serve (GET "
@@ -404,137 +384,26 @@ static int h_ws(const struct mg_connection *cconn, void *cbdata)
                   strlen(why), why);
         return 1;
     }
-    /* TLS (--tls-cert): the bytes on the socket are ciphertext, so civetweb does the handshake
-     * and reads the frames (tls_on_ready, tls_on_data, tls_on_close below); its reader buffers
-     * a frame whole before the length is checked (bridge_ws.c says why). */
-    if (ri->is_ssl)
-        return 0;
-    int fd = bridge_conns_fd(s->listen_port, ri->remote_addr, ri->remote_port);
-    if (fd < 0) {
-        const char *why = "the connection's socket was not found";
-        mg_printf(conn,
-                  "HTTP/1.1 501 Not Implemented\r\nContent-Type: text/plain\r\n"
-                  "Content-Length: %zu\r\nConnection: close\r\n\r\n%s",
-                  strlen(why), why);
+    bridge_ws_io_t io;
+    if (!bridge_ws_accept(conn, s->listen_port, NULL, &io))
         return 1;
-    }
-    /* Bounded kernel memory and backlog per client: a slow client's socket holds about
-     * BRIDGE_WS_SNDBUF bytes (the kernel doubles it) instead of the default growth to 4 MB, so
-     * its frames are dropped (and their trace points sent with the next one) within a few
-     * frames instead of arriving seconds late. */
-    int sndbuf = BRIDGE_WS_SNDBUF;
-    setsockopt(fd, SOL_SOCKET, SO_SNDBUF, &sndbuf, sizeof sndbuf);
-    mg_printf(conn,
-              "HTTP/1.1 101 Switching Protocols\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
-              "Sec-WebSocket-Accept: %s\r\n\r\n",
-              accept);
-
     bridge_client_t *c = open_slot(s, conn, press);
     if (c == NULL) {
         char reason[120];
         snprintf(reason, sizeof reason, "too many clients: the limit is %d (--max-clients)",
                  s->cfg->max_clients);
-        ws_close(conn, 1013, reason);
-        bridge_ws_discard(fd, 1000);
+        bridge_ws_close(conn, 1013, reason);
+        bridge_ws_discard(&io, 1000);
         return 1;
     }
     if (pthread_create(&c->sender, NULL, sender_thread, c) == 0)
         c->sender_started = true;
     else
-        ws_close(conn, 1011, "bridge could not start a sender thread");
-
-    /* A client silent for BRIDGE_WS_IDLE_MS gets a ping (browsers answer it); after
-     * BRIDGE_WS_PINGS unanswered ones the connection is closed, so a dead peer frees its slot. */
-    char *payload = malloc(BRIDGE_WS_MSG_MAX);
-    int unanswered = 0;
-    bool discard = false;
-    while (payload != NULL && c->sender_started) {
-        bridge_ws_frame_t f;
-        int r = bridge_ws_read_frame(fd, &f, payload, BRIDGE_WS_MSG_MAX, BRIDGE_WS_IDLE_MS,
-                                     &s->stopping);
-        if (r == BRIDGE_WS_IDLE) {
-            if (++unanswered > BRIDGE_WS_PINGS) {
-                ws_close(conn, 1001, "no answer to pings");
-                break;
-            }
-            mg_websocket_write(conn, MG_WEBSOCKET_OPCODE_PING, "", 0);
-            continue;
-        }
-        if (r != BRIDGE_WS_FRAME && r != BRIDGE_WS_TOO_LONG) {
-            if (r == BRIDGE_WS_STOPPING)
-                ws_close(conn, 1001, "the bridge is stopping");
-            break;
-        }
-        unanswered = 0;
-        if (r == BRIDGE_WS_TOO_LONG) {
-            char reason[120];
-            snprintf(reason, sizeof reason,
-                     "message of %llu bytes exceeds the limit of %u bytes (refused from its "
-                     "header)",
-                     (unsigned long long)f.length, BRIDGE_WS_MSG_MAX);
-            ws_close(conn, 1009, reason);
-            discard = true;
-            break;
-        }
-        if (!on_frame(c, conn, &f, payload)) {
-            discard = true;
-            break;
-        }
-    }
-    free(payload);
-    if (discard)
-        bridge_ws_discard(fd, 1000);
-    /* A sender blocked on a full socket fails at once instead of at its write timeout. */
-    shutdown(fd, SHUT_RDWR);
+        bridge_ws_close(conn, 1011, "bridge could not start a sender thread");
+    if (c->sender_started)
+        bridge_ws_serve(&io, BRIDGE_WS_MSG_MAX, &s->stopping, on_ws_frame, c);
     close_slot(s, c);
     return 1;
-}
-
-/* civetweb's reader, for TLS connections only (h_ws returned 0 for them). */
-static void tls_on_ready(struct mg_connection *conn, void *cbdata)
-{
-    bridge_stream_t *s = cbdata;
-    int press = ws_press(s, conn);
-    bridge_client_t *c = open_slot(s, conn, press < 0 ? 0 : press);
-    mg_set_user_connection_data(conn, c);
-    if (c == NULL) {
-        char reason[120];
-        snprintf(reason, sizeof reason, "too many clients: the limit is %d (--max-clients)",
-                 s->cfg->max_clients);
-        ws_close(conn, 1013, reason);
-        return;
-    }
-    if (pthread_create(&c->sender, NULL, sender_thread, c) == 0)
-        c->sender_started = true;
-    else
-        ws_close(conn, 1011, "bridge could not start a sender thread");
-}
-
-static int tls_on_data(struct mg_connection *conn, int bits, char *data, size_t len, void *cbdata)
-{
-    (void)cbdata;
-    if (mg_get_user_connection_data(conn) == NULL)
-        return 0; /* a rejected client: its close is on the way */
-    bridge_ws_frame_t f = {.fin = (bits & 0x80) != 0,
-                           .masked = true,
-                           .rsv = 0,
-                           .opcode = (unsigned)(bits & 0x0f),
-                           .length = len};
-    if (len > BRIDGE_WS_MSG_MAX) {
-        char reason[120];
-        snprintf(reason, sizeof reason, "message of %zu bytes exceeds the limit of %u bytes", len,
-                 BRIDGE_WS_MSG_MAX);
-        ws_close(conn, 1009, reason);
-        return 0;
-    }
-    return on_frame(mg_get_user_connection_data(conn), conn, &f, data) ? 1 : 0;
-}
-
-static void tls_on_close(const struct mg_connection *conn, void *cbdata)
-{
-    bridge_client_t *c = mg_get_user_connection_data(conn);
-    if (c != NULL)
-        close_slot(cbdata, c);
 }
 
 /* ---- broadcast thread ------------------------------------------------------------------------ */
@@ -648,7 +517,9 @@ void bridge_stream_fini(bridge_stream_t *s)
 void bridge_stream_attach(bridge_stream_t *s, struct mg_context *ctx, int listen_port)
 {
     s->listen_port = listen_port;
-    mg_set_websocket_handler(ctx, "/ws", h_ws, tls_on_ready, tls_on_data, tls_on_close, s);
+    /* h_ws serves every connection to its end (plain TCP and TLS): civetweb's reader, its ready,
+     * data and close handlers never run. */
+    mg_set_websocket_handler(ctx, "/ws", h_ws, NULL, NULL, NULL, s);
 }
 
 void bridge_stream_stop_readers(bridge_stream_t *s)

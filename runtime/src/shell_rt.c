@@ -148,9 +148,22 @@ void shell_rt_fini(shell_t *sh)
 }
 
 /* May the chain of cycles run on (a matched plant, and something for the axis to do)? */
+/* Is the ring of state records 3/4 full? The main thread, which publishes PressState and writes
+ * --record, is that far behind (seen in the 6-minute soak on this 2-vCPU VM at a load of 25: it
+ * waited for a CPU ~12 s of every 15 s, the ring filled and 1534 records were dropped, holes of
+ * 0.6-0.9 s in every subscriber's PressState). In lockstep the next cycle then waits for it:
+ * the press's time stands still meanwhile, as for any stall of the host (the plant steps on the
+ * runtime's frames), and no record is dropped. Realtime mode cannot wait: there a full ring
+ * drops records, counted (records_dropped). */
+static int ls_records_behind(shell_t *sh)
+{
+    return spsc_count(&sh->rt.records) >= RT_RECORD_RING * 3 / 4;
+}
+
 static int ls_may_run(shell_t *sh)
 {
-    return !done(sh) && plant_matched(sh) && !(rt_quiescent(&sh->rt) && sh->rt.link_up);
+    return !done(sh) && plant_matched(sh) && !(rt_quiescent(&sh->rt) && sh->rt.link_up) &&
+           !ls_records_behind(sh);
 }
 
 /* --lockstep-max-speed: is it too early for the next frame? */
@@ -222,21 +235,35 @@ static void ls_sleep_1ms(shell_lockstep_t *ls)
     pthread_mutex_lock(&ls->mu);
 }
 
+/* A wait that ends this much later than asked is a stall of this process (the host gave it no
+ * CPU), not time the plant had to answer in. */
+#define LS_STALL_NS 100000000LL
+
 /* Waits for the answer to the frame out (waitset or the listener's signal) until the deadline,
- * at most 50 ms at a time (so that a stop is noticed). */
+ * at most 50 ms at a time (so that a stop is noticed). A wait that ended more than LS_STALL_NS
+ * late moves the frame's deadlines by as much: in lockstep a stall of the host delays both sides
+ * alike, and the answer may be waiting already. (The 30-minute soak on this VM at a load of 25
+ * tripped the watchdog on three frames in a row counted lost while the plant had answered every
+ * one, the longest answer seen 1.76 s.) A dead plant still trips it: its frames go unanswered
+ * while this process runs. */
 static void ls_wait(shell_t *sh, shell_lockstep_t *ls, dds_entity_t ws, int64_t deadline)
 {
     int64_t until = deadline < now_ns() + 50000000LL ? deadline : now_ns() + 50000000LL;
     if (ls->listener) {
         struct timespec ts = ts_of(until);
         pthread_cond_timedwait(&ls->cv, &ls->mu, &ts);
-        return;
+    } else {
+        pthread_mutex_unlock(&ls->mu);
+        dds_waitset_wait(ws, NULL, 0, until - now_ns());
+        pthread_mutex_lock(&ls->mu);
+        if (ls_take(sh, ls))
+            ls->waiting = 0;
     }
-    pthread_mutex_unlock(&ls->mu);
-    dds_waitset_wait(ws, NULL, 0, until - now_ns());
-    pthread_mutex_lock(&ls->mu);
-    if (ls_take(sh, ls))
-        ls->waiting = 0;
+    int64_t late = now_ns() - until;
+    if (ls->waiting && late > LS_STALL_NS) {
+        ls->first_ns += late;
+        ls->sent_ns += late;
+    }
 }
 
 /* While the core rests (no cycle runs): the heartbeat. Sends the last frame again every
@@ -330,6 +357,10 @@ static void run_lockstep(shell_t *sh)
             !ls_heartbeat_lost(sh, ls, timeout_ns)) {
             rt_idle(&sh->rt);
             ls_sleep_1ms(ls);
+            continue;
+        }
+        if (ls_records_behind(sh)) {
+            ls_sleep_1ms(ls); /* the main thread catches up (ls_records_behind) */
             continue;
         }
         if (ls_early(ls)) {
