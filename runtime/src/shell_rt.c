@@ -147,7 +147,6 @@ void shell_rt_fini(shell_t *sh)
     pthread_mutex_destroy(&sh->ls.mu);
 }
 
-/* May the chain of cycles run on (a matched plant, and something for the axis to do)? */
 /* Is the ring of state records 3/4 full? The main thread, which publishes PressState and writes
  * --record, is that far behind (seen in the 6-minute soak on this 2-vCPU VM at a load of 25: it
  * waited for a CPU ~12 s of every 15 s, the ring filled and 1534 records were dropped, holes of
@@ -160,6 +159,7 @@ static int ls_records_behind(shell_t *sh)
     return spsc_count(&sh->rt.records) >= RT_RECORD_RING * 3 / 4;
 }
 
+/* May the chain of cycles run on (a matched plant, and something for the axis to do)? */
 static int ls_may_run(shell_t *sh)
 {
     return !done(sh) && plant_matched(sh) && !(rt_quiescent(&sh->rt) && sh->rt.link_up) &&
