@@ -152,11 +152,17 @@ typedef struct shell {
     int n_heard, heard_valid, heard_all;
     uint32_t heard_total;
     uint32_t heard_current;
-    /* A replaced ProfileStatus writer, deleted once its readers acknowledged what it wrote or at
-     * retire_until_s (so that the request thread never waits for it). */
+    /* A replaced ProfileStatus writer and the thread that deletes it once its readers
+     * acknowledged what it wrote (shell_req.c, the reaper): so that neither the request thread
+     * nor an upload waits for it. At most one at a time: the request thread hands one over only
+     * when wr_pstatus_old is 0, the reaper sets it back to 0 once deleted (both under reap_mu). */
     dds_entity_t wr_pstatus_old;
-    double retire_until_s;
-    int trace_req; /* $PRESS_TRACE_REQUESTS set: shell_req_trace lines on stderr */
+    pthread_t reap_thread;
+    pthread_mutex_t reap_mu;
+    pthread_cond_t reap_cv;
+    int reap_started, reap_stop;
+    int uploads_held; /* the last pass left uploads in their reader (shell_req_upload_may) */
+    int trace_req;    /* $PRESS_TRACE_REQUESTS set: shell_req_trace lines on stderr */
 
     /* Non-realtime state. */
     char state_dir[1024];
@@ -214,6 +220,10 @@ void shell_req_status_written(shell_t *sh, const char *name, int accepted);
  * the reason (refusal or confirmation) in reason[n]. */
 int shell_req_delete(shell_t *sh, const char *name, char *reason, size_t n);
 void shell_req_publish_list(shell_t *sh);
+/* 1 when the next upload may be served now; 0 while the replaced ProfileStatus writer is still
+ * being deleted and the current one has disposed an instance already (see shell_req.c: the
+ * memory bound). Request thread. */
+int shell_req_upload_may(shell_t *sh);
 /* A command taken from PressCommand (writer: the sample's publication_handle): served at once
  * when its sender can hear the answer, else held (see shell_held_t); release serves the held
  * ones that can be heard now or waited SHELL_HOLD_S. Request thread. */

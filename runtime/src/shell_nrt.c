@@ -790,8 +790,8 @@ void shell_nrt_requests(shell_t *sh)
     shell_req_release(sh);
 
     void *buf[1] = {NULL};
-    /* Not while a replaced ProfileStatus writer retires (shell_req.c status_writer_renew). */
-    while (sh->wr_pstatus_old == 0 && dds_take(sh->rd_upload, buf, &si, 1, 1) > 0) {
+    while ((sh->uploads_held = !shell_req_upload_may(sh)) == 0 &&
+           dds_take(sh->rd_upload, buf, &si, 1, 1) > 0) {
         const press_ProfileUpload *u = buf[0];
         if (si.valid_data && strcmp(u->press_id, sh->o.press) == 0)
             on_upload(sh, u);

@@ -56,28 +56,68 @@ static void status_forget(shell_t *sh, const char *name)
  * (measured: 5000 distinct rejected names grew the runtime by 5-7 MB even so). Only deleting the
  * writer frees that; so after SHELL_RENEW_AFTER disposals a new ProfileStatus writer takes over:
  * it writes the accepted status of every stored profile again (client_id "press-runtime", seq
- * 0, their figures), the old one is deleted once its readers acknowledged what it wrote (or, if
- * they never do, RETIRE_S later), and the rejected statuses it still kept go with it (early,
- * before their retention window ends). Measured: the acknowledgements take 80-250 ms. Until then
- * uploads wait in their reader (shell_nrt_requests); commands do not: waiting here (as this did,
- * up to 500 ms) held every command behind it (the 110-250 ms command outliers of bench_answer,
- * which uploads a rejected profile under a new name between its commands). The uploads must
- * wait: a dds_delete of a writer whose samples are not yet acknowledged blocks (Cyclone 0.10.2
- * lingers until they are), and keeping several replaced writers alive while uploads go on grew
- * the runtime's memory over test_contract_lifecycle's 5000 rejected uploads by 3.0-3.4 MB
- * (limit 2; with the wait 1.73-1.96 MB). */
-#define RETIRE_S 1.0
+ * 0, their figures), and the old one goes to the reaper thread, which deletes it once its
+ * readers acknowledged what it wrote (or, if they never do, RETIRE_S later); the rejected
+ * statuses it still kept go with it (early, before their retention window ends). Measured: the
+ * acknowledgements take 80-250 ms (the readers answer the writer's next heartbeat).
+ *
+ * Why a thread of its own for that: a dds_delete of a writer whose samples are not yet
+ * acknowledged blocks (Cyclone 0.10.2 lingers until they are), and the old writer must live
+ * until then, or the answer it wrote last could be lost. Before, the request thread kept the old
+ * writer and held the uploads in their reader until it was acknowledged: every upload that came
+ * in those 80-250 ms waited for it (bench_answer's upload p99 of 100-175 ms: it uploads a
+ * rejected profile under a new name between its commands, a renewal every 64). Now the new
+ * writer serves uploads at once, as long as it has disposed nothing: after a renewal the list
+ * of kept rejected statuses is empty, so the first SHELL_REJECTED_KEPT (32) rejected uploads and
+ * every accepted one dispose nothing, and that covers the retirement of the old writer at any
+ * rate of uploads one at a time. Only a flood waits: an upload that would dispose on the new
+ * writer while the old one lives waits in its reader until the old one is deleted (and the
+ * next renewal comes only then: never more than one old writer). Measured with
+ * test_contract_lifecycle's 5000 rejected uploads, 8 in flight: letting the new writer dispose
+ * too while the old one lived (up to 64, 96, 128 instances) grew the runtime's RSS by 2.2-2.5
+ * MB (limit 2); this rule 1.77-2.04 MB, as before the reaper (1.83-1.99 MB, same machine and
+ * hour); keeping several old writers alive 3.0-3.4 MB. */
+#define RETIRE_S         1.0
+#define REAP_STACK_BYTES (256u * 1024u)
 
-static void status_writer_retire(shell_t *sh, int now)
+static void off_cycle_cpu(shell_t *sh, const char *what);
+
+/* The reaper: normal priority, off the cycle's CPU; it only waits and deletes. */
+static void *reap_main(void *arg)
 {
-    if (sh->wr_pstatus_old == 0)
-        return;
-    if (!now && now_s() < sh->retire_until_s &&
-        dds_wait_for_acks(sh->wr_pstatus_old, 0) != DDS_RETCODE_OK)
-        return;
-    shell_req_trace(sh, "status-writer-retire", "-", 0);
-    dds_delete(sh->wr_pstatus_old);
-    sh->wr_pstatus_old = 0;
+    shell_t *sh = arg;
+    off_cycle_cpu(sh, "press-runtime (status writer reaper)");
+    pthread_mutex_lock(&sh->reap_mu);
+    for (;;) {
+        while (sh->wr_pstatus_old == 0 && !sh->reap_stop)
+            pthread_cond_wait(&sh->reap_cv, &sh->reap_mu);
+        if (sh->wr_pstatus_old == 0)
+            break; /* stopped with nothing left to delete */
+        dds_entity_t old = sh->wr_pstatus_old;
+        pthread_mutex_unlock(&sh->reap_mu);
+        dds_return_t rc = dds_wait_for_acks(old, DDS_SECS(RETIRE_S));
+        shell_req_trace(sh, rc == DDS_RETCODE_OK ? "status-writer-retire" : "status-writer-drop",
+                        "-", 0);
+        dds_delete(old);
+        pthread_mutex_lock(&sh->reap_mu);
+        sh->wr_pstatus_old = 0;
+    }
+    pthread_mutex_unlock(&sh->reap_mu);
+    return NULL;
+}
+
+/* 1 while a replaced writer waits for the reaper. */
+static int status_writer_retiring(shell_t *sh)
+{
+    pthread_mutex_lock(&sh->reap_mu);
+    int r = sh->wr_pstatus_old != 0;
+    pthread_mutex_unlock(&sh->reap_mu);
+    return r;
+}
+
+int shell_req_upload_may(shell_t *sh)
+{
+    return sh->n_forgotten == 0 || !status_writer_retiring(sh);
 }
 
 static void status_writer_renew(shell_t *sh)
@@ -105,8 +145,10 @@ static void status_writer_renew(shell_t *sh)
         ps.figures.force_capacity_ratio = p->fig.force_capacity_ratio;
         dds_write(nw, &ps);
     }
+    pthread_mutex_lock(&sh->reap_mu);
     sh->wr_pstatus_old = sh->wr_pstatus;
-    sh->retire_until_s = now_s() + RETIRE_S;
+    pthread_cond_signal(&sh->reap_cv);
+    pthread_mutex_unlock(&sh->reap_mu);
     sh->wr_pstatus = nw;
     sh->n_rejected = 0;
     sh->n_forgotten = 0;
@@ -345,11 +387,10 @@ void shell_req_release(shell_t *sh)
     sh->n_held = k;
 }
 
-/* Normal priority and, when the cycle is pinned (--cpu), every other CPU the process may use. */
-static void req_placement(shell_t *sh)
+/* When the cycle is pinned (--cpu): the calling thread onto every other CPU the process may
+ * use. `what` names it in the warning of a failure. */
+static void off_cycle_cpu(shell_t *sh, const char *what)
 {
-    struct sched_param sp = {.sched_priority = 0};
-    pthread_setschedparam(pthread_self(), SCHED_OTHER, &sp);
     if (sh->o.cpu < 0)
         return;
     cpu_set_t set;
@@ -362,7 +403,15 @@ static void req_placement(shell_t *sh)
         CPU_SET((size_t)c, &all);
     CPU_CLR((size_t)sh->o.cpu, &all);
     if (CPU_COUNT(&all) > 0)
-        pdds_move_thread("press-runtime (requests)", &all);
+        pdds_move_thread(what, &all);
+}
+
+/* Normal priority and off the cycle's CPU. */
+static void req_placement(shell_t *sh)
+{
+    struct sched_param sp = {.sched_priority = 0};
+    pthread_setschedparam(pthread_self(), SCHED_OTHER, &sp);
+    off_cycle_cpu(sh, "press-runtime (requests)");
 }
 
 static void *req_main(void *arg)
@@ -377,18 +426,18 @@ static void *req_main(void *arg)
         dds_take_guardcondition(sh->req_guard, &(bool){false});
         shell_nrt_requests(sh);
         rejected_expire(sh);
-        status_writer_retire(sh, 0);
-        /* Not while the previous one retires (its handle would be lost): expiries and deletes
-         * may dispose more meanwhile, uploads do not. */
-        if (sh->n_forgotten >= SHELL_RENEW_AFTER && sh->wr_pstatus_old == 0)
+        /* Not while the previous one retires (one old writer at most): uploads, expiries and
+         * deletes go on disposing on the current one meanwhile. */
+        if (sh->n_forgotten >= SHELL_RENEW_AFTER && !status_writer_retiring(sh))
             status_writer_renew(sh);
         if (sh->plist_dirty)
             shell_req_publish_list(sh);
         if (sh->req_busy) {
             struct timespec ms = {0, 5000000L}; /* a flood: 16 commands per 5 ms at most */
             nanosleep(&ms, NULL);
-        } else if (sh->wr_pstatus_old != 0) {
-            /* Uploads wait in their reader (its data keeps the waitset triggered) */
+        } else if (sh->uploads_held) {
+            /* A flood of uploads waits in its reader for the reaper (the reader's data keeps
+             * the waitset triggered). */
             struct timespec ms = {0, 1000000L};
             nanosleep(&ms, NULL);
         }
@@ -419,7 +468,22 @@ int shell_req_start(shell_t *sh)
     pthread_attr_setschedpolicy(&a, SCHED_OTHER);
     struct sched_param sp = {.sched_priority = 0};
     pthread_attr_setschedparam(&a, &sp);
-    int e = pthread_create(&sh->req_thread, &a, req_main, sh);
+    /* The reaper first, at start-up (a thread made later would map, and under mlockall lock,
+     * its stack in the middle of the run), with a small stack: it only waits and deletes. */
+    pthread_mutex_init(&sh->reap_mu, NULL);
+    pthread_cond_init(&sh->reap_cv, NULL);
+    pthread_attr_t ra;
+    pthread_attr_init(&ra);
+    pthread_attr_setinheritsched(&ra, PTHREAD_EXPLICIT_SCHED);
+    pthread_attr_setschedpolicy(&ra, SCHED_OTHER);
+    pthread_attr_setschedparam(&ra, &sp);
+    pthread_attr_setstacksize(&ra, REAP_STACK_BYTES);
+    int e = pthread_create(&sh->reap_thread, &ra, reap_main, sh);
+    pthread_attr_destroy(&ra);
+    if (e == 0) {
+        sh->reap_started = 1;
+        e = pthread_create(&sh->req_thread, &a, req_main, sh);
+    }
     pthread_attr_destroy(&a);
     if (e != 0) {
         fprintf(stderr, "press-runtime: request thread: %s\n", strerror(e));
@@ -431,11 +495,20 @@ int shell_req_start(shell_t *sh)
 
 void shell_req_stop(shell_t *sh)
 {
-    if (!sh->req_started)
+    if (sh->req_started) {
+        atomic_store(&sh->stop, 1);
+        dds_set_guardcondition(sh->req_guard, true);
+        pthread_join(sh->req_thread, NULL);
+        sh->req_started = 0;
+    }
+    if (!sh->reap_started)
         return;
-    atomic_store(&sh->stop, 1);
-    dds_set_guardcondition(sh->req_guard, true);
-    pthread_join(sh->req_thread, NULL);
-    sh->req_started = 0;
-    status_writer_retire(sh, 1);
+    /* The reaper deletes a writer it still has (waiting for its acknowledgements, up to
+     * RETIRE_S), then ends. */
+    pthread_mutex_lock(&sh->reap_mu);
+    sh->reap_stop = 1;
+    pthread_cond_signal(&sh->reap_cv);
+    pthread_mutex_unlock(&sh->reap_mu);
+    pthread_join(sh->reap_thread, NULL);
+    sh->reap_started = 0;
 }
