@@ -82,6 +82,7 @@ enum {
     O_QUIET,
     O_DDS_CONFIG,
     O_SECURITY,
+    O_REQUEST_PRIO,
 };
 
 /* Every option, its --help line and (in parse) its range. */
@@ -120,6 +121,11 @@ static const opt_t options[] = {
      "lockstep: at most X times real time (1: paced)"},
     {O_STATUS_RETENTION_S, "status-retention-s", OPT_ARG, 0, "S",
      "how long a rejected upload's status is kept (default 60)"},
+    {O_REQUEST_PRIO, "request-prio", OPT_ARG, 0, "P",
+     "SCHED_FIFO priority of the thread that answers commands\n"
+     "and uploads, 0 (normal priority) or 1 .. --prio minus 2\n"
+     "(default --prio minus 3: below the cycle and DDS's\n"
+     "receive thread)"},
     {O_RIGID, "rigid", OPT_FLAG, 0, NULL,
      "the press is rigid: no compliance feedforward, the\n"
      "motor encoder alone, no BDC offset (the config's\n"
@@ -154,6 +160,7 @@ static int parse(int argc, char **argv, shell_opts_t *o)
     o->domain = -1;
     o->cpu = -1;
     o->prio = 49;
+    o->request_prio = -1; /* --prio minus 3 */
     o->lockstep_timeout_ms = SHELL_LOCKSTEP_TIMEOUT_MS;
     o->status_retention_s = SHELL_RETENTION_S;
     opt_parser_t p;
@@ -201,6 +208,9 @@ static int parse(int argc, char **argv, shell_opts_t *o)
             break;
         case O_PRIO:
             r = take_integer(&p, v, 1, 98, &n), o->prio = (int)n;
+            break;
+        case O_REQUEST_PRIO:
+            r = take_integer(&p, v, 0, 96, &n), o->request_prio = (int)n;
             break;
         case O_LOCKSTEP_TIMEOUT_MS:
             r = take_integer(&p, v, 1, 10000, &n), o->lockstep_timeout_ms = (long)n;
@@ -252,6 +262,15 @@ static int parse(int argc, char **argv, shell_opts_t *o)
         fprintf(stderr, "press-runtime: --wait %s: expected listener or waitset\n", o->wait);
         return -1;
     }
+    if (o->request_prio < 0)
+        o->request_prio = o->prio > 3 ? o->prio - 3 : 0;
+    else if (o->request_prio > o->prio - 2) {
+        fprintf(stderr,
+                "press-runtime: --request-prio %d: at most --prio minus 2 (%d), the priority of "
+                "DDS's receive thread, or 0\n",
+                o->request_prio, o->prio - 2);
+        return -1;
+    }
     if (strlen(o->press) == 0 || strlen(o->press) > 32) {
         fprintf(stderr, "press-runtime: --press %s: 1 to 32 characters\n", o->press);
         return -1;
@@ -285,7 +304,12 @@ static int open_dds(shell_t *sh)
     int domain = pdds_domain_from_env(sh->o.domain);
     /* Realtime mode: DDS's receive thread at SCHED_FIFO just below the cycle (and the plant's),
      * so that the drive's answers are delivered within the period under normal-priority load. */
-    sh->pp = sh->lockstep ? pdds_participant(domain) : pdds_participant_rt(domain, sh->o.prio - 2);
+    /* Lockstep paced to real time (--lockstep-max-speed, what press-cell --live runs on a kernel
+     * without PREEMPT_RT) too: commands and uploads come in on that thread, and paced it is busy
+     * at most a few per cent; flat-out lockstep keeps it at normal priority (the exchange runs on
+     * it as fast as the plant answers and would take a CPU from everything else). */
+    int rt_recv = !sh->lockstep || sh->o.lockstep_max_speed > 0.0;
+    sh->pp = rt_recv ? pdds_participant_rt(domain, sh->o.prio - 2) : pdds_participant(domain);
     if (sh->pp < 0) {
         fprintf(stderr, "press-runtime: participant on domain %d: %s\n", domain,
                 dds_strretcode(sh->pp));

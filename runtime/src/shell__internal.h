@@ -28,9 +28,10 @@ typedef struct shell_opts {
     const char *config, *press, *mode, *state_dir, *record, *profile;
     const char *wait; /* lockstep: "listener" (default) or "waitset" */
     int domain;
-    long period_us; /* 0: the config's */
-    int cpu;        /* -1: no affinity */
-    int prio;       /* SCHED_FIFO priority */
+    long period_us;   /* 0: the config's */
+    int cpu;          /* -1: no affinity */
+    int prio;         /* SCHED_FIFO priority */
+    int request_prio; /* the request thread's SCHED_FIFO priority, 0: normal (shell_req.c) */
     long lockstep_timeout_ms;
     long lockstep_resend_ms;   /* lockstep: an unanswered frame sent again after this (0: never) */
     double lockstep_max_speed; /* lockstep: at most this many times real time (0: unlimited) */
@@ -161,6 +162,7 @@ typedef struct shell {
     pthread_mutex_t reap_mu;
     pthread_cond_t reap_cv;
     int reap_started, reap_stop;
+    int req_fifo;     /* the request thread runs SCHED_FIFO at o.request_prio */
     int uploads_held; /* the last pass left uploads in their reader (shell_req_upload_may) */
     int trace_req;    /* $PRESS_TRACE_REQUESTS set: shell_req_trace lines on stderr */
 

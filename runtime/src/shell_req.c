@@ -6,10 +6,23 @@
  * the cycle runs as fast as the plant answers, so with subscribers it can spend all its time in
  * dds_write; an answer served from that loop waited seconds. This thread waits on a waitset
  * (commands and uploads wake it at once; the core's event ring is looked at every
- * REQ_EVENT_POLL_MS), runs at normal priority (SCHED_OTHER, never the cycle's SCHED_FIFO) and,
- * with --cpu, off the cycle's CPU. It is non-realtime code: it allocates, locks sh->mu and does
- * file I/O. It is the only producer of the core's command and profile rings and the only
- * consumer of its event ring once started (before, and after shell_req_stop, the main thread). */
+ * REQ_EVENT_POLL_MS) and, with --cpu, runs off the cycle's CPU. It is non-realtime code: it
+ * allocates, locks sh->mu and does file I/O.
+ *
+ * Its priority: SCHED_FIFO at --request-prio (default --prio minus 3; 0: normal priority), so
+ * that processes at normal priority (state readers, the bridge, anything else on the machine)
+ * do not delay an answer: measured with bench_answer and 10 PressState readers at a load of
+ * 7-12, the request thread's part of a command (taken to answered) went from up to 27-46 ms at
+ * normal priority to at most 8.5 ms. Why it cannot disturb the cycle: it is below the cycle's
+ * SCHED_FIFO priority (--prio) and below DDS's receive thread (--prio minus 2, which delivers
+ * the drive's answers), so neither ever waits for it; with --cpu it is not even on the cycle's
+ * CPU. It shares nothing with the cycle but the lock-free rings (rt.h) and never waits for the
+ * cycle. What it can delay are threads at normal priority (the main thread's PressState, whose
+ * records wait in the 8192-deep ring); so a pass that used more than REQ_FIFO_SLICE_S of CPU
+ * (large uploads back to back) is followed by as long a rest, and a flood of commands by 5 ms.
+ *
+ * It is the only producer of the core's command and profile rings and the only consumer of its
+ * event ring once started (before, and after shell_req_stop, the main thread). */
 #include <errno.h>
 #include <math.h>
 #include <sched.h>
@@ -21,12 +34,22 @@
 
 #include "shell__internal.h"
 
-#define REQ_EVENT_POLL_MS 2 /* the longest a command's result waits in the core's event ring */
+#define REQ_EVENT_POLL_MS   2 /* the longest a command's result waits in the core's event ring */
+#define REQ_FIFO_SLICE_S    0.002 /* at SCHED_FIFO, a pass longer than this is followed by a rest */
+#define REQ_FIFO_REST_MAX_S 0.020
 
 static double now_s(void)
 {
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* The CPU time this thread used (not the time it waited for the CPU). */
+static double thread_cpu_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
@@ -406,11 +429,22 @@ static void off_cycle_cpu(shell_t *sh, const char *what)
         pdds_move_thread(what, &all);
 }
 
-/* Normal priority and off the cycle's CPU. */
+/* SCHED_FIFO at --request-prio (else, or where not permitted, normal priority) and off the
+ * cycle's CPU. */
 static void req_placement(shell_t *sh)
 {
-    struct sched_param sp = {.sched_priority = 0};
-    pthread_setschedparam(pthread_self(), SCHED_OTHER, &sp);
+    struct sched_param sp = {.sched_priority = sh->o.request_prio};
+    sh->req_fifo =
+        sp.sched_priority > 0 && pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp) == 0;
+    if (!sh->req_fifo) {
+        if (sp.sched_priority > 0 && !sh->o.quiet)
+            fprintf(stderr,
+                    "press-runtime: warning: SCHED_FIFO priority %d for the request thread not "
+                    "permitted; normal priority\n",
+                    sp.sched_priority);
+        sp.sched_priority = 0;
+        pthread_setschedparam(pthread_self(), SCHED_OTHER, &sp);
+    }
     off_cycle_cpu(sh, "press-runtime (requests)");
 }
 
@@ -424,6 +458,7 @@ static void *req_main(void *arg)
         dds_attach_t hit[4];
         dds_waitset_wait(sh->req_ws, hit, 4, DDS_MSECS(REQ_EVENT_POLL_MS));
         dds_take_guardcondition(sh->req_guard, &(bool){false});
+        double cpu0 = thread_cpu_s();
         shell_nrt_requests(sh);
         rejected_expire(sh);
         /* Not while the previous one retires (one old writer at most): uploads, expiries and
@@ -440,6 +475,15 @@ static void *req_main(void *arg)
              * the waitset triggered). */
             struct timespec ms = {0, 1000000L};
             nanosleep(&ms, NULL);
+        } else if (sh->req_fifo && thread_cpu_s() - cpu0 > REQ_FIFO_SLICE_S) {
+            /* At SCHED_FIFO a pass that used much CPU (large uploads one after another) is
+             * followed by as long a rest, up to REQ_FIFO_REST_MAX_S: normal-priority threads of
+             * this CPU (the main thread's PressState) get at least half of it. CPU time, not
+             * wall time: a pass the cycle or DDS's receive thread preempted rests no longer. */
+            double rest = thread_cpu_s() - cpu0;
+            rest = rest < REQ_FIFO_REST_MAX_S ? rest : REQ_FIFO_REST_MAX_S;
+            struct timespec d = {0, (long)(rest * 1e9)};
+            nanosleep(&d, NULL);
         }
     }
     return NULL;
