@@ -393,6 +393,21 @@ dds_qos_t *pdds_qos(pdds_topic_t t)
         dds_qset_liveliness(q, DDS_LIVELINESS_AUTOMATIC, DDS_MSECS(PDDS_LIVELINESS_MS));
         break;
     case PDDS_PROFILE_STATUS:
+        /* Each upload's answer, to a client that waits for it: KEEP_LAST 1 (as the topics below)
+         * let the next status of the same name replace one its reader had not acknowledged yet
+         * (a sample lost on a loaded host's socket is sent again from the writer's history, and
+         * the history held only the newer one). Measured: 2 clients x 500 fresh uploads of the
+         * same two names, 1-4 answers lost per 600-1000 though the runtime answered every one.
+         * PDDS_STATUS_DEPTH per instance keeps every status until it is acknowledged; late
+         * joiners still get the last one per instance (durability service history 1). Readers
+         * ask for the same depth: another client's status must not replace ours before it is
+         * taken. */
+        dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
+        dds_qset_history(q, DDS_HISTORY_KEEP_LAST, PDDS_STATUS_DEPTH);
+        dds_qset_durability(q, DDS_DURABILITY_TRANSIENT_LOCAL);
+        dds_qset_durability_service(q, 0, DDS_HISTORY_KEEP_LAST, 1, DDS_LENGTH_UNLIMITED,
+                                    DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);
+        break;
     case PDDS_PLANT_CONTROL:
     case PDDS_PROFILE_LIST:
     case PDDS_CONTRACT:

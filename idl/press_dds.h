@@ -119,6 +119,8 @@ void pdds_contract_topics(char *buf, size_t n);
 #define PDDS_DEADLINE_CYCLIC_MS 100  /* PressState, PlantTruth: written every cycle */
 #define PDDS_DEADLINE_STATUS_MS 500  /* RuntimeStatus: written at 10 Hz */
 #define PDDS_LIVELINESS_MS      1000 /* automatic lease of every cyclic and status topic */
+#define PDDS_STATUS_DEPTH       8    /* ProfileStatus history per instance (answers) */
+#define PDDS_UPLOADS_KEPT       8    /* ProfileUpload reader history per name (runtime) */
 
 /* Creates (or finds) the topic on `pp` and a reader or writer with the topic's QoS. */
 dds_entity_t pdds_topic(dds_entity_t pp, pdds_topic_t t);

@@ -129,12 +129,85 @@ static void test_dds_drive_outputs_best_effort_round_trip(void **state)
     dds_delete(pp);
 }
 
+/* ProfileStatus answers every upload: statuses of one name for three clients, written one after
+ * the other, all reach a reader that takes them only afterwards (its history keeps each
+ * client's own; with the topic's former KEEP_LAST 1 the reader held only the last one and the
+ * first two clients never got their answers: the soak's lost uploads). A late joiner still
+ * gets one status per name (durability service history 1): the bound of idl/README.md. */
+static void test_dds_profile_status_every_answer_kept_late_joiner_one(void **state)
+{
+    (void)state;
+    dds_entity_t pp_rt = pdds_participant(domain);
+    dds_entity_t pp_cl = pdds_participant(domain);
+    assert_true(pp_rt > 0 && pp_cl > 0);
+    dds_entity_t wr = pdds_writer(pp_rt, PDDS_PROFILE_STATUS);
+    dds_entity_t rd = pdds_reader(pp_cl, PDDS_PROFILE_STATUS);
+    assert_true(wr > 0 && rd > 0);
+    assert_int_equal(pdds_wait_matched_writer(wr, 1, 5000), DDS_RETCODE_OK);
+    assert_int_equal(pdds_wait_matched_reader(rd, 1, 5000), DDS_RETCODE_OK);
+    const char *clients[] = {"client-a", "client-b", "client-c"};
+    for (uint32_t i = 0; i < 3; i++) {
+        press_ProfileStatus ps;
+        memset(&ps, 0, sizeof ps);
+        pdds_strlcpy(ps.press_id, "smoke-1", sizeof ps.press_id);
+        pdds_strlcpy(ps.name, "soft-motion", sizeof ps.name);
+        pdds_strlcpy(ps.client_id, clients[i], sizeof ps.client_id);
+        ps.seq = 100 + i;
+        ps.accepted = true;
+        ps.reasons = "";
+        assert_int_equal(dds_write(wr, &ps), DDS_RETCODE_OK);
+    }
+    /* Reliable, so all three are acknowledged once dds_wait_for_acks returns. */
+    assert_int_equal(dds_wait_for_acks(wr, DDS_SECS(5)), DDS_RETCODE_OK);
+    int seen[3] = {0, 0, 0};
+    void *buf[1] = {NULL};
+    dds_sample_info_t si;
+    int n;
+    while ((n = dds_take(rd, buf, &si, 1, 1)) > 0) {
+        const press_ProfileStatus *ps = buf[0];
+        if (si.valid_data && ps->seq >= 100 && ps->seq < 103)
+            seen[ps->seq - 100]++;
+        dds_return_loan(rd, buf, n);
+        buf[0] = NULL;
+    }
+    for (int i = 0; i < 3; i++) {
+        if (seen[i] != 1)
+            print_error("%s's status taken %d times (expected once)\n", clients[i], seen[i]);
+        assert_int_equal(seen[i], 1);
+    }
+    /* The late joiner. */
+    dds_entity_t pp_late = pdds_participant(domain);
+    dds_entity_t late = pdds_reader(pp_late, PDDS_PROFILE_STATUS);
+    assert_int_equal(pdds_wait_matched_reader(late, 1, 5000), DDS_RETCODE_OK);
+    int got = 0;
+    uint32_t last_seq = 0;
+    for (int i = 0; i < 100; i++) {
+        sleep_ms(10);
+        while ((n = dds_take(late, buf, &si, 1, 1)) > 0) {
+            if (si.valid_data) {
+                got++;
+                last_seq = ((const press_ProfileStatus *)buf[0])->seq;
+            }
+            dds_return_loan(late, buf, n);
+            buf[0] = NULL;
+        }
+        if (got > 0 && i >= 20) /* 200 ms after the first: more would have come by then */
+            break;
+    }
+    assert_int_equal(got, 1);
+    assert_int_equal(last_seq, 102);
+    dds_delete(pp_late);
+    dds_delete(pp_cl);
+    dds_delete(pp_rt);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_dds_runtime_status_round_trip_on_loopback),
         cmocka_unit_test(test_dds_drive_outputs_best_effort_round_trip),
         cmocka_unit_test(test_dds_sockets_close_on_exec),
+        cmocka_unit_test(test_dds_profile_status_every_answer_kept_late_joiner_one),
     };
     return cmocka_run_group_tests(tests, reserve, NULL);
 }

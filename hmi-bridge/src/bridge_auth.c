@@ -45,8 +45,9 @@ int bridge_auth_load(bridge_auth_t *a, const char *path, char *err, size_t n)
             fclose(f);
             return -1;
         }
-        snprintf(a->t[a->n].token, sizeof a->t[a->n].token, "%s", tok);
-        snprintf(a->t[a->n].name, sizeof a->t[a->n].name, "%s", name[0] ? name : role);
+        /* The token's length is checked above; a longer display name is cut to 32. */
+        snprintf(a->t[a->n].token, sizeof a->t[a->n].token, "%.64s", tok);
+        snprintf(a->t[a->n].name, sizeof a->t[a->n].name, "%.32s", name[0] ? name : role);
         a->t[a->n].role = r;
         a->n++;
     }

@@ -87,8 +87,9 @@ void bridge_wait_state(bridge_dds_t *d, int press, press_CommandKind kind, int t
                         break;
                     }
                 }
-                snprintf(out->reason, sizeof out->reason, "went to ErrorStop instead of %s: %s",
-                         out->target, why);
+                /* The alarm message is cut to what fits (reason: 300 bytes). */
+                snprintf(out->reason, sizeof out->reason,
+                         "went to ErrorStop instead of %.40s: %.220s", out->target, why);
                 return;
             }
         }

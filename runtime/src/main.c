@@ -317,7 +317,10 @@ static int open_dds(shell_t *sh)
     sh->wr_result = pdds_writer(sh->pp, PDDS_COMMAND_RESULT);
     sh->wr_pstatus = pdds_writer(sh->pp, PDDS_PROFILE_STATUS);
     sh->rd_cmd = pdds_reader(sh->pp, PDDS_PRESS_COMMAND);
-    sh->rd_upload = pdds_reader(sh->pp, PDDS_PROFILE_UPLOAD);
+    /* ProfileUpload is keyed by (press_id, name) and its topic keeps the last sample per name:
+     * two clients uploading one name at once would have the first overwritten in this reader
+     * before the request thread took it, and its sender never answered. */
+    sh->rd_upload = pdds_reader_depth(sh->pp, PDDS_PROFILE_UPLOAD, PDDS_UPLOADS_KEPT);
     dds_entity_t all[] = {sh->rd_in,     sh->wr_out,     sh->wr_state, sh->wr_status, sh->wr_alarm,
                           sh->wr_result, sh->wr_pstatus, sh->rd_cmd,   sh->rd_upload};
     for (size_t i = 0; i < sizeof all / sizeof all[0]; i++)

@@ -213,7 +213,7 @@ int run(Client &c)
     DataReader *r_contract = c.sub->create_datareader(t_contract, reader_qos(true, true, 1));
     DataReader *r_state = c.sub->create_datareader(t_state, reader_qos(false, false, 1));
     DataReader *r_res = c.sub->create_datareader(t_res, reader_qos(true, false, 16));
-    DataReader *r_ps = c.sub->create_datareader(t_ps, reader_qos(true, true, 1));
+    DataReader *r_ps = c.sub->create_datareader(t_ps, reader_qos(true, true, 8));
     DataReader *r_pl = c.sub->create_datareader(t_pl, reader_qos(true, true, 1));
     DataWriter *w_cmd = c.pub->create_datawriter(t_cmd, writer_qos(16));
     DataWriter *w_up = c.pub->create_datawriter(t_up, writer_qos(1));

@@ -66,6 +66,7 @@ async function main() {
   const ctl = path.join(BIN, 'pressctl');
   const readers = [];
   let browser, page;
+  let stopping = false; // set when the run fails: the upload loops end with it
   try {
     const kids = c.pids();
     const rtPid = kids['press-runtime'], brPid = kids['press-hmi-bridg'];
@@ -147,7 +148,7 @@ async function main() {
     // Two uploading clients, paced so that the uploads spread over the run (they go on after
     // its end until all are made when the machine is slower than that).
     const uploader = async () => {
-      while (k < UPLOADS) {
+      while (k < UPLOADS && !stopping) {
         const i = k++;
         const due = (i * durMs) / Math.max(UPLOADS, 1);
         if (Date.now() - t0 < due) await sleep(due - (Date.now() - t0));
@@ -270,6 +271,7 @@ async function main() {
     c.keep = true;
     throw e;
   } finally {
+    stopping = true;
     if (browser) await browser.close();
     for (const r of readers) r.p.kill('SIGKILL');
     await stopCell(c, 30000);
