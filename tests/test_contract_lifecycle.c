@@ -5,7 +5,9 @@
  *     stored profiles', and none of the rejected ones once the retention window has passed;
  *   - 64 stored profiles (the store's limit): RuntimeStatus.stored_profiles is cut with ",...",
  *     `pressctl profile list` lists all 64 (one line each); `pressctl profile delete` removes one
- * (its status is disposed), and deleting the active profile is refused.
+ * (its status is disposed), and deleting the active profile is refused;
+ *   - an upload whose sender's status reader matches late still gets its own status when
+ *     another client uploads the same name meanwhile.
  *
  *   test_contract_lifecycle BIN_DIR SOURCE_DIR WORK_DIR   (PRESS_DOMAIN from test_cell_tool)
  *
@@ -162,6 +164,71 @@ static int upload_many(client_t *c, const char *prefix, int total, const char *t
     return rejected;
 }
 
+/* Takes from rd every ProfileStatus of (client_id, seq) for up to `ms`; 1 when one came. */
+static int status_for(dds_entity_t rd, const char *client_id, uint32_t seq, int ms)
+{
+    double t_end = client_now_s() + ms / 1000.0;
+    do {
+        void *buf[1] = {NULL};
+        dds_sample_info_t si;
+        int k, got = 0;
+        while ((k = dds_take(rd, buf, &si, 1, 1)) > 0) {
+            const press_ProfileStatus *ps = buf[0];
+            got |= si.valid_data && ps->seq == seq && strcmp(ps->client_id, client_id) == 0;
+            dds_return_loan(rd, buf, k);
+            buf[0] = NULL;
+        }
+        if (got)
+            return 1;
+        client_sleep_ms(5);
+    } while (client_now_s() < t_end);
+    return 0;
+}
+
+/* An upload whose sender's ProfileStatus reader the runtime has not matched yet, followed by
+ * another client's upload of the same name: the first sender must still get its own status.
+ * Discovery is not symmetric, so a status written before the match reaches the sender only as
+ * the instance's last value (transient-local) once it matches; before the runtime held such an
+ * upload (shell_req_upload_heard), the second client's status had replaced it by then and the
+ * first sender waited its whole timeout (1 in 1000 uploads of the 30-minute soak). Here the
+ * first sender creates its reader 500 ms after writing, which makes that order certain. */
+static void late_reader_answered(client_t *c, int domain, const char *text)
+{
+    dds_entity_t pp = pdds_participant(domain);
+    dds_entity_t wr = pdds_writer(pp, PDDS_PROFILE_UPLOAD);
+    if (pp < 0 || wr < 0 || pdds_wait_matched_writer(wr, 1, 10000) != 0)
+        die("%s", "late reader: the upload writer never matched the runtime");
+    press_ProfileUpload u;
+    memset(&u, 0, sizeof u);
+    pdds_strlcpy(u.press_id, c->press_id, sizeof u.press_id);
+    pdds_strlcpy(u.name, "late-reader", sizeof u.name);
+    pdds_strlcpy(u.client_id, "late-reader-a", sizeof u.client_id);
+    u.seq = 1;
+    u.text = (char *)text;
+    if (dds_write(wr, &u) != 0)
+        die("%s", "late reader: upload write failed");
+    client_sleep_ms(100);
+    press_ProfileUpload v = u; /* the same name from the other client, answered at once */
+    pdds_strlcpy(v.client_id, c->client_id, sizeof v.client_id);
+    v.seq = ++c->seq;
+    if (dds_write(c->wr_upload, &v) != 0)
+        die("%s", "late reader: second upload write failed");
+    client_sleep_ms(400);
+    dds_entity_t rd = pdds_reader(pp, PDDS_PROFILE_STATUS);
+    if (rd < 0 || pdds_wait_matched_reader(rd, 1, 10000) != 0)
+        die("%s", "late reader: the status reader never matched the runtime");
+    int a = status_for(rd, u.client_id, u.seq, 10000);
+    int b = status_for(c->rd_pstatus, v.client_id, v.seq, 10000);
+    printf("measured: lifecycle: an upload whose sender's status reader came 500 ms later, then "
+           "another client's of the same name: first %s, second %s\n",
+           a ? "answered" : "NOT answered", b ? "answered" : "NOT answered");
+    if (!a || !b)
+        die("%s", "an upload's status never reached its sender");
+    dds_unregister_instance(wr, &u);
+    dds_unregister_instance(c->wr_upload, &v);
+    dds_delete(pp);
+}
+
 int main(int argc, char **argv)
 {
     if (argc != 4) {
@@ -235,6 +302,8 @@ int main(int argc, char **argv)
            RETENTION_S, late, late_rej);
     if (late_rej != 0)
         die("%s", "rejected statuses outlived the retention window");
+
+    late_reader_answered(&c, atoi(dom), bad);
 
     /* Fill the store: 64 profiles, the 65th refused. */
     char prof[1100], *text = NULL, err[512];

@@ -73,6 +73,16 @@ typedef struct shell_rejected {
     double expire_s;
 } shell_rejected_t;
 
+/* The participants of the readers a writer has matched, listed again when its matched counts
+ * change or the writer is another (a renewed wr_pstatus); all: more than SHELL_HEARD_MAX, every
+ * sender counts as heard. */
+typedef struct shell_heard {
+    dds_entity_t wr;
+    dds_guid_t pp[SHELL_HEARD_MAX];
+    int n, valid, all;
+    uint32_t total, current;
+} shell_heard_t;
+
 /* A command whose sender's CommandResult reader this runtime's writer has not matched yet
  * (shell_req.c): discovery is not symmetric, and an answer written before that match reaches
  * nobody (the topic is volatile). Held until the match or `expire_s` (monotonic). */
@@ -146,12 +156,9 @@ typedef struct shell {
     int plist_dirty;                   /* the store changed: ProfileList is written again */
     shell_held_t held[SHELL_HELD_MAX]; /* in the order taken */
     int n_held;
-    /* The participants of the readers wr_result has matched, listed again when its matched
-     * counts change (heard_all: more than SHELL_HEARD_MAX, every sender counts as heard). */
-    dds_guid_t heard[SHELL_HEARD_MAX];
-    int n_heard, heard_valid, heard_all;
-    uint32_t heard_total;
-    uint32_t heard_current;
+    shell_heard_t heard;    /* by wr_result: commands are answered there */
+    shell_heard_t heard_ps; /* by wr_pstatus: uploads are answered there */
+    double upload_wait_s;   /* since when the oldest upload waits for heard_ps (0: none) */
     /* A replaced ProfileStatus writer, deleted once its readers acknowledged what it wrote or at
      * retire_until_s (so that the request thread never waits for it). */
     dds_entity_t wr_pstatus_old;
@@ -219,6 +226,11 @@ void shell_req_publish_list(shell_t *sh);
  * ones that can be heard now or waited SHELL_HOLD_S. Request thread. */
 void shell_req_command(shell_t *sh, const press_PressCommand *pc, dds_instance_handle_t writer);
 void shell_req_release(shell_t *sh);
+/* The oldest upload in rd_upload (its writer: publication_handle) may be taken now: its
+ * sender's participant has a ProfileStatus reader that wr_pstatus matched, the sender is gone,
+ * or it waited SHELL_HOLD_S. Else it stays in the reader (1 when it may be taken). */
+int shell_req_upload_heard(shell_t *sh, dds_instance_handle_t writer, const char *client_id,
+                           uint32_t seq);
 /* $PRESS_TRACE_REQUESTS: "press-trace runtime WHAT CLIENT SEQ T" on stderr, T the monotonic
  * clock in seconds (the client's trace uses the same clock): take, hold, serve, result. */
 void shell_req_trace(const shell_t *sh, const char *what, const char *client_id, uint32_t seq);

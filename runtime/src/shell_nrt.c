@@ -791,8 +791,18 @@ void shell_nrt_requests(shell_t *sh)
 
     void *buf[1] = {NULL};
     /* Not while a replaced ProfileStatus writer retires (shell_req.c status_writer_renew). */
-    while (sh->wr_pstatus_old == 0 && dds_take(sh->rd_upload, buf, &si, 1, 1) > 0) {
+    while (sh->wr_pstatus_old == 0 && dds_read(sh->rd_upload, buf, &si, 1, 1) > 0) {
+        /* The oldest upload is taken (from its instance) once its sender can hear the answer
+         * (shell_req_upload_heard); until then it stays in the reader, and so do the later. */
         const press_ProfileUpload *u = buf[0];
+        int go = !si.valid_data ||
+                 shell_req_upload_heard(sh, si.publication_handle, u->client_id, u->seq);
+        dds_instance_handle_t inst = si.instance_handle;
+        dds_return_loan(sh->rd_upload, buf, 1);
+        buf[0] = NULL;
+        if (!go || dds_take_instance(sh->rd_upload, buf, &si, 1, 1, inst) <= 0)
+            break;
+        u = buf[0];
         if (si.valid_data && strcmp(u->press_id, sh->o.press) == 0)
             on_upload(sh, u);
         dds_return_loan(sh->rd_upload, buf, 1);

@@ -251,40 +251,43 @@ static int guid_eq(const dds_guid_t *a, const dds_guid_t *b)
     return memcmp(a->v, b->v, sizeof a->v) == 0;
 }
 
-/* Lists the participants of wr_result's matched readers again when its matched counts
- * changed since the last listing. */
-static void heard_refresh(shell_t *sh)
+/* Lists the participants of wr's matched readers again when its matched counts changed since
+ * the last listing, or wr is another writer than the one listed. */
+static void heard_refresh(shell_heard_t *hd, dds_entity_t wr)
 {
     dds_publication_matched_status_t st;
-    if (dds_get_publication_matched_status(sh->wr_result, &st) != DDS_RETCODE_OK)
+    if (hd->wr != wr) {
+        hd->wr = wr;
+        hd->valid = 0;
+    }
+    if (dds_get_publication_matched_status(wr, &st) != DDS_RETCODE_OK)
         return;
-    if (sh->heard_valid && st.total_count == sh->heard_total &&
-        st.current_count == sh->heard_current)
+    if (hd->valid && st.total_count == hd->total && st.current_count == hd->current)
         return;
     dds_instance_handle_t h[SHELL_HEARD_MAX];
-    dds_return_t n = dds_get_matched_subscriptions(sh->wr_result, h, SHELL_HEARD_MAX);
+    dds_return_t n = dds_get_matched_subscriptions(wr, h, SHELL_HEARD_MAX);
     if (n < 0)
         return;
-    sh->heard_all = n > SHELL_HEARD_MAX;
-    sh->n_heard = 0;
+    hd->all = n > SHELL_HEARD_MAX;
+    hd->n = 0;
     for (int i = 0; i < n && i < SHELL_HEARD_MAX; i++) {
-        dds_builtintopic_endpoint_t *ep = dds_get_matched_subscription_data(sh->wr_result, h[i]);
+        dds_builtintopic_endpoint_t *ep = dds_get_matched_subscription_data(wr, h[i]);
         if (ep == NULL)
             continue;
-        sh->heard[sh->n_heard++] = ep->participant_key;
+        hd->pp[hd->n++] = ep->participant_key;
         dds_builtintopic_free_endpoint(ep);
     }
-    sh->heard_total = st.total_count;
-    sh->heard_current = st.current_count;
-    sh->heard_valid = 1;
+    hd->total = st.total_count;
+    hd->current = st.current_count;
+    hd->valid = 1;
 }
 
-static int heard_by(const shell_t *sh, const dds_guid_t *pp)
+static int heard_by(const shell_heard_t *hd, const dds_guid_t *pp)
 {
-    if (sh->heard_all)
+    if (hd->all)
         return 1;
-    for (int i = 0; i < sh->n_heard; i++)
-        if (guid_eq(&sh->heard[i], pp))
+    for (int i = 0; i < hd->n; i++)
+        if (guid_eq(&hd->pp[i], pp))
             return 1;
     return 0;
 }
@@ -307,8 +310,8 @@ void shell_req_command(shell_t *sh, const press_PressCommand *pc, dds_instance_h
     }
     dds_guid_t from = ep->participant_key;
     dds_builtintopic_free_endpoint(ep);
-    heard_refresh(sh);
-    if ((heard_by(sh, &from) && !held_from(sh, &from)) || sh->n_held == SHELL_HELD_MAX) {
+    heard_refresh(&sh->heard, sh->wr_result);
+    if ((heard_by(&sh->heard, &from) && !held_from(sh, &from)) || sh->n_held == SHELL_HELD_MAX) {
         shell_nrt_command(sh, pc); /* nearly always; or a flood that fills the queue */
         return;
     }
@@ -323,12 +326,12 @@ void shell_req_release(shell_t *sh)
 {
     if (sh->n_held == 0)
         return;
-    heard_refresh(sh);
+    heard_refresh(&sh->heard, sh->wr_result);
     double t = now_s();
     int k = 0;
     for (int i = 0; i < sh->n_held; i++) {
         shell_held_t *h = &sh->held[i];
-        int heard = heard_by(sh, &h->from);
+        int heard = heard_by(&sh->heard, &h->from);
         if (!heard && h->expire_s > t) {
             sh->held[k++] = *h;
             continue;
@@ -343,6 +346,42 @@ void shell_req_release(shell_t *sh)
         shell_nrt_command(sh, &h->pc);
     }
     sh->n_held = k;
+}
+
+/* Uploads are answered on ProfileStatus (transient-local, the last status per profile name):
+ * a status written before wr_pstatus matched the sender's reader reaches it only as the
+ * instance's last value when the match comes, and by then another client's upload of the same
+ * name may have replaced it: the sender waits its whole timeout (1 in 500 fresh pressctl
+ * uploads from two clients uploading the same two names, lockstep stroking). So an upload
+ * stays in its reader, in order, until the sender can hear its status, as commands do. */
+int shell_req_upload_heard(shell_t *sh, dds_instance_handle_t writer, const char *client_id,
+                           uint32_t seq)
+{
+    dds_builtintopic_endpoint_t *ep = dds_get_matched_publication_data(sh->rd_upload, writer);
+    if (ep == NULL) {
+        sh->upload_wait_s = 0.0; /* the sender is gone already: nobody to hear it */
+        return 1;
+    }
+    dds_guid_t from = ep->participant_key;
+    dds_builtintopic_free_endpoint(ep);
+    heard_refresh(&sh->heard_ps, sh->wr_pstatus);
+    int heard = heard_by(&sh->heard_ps, &from);
+    double t = now_s();
+    if (!heard && sh->upload_wait_s == 0.0) {
+        sh->upload_wait_s = t;
+        shell_req_trace(sh, "upload-hold", client_id, seq);
+    }
+    if (!heard && t - sh->upload_wait_s < SHELL_HOLD_S)
+        return 0;
+    if (sh->upload_wait_s != 0.0)
+        shell_req_trace(sh, heard ? "upload-heard" : "upload-unheard", client_id, seq);
+    if (!heard && !sh->o.quiet)
+        fprintf(stderr,
+                "press-runtime: upload seq %u from %.32s served after %.1f s without a "
+                "ProfileStatus reader of its sender matched: its answer may be lost\n",
+                (unsigned)seq, client_id, SHELL_HOLD_S);
+    sh->upload_wait_s = 0.0;
+    return 1;
 }
 
 /* Normal priority and, when the cycle is pinned (--cpu), every other CPU the process may use. */
@@ -387,7 +426,7 @@ static void *req_main(void *arg)
         if (sh->req_busy) {
             struct timespec ms = {0, 5000000L}; /* a flood: 16 commands per 5 ms at most */
             nanosleep(&ms, NULL);
-        } else if (sh->wr_pstatus_old != 0) {
+        } else if (sh->wr_pstatus_old != 0 || sh->upload_wait_s != 0.0) {
             /* Uploads wait in their reader (its data keeps the waitset triggered) */
             struct timespec ms = {0, 1000000L};
             nanosleep(&ms, NULL);
