@@ -790,9 +790,20 @@ void shell_nrt_requests(shell_t *sh)
     shell_req_release(sh);
 
     void *buf[1] = {NULL};
+    /* The oldest upload is taken (from its instance) once its sender can hear the answer
+     * (shell_req_upload_heard) and the ProfileStatus writer may answer it now
+     * (shell_req_upload_may); until then it stays in the reader, and so do the later. */
     while ((sh->uploads_held = !shell_req_upload_may(sh)) == 0 &&
-           dds_take(sh->rd_upload, buf, &si, 1, 1) > 0) {
+           dds_read(sh->rd_upload, buf, &si, 1, 1) > 0) {
         const press_ProfileUpload *u = buf[0];
+        int go = !si.valid_data ||
+                 shell_req_upload_heard(sh, si.publication_handle, u->client_id, u->seq);
+        dds_instance_handle_t inst = si.instance_handle;
+        dds_return_loan(sh->rd_upload, buf, 1);
+        buf[0] = NULL;
+        if (!go || dds_take_instance(sh->rd_upload, buf, &si, 1, 1, inst) <= 0)
+            break;
+        u = buf[0];
         if (si.valid_data && strcmp(u->press_id, sh->o.press) == 0)
             on_upload(sh, u);
         dds_return_loan(sh->rd_upload, buf, 1);
