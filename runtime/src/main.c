@@ -303,12 +303,13 @@ static int open_dds(shell_t *sh)
 {
     int domain = pdds_domain_from_env(sh->o.domain);
     /* Realtime mode: DDS's receive thread at SCHED_FIFO just below the cycle (and the plant's),
-     * so that the drive's answers are delivered within the period under normal-priority load. */
-    /* Lockstep paced to real time (--lockstep-max-speed, what press-cell --live runs on a kernel
-     * without PREEMPT_RT) too: commands and uploads come in on that thread, and paced it is busy
-     * at most a few per cent; flat-out lockstep keeps it at normal priority (the exchange runs on
-     * it as fast as the plant answers and would take a CPU from everything else). */
-    int rt_recv = !sh->lockstep || sh->o.lockstep_max_speed > 0.0;
+     * so that the drive's answers are delivered within the period under normal-priority load.
+     * Lockstep paced to real time or slower (--lockstep-max-speed <= 1, what press-cell --live
+     * runs on a kernel without PREEMPT_RT) too: commands and uploads come in on that thread, and
+     * paced it is busy a few per cent; faster lockstep keeps it at normal priority (the exchange
+     * runs on it as fast as the plant answers and would take a CPU from everything else). */
+    double x = sh->o.lockstep_max_speed;
+    int rt_recv = !sh->lockstep || (x > 0.0 && x <= 1.0);
     sh->pp = rt_recv ? pdds_participant_rt(domain, sh->o.prio - 2) : pdds_participant(domain);
     if (sh->pp < 0) {
         fprintf(stderr, "press-runtime: participant on domain %d: %s\n", domain,

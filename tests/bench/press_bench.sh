@@ -259,6 +259,25 @@ ddsperf_run() { # name domain seconds
     ddsperf_json "$RAW/$1.ping.log" >"$RAW/$1.json"
 }
 
+# press-trace lines of the runtime's log and of bench_answer's stderr -> per hop p50/p99/max (ms)
+# of its commands and uploads: to_runtime (write -> taken), runtime (taken -> answer written),
+# to_client (answer written -> at the client). One monotonic clock for every process.
+answer_hops() { # runtime.log client.err
+    cat "$1" "$2" | awk '$1 == "press-trace" && $4 == "bench-answer" { print $5, $2 ":" $3, $6 }' |
+        jq -Rs 'split("\n") | map(select(length > 0) | split(" ")) | group_by(.[0])
+            | map(map({(.[1]): (.[2] | tonumber)}) | add) as $s
+            | def q(v): (v | sort) as $v | ($v | length) as $n
+                | if $n == 0 then null else {n: $n, p50_ms: ($v[$n / 2 | floor] * 1000 | round / 1000),
+                    p99_ms: ($v[[($n * 99 / 100 | floor), $n - 1] | min] * 1000 | round / 1000),
+                    max_ms: ($v[$n - 1] * 1000 | round / 1000)} end;
+              def hops(k): [$s[] | select(.["client:\(k)-write"] and .["runtime:\(k)-take"]
+                    and .["runtime:\(k)-result"] and .["client:\(k)-answer"])] as $a
+                | {to_runtime: q($a | map((.["runtime:\(k)-take"] - .["client:\(k)-write"]) * 1000)),
+                   runtime: q($a | map((.["runtime:\(k)-result"] - .["runtime:\(k)-take"]) * 1000)),
+                   to_client: q($a | map((.["client:\(k)-answer"] - .["runtime:\(k)-result"]) * 1000))};
+              {command: hops("command"), upload: hops("upload")}'
+}
+
 T_START=$SECONDS
 if [ $REPORT_ONLY = 1 ] && [ -f "$RAW/settings.sh" ]; then
     . "$RAW/settings.sh" # the windows the raw outputs were taken with
@@ -462,10 +481,17 @@ done
 
 # ---- 9: answer latency with 0 and 10 PressState subscribers, one session per mode (issue 19) ---
 # Lockstep (raw/answer0.json, answer10.json) and realtime (raw/answer_rt0.json, answer_rt10.json).
+# The press as operators run it: lockstep paced to real time with press-cell --live's settings
+# (its mode on a kernel without PREEMPT_RT; flat-out lockstep keeps both cores busy with the
+# exchange, and every process, the client too, waits for a CPU), and realtime. The runtime and
+# bench_answer trace every request (PRESS_TRACE_REQUESTS): raw/answer*.hops.json split each
+# answer into its hops (write -> taken by the runtime -> answered by it -> answer at the client).
+export PRESS_TRACE_REQUESTS=1
 for mode in lockstep realtime; do
     sfx=; [ $mode = realtime ] && sfx=_rt
-    log "answers: press-runtime $mode, stroking; bench_answer with 0, then 10 bench_sub processes"
-    session_start ans$sfx "$D_EXCH" $mode
+    paced=(); [ $mode = lockstep ] && paced=(--lockstep-max-speed 1 --lockstep-resend-ms 100 --lockstep-timeout-ms 5000)
+    log "answers: press-runtime $mode${paced:+ paced to real time}, stroking; bench_answer with 0, then 10 bench_sub processes"
+    session_start ans$sfx "$D_EXCH" $mode "${paced[@]}"
     ensure_stroking ans$sfx "$D_EXCH" 30 || log "ans$sfx: not stroking"
     "$BIN/bench_answer" --domain "$D_EXCH" --press $PRESS --count $ANS_N >"$RAW/answer${sfx}0.json" \
         2>"$RAW/answer${sfx}0.err" || echo '{}' >"$RAW/answer${sfx}0.json"
@@ -480,7 +506,12 @@ for mode in lockstep realtime; do
         2>"$RAW/answer${sfx}10.err" || echo '{}' >"$RAW/answer${sfx}10.json"
     for p in "${lp[@]}"; do stop_pid "$p"; done
     session_stop ans$sfx "$D_EXCH"
+    for n in 0 10; do
+        answer_hops "$RAW/ans$sfx.runtime.log" "$RAW/answer${sfx}$n.err" >"$RAW/answer${sfx}$n.hops.json" ||
+            echo '{}' >"$RAW/answer${sfx}$n.hops.json"
+    done
 done
+unset PRESS_TRACE_REQUESTS
 
 }
 [ $REPORT_ONLY = 1 ] || measure
@@ -543,16 +574,20 @@ jq -r -f "$SRC/tests/bench/table.jq" "$OUT/results.json" | tee "$OUT/table.md"
 # Item 9 (issue 19), beside the table: answer latency with 10 PressState subscribers over none,
 # lockstep (the top level, as before) and realtime ("realtime").
 jq -n --argjson a "$(jf "$RAW/answer0.json")" --argjson b "$(jf "$RAW/answer10.json")" \
-    --argjson ra "$(jf "$RAW/answer_rt0.json")" --argjson rb "$(jf "$RAW/answer_rt10.json")" '
+    --argjson ra "$(jf "$RAW/answer_rt0.json")" --argjson rb "$(jf "$RAW/answer_rt10.json")" \
+    --argjson ha "$(jf "$RAW/answer0.hops.json")" --argjson hb "$(jf "$RAW/answer10.hops.json")" \
+    --argjson hra "$(jf "$RAW/answer_rt0.hops.json")" --argjson hrb "$(jf "$RAW/answer_rt10.hops.json")" '
     def r(x; y): if (x // 0) > 0 and y != null then (y / x * 100 | round / 100) else null end;
-    def cmp(a; b): {none: a, ten_subscribers: b, target: "ratio <= 2, every answer <= 50 ms",
+    def cmp(a; b; ha; hb): {none: a, ten_subscribers: b, target: "ratio <= 2, every answer <= 50 ms",
      command_p50_ratio: r(a.command.p50_ms; b.command.p50_ms),
      command_p99_ratio: r(a.command.p99_ms; b.command.p99_ms),
      upload_p50_ratio: r(a.upload.p50_ms; b.upload.p50_ms),
-     upload_p99_ratio: r(a.upload.p99_ms; b.upload.p99_ms)};
-    cmp($a; $b) + {realtime: cmp($ra; $rb)}' >"$OUT/answer.json" 2>/dev/null &&
+     upload_p99_ratio: r(a.upload.p99_ms; b.upload.p99_ms),
+     hops: {none: ha, ten_subscribers: hb}};
+    cmp($a; $b; $ha; $hb) + {mode: "lockstep paced to real time", realtime: (cmp($ra; $rb; $hra; $hrb) + {mode: "realtime"})}' >"$OUT/answer.json" 2>/dev/null &&
     jq -r 'def line(m; x): "| answers (measured, \(m), stroking) | command p50/p99/max \(x.none.command.p50_ms)/\(x.none.command.p99_ms)/\(x.none.command.max_ms) ms -> \(x.ten_subscribers.command.p50_ms)/\(x.ten_subscribers.command.p99_ms)/\(x.ten_subscribers.command.max_ms) ms with 10 PressState subscribers (ratio \(x.command_p50_ratio)/\(x.command_p99_ratio)); upload p50/p99/max \(x.none.upload.p50_ms)/\(x.none.upload.p99_ms)/\(x.none.upload.max_ms) -> \(x.ten_subscribers.upload.p50_ms)/\(x.ten_subscribers.upload.p99_ms)/\(x.ten_subscribers.upload.max_ms) ms (ratio \(x.upload_p50_ratio)/\(x.upload_p99_ratio)); unanswered \(x.none.unanswered)/\(x.ten_subscribers.unanswered); target ratio <= 2, max <= 50 ms |";
-        line("lockstep"; .), line("realtime"; .realtime)' \
+        def hop(m; x): "| answer hops, max (measured, \(m), 0 -> 10 subscribers) | command: to the runtime \(x.hops.none.command.to_runtime.max_ms) -> \(x.hops.ten_subscribers.command.to_runtime.max_ms), in the runtime \(x.hops.none.command.runtime.max_ms) -> \(x.hops.ten_subscribers.command.runtime.max_ms), to the client \(x.hops.none.command.to_client.max_ms) -> \(x.hops.ten_subscribers.command.to_client.max_ms) ms; upload: \(x.hops.none.upload.to_runtime.max_ms) -> \(x.hops.ten_subscribers.upload.to_runtime.max_ms), \(x.hops.none.upload.runtime.max_ms) -> \(x.hops.ten_subscribers.upload.runtime.max_ms), \(x.hops.none.upload.to_client.max_ms) -> \(x.hops.ten_subscribers.upload.to_client.max_ms) ms |";
+        line("lockstep paced to real time"; .), hop("lockstep paced"; .), line("realtime"; .realtime), hop("realtime"; .realtime)' \
         "$OUT/answer.json" | tee -a "$OUT/table.md"
 log "results: $OUT/results.json (raw outputs in $RAW); $((SECONDS - T_START)) s"
 exit 0
