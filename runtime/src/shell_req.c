@@ -11,15 +11,18 @@
  *
  * Its priority: SCHED_FIFO at --request-prio (default --prio minus 3; 0: normal priority), so
  * that processes at normal priority (state readers, the bridge, anything else on the machine)
- * do not delay an answer: measured with bench_answer and 10 PressState readers at a load of
- * 7-12, the request thread's part of a command (taken to answered) went from up to 27-46 ms at
- * normal priority to at most 8.5 ms. Why it cannot disturb the cycle: it is below the cycle's
- * SCHED_FIFO priority (--prio) and below DDS's receive thread (--prio minus 2, which delivers
- * the drive's answers), so neither ever waits for it; with --cpu it is not even on the cycle's
- * CPU. It shares nothing with the cycle but the lock-free rings (rt.h) and never waits for the
- * cycle. What it can delay are threads at normal priority (the main thread's PressState, whose
- * records wait in the 8192-deep ring); so a pass that used more than REQ_FIFO_SLICE_S of CPU
- * (large uploads back to back) is followed by as long a rest, and a flood of commands by 5 ms.
+ * do not delay an answer: measured with bench_answer and 0 or 10 PressState readers, the
+ * request thread's part of a command (taken to answered) was up to 36-81 ms at normal priority
+ * (load 5-6) and is at most 8.5 ms at SCHED_FIFO (load 8-12). Why it cannot disturb the cycle: it
+ * is below the cycle's SCHED_FIFO priority (--prio) and below DDS's receive thread (--prio minus 2,
+ * which delivers the drive's answers), so neither ever waits for it; with --cpu it is not even on
+ * the cycle's CPU. (In lockstep faster than real time DDS's receive thread, which then runs the
+ * exchange, stays at normal priority: there the exchange, which has no deadline, waits for the
+ * request thread's short passes.) It shares nothing with the cycle but the lock-free rings (rt.h)
+ * and never waits for the cycle. What it can delay are threads at normal priority (the main
+ * thread's PressState, whose records wait in the 8192-deep ring); so a pass that used more than
+ * REQ_FIFO_SLICE_S of CPU (large uploads back to back) is followed by as long a rest, and a flood
+ * of commands by 5 ms.
  *
  * It is the only producer of the core's command and profile rings and the only consumer of its
  * event ring once started (before, and after shell_req_stop, the main thread). */
@@ -35,7 +38,7 @@
 #include "shell__internal.h"
 
 #define REQ_EVENT_POLL_MS   2 /* the longest a command's result waits in the core's event ring */
-#define REQ_FIFO_SLICE_S    0.002 /* at SCHED_FIFO, a pass longer than this is followed by a rest */
+#define REQ_FIFO_SLICE_S    0.002 /* at SCHED_FIFO, a pass using more CPU is followed by a rest */
 #define REQ_FIFO_REST_MAX_S 0.020
 
 static double now_s(void)
@@ -98,8 +101,8 @@ static void status_forget(shell_t *sh, const char *name)
  * next renewal comes only then: never more than one old writer). Measured with
  * test_contract_lifecycle's 5000 rejected uploads, 8 in flight: letting the new writer dispose
  * too while the old one lived (up to 64, 96, 128 instances) grew the runtime's RSS by 2.2-2.5
- * MB (limit 2); this rule 1.77-2.04 MB, as before the reaper (1.83-1.99 MB, same machine and
- * hour); keeping several old writers alive 3.0-3.4 MB. */
+ * MB (limit 2); this rule 1.57-1.80 MB (8 runs; main's build 1.65-1.82 MB, same hour); keeping
+ * several old writers alive 3.0-3.4 MB. */
 #define RETIRE_S         1.0
 #define REAP_STACK_BYTES (256u * 1024u)
 
