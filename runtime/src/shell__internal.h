@@ -232,7 +232,8 @@ void shell_req_release(shell_t *sh);
 int shell_req_upload_heard(shell_t *sh, dds_instance_handle_t writer, const char *client_id,
                            uint32_t seq);
 /* $PRESS_TRACE_REQUESTS: "press-trace runtime WHAT CLIENT SEQ T" on stderr, T the monotonic
- * clock in seconds (the client's trace uses the same clock): take, hold, serve, result. */
+ * clock in seconds (the client's trace uses the same clock): take, hold, serve, result; for an
+ * accepted upload also profile-built and profile-stored (CLIENT the profile's name, SEQ 0). */
 void shell_req_trace(const shell_t *sh, const char *what, const char *client_id, uint32_t seq);
 /* shell_nrt.c: judges and answers one command (or posts it to the core). */
 void shell_nrt_command(shell_t *sh, const press_PressCommand *pc);

@@ -282,6 +282,7 @@ static int accept_profile(shell_t *sh, const char *name, const char *text, size_
     cam_table_t cam;
     memset(fig, 0, sizeof *fig);
     int n = build(sh, text, len, source, name, &cam, fig, d);
+    shell_req_trace(sh, "profile-built", name, 0); /* where an accepted upload's time goes */
     if (n != 0)
         return n;
     char path[1100];
@@ -297,6 +298,7 @@ static int accept_profile(shell_t *sh, const char *name, const char *text, size_
         cam_fini(&cam);
         return 1;
     }
+    shell_req_trace(sh, "profile-stored", name, 0); /* written and fsync'ed */
     pthread_mutex_lock(&sh->mu);
     add_profile(sh, name, fig);
     pthread_mutex_unlock(&sh->mu);
