@@ -28,9 +28,10 @@ typedef struct shell_opts {
     const char *config, *press, *mode, *state_dir, *record, *profile;
     const char *wait; /* lockstep: "listener" (default) or "waitset" */
     int domain;
-    long period_us; /* 0: the config's */
-    int cpu;        /* -1: no affinity */
-    int prio;       /* SCHED_FIFO priority */
+    long period_us;   /* 0: the config's */
+    int cpu;          /* -1: no affinity */
+    int prio;         /* SCHED_FIFO priority */
+    int request_prio; /* the request thread's SCHED_FIFO priority, 0: normal (shell_req.c) */
     long lockstep_timeout_ms;
     long lockstep_resend_ms;   /* lockstep: an unanswered frame sent again after this (0: never) */
     double lockstep_max_speed; /* lockstep: at most this many times real time (0: unlimited) */
@@ -139,7 +140,7 @@ typedef struct shell {
     dds_entity_t wr_plist, wr_contract;
 
     /* The request thread (shell_req.c): commands, uploads, the core's events and the profile
-     * store's lifecycle, on a thread of its own at normal priority off the cycle's CPU, so that
+     * store's lifecycle, on a thread of its own (SCHED_FIFO below the cycle, off its CPU), so that
      * neither the cycle nor the PressState stream (main thread) delays an answer. mu guards what
      * it changes and the main thread reads for RuntimeStatus: profiles, n_profiles, active,
      * queued, active_spm, active_alarms. */
@@ -159,11 +160,18 @@ typedef struct shell {
     shell_heard_t heard;    /* by wr_result: commands are answered there */
     shell_heard_t heard_ps; /* by wr_pstatus: uploads are answered there */
     double upload_wait_s;   /* since when the oldest upload waits for heard_ps (0: none) */
-    /* A replaced ProfileStatus writer, deleted once its readers acknowledged what it wrote or at
-     * retire_until_s (so that the request thread never waits for it). */
+    /* A replaced ProfileStatus writer and the thread that deletes it once its readers
+     * acknowledged what it wrote (shell_req.c, the reaper): so that neither the request thread
+     * nor an upload waits for it. At most one at a time: the request thread hands one over only
+     * when wr_pstatus_old is 0, the reaper sets it back to 0 once deleted (both under reap_mu). */
     dds_entity_t wr_pstatus_old;
-    double retire_until_s;
-    int trace_req; /* $PRESS_TRACE_REQUESTS set: shell_req_trace lines on stderr */
+    pthread_t reap_thread;
+    pthread_mutex_t reap_mu;
+    pthread_cond_t reap_cv;
+    int reap_started, reap_stop;
+    int req_fifo;     /* the request thread runs SCHED_FIFO at o.request_prio */
+    int uploads_held; /* the last pass left uploads in their reader (shell_req_upload_may) */
+    int trace_req;    /* $PRESS_TRACE_REQUESTS set: shell_req_trace lines on stderr */
 
     /* Non-realtime state. */
     char state_dir[1024];
@@ -221,6 +229,10 @@ void shell_req_status_written(shell_t *sh, const char *name, int accepted);
  * the reason (refusal or confirmation) in reason[n]. */
 int shell_req_delete(shell_t *sh, const char *name, char *reason, size_t n);
 void shell_req_publish_list(shell_t *sh);
+/* 1 when the next upload may be served now; 0 while the replaced ProfileStatus writer is still
+ * being deleted and the current one has disposed an instance already (see shell_req.c: the
+ * memory bound). Request thread. */
+int shell_req_upload_may(shell_t *sh);
 /* A command taken from PressCommand (writer: the sample's publication_handle): served at once
  * when its sender can hear the answer, else held (see shell_held_t); release serves the held
  * ones that can be heard now or waited SHELL_HOLD_S. Request thread. */

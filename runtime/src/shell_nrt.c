@@ -792,10 +792,11 @@ void shell_nrt_requests(shell_t *sh)
     shell_req_release(sh);
 
     void *buf[1] = {NULL};
-    /* Not while a replaced ProfileStatus writer retires (shell_req.c status_writer_renew). */
-    while (sh->wr_pstatus_old == 0 && dds_read(sh->rd_upload, buf, &si, 1, 1) > 0) {
-        /* The oldest upload is taken (from its instance) once its sender can hear the answer
-         * (shell_req_upload_heard); until then it stays in the reader, and so do the later. */
+    /* The oldest upload is taken (from its instance) once its sender can hear the answer
+     * (shell_req_upload_heard) and the ProfileStatus writer may answer it now
+     * (shell_req_upload_may); until then it stays in the reader, and so do the later. */
+    while ((sh->uploads_held = !shell_req_upload_may(sh)) == 0 &&
+           dds_read(sh->rd_upload, buf, &si, 1, 1) > 0) {
         const press_ProfileUpload *u = buf[0];
         int go = !si.valid_data ||
                  shell_req_upload_heard(sh, si.publication_handle, u->client_id, u->seq);

@@ -6,10 +6,26 @@
  * the cycle runs as fast as the plant answers, so with subscribers it can spend all its time in
  * dds_write; an answer served from that loop waited seconds. This thread waits on a waitset
  * (commands and uploads wake it at once; the core's event ring is looked at every
- * REQ_EVENT_POLL_MS), runs at normal priority (SCHED_OTHER, never the cycle's SCHED_FIFO) and,
- * with --cpu, off the cycle's CPU. It is non-realtime code: it allocates, locks sh->mu and does
- * file I/O. It is the only producer of the core's command and profile rings and the only
- * consumer of its event ring once started (before, and after shell_req_stop, the main thread). */
+ * REQ_EVENT_POLL_MS) and, with --cpu, runs off the cycle's CPU. It is non-realtime code: it
+ * allocates, locks sh->mu and does file I/O.
+ *
+ * Its priority: SCHED_FIFO at --request-prio (default --prio minus 3; 0: normal priority), so
+ * that processes at normal priority (state readers, the bridge, anything else on the machine)
+ * do not delay an answer: measured with bench_answer and 0 or 10 PressState readers, the
+ * request thread's part of a command (taken to answered) was up to 36-81 ms at normal priority
+ * (load 5-6) and is at most 8.5 ms at SCHED_FIFO (load 8-12). Why it cannot disturb the cycle: it
+ * is below the cycle's SCHED_FIFO priority (--prio) and below DDS's receive thread (--prio minus 2,
+ * which delivers the drive's answers), so neither ever waits for it; with --cpu it is not even on
+ * the cycle's CPU. (In lockstep faster than real time DDS's receive thread, which then runs the
+ * exchange, stays at normal priority: there the exchange, which has no deadline, waits for the
+ * request thread's short passes.) It shares nothing with the cycle but the lock-free rings (rt.h)
+ * and never waits for the cycle. What it can delay are threads at normal priority (the main
+ * thread's PressState, whose records wait in the 8192-deep ring); so a pass that used more than
+ * REQ_FIFO_SLICE_S of CPU (large uploads back to back) is followed by as long a rest, and a flood
+ * of commands by 5 ms.
+ *
+ * It is the only producer of the core's command and profile rings and the only consumer of its
+ * event ring once started (before, and after shell_req_stop, the main thread). */
 #include <errno.h>
 #include <math.h>
 #include <sched.h>
@@ -21,12 +37,22 @@
 
 #include "shell__internal.h"
 
-#define REQ_EVENT_POLL_MS 2 /* the longest a command's result waits in the core's event ring */
+#define REQ_EVENT_POLL_MS   2 /* the longest a command's result waits in the core's event ring */
+#define REQ_FIFO_SLICE_S    0.002 /* at SCHED_FIFO, a pass using more CPU is followed by a rest */
+#define REQ_FIFO_REST_MAX_S 0.020
 
 static double now_s(void)
 {
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* The CPU time this thread used (not the time it waited for the CPU). */
+static double thread_cpu_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
@@ -56,28 +82,68 @@ static void status_forget(shell_t *sh, const char *name)
  * (measured: 5000 distinct rejected names grew the runtime by 5-7 MB even so). Only deleting the
  * writer frees that; so after SHELL_RENEW_AFTER disposals a new ProfileStatus writer takes over:
  * it writes the accepted status of every stored profile again (client_id "press-runtime", seq
- * 0, their figures), the old one is deleted once its readers acknowledged what it wrote (or, if
- * they never do, RETIRE_S later), and the rejected statuses it still kept go with it (early,
- * before their retention window ends). Measured: the acknowledgements take 80-250 ms. Until then
- * uploads wait in their reader (shell_nrt_requests); commands do not: waiting here (as this did,
- * up to 500 ms) held every command behind it (the 110-250 ms command outliers of bench_answer,
- * which uploads a rejected profile under a new name between its commands). The uploads must
- * wait: a dds_delete of a writer whose samples are not yet acknowledged blocks (Cyclone 0.10.2
- * lingers until they are), and keeping several replaced writers alive while uploads go on grew
- * the runtime's memory over test_contract_lifecycle's 5000 rejected uploads by 3.0-3.4 MB
- * (limit 2; with the wait 1.73-1.96 MB). */
-#define RETIRE_S 1.0
+ * 0, their figures), and the old one goes to the reaper thread, which deletes it once its
+ * readers acknowledged what it wrote (or, if they never do, RETIRE_S later); the rejected
+ * statuses it still kept go with it (early, before their retention window ends). Measured: the
+ * acknowledgements take 80-250 ms (the readers answer the writer's next heartbeat).
+ *
+ * Why a thread of its own for that: a dds_delete of a writer whose samples are not yet
+ * acknowledged blocks (Cyclone 0.10.2 lingers until they are), and the old writer must live
+ * until then, or the answer it wrote last could be lost. Before, the request thread kept the old
+ * writer and held the uploads in their reader until it was acknowledged: every upload that came
+ * in those 80-250 ms waited for it (bench_answer's upload p99 of 100-175 ms: it uploads a
+ * rejected profile under a new name between its commands, a renewal every 64). Now the new
+ * writer serves uploads at once, as long as it has disposed nothing: after a renewal the list
+ * of kept rejected statuses is empty, so the first SHELL_REJECTED_KEPT (32) rejected uploads and
+ * every accepted one dispose nothing, and that covers the retirement of the old writer at any
+ * rate of uploads one at a time. Only a flood waits: an upload that would dispose on the new
+ * writer while the old one lives waits in its reader until the old one is deleted (and the
+ * next renewal comes only then: never more than one old writer). Measured with
+ * test_contract_lifecycle's 5000 rejected uploads, 8 in flight: letting the new writer dispose
+ * too while the old one lived (up to 64, 96, 128 instances) grew the runtime's RSS by 2.2-2.5
+ * MB (limit 2); this rule 1.57-1.80 MB (8 runs; main's build 1.65-1.82 MB, same hour); keeping
+ * several old writers alive 3.0-3.4 MB. */
+#define RETIRE_S         1.0
+#define REAP_STACK_BYTES (256u * 1024u)
 
-static void status_writer_retire(shell_t *sh, int now)
+static void off_cycle_cpu(shell_t *sh, const char *what);
+
+/* The reaper: normal priority, off the cycle's CPU; it only waits and deletes. */
+static void *reap_main(void *arg)
 {
-    if (sh->wr_pstatus_old == 0)
-        return;
-    if (!now && now_s() < sh->retire_until_s &&
-        dds_wait_for_acks(sh->wr_pstatus_old, 0) != DDS_RETCODE_OK)
-        return;
-    shell_req_trace(sh, "status-writer-retire", "-", 0);
-    dds_delete(sh->wr_pstatus_old);
-    sh->wr_pstatus_old = 0;
+    shell_t *sh = arg;
+    off_cycle_cpu(sh, "press-runtime (status writer reaper)");
+    pthread_mutex_lock(&sh->reap_mu);
+    for (;;) {
+        while (sh->wr_pstatus_old == 0 && !sh->reap_stop)
+            pthread_cond_wait(&sh->reap_cv, &sh->reap_mu);
+        if (sh->wr_pstatus_old == 0)
+            break; /* stopped with nothing left to delete */
+        dds_entity_t old = sh->wr_pstatus_old;
+        pthread_mutex_unlock(&sh->reap_mu);
+        dds_return_t rc = dds_wait_for_acks(old, DDS_SECS(RETIRE_S));
+        shell_req_trace(sh, rc == DDS_RETCODE_OK ? "status-writer-retire" : "status-writer-drop",
+                        "-", 0);
+        dds_delete(old);
+        pthread_mutex_lock(&sh->reap_mu);
+        sh->wr_pstatus_old = 0;
+    }
+    pthread_mutex_unlock(&sh->reap_mu);
+    return NULL;
+}
+
+/* 1 while a replaced writer waits for the reaper. */
+static int status_writer_retiring(shell_t *sh)
+{
+    pthread_mutex_lock(&sh->reap_mu);
+    int r = sh->wr_pstatus_old != 0;
+    pthread_mutex_unlock(&sh->reap_mu);
+    return r;
+}
+
+int shell_req_upload_may(shell_t *sh)
+{
+    return sh->n_forgotten == 0 || !status_writer_retiring(sh);
 }
 
 static void status_writer_renew(shell_t *sh)
@@ -105,8 +171,10 @@ static void status_writer_renew(shell_t *sh)
         ps.figures.force_capacity_ratio = p->fig.force_capacity_ratio;
         dds_write(nw, &ps);
     }
+    pthread_mutex_lock(&sh->reap_mu);
     sh->wr_pstatus_old = sh->wr_pstatus;
-    sh->retire_until_s = now_s() + RETIRE_S;
+    pthread_cond_signal(&sh->reap_cv);
+    pthread_mutex_unlock(&sh->reap_mu);
     sh->wr_pstatus = nw;
     sh->n_rejected = 0;
     sh->n_forgotten = 0;
@@ -384,11 +452,10 @@ int shell_req_upload_heard(shell_t *sh, dds_instance_handle_t writer, const char
     return 1;
 }
 
-/* Normal priority and, when the cycle is pinned (--cpu), every other CPU the process may use. */
-static void req_placement(shell_t *sh)
+/* When the cycle is pinned (--cpu): the calling thread onto every other CPU the process may
+ * use. `what` names it in the warning of a failure. */
+static void off_cycle_cpu(shell_t *sh, const char *what)
 {
-    struct sched_param sp = {.sched_priority = 0};
-    pthread_setschedparam(pthread_self(), SCHED_OTHER, &sp);
     if (sh->o.cpu < 0)
         return;
     cpu_set_t set;
@@ -401,7 +468,26 @@ static void req_placement(shell_t *sh)
         CPU_SET((size_t)c, &all);
     CPU_CLR((size_t)sh->o.cpu, &all);
     if (CPU_COUNT(&all) > 0)
-        pdds_move_thread("press-runtime (requests)", &all);
+        pdds_move_thread(what, &all);
+}
+
+/* SCHED_FIFO at --request-prio (else, or where not permitted, normal priority) and off the
+ * cycle's CPU. */
+static void req_placement(shell_t *sh)
+{
+    struct sched_param sp = {.sched_priority = sh->o.request_prio};
+    sh->req_fifo =
+        sp.sched_priority > 0 && pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp) == 0;
+    if (!sh->req_fifo) {
+        if (sp.sched_priority > 0 && !sh->o.quiet)
+            fprintf(stderr,
+                    "press-runtime: warning: SCHED_FIFO priority %d for the request thread not "
+                    "permitted; normal priority\n",
+                    sp.sched_priority);
+        sp.sched_priority = 0;
+        pthread_setschedparam(pthread_self(), SCHED_OTHER, &sp);
+    }
+    off_cycle_cpu(sh, "press-runtime (requests)");
 }
 
 static void *req_main(void *arg)
@@ -414,22 +500,32 @@ static void *req_main(void *arg)
         dds_attach_t hit[4];
         dds_waitset_wait(sh->req_ws, hit, 4, DDS_MSECS(REQ_EVENT_POLL_MS));
         dds_take_guardcondition(sh->req_guard, &(bool){false});
+        double cpu0 = thread_cpu_s();
         shell_nrt_requests(sh);
         rejected_expire(sh);
-        status_writer_retire(sh, 0);
-        /* Not while the previous one retires (its handle would be lost): expiries and deletes
-         * may dispose more meanwhile, uploads do not. */
-        if (sh->n_forgotten >= SHELL_RENEW_AFTER && sh->wr_pstatus_old == 0)
+        /* Not while the previous one retires (one old writer at most): uploads, expiries and
+         * deletes go on disposing on the current one meanwhile. */
+        if (sh->n_forgotten >= SHELL_RENEW_AFTER && !status_writer_retiring(sh))
             status_writer_renew(sh);
         if (sh->plist_dirty)
             shell_req_publish_list(sh);
         if (sh->req_busy) {
             struct timespec ms = {0, 5000000L}; /* a flood: 16 commands per 5 ms at most */
             nanosleep(&ms, NULL);
-        } else if (sh->wr_pstatus_old != 0 || sh->upload_wait_s != 0.0) {
-            /* Uploads wait in their reader (its data keeps the waitset triggered) */
+        } else if (sh->uploads_held || sh->upload_wait_s != 0.0) {
+            /* Uploads wait in their reader (its data keeps the waitset triggered): for the
+             * reaper (a flood) or for their sender's reader to match. */
             struct timespec ms = {0, 1000000L};
             nanosleep(&ms, NULL);
+        } else if (sh->req_fifo && thread_cpu_s() - cpu0 > REQ_FIFO_SLICE_S) {
+            /* At SCHED_FIFO a pass that used much CPU (large uploads one after another) is
+             * followed by as long a rest, up to REQ_FIFO_REST_MAX_S: normal-priority threads of
+             * this CPU (the main thread's PressState) get at least half of it. CPU time, not
+             * wall time: a pass the cycle or DDS's receive thread preempted rests no longer. */
+            double rest = thread_cpu_s() - cpu0;
+            rest = rest < REQ_FIFO_REST_MAX_S ? rest : REQ_FIFO_REST_MAX_S;
+            struct timespec d = {0, (long)(rest * 1e9)};
+            nanosleep(&d, NULL);
         }
     }
     return NULL;
@@ -458,7 +554,22 @@ int shell_req_start(shell_t *sh)
     pthread_attr_setschedpolicy(&a, SCHED_OTHER);
     struct sched_param sp = {.sched_priority = 0};
     pthread_attr_setschedparam(&a, &sp);
-    int e = pthread_create(&sh->req_thread, &a, req_main, sh);
+    /* The reaper first, at start-up (a thread made later would map, and under mlockall lock,
+     * its stack in the middle of the run), with a small stack: it only waits and deletes. */
+    pthread_mutex_init(&sh->reap_mu, NULL);
+    pthread_cond_init(&sh->reap_cv, NULL);
+    pthread_attr_t ra;
+    pthread_attr_init(&ra);
+    pthread_attr_setinheritsched(&ra, PTHREAD_EXPLICIT_SCHED);
+    pthread_attr_setschedpolicy(&ra, SCHED_OTHER);
+    pthread_attr_setschedparam(&ra, &sp);
+    pthread_attr_setstacksize(&ra, REAP_STACK_BYTES);
+    int e = pthread_create(&sh->reap_thread, &ra, reap_main, sh);
+    pthread_attr_destroy(&ra);
+    if (e == 0) {
+        sh->reap_started = 1;
+        e = pthread_create(&sh->req_thread, &a, req_main, sh);
+    }
     pthread_attr_destroy(&a);
     if (e != 0) {
         fprintf(stderr, "press-runtime: request thread: %s\n", strerror(e));
@@ -470,11 +581,20 @@ int shell_req_start(shell_t *sh)
 
 void shell_req_stop(shell_t *sh)
 {
-    if (!sh->req_started)
+    if (sh->req_started) {
+        atomic_store(&sh->stop, 1);
+        dds_set_guardcondition(sh->req_guard, true);
+        pthread_join(sh->req_thread, NULL);
+        sh->req_started = 0;
+    }
+    if (!sh->reap_started)
         return;
-    atomic_store(&sh->stop, 1);
-    dds_set_guardcondition(sh->req_guard, true);
-    pthread_join(sh->req_thread, NULL);
-    sh->req_started = 0;
-    status_writer_retire(sh, 1);
+    /* The reaper deletes a writer it still has (waiting for its acknowledgements, up to
+     * RETIRE_S), then ends. */
+    pthread_mutex_lock(&sh->reap_mu);
+    sh->reap_stop = 1;
+    pthread_cond_signal(&sh->reap_cv);
+    pthread_mutex_unlock(&sh->reap_mu);
+    pthread_join(sh->reap_thread, NULL);
+    sh->reap_started = 0;
 }
