@@ -17,6 +17,7 @@
 #define SHELL_MAX_PROFILES        64
 #define SHELL_LOCKSTEP_TIMEOUT_MS 200
 #define SHELL_REJECTED_KEPT       32   /* rejected uploads' ProfileStatus kept at once */
+#define SHELL_REJECTED_ROOM       64   /* ... and at most while a ProfileStatus writer retires */
 #define SHELL_RETENTION_S         60.0 /* default --status-retention-s */
 #define SHELL_CMDS_PER_PASS       16   /* commands taken per request-thread pass */
 #define SHELL_RENEW_AFTER         64   /* disposed ProfileStatus instances before a new writer */
@@ -149,7 +150,7 @@ typedef struct shell {
     pthread_mutex_t mu;
     dds_entity_t req_ws, req_guard;
     atomic_int last_axis; /* sh->last.axis_state, for the request thread's refusals */
-    shell_rejected_t rejected[SHELL_REJECTED_KEPT];
+    shell_rejected_t rejected[SHELL_REJECTED_ROOM];
     int n_rejected;
     int n_forgotten; /* instances disposed on wr_pstatus since it was created */
     int req_busy;    /* the last pass took SHELL_CMDS_PER_PASS commands: more may wait */

@@ -93,15 +93,18 @@ static void status_forget(shell_t *sh, const char *name)
  * writer and held the uploads in their reader until it was acknowledged: every upload that came
  * in those 80-250 ms waited for it (bench_answer's upload p99 of 100-175 ms: it uploads a
  * rejected profile under a new name between its commands, a renewal every 64). Now the new
- * writer serves uploads at once, as long as it has disposed nothing: after a renewal the list
- * of kept rejected statuses is empty, so the first SHELL_REJECTED_KEPT (32) rejected uploads and
- * every accepted one dispose nothing, and that covers the retirement of the old writer at any
- * rate of uploads one at a time. Only a flood waits: an upload that would dispose on the new
- * writer while the old one lives waits in its reader until the old one is deleted (and the
- * next renewal comes only then: never more than one old writer). Measured with
+ * writer serves uploads at once and disposes nothing while the old one lives: a rejected
+ * upload's status is kept past SHELL_REJECTED_KEPT (up to SHELL_REJECTED_ROOM, 64) and the
+ * surplus is disposed once the old writer is gone (rejected_expire), so a late joiner sees at
+ * most 64 rejected statuses while a writer retires (at most RETIRE_S after a renewal), 32
+ * otherwise. Only a flood that fills that room waits in its reader for the reaper (and the next
+ * renewal comes only once the old writer is gone: never more than one old writer). The rule
+ * before this one (the new writer served uploads until it had disposed one instance, then they
+ * waited) still made one upload in 64 of bench_answer wait 27-67 ms. Measured with
  * test_contract_lifecycle's 5000 rejected uploads, 8 in flight: letting the new writer dispose
  * too while the old one lived (up to 64, 96, 128 instances) grew the runtime's RSS by 2.2-2.5
- * MB (limit 2); this rule 1.57-1.80 MB (8 runs; main's build 1.65-1.82 MB, same hour); keeping
+ * MB (limit 2); the rule before this one 1.57-2.08 MB (about 20 runs); this one 1.52-1.81 MB
+ * (6 runs); keeping
  * several old writers alive 3.0-3.4 MB. */
 #define RETIRE_S         1.0
 #define REAP_STACK_BYTES (256u * 1024u)
@@ -141,9 +144,13 @@ static int status_writer_retiring(shell_t *sh)
     return r;
 }
 
+/* While a replaced writer retires, an upload's rejected status disposes nothing on the new
+ * one: the kept list grows past SHELL_REJECTED_KEPT, up to SHELL_REJECTED_ROOM, and is trimmed
+ * once the old writer is gone (rejected_trim). Only an upload that finds that room full (a
+ * flood) waits in its reader for the reaper. */
 int shell_req_upload_may(shell_t *sh)
 {
-    return sh->n_forgotten == 0 || !status_writer_retiring(sh);
+    return sh->n_rejected < SHELL_REJECTED_ROOM || !status_writer_retiring(sh);
 }
 
 static void status_writer_renew(shell_t *sh)
@@ -209,8 +216,9 @@ void shell_req_status_written(shell_t *sh, const char *name, int accepted)
     }
     if (i >= 0)
         rejected_drop(sh, i, 0); /* renewed: moves to the end with a new expiry */
-    else if (sh->n_rejected == SHELL_REJECTED_KEPT)
-        rejected_drop(sh, 0, 1); /* the oldest makes room */
+    else if (sh->n_rejected >= SHELL_REJECTED_KEPT &&
+             (sh->n_rejected == SHELL_REJECTED_ROOM || !status_writer_retiring(sh)))
+        rejected_drop(sh, 0, 1); /* the oldest makes room (shell_req_upload_may) */
     shell_rejected_t *r = &sh->rejected[sh->n_rejected++];
     pdds_strlcpy(r->name, name, sizeof r->name);
     r->expire_s = now_s() + sh->o.status_retention_s;
@@ -221,6 +229,9 @@ static void rejected_expire(shell_t *sh)
     double t = now_s();
     while (sh->n_rejected > 0 && sh->rejected[0].expire_s <= t)
         rejected_drop(sh, 0, 1); /* in order of expiry: the oldest first */
+    /* Those kept past SHELL_REJECTED_KEPT while a writer retired, once it is gone. */
+    while (sh->n_rejected > SHELL_REJECTED_KEPT && !status_writer_retiring(sh))
+        rejected_drop(sh, 0, 1);
 }
 
 int shell_req_delete(shell_t *sh, const char *name, char *reason, size_t n)
